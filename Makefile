@@ -1,0 +1,40 @@
+# reflexsim: `make demo` runs the race on defaults, `make test` runs the suite.
+SHELL := /bin/bash
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+APT_PACKAGES := ngspice libngspice0-dev gcc-avr avr-libc binutils-avr arduino-core-avr \
+	simavr libsimavr-dev libsimavrparts1 python3-venv python3-dev libffi-dev gcc
+
+.PHONY: setup system-packages demo test lint firmware bench-serve benchmarks clean
+
+setup: system-packages $(STAMP)
+
+system-packages:
+	@bash .ci/system-packages $(APT_PACKAGES)
+
+$(STAMP): pyproject.toml
+	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
+	@$(BIN)/python -m pip install -q --upgrade pip
+	@$(BIN)/python -m pip install -q -e '.[test]'
+	@touch $(STAMP)
+
+demo: setup
+	$(BIN)/reflexsim race --plot race.png --json
+
+test: setup
+	$(BIN)/ruff check reflexsim tests bench benchmarks
+	@bash .ci/pytest $(BIN)/python -m pytest $(PYTEST_ARGS)
+
+lint: setup
+	$(BIN)/ruff check reflexsim tests bench benchmarks
+
+firmware: setup
+	$(BIN)/reflexsim firmware build
+
+benchmarks: setup
+	$(BIN)/python benchmarks/run.py --json
+
+clean:
+	rm -rf $(VENV) build *.egg-info .pytest_cache

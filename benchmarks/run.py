@@ -1,0 +1,50 @@
+"""Run reflexsim's speed measurements and print them (``--json`` for machine reading).
+
+Every ``benchmarks/bench_*.py`` module exposes ``run(quick: bool) -> dict``; each entry is a
+ratio measured in one run against its reference, or a wall time, never a pass/fail.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import sys
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+
+
+def _modules(only: list[str] | None):
+    for path in sorted(HERE.glob("bench_*.py")):
+        name = path.stem.removeprefix("bench_")
+        if only and name not in only:
+            continue
+        spec = importlib.util.spec_from_file_location(path.stem, path)
+        mod = importlib.util.module_from_spec(spec)
+        spec.loader.exec_module(mod)
+        yield name, mod
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--quick", action="store_true", help="fewer repetitions (smoke run)")
+    ap.add_argument("only", nargs="*", help="benchmark names (default: all)")
+    args = ap.parse_args(argv)
+    results = {}
+    for name, mod in _modules(args.only):
+        print(f"running {name} ...", file=sys.stderr)
+        results[name] = mod.run(quick=args.quick)
+    if args.json:
+        print(json.dumps(results, indent=2))
+    else:
+        for name, res in results.items():
+            print(f"[{name}]")
+            for k, v in res.items():
+                print(f"  {k}: {v}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,1 @@
+"""Pure physics of the board's parts, one module per part (no external programs)."""

@@ -1,0 +1,122 @@
+"""LM393-like comparator with a potentiometer reference and an open-collector output.
+
+The divider drives the inverting input, the potentiometer wiper the non-inverting one, so the
+output *falls* when the divider rises above the reference (that falling edge triggers the 555).
+
+Model (LM393 datasheet, TI SLCS005 / onsemi LM393):
+
+- threshold ``V_ref + V_os`` to trip; ``V_ref + V_os - V_hyst`` to release (hysteresis from an
+  optional positive-feedback resistor, expressed as a voltage width);
+- response time: the input stage must integrate an overdrive charge ``Q`` before the output
+  moves, plus a fixed propagation delay. ``t = t_p + Q / V_od`` for a step reproduces the
+  datasheet's 1.3 µs at 5 mV overdrive and about 0.3 µs at large overdrive with
+  ``Q = 5 mV · 1.0 µs`` and ``t_p = 0.3 µs``; for the slowly rising divider the same charge
+  gives the longer delay a slow ramp really sees;
+- open collector: a saturated transistor (``V_OL`` 0.25 V at 4 mA, i.e. about 62.5 Ω) against
+  a pull-up resistor, both loaded by a capacitance.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from scipy.optimize import brentq
+
+from ..validation import check_fields, param
+
+__all__ = [
+    "ComparatorParams",
+    "reference_v",
+    "trip_threshold_v",
+    "release_threshold_v",
+    "response_delay_s",
+    "output_flow",
+]
+
+
+@dataclass(frozen=True, slots=True)
+class ComparatorParams:
+    """Comparator, its reference potentiometer and its output network."""
+
+    pot_ratio: float = param(0.65, "1", 0.0, 1.0, lo_open=True, hi_open=True,
+                             doc="reference potentiometer wiper position (V_ref = ratio·V_logic)")
+    offset_v: float = param(1e-3, "V", -50e-3, 50e-3, doc="input offset (LM393: 1 mV typ, 5 mV max)")
+    hysteresis_v: float = param(0.02, "V", 0.0, 1.0,
+                                doc="hysteresis width from positive feedback (0 disables)")
+    bias_current_a: float = param(25e-9, "A", 0.0, 1e-6,
+                                  doc="input bias current (LM393: 25 nA typ, 250 nA max)")
+    t_prop_s: float = param(0.3e-6, "s", 0.0, 1e-3,
+                            doc="delay at large overdrive (LM393: ~0.3 µs, TTL-level input)")
+    overdrive_charge_v_s: float = param(5e-9, "V*s", 0.0, 1e-3, lo_open=True,
+                                        doc="overdrive-time product (1.3 µs at 5 mV ⇒ 5 mV·1 µs)")
+    pullup_ohm: float = param(10e3, "ohm", 10.0, 10e6, doc="output pull-up to the logic supply")
+    load_c_f: float = param(100e-12, "F", 0.0, 1e-6, lo_open=True,
+                            doc="output node capacitance (wiring + 555 trigger input)")
+    r_sat_ohm: float = param(62.5, "ohm", 0.1, 1e4,
+                             doc="saturated output transistor (V_OL 0.25 V at 4 mA)")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+def reference_v(supply_v: float, p: ComparatorParams) -> float:
+    """Reference voltage (V) at the potentiometer wiper."""
+    return p.pot_ratio * supply_v
+
+
+def trip_threshold_v(supply_v: float, p: ComparatorParams) -> float:
+    """Divider voltage (V) above which the output goes low."""
+    return reference_v(supply_v, p) + p.offset_v
+
+
+def release_threshold_v(supply_v: float, p: ComparatorParams) -> float:
+    """Divider voltage (V) below which a low output goes high again."""
+    return trip_threshold_v(supply_v, p) - p.hysteresis_v
+
+
+def response_delay_s(final_overdrive_v: float, tau_in_s: float, p: ComparatorParams) -> float:
+    """Delay (s) from the input crossing its threshold to the output starting to move.
+
+    The overdrive after the crossing is modelled as ``V_od(t) = V_f (1 - exp(-t/τ))``: the
+    input approaches a final value exponentially (the thermal lag), ``τ = 0`` for a step. The
+    output moves once the integrated overdrive reaches ``overdrive_charge_v_s``.
+
+    Parameters
+    ----------
+    final_overdrive_v : float
+        Final overdrive ``V_f`` (V, > 0), the distance past the threshold the input settles at.
+    tau_in_s : float
+        Time constant of the input's approach (s), 0 for a step.
+
+    Returns
+    -------
+    float
+        Delay in s; ``inf`` if the overdrive never builds up.
+    """
+    q = p.overdrive_charge_v_s
+    if not final_overdrive_v > 0.0:
+        return math.inf
+    if tau_in_s <= 0.0:
+        return p.t_prop_s + q / final_overdrive_v
+    vf, tau = final_overdrive_v, tau_in_s
+
+    def charge(t: float) -> float:
+        return vf * (t - tau * -math.expm1(-t / tau)) - q
+
+    hi = q / vf + tau
+    return p.t_prop_s + brentq(charge, 0.0, hi, xtol=1e-15, rtol=1e-12)
+
+
+def output_flow(sinking: bool, supply_v: float, p: ComparatorParams) -> tuple[float, float]:
+    """Output node dynamics ``dv/dt = a v + b`` (1/s, V/s).
+
+    Parameters
+    ----------
+    sinking : bool
+        Output transistor on (output low).
+    supply_v : float
+        Pull-up supply (V).
+    """
+    g = 1.0 / p.pullup_ohm + (1.0 / p.r_sat_ohm if sinking else 0.0)
+    return -g / p.load_c_f, supply_v / (p.pullup_ohm * p.load_c_f)

@@ -1,0 +1,132 @@
+"""DC gear motor (12 V N20-class), overdriven at the full supply by the reflex.
+
+Shaft-side equations (state ``[i, ω, θ]``: current A, motor speed rad/s, motor angle rad):
+
+.. math::
+    L\\,di/dt = V - (R + R_s) i - k ω
+
+    J\\,dω/dt = k i - b ω - s\\,τ_c \\quad (s = \\operatorname{sign} ω)
+
+    dθ/dt = ω
+
+Defaults: Pololu 12 V HPCB micro metal gearmotor 75:1 — 450 rpm no-load at the output,
+0.1 A no-load and about 0.75 A stall at 12 V, hence ``R ≈ 16 Ω`` and
+``k ≈ (12 − 0.1·16) / (450·75·2π/60) ≈ 3 mV·s/rad``. The no-load torque ``k · 0.1 A`` is
+split between Coulomb and viscous friction. Rotor inertia ``1e-8 kg·m²`` gives a mechanical
+time constant ``J R / k² ≈ 18 ms``, usual for this motor class. Inductance is not published
+for it; 1 mH is a typical measured order (electrical time constant ~60 µs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from ..validation import ParameterError, check_fields, param
+
+__all__ = ["MotorParams", "Electrical", "motor_flow", "steady_state", "electrical_tau_s",
+           "mechanical_tau_s"]
+
+#: ``"source"``: the bridge drives (current may take either sign); ``"clamp"``: coast with
+#: current still flowing back through the free-wheel diodes (ends when it reaches zero);
+#: ``"open"``: no current can flow.
+Electrical = Literal["source", "clamp", "open"]
+
+
+@dataclass(frozen=True, slots=True)
+class MotorParams:
+    """Motor, rotor and gearbox."""
+
+    r_ohm: float = param(16.0, "ohm", 0.01, 1e4, doc="winding resistance (12 V / 0.75 A stall)")
+    l_h: float = param(1.0e-3, "H", 0.0, 1.0, lo_open=True, doc="winding inductance")
+    k_v_s_per_rad: float = param(3.0e-3, "V*s/rad", 0.0, 1.0, lo_open=True,
+                                 doc="torque / back-EMF constant (Pololu 12 V HPCB: ~3 mV·s/rad)")
+    j_kg_m2: float = param(1.0e-8, "kg*m^2", 0.0, 1.0, lo_open=True, doc="rotor inertia")
+    b_n_m_s: float = param(4.2e-8, "N*m*s/rad", 0.0, 1.0,
+                           doc="viscous friction (half the 0.1 A no-load torque at 3534 rad/s)")
+    tau_coulomb_n_m: float = param(0.15e-3, "N*m", 0.0, 1.0,
+                                   doc="Coulomb friction (half the no-load torque)")
+    tau_static_n_m: float = param(0.18e-3, "N*m", 0.0, 1.0, doc="break-away (static) friction")
+    gear_ratio: float = param(75.0, "1", 1.0, 1e4, doc="gearbox ratio (Pololu 75:1)")
+    gear_efficiency: float = param(0.8, "1", 0.0, 1.0, lo_open=True,
+                                   doc="gearbox efficiency for load torque reflected to the shaft")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if self.tau_static_n_m < self.tau_coulomb_n_m:
+            raise ParameterError("tau_static_n_m", self.tau_static_n_m,
+                                 f"static friction must be at least tau_coulomb_n_m = "
+                                 f"{self.tau_coulomb_n_m:g} N*m")
+
+
+def electrical_tau_s(r_series_ohm: float, p: MotorParams) -> float:
+    """Electrical time constant ``L / (R + R_s)`` (s)."""
+    return p.l_h / (p.r_ohm + r_series_ohm)
+
+
+def mechanical_tau_s(r_series_ohm: float, inertia_kg_m2: float, p: MotorParams) -> float:
+    """Mechanical time constant ``J (R + R_s) / k²`` (s)."""
+    return inertia_kg_m2 * (p.r_ohm + r_series_ohm) / p.k_v_s_per_rad**2
+
+
+def motor_flow(
+    electrical: Electrical,
+    v_src_v: float,
+    r_series_ohm: float,
+    direction: int,
+    inertia_kg_m2: float,
+    coulomb_n_m: float,
+    p: MotorParams,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Affine dynamics ``x' = A x + b`` of ``x = [i, ω, θ]`` in one mode.
+
+    Parameters
+    ----------
+    electrical : {"source", "clamp", "open"}
+        Electrical mode; ``v_src_v``/``r_series_ohm`` apply to source and clamp.
+    v_src_v : float
+        Source voltage (V).
+    r_series_ohm : float
+        Resistance in series with the winding (Ω).
+    direction : {-1, 0, 1}
+        Direction of motion, 0 when the shaft is held (stuck or against a stop: ω ≡ 0).
+    inertia_kg_m2 : float
+        Total inertia at the shaft (kg·m²).
+    coulomb_n_m : float
+        Total Coulomb friction at the shaft (N·m).
+
+    Returns
+    -------
+    A : ndarray, shape (3, 3)
+    b : ndarray, shape (3,)
+    """
+    a = np.zeros((3, 3))
+    b = np.zeros(3)
+    k = p.k_v_s_per_rad
+    if electrical != "open":
+        a[0, 0] = -(p.r_ohm + r_series_ohm) / p.l_h
+        a[0, 1] = -k / p.l_h
+        b[0] = v_src_v / p.l_h
+    if direction != 0:
+        a[1, 0] = k / inertia_kg_m2
+        a[1, 1] = -p.b_n_m_s / inertia_kg_m2
+        b[1] = -direction * coulomb_n_m / inertia_kg_m2
+        a[2, 1] = 1.0
+    return a, b
+
+
+def steady_state(v_v: float, r_series_ohm: float, coulomb_n_m: float,
+                 p: MotorParams) -> tuple[float, float]:
+    """Steady running speed (rad/s, shaft) and current (A) at a constant drive ``v_v`` (V).
+
+    From ``0 = V − R i − k ω`` and ``0 = k i − b ω − τ_c``:
+    ``ω = (k V − R τ_c) / (k² + R b)``; returns ``(0, V/R)`` when the motor stalls.
+    """
+    k, r = p.k_v_s_per_rad, p.r_ohm + r_series_ohm
+    omega = (k * abs(v_v) - r * coulomb_n_m) / (k * k + r * p.b_n_m_s)
+    if omega <= 0:
+        return 0.0, v_v / r
+    sign = 1.0 if v_v > 0 else -1.0
+    return sign * omega, sign * (p.b_n_m_s * omega + coulomb_n_m) / k

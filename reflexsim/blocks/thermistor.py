@@ -1,0 +1,132 @@
+"""NTC thermistor in its divider, loaded by the comparator and ADC inputs.
+
+The NTC sits between the logic supply and the divider node, a fixed resistor from the node to
+ground, so the node voltage rises with temperature. The node is loaded by the ATmega328P ADC
+input (100 MΩ typical, datasheet table "ADC characteristics") and by the LM393 input bias
+current (25 nA typical, flowing out of its PNP input), so
+
+.. math:: V = \\frac{V_s / R_{ntc} + I_b}{1/R_{ntc} + 1/R_f + 1/R_{adc}}
+
+Both resistance models are given: Beta (default, 10 kΩ at 25 °C, B = 3950 K, the common
+"3950" part) and Steinhart–Hart. Every function here is vectorised over temperature/voltage.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from ..validation import ParameterError, check_fields, choice, param
+
+__all__ = [
+    "ThermistorParams",
+    "KELVIN",
+    "ntc_resistance_ohm",
+    "ntc_temperature_c",
+    "divider_voltage_v",
+    "divider_temperature_c",
+    "divider_slope_v_per_k",
+    "ntc_power_w",
+]
+
+KELVIN = 273.15
+T25_K = 298.15
+
+NtcModel = Literal["beta", "steinhart-hart"]
+
+
+@dataclass(frozen=True, slots=True)
+class ThermistorParams:
+    """NTC thermistor and its divider."""
+
+    r25_ohm: float = param(10e3, "ohm", 0.0, 1e8, lo_open=True,
+                           doc="NTC resistance at 25 °C (10 kΩ 3950 part, e.g. NTCLE100E3103)")
+    beta_k: float = param(3950.0, "K", 500.0, 10000.0, doc="Beta constant B25/85 (3950 K part)")
+    model: NtcModel = choice("beta", ("beta", "steinhart-hart"),
+                             doc="resistance model: Beta or Steinhart–Hart")
+    sh_a: float = param(1.009249522e-3, "1/K", -1.0, 1.0,
+                        doc="Steinhart–Hart A (typical fit of a 10 kΩ NTC, 0–100 °C)")
+    sh_b: float = param(2.378405444e-4, "1/K", 0.0, 1.0, lo_open=True, doc="Steinhart–Hart B")
+    sh_c: float = param(2.019202697e-7, "1/K", 0.0, 1e-3, doc="Steinhart–Hart C")
+    r_fixed_ohm: float = param(10e3, "ohm", 0.0, 1e8, lo_open=True,
+                               doc="fixed divider resistor from the node to ground")
+    adc_input_ohm: float = param(100e6, "ohm", 1e3, 1e12,
+                                 doc="ATmega328P analog input resistance (100 MΩ typ)")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if self.model == "steinhart-hart":
+            t25 = float(ntc_temperature_c(self.r25_ohm, self))
+            if not -55.0 < t25 < 150.0:
+                raise ParameterError("sh_a", self.sh_a,
+                                     f"Steinhart–Hart coefficients put r25_ohm at {t25:.1f} °C; "
+                                     "they must describe the same part (25 °C ± a few K)")
+
+
+def ntc_resistance_ohm(temp_c, p: ThermistorParams):
+    """NTC resistance (Ω) at ``temp_c`` (°C)."""
+    t_k = np.asarray(temp_c, dtype=float) + KELVIN
+    if p.model == "beta":
+        return p.r25_ohm * np.exp(p.beta_k * (1.0 / t_k - 1.0 / T25_K))
+    # Solve C y^3 + B y + (A - 1/T) = 0 for y = ln R (one real root since B, C > 0).
+    if p.sh_c == 0.0:
+        return np.exp((1.0 / t_k - p.sh_a) / p.sh_b)
+    q = (p.sh_a - 1.0 / t_k) / p.sh_c
+    pp = p.sh_b / p.sh_c
+    disc = np.sqrt(q * q / 4.0 + pp**3 / 27.0)
+    y = np.cbrt(-q / 2.0 + disc) + np.cbrt(-q / 2.0 - disc)
+    return np.exp(y)
+
+
+def ntc_temperature_c(r_ohm, p: ThermistorParams):
+    """Temperature (°C) at which the NTC has resistance ``r_ohm`` (Ω)."""
+    r = np.asarray(r_ohm, dtype=float)
+    if p.model == "beta":
+        inv_t = 1.0 / T25_K + np.log(r / p.r25_ohm) / p.beta_k
+    else:
+        y = np.log(r)
+        inv_t = p.sh_a + p.sh_b * y + p.sh_c * y**3
+    return 1.0 / inv_t - KELVIN
+
+
+def _g_load(p: ThermistorParams) -> float:
+    return 1.0 / p.r_fixed_ohm + 1.0 / p.adc_input_ohm
+
+
+def divider_voltage_v(temp_c, supply_v: float, bias_current_a: float, p: ThermistorParams):
+    """Divider node voltage (V) at bead temperature ``temp_c`` (°C).
+
+    Parameters
+    ----------
+    supply_v : float
+        Divider supply (V).
+    bias_current_a : float
+        Comparator input bias current flowing out of the node (A).
+    """
+    g_ntc = 1.0 / ntc_resistance_ohm(temp_c, p)
+    return (supply_v * g_ntc + bias_current_a) / (g_ntc + _g_load(p))
+
+
+def divider_temperature_c(v, supply_v: float, bias_current_a: float, p: ThermistorParams):
+    """Bead temperature (°C) at which the divider node sits at ``v`` (V); inverse of
+    :func:`divider_voltage_v`. Voltages outside the reachable range give NaN."""
+    v = np.asarray(v, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g_ntc = (v * _g_load(p) - bias_current_a) / (supply_v - v)
+        r = np.where(g_ntc > 0, 1.0 / g_ntc, np.nan)
+        return ntc_temperature_c(r, p)
+
+
+def divider_slope_v_per_k(temp_c, supply_v: float, bias_current_a: float, p: ThermistorParams):
+    """dV/dT of the divider node (V/K), by a central difference of the closed form."""
+    h = 1e-3
+    return (divider_voltage_v(np.asarray(temp_c) + h, supply_v, bias_current_a, p)
+            - divider_voltage_v(np.asarray(temp_c) - h, supply_v, bias_current_a, p)) / (2 * h)
+
+
+def ntc_power_w(temp_c, supply_v: float, bias_current_a: float, p: ThermistorParams):
+    """Power (W) dissipated in the NTC at ``temp_c`` (°C) (self-heating)."""
+    v_ntc = supply_v - divider_voltage_v(temp_c, supply_v, bias_current_a, p)
+    return v_ntc**2 / ntc_resistance_ohm(temp_c, p)

@@ -1,0 +1,105 @@
+"""NE555 timer as a monostable.
+
+Pins (datasheet order): 1 GND, 2 TRIG, 3 OUT, 4 RESET, 5 CTRL, 6 THRESH, 7 DIS, 8 VCC. TRIG is
+the comparator output, THRESH and DIS join at the timing capacitor, charged from VCC through
+``r_timing_ohm``.
+
+Latch semantics (TI NE555 datasheet, function table):
+
+- RESET below ``v_reset_th_v`` (0.7 V typ) forces the output low and the discharge on, and wins
+  over everything;
+- TRIG below VCC/3 sets the output high and the discharge off; while TRIG is held low the set
+  input dominates, so a cycle that reaches the threshold with TRIG still low stays high (the
+  pulse stretches), and releasing RESET with TRIG low fires a new pulse;
+- THRESH above 2·VCC/3 (with TRIG high) resets the latch: output low, capacitor discharged.
+
+The pulse from a discharged capacitor is ``ln(3) · R · C ≈ 1.1 RC``. Output edges are first
+order with the datasheet's 100 ns rise and fall (10–90 %).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..validation import check_fields, param
+
+__all__ = [
+    "Timer555Params",
+    "trigger_level_v",
+    "threshold_level_v",
+    "latch",
+    "capacitor_flow",
+    "output_level_v",
+    "output_tau_s",
+    "pulse_width_s",
+]
+
+LN9 = math.log(9.0)  # 10–90 % of a first-order edge is ln(9) time constants
+
+
+@dataclass(frozen=True, slots=True)
+class Timer555Params:
+    """NE555 monostable and its timing network."""
+
+    supply_v: float = param(5.0, "V", 4.5, 16.0, doc="NE555 supply (datasheet range 4.5–16 V)")
+    r_timing_ohm: float = param(100e3, "ohm", 1e3, 20e6, doc="timing resistor VCC–THRESH/DIS")
+    c_timing_f: float = param(2.2e-6, "F", 0.0, 1e-2, lo_open=True, doc="timing capacitor")
+    r_discharge_ohm: float = param(15.0, "ohm", 0.1, 1e4,
+                                   doc="discharge transistor on-resistance (~0.15 V at 10 mA)")
+    v_oh_drop_v: float = param(1.4, "V", 0.0, 3.0,
+                               doc="output high level below VCC at light load (NE555 ~1.4 V)")
+    v_ol_v: float = param(0.1, "V", 0.0, 1.0, doc="output low level at light load")
+    t_rise_s: float = param(100e-9, "s", 0.0, 1e-3, lo_open=True,
+                            doc="output rise time 10–90 % (NE555: 100 ns typ)")
+    t_fall_s: float = param(100e-9, "s", 0.0, 1e-3, lo_open=True,
+                            doc="output fall time 10–90 % (NE555: 100 ns typ)")
+    v_reset_th_v: float = param(0.7, "V", 0.3, 1.0, doc="RESET threshold (NE555: 0.3/0.7/1.0 V)")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+def trigger_level_v(p: Timer555Params) -> float:
+    """TRIG comparator level (V): VCC/3 (CTRL pin left to the internal 5k/5k/5k divider)."""
+    return p.supply_v / 3.0
+
+
+def threshold_level_v(p: Timer555Params) -> float:
+    """THRESH comparator level (V): 2·VCC/3."""
+    return 2.0 * p.supply_v / 3.0
+
+
+def latch(q: bool, trig_low: bool, thresh_high: bool, reset_low: bool) -> bool:
+    """Next state of the 555 latch: reset wins, then trigger (set-dominant), then threshold."""
+    if reset_low:
+        return False
+    if trig_low:
+        return True
+    if thresh_high:
+        return False
+    return q
+
+
+def capacitor_flow(discharging: bool, p: Timer555Params) -> tuple[float, float]:
+    """Timing capacitor dynamics ``dv/dt = a v + b`` (1/s, V/s)."""
+    g = 1.0 / p.r_timing_ohm + (1.0 / p.r_discharge_ohm if discharging else 0.0)
+    return -g / p.c_timing_f, p.supply_v / (p.r_timing_ohm * p.c_timing_f)
+
+
+def output_level_v(q: bool, p: Timer555Params) -> float:
+    """Level (V) the output settles at for latch state ``q``."""
+    return p.supply_v - p.v_oh_drop_v if q else p.v_ol_v
+
+
+def output_tau_s(rising: bool, p: Timer555Params) -> float:
+    """Time constant (s) of an output edge."""
+    return (p.t_rise_s if rising else p.t_fall_s) / LN9
+
+
+def pulse_width_s(p: Timer555Params, v_start_v: float = 0.0) -> float:
+    """Monostable pulse (s) from a capacitor at ``v_start_v``: ``R C ln((VCC - v0)/(VCC/3))``.
+
+    With ``v_start_v = 0`` this is the datasheet's ``ln(3) R C ≈ 1.1 R C``.
+    """
+    return p.r_timing_ohm * p.c_timing_f * math.log((p.supply_v - v_start_v) / (p.supply_v / 3.0))

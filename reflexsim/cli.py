@@ -1,0 +1,65 @@
+"""``reflexsim`` command line.
+
+Each subcommand lives beside the code it drives and exposes ``register(subparsers)``; the
+handler it installs returns an exit code. Errors a user can fix (bad parameters, a missing
+tool) print one line and exit non-zero, never a traceback.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import importlib.util
+import sys
+
+from .validation import ParameterError
+
+__all__ = ["main", "UserError", "COMMAND_MODULES"]
+
+#: Modules that contribute subcommands, in help order.
+COMMAND_MODULES = (
+    "reflexsim.race_cli",
+    "reflexsim.spice.cli",
+    "reflexsim.mcu.cli",
+    "reflexsim.serve_cli",
+    "reflexsim.tune_cli",
+    "reflexsim.learn.cli",
+)
+
+
+class UserError(Exception):
+    """An error the user can fix; printed as one line, exit code 2."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every available subcommand."""
+    parser = argparse.ArgumentParser(
+        prog="reflexsim",
+        description="Simulate a robot gripper's reflex arc and race it against its firmware.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name in COMMAND_MODULES:
+        # A command module that is not part of this installation yet is simply absent;
+        # an import error inside an existing module still surfaces.
+        if importlib.util.find_spec(name) is None:
+            continue
+        importlib.import_module(name).register(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``reflexsim`` console script."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args) or 0)
+    except (ParameterError, UserError) as exc:
+        print(f"reflexsim: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("reflexsim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

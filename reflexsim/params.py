@@ -1,0 +1,286 @@
+"""Board parameters: one frozen dataclass per part, composed into :class:`BoardParams`.
+
+Every figure reflexsim uses comes from here: the behavioural models, the netlists (whose
+``.param`` lines are overridden from these objects) and the firmware constants. Each field
+declares its unit, allowed range and datasheet source (see :mod:`reflexsim.validation`);
+construction validates every field and the cross-part constraints.
+
+TOML layout: one table per part, named like the :class:`BoardParams` fields::
+
+    [comparator]
+    pot_ratio = 0.65
+
+    [scenario]
+    object_temp_c = 70.0
+
+Unknown tables or keys are errors, never ignored.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import asdict, dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from .blocks.comparator import ComparatorParams, trip_threshold_v
+from .blocks.fet_inverter import FetInverterParams
+from .blocks.gripper import GripperParams
+from .blocks.hbridge import SUPPLY_RANGE_V, HBridgeParams
+from .blocks.motor import MotorParams
+from .blocks.thermal import ThermalParams
+from .blocks.thermistor import ThermistorParams
+from .blocks.timer555 import Timer555Params, output_level_v
+from .validation import ParameterError, check_fields, param, spec_of
+
+__all__ = [
+    "SupplyParams",
+    "ScenarioParams",
+    "BrainParams",
+    "BoardParams",
+    "ThermalParams",
+    "ThermistorParams",
+    "ComparatorParams",
+    "Timer555Params",
+    "FetInverterParams",
+    "HBridgeParams",
+    "MotorParams",
+    "GripperParams",
+    "ParameterError",
+    "load_toml",
+    "dump_toml",
+    "from_dict",
+    "to_flat_dict",
+    "with_value",
+    "field_spec",
+]
+
+ABS_ZERO_C = -273.15
+
+
+@dataclass(frozen=True, slots=True)
+class SupplyParams:
+    """Supply rails."""
+
+    logic_v: float = param(5.0, "V", 4.5, 5.5,
+                           doc="logic rail from the Nano (ATmega328P at 16 MHz needs 4.5–5.5 V)")
+    motor_v: float = param(30.0, "V", 0.0, 46.0, lo_open=True,
+                           doc="motor supply, also the reflex overdrive voltage (paper: 30 V)")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
+class ScenarioParams:
+    """The race scenario of the paper's Fig. 4: a held object that is (or becomes) hot."""
+
+    ambient_c: float = param(25.0, "degC", ABS_ZERO_C, 500.0, lo_open=True,
+                             doc="ambient air temperature")
+    object_temp_c: float = param(60.0, "degC", ABS_ZERO_C, 500.0, lo_open=True,
+                                 doc="temperature of the held object")
+    contact_s: float = param(0.2, "s", 0.0, 1e4, doc="when the finger starts touching the object")
+    duration_s: float = param(1.5, "s", 0.0, 1e5, lo_open=True, doc="simulated time")
+    object_width_m: float = param(0.04, "m", 0.0, 1.0, lo_open=True,
+                                  doc="width of the held object (gap when gripped)")
+    release_clearance_m: float = param(0.012, "m", 0.0, 1.0, lo_open=True,
+                                       doc="gap beyond the object width at which it falls free "
+                                           "(pad recovery plus clearance)")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
+class BrainParams:
+    """Timing model of the firmware brain (calibrated against the real sketch in simavr)."""
+
+    sample_period_s: float = param(1e-3, "s", 10e-6, 1.0,
+                                   doc="thermistor sample period (micros()-scheduled loop)")
+    sh_delay_s: float = param(14e-6, "s", 0.0, 1e-3,
+                              doc="loop tick to ADC sample-and-hold (code, ADC clock alignment, "
+                                  "1.5 ADC clocks = 12 µs at 125 kHz)")
+    conversion_s: float = param(104e-6, "s", 0.0, 1e-2,
+                                doc="analogRead duration (13 ADC clocks at 125 kHz)")
+    processing_s: float = param(40e-6, "s", 0.0, 1e-1,
+                                doc="fixed-point conversion and decision after the conversion")
+    averaging: int = param(4, "samples", 1, 64, integer=True,
+                           doc="moving average length over ADC samples")
+    threshold_c: float = param(40.0, "degC", -40.0, 150.0, doc="firmware 'hot' threshold")
+    hysteresis_c: float = param(2.0, "K", 0.0, 50.0, doc="firmware threshold hysteresis")
+    drive_duty: float = param(0.4, "1", 0.0, 1.0, lo_open=True,
+                              doc="forward fraction of each PWM period (0.4 of 30 V ≈ 12 V)")
+    pwm_hz: float = param(976.5625, "Hz", 1.0, 100e3,
+                          doc="PWM frequency (Timer0 fast PWM on D5/D6: 16 MHz/64/256)")
+    open_time_s: float = param(0.4, "s", 0.0, 100.0, lo_open=True,
+                               doc="how long the brain drives the gripper open")
+    reset_delay_s: float = param(0.1, "s", 0.0, 100.0,
+                                 doc="after sensing Q, wait this long before resetting the 555")
+    reset_margin_c: float = param(1.0, "K", 0.0, 50.0,
+                                  doc="release the 555 RESET only this far below the comparator's "
+                                      "release temperature")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True, slots=True)
+class BoardParams:
+    """Every parameter of the reflex board, its firmware brain and the race scenario."""
+
+    supply: SupplyParams = field(default_factory=SupplyParams)
+    scenario: ScenarioParams = field(default_factory=ScenarioParams)
+    brain: BrainParams = field(default_factory=BrainParams)
+    thermal: ThermalParams = field(default_factory=ThermalParams)
+    thermistor: ThermistorParams = field(default_factory=ThermistorParams)
+    comparator: ComparatorParams = field(default_factory=ComparatorParams)
+    timer555: Timer555Params = field(default_factory=Timer555Params)
+    fet: FetInverterParams = field(default_factory=FetInverterParams)
+    hbridge: HBridgeParams = field(default_factory=HBridgeParams)
+    motor: MotorParams = field(default_factory=MotorParams)
+    gripper: GripperParams = field(default_factory=GripperParams)
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            part = getattr(self, f.name)
+            if not isinstance(part, _SECTIONS[f.name]):
+                raise ParameterError(f.name, part, f"must be a {_SECTIONS[f.name].__name__}")
+        self._check_cross_part()
+
+    def _check_cross_part(self) -> None:
+        lo, hi = SUPPLY_RANGE_V[self.hbridge.style]
+        if not lo <= self.supply.motor_v <= hi:
+            raise ParameterError("supply.motor_v", self.supply.motor_v,
+                                 f"outside the {self.hbridge.style} bridge's supply range "
+                                 f"[{lo:g}, {hi:g}] V")
+        v_trip = trip_threshold_v(self.supply.logic_v, self.comparator)
+        if not 0.0 < v_trip < self.supply.logic_v:
+            raise ParameterError("comparator.offset_v", self.comparator.offset_v,
+                                 f"puts the comparator threshold at {v_trip:g} V, outside the "
+                                 f"supply (0, {self.supply.logic_v:g}) V")
+        if self.comparator.hysteresis_v >= v_trip:
+            raise ParameterError("comparator.hysteresis_v", self.comparator.hysteresis_v,
+                                 f"must be below the trip threshold {v_trip:g} V")
+        q_high = output_level_v(True, self.timer555)
+        need = max(self.hbridge.v_in_rise_v, self.fet.vgs_th_v)
+        if q_high <= need:
+            raise ParameterError("timer555.v_oh_drop_v", self.timer555.v_oh_drop_v,
+                                 f"leaves Q high at {q_high:g} V, not above the {need:g} V the "
+                                 "bridge input and the FET gate need")
+        g, s = self.gripper, self.scenario
+        if not g.gap_min_m <= s.object_width_m <= g.gap_max_m - s.release_clearance_m:
+            raise ParameterError("scenario.object_width_m", s.object_width_m,
+                                 f"must lie in [{g.gap_min_m:g}, "
+                                 f"{g.gap_max_m - s.release_clearance_m:g}] m so the gripper "
+                                 "can hold it and open past the release clearance")
+
+
+_SECTIONS: dict[str, type] = {
+    "supply": SupplyParams,
+    "scenario": ScenarioParams,
+    "brain": BrainParams,
+    "thermal": ThermalParams,
+    "thermistor": ThermistorParams,
+    "comparator": ComparatorParams,
+    "timer555": Timer555Params,
+    "fet": FetInverterParams,
+    "hbridge": HBridgeParams,
+    "motor": MotorParams,
+    "gripper": GripperParams,
+}
+
+
+def _coerce(section: str, name: str, value: Any, cls: type) -> Any:
+    """TOML gives ints for whole floats (``r = 10000``): accept them where a float is due."""
+    f = next((f for f in fields(cls) if f.name == name), None)
+    if f is None:
+        allowed = ", ".join(x.name for x in fields(cls))
+        raise ParameterError(f"{section}.{name}", value, f"unknown parameter; {section} has: "
+                                                         f"{allowed}")
+    spec = spec_of(f)
+    if spec is not None and spec.kind == "float" and isinstance(value, int) \
+            and not isinstance(value, bool):
+        return float(value)
+    return value
+
+
+def from_dict(data: dict[str, Any], base: BoardParams | None = None) -> BoardParams:
+    """Board parameters from nested ``{section: {field: value}}``, over ``base`` (defaults).
+
+    Raises
+    ------
+    ParameterError
+        Unknown section or key, wrong type, non-finite or out-of-range value.
+    """
+    base = base or BoardParams()
+    parts: dict[str, Any] = {}
+    for section, values in data.items():
+        if section not in _SECTIONS:
+            raise ParameterError(section, values, "unknown table; allowed: " + ", ".join(_SECTIONS))
+        if not isinstance(values, dict):
+            raise ParameterError(section, values, "must be a table of parameters")
+        cls = _SECTIONS[section]
+        kwargs = {k: _coerce(section, k, v, cls) for k, v in values.items()}
+        try:
+            parts[section] = replace(getattr(base, section), **kwargs)
+        except ParameterError as exc:
+            raise exc.with_prefix(section) from None
+    return replace(base, **parts)
+
+
+def load_toml(path: str | Path) -> BoardParams:
+    """Read board parameters from a TOML file (missing values keep their defaults)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError("params", str(path), "file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError("params", str(path), f"not valid TOML: {exc}") from None
+    return from_dict(data)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, float):
+        return repr(v)  # shortest round-trip form; always finite (validated)
+    return str(v)
+
+
+def dump_toml(board: BoardParams) -> str:
+    """TOML text of every parameter; :func:`load_toml` reads it back to an equal object."""
+    lines: list[str] = ["# reflexsim board parameters (SI units unless the name says otherwise)"]
+    for f in fields(board):
+        part = getattr(board, f.name)
+        lines.append(f"\n[{f.name}]")
+        for pf in fields(part):
+            spec = spec_of(pf)
+            unit = f"  # {spec.unit}" if spec is not None and spec.unit else ""
+            lines.append(f"{pf.name} = {_toml_value(getattr(part, pf.name))}{unit}")
+    return "\n".join(lines) + "\n"
+
+
+def to_flat_dict(board: BoardParams) -> dict[str, Any]:
+    """``{"section.field": value}`` for every parameter (as used in result JSON)."""
+    return {f"{s}.{k}": v for s, d in asdict(board).items() for k, v in d.items()}
+
+
+def with_value(board: BoardParams, dotted: str, value: Any) -> BoardParams:
+    """A copy of ``board`` with ``"section.field"`` set to ``value`` (validated)."""
+    section, _, name = dotted.partition(".")
+    if not name:
+        raise ParameterError(dotted, value, "expected section.field, e.g. comparator.pot_ratio")
+    return from_dict({section: {name: value}}, base=board)
+
+
+def field_spec(dotted: str):
+    """The :class:`~reflexsim.validation.FieldSpec` of ``"section.field"``."""
+    section, _, name = dotted.partition(".")
+    cls = _SECTIONS.get(section)
+    f = next((f for f in fields(cls) if f.name == name), None) if cls else None
+    if f is None:
+        raise ParameterError(dotted, None, "unknown parameter")
+    return spec_of(f)
