@@ -116,6 +116,11 @@ class BrainParams:
                                doc="how long the brain drives the gripper open")
     reset_delay_s: float = param(0.1, "s", 0.0, 100.0,
                                  doc="after sensing Q, wait this long before resetting the 555")
+    input_rise_v: float = param(2.6, "V", 1.5, 3.0,
+                                doc="Q-sense input switching level, rising (ATmega328P: between "
+                                    "V_IL 0.3 Vcc and V_IH 0.6 Vcc)")
+    input_fall_v: float = param(2.2, "V", 1.5, 3.0,
+                                doc="Q-sense input switching level, falling (Schmitt hysteresis)")
     reset_margin_c: float = param(1.0, "K", 0.0, 50.0,
                                   doc="release the 555 RESET only this far below the comparator's "
                                       "release temperature")

@@ -13,7 +13,8 @@ from dataclasses import dataclass
 from ..validation import ParameterError, check_fields, param
 from .motor import MotorParams
 
-__all__ = ["GripperParams", "gap_per_rad_m", "shaft_inertia_kg_m2", "shaft_coulomb_n_m"]
+__all__ = ["GripperParams", "gap_per_rad_m", "shaft_inertia_kg_m2", "shaft_coulomb_n_m",
+           "shaft_static_n_m"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -44,7 +45,16 @@ def shaft_inertia_kg_m2(g: GripperParams, m: MotorParams) -> float:
     return m.j_kg_m2 + 2.0 * g.finger_mass_kg * (g.pinion_radius_m / m.gear_ratio) ** 2
 
 
+def _slides_n_m(g: GripperParams, m: MotorParams) -> float:
+    return 2.0 * g.slide_friction_n * g.pinion_radius_m / (m.gear_ratio * m.gear_efficiency)
+
+
 def shaft_coulomb_n_m(g: GripperParams, m: MotorParams) -> float:
     """Motor Coulomb friction plus the slides' friction reflected to the shaft (N·m)."""
-    return m.tau_coulomb_n_m + 2.0 * g.slide_friction_n * g.pinion_radius_m / (
-        m.gear_ratio * m.gear_efficiency)
+    return m.tau_coulomb_n_m + _slides_n_m(g, m)
+
+
+def shaft_static_n_m(g: GripperParams, m: MotorParams) -> float:
+    """Break-away torque at the shaft (N·m): motor static friction plus the slides' (whose
+    static and sliding friction are taken equal)."""
+    return m.tau_static_n_m + _slides_n_m(g, m)

@@ -1,0 +1,41 @@
+/*
+ * reflex_gripper.h — pin map, settings record and fixed constants of the sketch.
+ * Board figures (threshold, drive, timing, temperature table) live in reflex_config.h.
+ */
+#ifndef REFLEX_GRIPPER_H
+#define REFLEX_GRIPPER_H
+
+#include <Arduino.h>
+
+#define RG_VERSION "1.0.0"
+#define RG_BAUD 115200UL
+
+// Pin map (see the sketch header).
+#define PIN_THERMISTOR A0  // ADC0: thermistor divider
+#define PIN_Q_SENSE 2      // INT0: 555 output Q
+#define PIN_CMD1 5         // OC0B: H-bridge IN1 command
+#define PIN_CMD2 6         // OC0A: H-bridge IN2 command (PWM)
+#define PIN_RESET_N 7      // 555 RESET, active low
+
+// Drive modes of the H-bridge commands.
+#define DRIVE_COAST 0
+#define DRIVE_HOLD 1
+#define DRIVE_OPEN 2
+
+#define RX_LINE_MAX 48
+
+// Persistent settings (EEPROM address 0). config_id ties a record to the board figures the
+// firmware was built from; checksum must stay the last byte.
+#define SETTINGS_ADDR 0
+#define SETTINGS_MAGIC 0x5247u  // "RG"
+struct Settings {
+  uint16_t magic;
+  uint16_t config_id;
+  int16_t threshold_cx100;   // hot threshold, 0.01 degC
+  int16_t hysteresis_cx100;  // hysteresis, 0.01 K
+  uint8_t pwm_value;         // analogWrite value on IN2 while opening
+  uint16_t open_ms;          // how long to drive open
+  uint8_t checksum;
+};
+
+#endif

@@ -1,0 +1,205 @@
+"""Behavioural model of the firmware brain (the timing of ``firmware/reflex_gripper``).
+
+The sketch runs a ``micros()``-scheduled loop: every ``sample_period_s`` it reads the Q-sense
+input, converts the divider on A0 (sample-and-hold ``sh_delay_s`` after the tick, result
+``conversion_s`` after it), averages the last ``averaging`` codes, and decides within
+``processing_s``:
+
+- not hot and the average reaches the hot code: log, then open at normal drive (``cmd1`` high,
+  PWM on ``cmd2`` so the bridge drives forward for ``drive_duty`` of each Timer0 period; slow
+  decay) for ``open_time_s``, then stop (coast);
+- hot and the average falls below the code of ``threshold_c − hysteresis_c``: not hot;
+- Q seen high: log the reflex and, ``reset_delay_s`` later, pull the 555 RESET low; release it
+  only once the reading is below the comparator's release temperature minus
+  ``reset_margin_c`` (a 555 re-fires while its trigger is held low).
+
+Codes are those of a 10-bit ADC referenced to the logic rail, ``floor(1024 V / V_ref)``.
+Between events the loop's samples are evaluated in batches on the board's closed-form
+trajectory, so a long quiet hold costs little.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from .blocks import comparator as cmp
+from .blocks import thermistor as ntc
+from .engine import Simulator
+from .params import BoardParams
+
+__all__ = ["BehaviouralBrain", "firmware_constants", "adc_code", "ADC_COUNTS"]
+
+ADC_COUNTS = 1024
+#: Ticks evaluated per batch (bounds memory on very long quiet stretches).
+BATCH_TICKS = 65536
+
+
+def adc_code(v, ref_v: float):
+    """10-bit ADC code for input ``v`` (V) with reference ``ref_v`` (V) (ATmega328P
+    datasheet: ``ADC = V_in · 1024 / V_ref``, truncated, saturating at 1023)."""
+    return np.clip(np.floor(np.asarray(v, dtype=float) * ADC_COUNTS / ref_v), 0, ADC_COUNTS - 1)
+
+
+def firmware_constants(p: BoardParams) -> dict[str, int | float]:
+    """Constants the firmware is built with, all derived from ``p`` (one source of truth).
+
+    Returns
+    -------
+    dict
+        ``code_hot_on``, ``code_hot_off``, ``code_reset_release`` (ADC codes),
+        ``pwm_value`` (``analogWrite`` value on the IN2 pin while opening),
+        ``forward_fraction``, ``sample_period_us``, ``open_time_ms``, ``reset_delay_ms``,
+        ``averaging``, ``comparator_release_c``.
+    """
+    v, ib, tp = p.supply.logic_v, p.comparator.bias_current_a, p.thermistor
+    b = p.brain
+
+    def code_at(temp_c: float) -> int:
+        return int(math.ceil(float(ntc.divider_voltage_v(temp_c, v, ib, tp)) * ADC_COUNTS / v))
+
+    t_rel = float(ntc.divider_temperature_c(cmp.release_threshold_v(v, p.comparator), v, ib, tp))
+    pwm_value = int(min(255, max(0, round(256 * (1.0 - b.drive_duty) - 1))))
+    return {
+        "code_hot_on": code_at(b.threshold_c),
+        "code_hot_off": code_at(b.threshold_c - b.hysteresis_c),
+        "code_reset_release": code_at(t_rel - b.reset_margin_c),
+        "pwm_value": pwm_value,
+        "forward_fraction": 1.0 - (pwm_value + 1) / 256.0,
+        "sample_period_us": int(round(b.sample_period_s * 1e6)),
+        "open_time_ms": int(round(b.open_time_s * 1e3)),
+        "reset_delay_ms": int(round(b.reset_delay_s * 1e3)),
+        "averaging": b.averaging,
+        "comparator_release_c": t_rel,
+    }
+
+
+class BehaviouralBrain:
+    """The firmware's timing as a :class:`~reflexsim.engine.Controller`.
+
+    Parameters
+    ----------
+    p : BoardParams
+        Parameters (``p.brain`` for the firmware's settings).
+    """
+
+    def __init__(self, p: BoardParams) -> None:
+        self.p = p
+        self.b = p.brain
+        self.k = firmware_constants(p)
+        self.window: deque[int] = deque(maxlen=self.b.averaging)
+        self.hot = False
+        self.q_seen = False
+        self.reset_asserted = False
+        self.next_tick = 1
+        self.pending: list[tuple[float, str, object]] = []  # (time, what, payload)
+
+    # ---------------------------------------------------------------- Controller
+    def start(self, sim: Simulator) -> None:
+        """Boot: hold the grip (brake), RESET released."""
+        sim.set_pin("cmd1", True)
+        sim.set_pin("cmd2", True)
+        sim.set_pin("reset_n", True)
+
+    def _tick_time(self, k: int) -> float:
+        return k * self.b.sample_period_s
+
+    def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
+        """Scan loop ticks up to ``t_limit_s`` for the first that changes the brain's state."""
+        b = self.b
+        t_pend = min((t for t, _, _ in self.pending), default=math.inf)
+        horizon = min(t_limit_s, t_pend)
+        while True:
+            k0 = self.next_tick
+            t0 = self._tick_time(k0)
+            if t0 + b.sh_delay_s > horizon:
+                return t_pend
+            n = int(min(BATCH_TICKS, math.floor((horizon - b.sh_delay_s) / b.sample_period_s)
+                        - k0 + 1))
+            n = max(n, 1)
+            ks = np.arange(k0, k0 + n)
+            t_ticks = ks * b.sample_period_s
+            ok = t_ticks + b.sh_delay_s <= horizon
+            ks, t_ticks = ks[ok], t_ticks[ok]
+            if ks.size == 0:
+                return t_pend
+            codes = adc_code(sim.predict_divider_v(t_ticks + b.sh_delay_s),
+                             self.p.supply.logic_v).astype(int)
+            i = self._first_change(codes, sim.q_level())
+            if i is None:
+                for c in codes:
+                    self._push(int(c))
+                self.next_tick = int(ks[-1]) + 1
+                continue
+            for c in codes[:i]:
+                self._push(int(c))
+            self.next_tick = int(ks[i]) + 1
+            t_act = float(t_ticks[i]) + b.conversion_s + b.processing_s
+            self.pending.append((t_act, "tick", (int(codes[i]), sim.q_level())))
+            return min(t_act, t_pend)
+
+    def _push(self, code: int) -> None:
+        if not self.window:
+            self.window.extend([code] * self.b.averaging)  # the sketch pre-fills at boot
+        else:
+            self.window.append(code)
+
+    def _first_change(self, codes: np.ndarray, q: bool) -> int | None:
+        """Index of the first tick whose reading changes the state, or ``None``."""
+        if q != self.q_seen:
+            return 0
+        m = self.b.averaging
+        prev = list(self.window) if self.window else [int(codes[0])] * m
+        full = np.concatenate((np.array(prev[-(m - 1):] if m > 1 else [], dtype=int), codes))
+        sums = np.convolve(full, np.ones(m, dtype=int), mode="valid")
+        cond = (sums < m * self.k["code_hot_off"]) if self.hot else (
+            sums >= m * self.k["code_hot_on"])
+        if self.reset_asserted:
+            cond = cond | (sums < m * self.k["code_reset_release"])
+        idx = np.flatnonzero(cond)
+        return int(idx[0]) if idx.size else None
+
+    def act(self, sim: Simulator) -> None:
+        """Run every pending action due now."""
+        due = [x for x in self.pending if x[0] <= sim.t_s]
+        self.pending = [x for x in self.pending if x[0] > sim.t_s]
+        for _, what, payload in sorted(due, key=lambda x: x[0]):
+            getattr(self, f"_do_{what}")(sim, payload)
+
+    # ---------------------------------------------------------------- actions
+    def _do_tick(self, sim: Simulator, payload) -> None:
+        code, q = payload
+        b, k = self.b, self.k
+        if q and not self.q_seen:
+            sim.emit("brain.reflex_sensed", source="brain")
+            self.pending.append((sim.t_s + b.reset_delay_s, "assert_reset", None))
+        self.q_seen = q
+        self._push(code)
+        total = sum(self.window)
+        m = b.averaging
+        if not self.hot and total >= m * k["code_hot_on"]:
+            self.hot = True
+            temp = float(sim.predict_temp_c([sim.t_s])[0])
+            sim.emit("brain.detect", source="brain", adc_avg=total / m, temp_bead_c=temp)
+            sim.emit("brain.release_cmd", source="brain", duty=k["forward_fraction"])
+            sim.set_pin("cmd1", True)
+            # Timer0 fast PWM, non-inverting: high for (v+1)/256 of each period from BOTTOM.
+            sim.set_pin_pwm("cmd2", 1.0 / b.pwm_hz, (k["pwm_value"] + 1) / 256.0)
+            self.pending.append((sim.t_s + b.open_time_s, "stop", None))
+        elif self.hot and total < m * k["code_hot_off"]:
+            self.hot = False
+            sim.emit("brain.clear", source="brain", adc_avg=total / m)
+        if self.reset_asserted and total < m * k["code_reset_release"]:
+            self.reset_asserted = False
+            sim.set_pin("reset_n", True)
+
+    def _do_assert_reset(self, sim: Simulator, _payload) -> None:
+        self.reset_asserted = True
+        sim.set_pin("reset_n", False)
+
+    def _do_stop(self, sim: Simulator, _payload) -> None:
+        sim.emit("brain.stop_cmd", source="brain")
+        sim.set_pin("cmd1", False)
+        sim.set_pin("cmd2", False)

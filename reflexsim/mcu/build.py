@@ -1,0 +1,276 @@
+"""Compile the sketch as the Arduino IDE would, with avr-gcc against Debian's Arduino core.
+
+Board: Arduino Nano (ATmega328P, 16 MHz, variant ``eightanaloginputs``), flags from the core's
+``platform.txt`` (``-Os -flto``, ``-std=gnu++11 -fpermissive`` for C++, ``-std=gnu11`` for C;
+``-DDECIMAL_DIG=9`` for the core's ``WString.cpp`` with this avr-libc). The sketch itself is
+compiled with ``-Wall -Wextra`` and its warnings are reported; the core keeps the IDE's
+default warning level.
+
+The ELF is cached by a content hash of everything that goes into it (sketch files with the
+generated config header, core sources, flags, compiler version) under
+``$REFLEXSIM_CACHE/firmware/<hash>/`` (default ``~/.cache/reflexsim``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import re
+import shutil
+import subprocess
+import tempfile
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..cli import UserError
+from ..params import BoardParams
+from .fwconfig import FIRMWARE_DIR, render_config_header
+
+__all__ = [
+    "ToolchainError",
+    "BuildError",
+    "Toolchain",
+    "BuildResult",
+    "NANO_FLASH_BYTES",
+    "NANO_RAM_BYTES",
+    "ARDUINO_AVR_DIR",
+    "cache_dir",
+    "find_toolchain",
+    "build_firmware",
+    "size_report",
+]
+
+#: Debian's arduino-core-avr tree.
+ARDUINO_AVR_DIR = Path("/usr/share/arduino/hardware/arduino/avr")
+#: Nano limits from boards.txt (``nano.menu.cpu.atmega328.upload.maximum_size`` — the
+#: bootloader takes the top 2 KiB — and ``maximum_data_size``).
+NANO_FLASH_BYTES = 30720
+NANO_RAM_BYTES = 2048
+MCU = "atmega328p"
+F_CPU = 16_000_000
+SKETCH = "reflex_gripper"
+
+INSTALL_HINT = ("install it with: sudo apt-get install gcc-avr avr-libc binutils-avr "
+                "arduino-core-avr (or `make system-packages`)")
+
+_COMMON = ["-mmcu=" + MCU, f"-DF_CPU={F_CPU}L", "-DARDUINO=10807", "-DARDUINO_AVR_NANO",
+           "-DARDUINO_ARCH_AVR", "-DDECIMAL_DIG=9", "-g", "-Os", "-ffunction-sections",
+           "-fdata-sections", "-flto"]
+_C_FLAGS = ["-std=gnu11", "-fno-fat-lto-objects"]
+_CXX_FLAGS = ["-std=gnu++11", "-fpermissive", "-fno-exceptions", "-fno-threadsafe-statics",
+              "-Wno-error=narrowing"]
+_SKETCH_WARNINGS = ["-Wall", "-Wextra"]
+_CORE_WARNINGS = ["-w"]  # the IDE's default ("compiler.warning_flags=-w")
+_LINK_FLAGS = ["-mmcu=" + MCU, "-Os", "-g", "-flto", "-fuse-linker-plugin", "-Wl,--gc-sections"]
+
+
+class ToolchainError(UserError):
+    """avr-gcc, avr-libc or the Arduino core is missing."""
+
+
+class BuildError(UserError):
+    """The sketch did not compile or link."""
+
+
+@dataclass(frozen=True, slots=True)
+class Toolchain:
+    """Paths of the AVR toolchain and the Arduino core."""
+
+    gcc: str
+    gxx: str
+    ar: str
+    size: str
+    core_dir: Path
+    variant_dir: Path
+    eeprom_dir: Path
+    version: str
+
+
+@dataclass(frozen=True, slots=True)
+class BuildResult:
+    """A built firmware.
+
+    Attributes
+    ----------
+    elf : Path
+        The ELF file (inside the cache).
+    content_hash : str
+        SHA-256 (hex) of all build inputs.
+    flash_bytes, ram_bytes : int
+        ``.text + .data`` and ``.data + .bss + .noinit`` (bytes).
+    warnings : tuple of str
+        Compiler diagnostics of the sketch (empty if clean).
+    cached : bool
+        True if the ELF came from the cache without compiling.
+    """
+
+    elf: Path
+    content_hash: str
+    flash_bytes: int
+    ram_bytes: int
+    warnings: tuple[str, ...]
+    cached: bool
+
+
+def cache_dir() -> Path:
+    """reflexsim's cache folder: ``$REFLEXSIM_CACHE`` or ``~/.cache/reflexsim``."""
+    env = os.environ.get("REFLEXSIM_CACHE")
+    return Path(env) if env else Path.home() / ".cache" / "reflexsim"
+
+
+def find_toolchain() -> Toolchain:
+    """Locate avr-gcc and the Arduino core.
+
+    Raises
+    ------
+    ToolchainError
+        With the command that installs what is missing.
+    """
+    tools = {}
+    for name in ("avr-gcc", "avr-g++", "avr-gcc-ar", "avr-size"):
+        path = shutil.which(name)
+        if path is None:
+            raise ToolchainError(f"{name} not found; {INSTALL_HINT}")
+        tools[name] = path
+    core = ARDUINO_AVR_DIR / "cores" / "arduino"
+    variant = ARDUINO_AVR_DIR / "variants" / "eightanaloginputs"
+    eeprom = ARDUINO_AVR_DIR / "libraries" / "EEPROM" / "src"
+    for p in (core / "Arduino.h", variant / "pins_arduino.h", eeprom / "EEPROM.h"):
+        if not p.is_file():
+            raise ToolchainError(f"Arduino AVR core file {p} missing; {INSTALL_HINT}")
+    if not Path("/usr/lib/avr/include/avr/io.h").is_file():
+        raise ToolchainError(f"avr-libc headers missing; {INSTALL_HINT}")
+    out = subprocess.run([tools["avr-gcc"], "--version"], capture_output=True, text=True,
+                         check=True).stdout
+    return Toolchain(tools["avr-gcc"], tools["avr-g++"], tools["avr-gcc-ar"], tools["avr-size"],
+                     core, variant, eeprom, out.splitlines()[0])
+
+
+def _sketch_files(sketch_dir: Path, board: BoardParams | None) -> dict[str, bytes]:
+    files = {p.name: p.read_bytes() for p in sorted(sketch_dir.iterdir())
+             if p.suffix in (".ino", ".h", ".cpp", ".c")}
+    if f"{SKETCH}.ino" not in files:
+        raise BuildError(f"{sketch_dir} has no {SKETCH}.ino")
+    if board is not None:
+        files["reflex_config.h"] = render_config_header(board).encode()
+    return files
+
+
+def _core_sources(tc: Toolchain) -> list[Path]:
+    return sorted(p for p in tc.core_dir.iterdir() if p.suffix in (".c", ".cpp", ".S"))
+
+
+def _content_hash(tc: Toolchain, files: dict[str, bytes], core: list[Path]) -> str:
+    h = hashlib.sha256()
+    h.update(tc.version.encode())
+    h.update(json.dumps([_COMMON, _C_FLAGS, _CXX_FLAGS, _SKETCH_WARNINGS, _LINK_FLAGS]).encode())
+    for name, data in sorted(files.items()):
+        h.update(name.encode() + b"\0" + hashlib.sha256(data).digest())
+    for p in core + sorted(tc.core_dir.glob("*.h")) + [tc.variant_dir / "pins_arduino.h",
+                                                       tc.eeprom_dir / "EEPROM.h"]:
+        h.update(str(p).encode() + b"\0" + hashlib.sha256(p.read_bytes()).digest())
+    return h.hexdigest()
+
+
+def _compile_cmd(tc: Toolchain, src: Path, obj: Path, includes: list[Path],
+                 warnings: list[str]) -> list[str]:
+    inc = [f"-I{p}" for p in includes]
+    if src.suffix == ".S":
+        return [tc.gcc, "-c", "-x", "assembler-with-cpp", *_COMMON, *inc, str(src), "-o", str(obj)]
+    if src.suffix == ".c":
+        return [tc.gcc, "-c", *_COMMON, *_C_FLAGS, *warnings, *inc, str(src), "-o", str(obj)]
+    return [tc.gxx, "-c", *_COMMON, *_CXX_FLAGS, *warnings, *inc, str(src), "-o", str(obj)]
+
+
+def _run(cmd: list[str], what: str) -> str:
+    """Run a tool; its stderr (diagnostics) on success, :class:`BuildError` on failure."""
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise BuildError(f"{Path(cmd[0]).name} failed on {what}:\n{proc.stderr.strip()}")
+    return proc.stderr
+
+
+def size_report(elf: Path, tc: Toolchain | None = None) -> tuple[int, int]:
+    """``(flash_bytes, ram_bytes)`` of an ELF from ``avr-size -A``."""
+    tc = tc or find_toolchain()
+    out = subprocess.run([tc.size, "-A", str(elf)], capture_output=True, text=True,
+                         check=True).stdout
+    sec = {m[1]: int(m[2]) for m in re.finditer(r"^(\.\w+)\s+(\d+)", out, re.M)}
+    flash = sec.get(".text", 0) + sec.get(".data", 0)
+    ram = sec.get(".data", 0) + sec.get(".bss", 0) + sec.get(".noinit", 0)
+    return flash, ram
+
+
+def build_firmware(board: BoardParams | None = None, *, cache: Path | None = None,
+                   sketch_dir: Path = FIRMWARE_DIR, force: bool = False) -> BuildResult:
+    """Build (or fetch from the cache) the sketch's ELF.
+
+    Parameters
+    ----------
+    board : BoardParams, optional
+        Generate ``reflex_config.h`` from these figures; ``None`` uses the committed header
+        as the IDE would.
+    cache : Path, optional
+        Cache folder (default :func:`cache_dir`).
+    sketch_dir : Path
+        The sketch folder.
+    force : bool
+        Rebuild even if cached.
+
+    Raises
+    ------
+    ToolchainError, BuildError
+    """
+    tc = find_toolchain()
+    files = _sketch_files(Path(sketch_dir), board)
+    core = _core_sources(tc)
+    digest = _content_hash(tc, files, core)
+    out_dir = (cache or cache_dir()) / "firmware" / digest[:20]
+    elf = out_dir / f"{SKETCH}.elf"
+    meta_path = out_dir / "build.json"
+    if not force and elf.is_file() and meta_path.is_file():
+        meta = json.loads(meta_path.read_text())
+        return BuildResult(elf, digest, meta["flash_bytes"], meta["ram_bytes"],
+                           tuple(meta["warnings"]), cached=True)
+    out_dir.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory(dir=out_dir.parent, prefix=".build-") as tmp:
+        work = Path(tmp)
+        src_dir = work / SKETCH
+        src_dir.mkdir()
+        for name, data in files.items():
+            (src_dir / name).write_bytes(data)
+        ino = src_dir / f"{SKETCH}.ino"
+        # What the IDE does with a .ino: include Arduino.h, keep line numbers of the sketch.
+        sketch_cpp = work / f"{SKETCH}.ino.cpp"
+        sketch_cpp.write_text(f'#include <Arduino.h>\n#line 1 "{sketch_dir / ino.name}"\n'
+                              + ino.read_text(encoding="utf-8"), encoding="utf-8")
+        includes = [tc.core_dir, tc.variant_dir, tc.eeprom_dir]
+        jobs = [(sketch_cpp, work / "sketch.o", [src_dir, *includes], _SKETCH_WARNINGS)]
+        jobs += [(src, work / "core" / (src.name + ".o"), includes, _CORE_WARNINGS)
+                 for src in core]
+        (work / "core").mkdir()
+        with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
+            diags = list(pool.map(lambda j: _run(_compile_cmd(tc, *j), j[0].name), jobs))
+        warnings = tuple(line for line in diags[0].splitlines() if line.strip())
+        core_a = work / "core.a"
+        _run([tc.ar, "rcs", str(core_a), *(str(j[1]) for j in jobs[1:])], "core.a")
+        _run([tc.gcc, "-w", *_LINK_FLAGS, "-o", str(work / elf.name), str(jobs[0][1]),
+              str(core_a), "-lm"], "link")
+        flash, ram = size_report(work / elf.name, tc)
+        if flash > NANO_FLASH_BYTES:
+            raise BuildError(f"sketch needs {flash} bytes of flash; the Nano has "
+                             f"{NANO_FLASH_BYTES}")
+        if ram > NANO_RAM_BYTES:
+            raise BuildError(f"sketch needs {ram} bytes of RAM; the Nano has {NANO_RAM_BYTES}")
+        staged = work / "out"
+        staged.mkdir()
+        shutil.copy2(work / elf.name, staged / elf.name)
+        (staged / "build.json").write_text(json.dumps(
+            {"flash_bytes": flash, "ram_bytes": ram, "warnings": list(warnings),
+             "toolchain": tc.version}, indent=1))
+        if out_dir.exists():
+            shutil.rmtree(out_dir)
+        os.replace(staged, out_dir)
+    return BuildResult(elf, digest, flash, ram, warnings, cached=False)

@@ -1,0 +1,163 @@
+"""The sketch's ``reflex_config.h``, generated from :class:`~reflexsim.params.BoardParams`.
+
+The firmware types no board figure itself: threshold, hysteresis, PWM value, timing and the
+ADC-code-to-temperature table all come from here, so the firmware, the behavioural models and
+the netlists share one source of truth. The committed header holds the defaults and a test
+checks it equals :func:`render_config_header` of ``BoardParams()``; regenerate it with
+``reflexsim firmware config --write``.
+
+Temperature table: ``RG_TABLE_LEN`` entries in 0.01 °C for ADC codes ``0, 16, 32, ..., 1024``,
+each the bead temperature whose divider voltage lies at the *centre* of that code's bin,
+``(code + 0.5) · V_ref / 1024`` (ATmega328P datasheet: code = ⌊V · 1024 / V_ref⌋), clipped to
+the NTC's usable −55…150 °C. The firmware interpolates linearly between entries.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from pathlib import Path
+
+import numpy as np
+
+from ..blocks.comparator import release_threshold_v, trip_threshold_v
+from ..blocks.thermistor import divider_temperature_c
+from ..params import BoardParams
+
+__all__ = [
+    "FIRMWARE_DIR",
+    "CONFIG_HEADER",
+    "TABLE_STEP",
+    "TABLE_LEN",
+    "TEMP_MIN_C",
+    "TEMP_MAX_C",
+    "pwm_value",
+    "forward_fraction",
+    "rearm_temperature_c",
+    "comparator_trip_temperature_c",
+    "temperature_table_cx100",
+    "table_temperature_c",
+    "render_config_header",
+    "config_id",
+]
+
+#: The sketch folder (opens in the Arduino IDE as is).
+FIRMWARE_DIR = Path(__file__).resolve().parents[2] / "firmware" / "reflex_gripper"
+#: The generated header inside it.
+CONFIG_HEADER = FIRMWARE_DIR / "reflex_config.h"
+
+TABLE_SHIFT_CODES = 4          # table step = 2**4 = 16 ADC codes
+TABLE_STEP = 1 << TABLE_SHIFT_CODES
+TABLE_LEN = 1024 // TABLE_STEP + 1
+TEMP_MIN_C = -55.0             # NTCLE100E3 operating range
+TEMP_MAX_C = 150.0
+ADC_FULL_SCALE = 1024          # ATmega328P: ADC = V_in · 1024 / V_ref
+
+
+def pwm_value(duty: float) -> int:
+    """``analogWrite`` value on IN2 for a forward fraction ``duty`` (0..1].
+
+    Timer0 fast PWM holds OC0A high for ``(v + 1)/256`` of each period; the bridge drives
+    forward while IN2 is low, so ``v = round(256 (1 - duty) - 1)``, clipped to 0..255.
+    """
+    return int(min(255, max(0, round(256.0 * (1.0 - duty) - 1.0))))
+
+
+def forward_fraction(value: int) -> float:
+    """Forward fraction of each PWM period for ``analogWrite`` value ``value``."""
+    return 1.0 - (value + 1) / 256.0
+
+
+def comparator_trip_temperature_c(board: BoardParams) -> float:
+    """Bead temperature (°C) at which the comparator trips (divider above its threshold)."""
+    v = trip_threshold_v(board.supply.logic_v, board.comparator)
+    return float(divider_temperature_c(v, board.supply.logic_v, board.comparator.bias_current_a,
+                                       board.thermistor))
+
+
+def rearm_temperature_c(board: BoardParams) -> float:
+    """Temperature (°C) below which the firmware releases the 555 RESET: the comparator's
+    release temperature minus ``brain.reset_margin_c``."""
+    v = release_threshold_v(board.supply.logic_v, board.comparator)
+    t = float(divider_temperature_c(v, board.supply.logic_v, board.comparator.bias_current_a,
+                                    board.thermistor))
+    return t - board.brain.reset_margin_c
+
+
+def temperature_table_cx100(board: BoardParams) -> list[int]:
+    """The firmware's table: temperature (0.01 °C) at codes ``0, 16, ..., 1024``."""
+    codes = np.arange(TABLE_LEN, dtype=float) * TABLE_STEP
+    v = (codes + 0.5) * board.supply.logic_v / ADC_FULL_SCALE
+    t = divider_temperature_c(v, board.supply.logic_v, board.comparator.bias_current_a,
+                              board.thermistor)
+    # Out of reach (NaN above the supply) means hotter than anything: clip to the top.
+    t = np.where(np.isnan(t), TEMP_MAX_C, t)
+    t = np.clip(t, TEMP_MIN_C, TEMP_MAX_C)
+    return [int(round(x * 100.0)) for x in t]
+
+
+def table_temperature_c(code: float, table: list[int]) -> float:
+    """What the firmware computes (°C) for an averaged ADC ``code`` (fractional codes allowed,
+    resolution 1/64 as in the sketch), reproducing its integer arithmetic."""
+    q6 = int(code * 64)
+    shift = TABLE_SHIFT_CODES + 6
+    idx = q6 >> shift
+    if idx >= TABLE_LEN - 1:
+        return table[-1] / 100.0
+    lo, hi = table[idx], table[idx + 1]
+    frac = q6 & ((1 << shift) - 1)
+    return (lo + (((hi - lo) * frac) >> shift)) / 100.0
+
+
+def _body(board: BoardParams) -> list[str]:
+    b = board.brain
+    table = temperature_table_cx100(board)
+    rows = []
+    for i in range(0, TABLE_LEN, 8):
+        rows.append("  " + ", ".join(f"{x:6d}" for x in table[i:i + 8]) + ",")
+    return [
+        f"#define RG_SAMPLE_PERIOD_US {round(b.sample_period_s * 1e6)}UL"
+        "  // brain.sample_period_s",
+        f"#define RG_AVERAGING {b.averaging}  // brain.averaging",
+        f"#define RG_THRESHOLD_CX100 {round(b.threshold_c * 100)}  // brain.threshold_c",
+        f"#define RG_HYSTERESIS_CX100 {round(b.hysteresis_c * 100)}  // brain.hysteresis_c",
+        f"#define RG_PWM_VALUE {pwm_value(b.drive_duty)}  // brain.drive_duty = {b.drive_duty:g}"
+        f" (forward {forward_fraction(pwm_value(b.drive_duty)):.4f})",
+        f"#define RG_OPEN_TIME_MS {max(1, round(b.open_time_s * 1e3))}  // brain.open_time_s",
+        f"#define RG_RESET_DELAY_US {round(b.reset_delay_s * 1e6)}UL  // brain.reset_delay_s",
+        f"#define RG_REARM_CX100 {round(rearm_temperature_c(board) * 100)}"
+        "  // comparator release temperature - brain.reset_margin_c",
+        f"// comparator trips at {comparator_trip_temperature_c(board):.2f} degC "
+        f"(V_ref {board.supply.logic_v:g} V = AVCC)",
+        f"#define RG_TABLE_STEP {TABLE_STEP}",
+        f"#define RG_TABLE_SHIFT {TABLE_SHIFT_CODES + 6}  // log2(step) + 6 fraction bits",
+        f"#define RG_TABLE_LEN {TABLE_LEN}",
+        "// temperature (0.01 degC) at the bin centre of ADC codes 0, 16, ..., 1024",
+        "static const int16_t RG_TEMP_TABLE[RG_TABLE_LEN] PROGMEM = {",
+        *rows,
+        "};",
+    ]
+
+
+def config_id(board: BoardParams) -> int:
+    """16-bit identifier of the generated figures (stored with the EEPROM settings)."""
+    digest = hashlib.sha256("\n".join(_body(board)).encode()).digest()
+    return int.from_bytes(digest[:2], "big")
+
+
+def render_config_header(board: BoardParams) -> str:
+    """The text of ``reflex_config.h`` for ``board``."""
+    lines = [
+        "/* reflex_config.h — GENERATED by reflexsim from BoardParams; do not edit by hand.",
+        " * Regenerate: reflexsim firmware config --write [--params FILE] */",
+        "#ifndef REFLEX_CONFIG_H",
+        "#define REFLEX_CONFIG_H",
+        "#include <avr/pgmspace.h>",
+        "#include <stdint.h>",
+        "",
+        f"#define RG_CONFIG_ID 0x{config_id(board):04X}u",
+        *_body(board),
+        "",
+        "#endif",
+    ]
+    return "\n".join(lines) + "\n"
+

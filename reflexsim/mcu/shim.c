@@ -1,0 +1,311 @@
+/*
+ * reflexsim simavr shim: a small, deterministic C layer over libsimavr 1.6, built with cffi.
+ *
+ * It owns one avr_t, records what the firmware does with cycle stamps (pin changes, ADC
+ * conversion starts, UART bytes) into flat buffers the host drains, and runs the core until a
+ * cycle or until something the host asked to stop on happens. Nothing here waits for the wall
+ * clock: the sleep callback is replaced and the UART's poll-sleep flag is cleared.
+ */
+#include <stdarg.h>
+#include <stdint.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "sim_avr.h"
+#include "sim_elf.h"
+#include "sim_io.h"
+#include "sim_irq.h"
+#include "avr_ioport.h"
+#include "avr_adc.h"
+#include "avr_uart.h"
+#include "avr_eeprom.h"
+
+#define RS_STOP_PIN 1u
+#define RS_STOP_ADC 2u
+#define RS_STOP_UART 4u
+#define RS_STOP_FULL 8u
+#define RS_STOP_DONE 16u
+
+#define RS_NPORTS 3            /* B, C, D */
+#define RS_PIN_CAP 8192
+#define RS_ADC_CAP 256
+#define RS_TX_CAP 16384
+#define RS_RXQ_CAP 65536
+#define RS_LOG_CAP 4096
+
+typedef struct rs_pin_event { uint64_t cycle; uint8_t port; uint8_t pin; uint8_t level; uint8_t external; } rs_pin_event;
+typedef struct rs_adc_event { uint64_t cycle; uint32_t kind; uint32_t src; } rs_adc_event;
+typedef struct rs_tx_byte { uint64_t cycle; uint32_t byte; } rs_tx_byte;
+
+typedef struct rs_sim rs_sim;
+typedef struct rs_pin_ctx { rs_sim *sim; uint8_t port; uint8_t pin; uint8_t stop; uint8_t watched; } rs_pin_ctx;
+
+struct rs_sim {
+	avr_t *avr;
+	unsigned stop_mask, reason;
+	rs_pin_ctx pins[RS_NPORTS][8];
+	int8_t level[RS_NPORTS][8];
+	int external;              /* non-zero while the host itself drives a pin */
+	rs_pin_event pin_ev[RS_PIN_CAP]; unsigned n_pin;
+	rs_adc_event adc_ev[RS_ADC_CAP]; unsigned n_adc;
+	rs_tx_byte tx[RS_TX_CAP]; unsigned n_tx;
+	uint8_t rxq[RS_RXQ_CAP]; unsigned rx_head, rx_tail;
+	int xon;
+	uint64_t rx_fed, xoff_count;
+	avr_irq_t *uart_in;
+	avr_irq_t *adc_base;
+	unsigned lost;
+};
+
+static char g_log[RS_LOG_CAP];
+static unsigned g_log_len;
+
+static void rs_logger(avr_t *avr, const int level, const char *fmt, va_list ap)
+{
+	(void)avr;
+	if (level > LOG_WARNING || g_log_len >= RS_LOG_CAP - 1)
+		return;
+	int n = vsnprintf(g_log + g_log_len, RS_LOG_CAP - g_log_len, fmt, ap);
+	if (n > 0)
+		g_log_len += (unsigned)n < RS_LOG_CAP - g_log_len ? (unsigned)n : RS_LOG_CAP - 1 - g_log_len;
+}
+
+static void rs_no_sleep(avr_t *avr, avr_cycle_count_t how_long)
+{
+	(void)avr; (void)how_long;    /* simulated time only: never wait for the wall clock */
+}
+
+static void rs_pin_notify(avr_irq_t *irq, uint32_t value, void *param)
+{
+	(void)irq;
+	rs_pin_ctx *c = (rs_pin_ctx *)param;
+	rs_sim *s = c->sim;
+	int lvl = (value & 0xff) ? 1 : 0;  /* the timer raises with AVR_IOPORT_OUTPUT set: mask */
+	if (s->level[c->port][c->pin] == lvl)
+		return;
+	s->level[c->port][c->pin] = (int8_t)lvl;
+	if (s->n_pin >= RS_PIN_CAP) { s->lost++; s->reason |= RS_STOP_FULL; return; }
+	rs_pin_event *e = &s->pin_ev[s->n_pin++];
+	e->cycle = s->avr->cycle; e->port = c->port; e->pin = c->pin;
+	e->level = (uint8_t)lvl; e->external = (uint8_t)(s->external != 0);
+	if (c->stop && !s->external)
+		s->reason |= RS_STOP_PIN & s->stop_mask;
+	if (s->n_pin >= RS_PIN_CAP) s->reason |= RS_STOP_FULL;
+}
+
+static void rs_adc_notify(avr_irq_t *irq, uint32_t value, void *param)
+{
+	(void)irq;
+	rs_sim *s = (rs_sim *)param;
+	union { avr_adc_mux_t mux; uint32_t v; } e;
+	e.v = value;
+	if (s->n_adc >= RS_ADC_CAP) { s->lost++; s->reason |= RS_STOP_FULL; return; }
+	rs_adc_event *a = &s->adc_ev[s->n_adc++];
+	a->cycle = s->avr->cycle; a->kind = e.mux.kind; a->src = e.mux.src;
+	s->reason |= RS_STOP_ADC & s->stop_mask;
+	if (s->n_adc >= RS_ADC_CAP) s->reason |= RS_STOP_FULL;
+}
+
+static void rs_uart_out_notify(avr_irq_t *irq, uint32_t value, void *param)
+{
+	(void)irq;
+	rs_sim *s = (rs_sim *)param;
+	if (s->n_tx >= RS_TX_CAP) { s->lost++; s->reason |= RS_STOP_FULL; return; }
+	s->tx[s->n_tx].cycle = s->avr->cycle;
+	s->tx[s->n_tx].byte = value & 0xff;
+	s->n_tx++;
+	s->reason |= RS_STOP_UART & s->stop_mask;
+	if (s->n_tx >= RS_TX_CAP) s->reason |= RS_STOP_FULL;
+}
+
+/* Push queued host bytes into the UART's input FIFO while it says XON. */
+static void rs_uart_pump(rs_sim *s)
+{
+	while (s->xon && s->rx_head != s->rx_tail) {
+		uint8_t b = s->rxq[s->rx_tail];
+		s->rx_tail = (s->rx_tail + 1) % RS_RXQ_CAP;
+		s->rx_fed++;
+		avr_raise_irq(s->uart_in, b);   /* may call back XOFF synchronously */
+	}
+}
+
+static void rs_xon_notify(avr_irq_t *irq, uint32_t value, void *param)
+{
+	(void)irq; (void)value;
+	rs_sim *s = (rs_sim *)param;
+	s->xon = 1;
+	rs_uart_pump(s);
+}
+
+static void rs_xoff_notify(avr_irq_t *irq, uint32_t value, void *param)
+{
+	(void)irq;
+	rs_sim *s = (rs_sim *)param;
+	if (value) { s->xon = 0; s->xoff_count++; }
+}
+
+const char *rs_log(void) { g_log[g_log_len] = 0; return g_log; }
+void rs_log_clear(void) { g_log_len = 0; g_log[0] = 0; }
+
+rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
+		uint32_t vcc_mv, uint32_t avcc_mv, uint32_t aref_mv)
+{
+	avr_global_logger_set(rs_logger);
+	elf_firmware_t fw;
+	memset(&fw, 0, sizeof(fw));
+	if (elf_read_firmware(elf_path, &fw) != 0)
+		return NULL;
+	avr_t *avr = avr_make_mcu_by_name(mcu);
+	if (!avr)
+		return NULL;
+	rs_sim *s = calloc(1, sizeof(*s));
+	if (!s)
+		return NULL;
+	s->avr = avr;
+	avr_init(avr);
+	avr->log = LOG_WARNING;
+	avr->sleep = rs_no_sleep;
+	avr_load_firmware(avr, &fw);
+	avr->frequency = freq_hz;
+	/* simavr 1.6 falls back to a 3.3 V reference when these are 0: set them in mV */
+	avr->vcc = vcc_mv; avr->avcc = avcc_mv; avr->aref = aref_mv;
+
+	uint32_t flags = 0;    /* no poll usleep, no stdio echo */
+	avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
+
+	memset(s->level, -1, sizeof(s->level));
+	for (int p = 0; p < RS_NPORTS; p++)
+		for (int i = 0; i < 8; i++) {
+			s->pins[p][i].sim = s; s->pins[p][i].port = (uint8_t)p; s->pins[p][i].pin = (uint8_t)i;
+		}
+	s->adc_base = avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, 0);
+	avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_ADC_GETIRQ, ADC_IRQ_OUT_TRIGGER),
+			rs_adc_notify, s);
+	s->uart_in = avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT);
+	avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT),
+			rs_uart_out_notify, s);
+	avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON),
+			rs_xon_notify, s);
+	avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF),
+			rs_xoff_notify, s);
+	return s;
+}
+
+void rs_free(rs_sim *s)
+{
+	if (!s) return;
+	avr_terminate(s->avr);
+	free(s->avr);
+	free(s);
+}
+
+int rs_watch_pin(rs_sim *s, int port, int pin, int stop)
+{
+	if (port < 0 || port >= RS_NPORTS || pin < 0 || pin > 7) return -1;
+	rs_pin_ctx *c = &s->pins[port][pin];
+	c->stop = (uint8_t)(stop != 0);
+	if (!c->watched) {
+		avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ('B' + port), pin);
+		if (!irq) return -1;
+		avr_irq_register_notify(irq, rs_pin_notify, c);
+		c->watched = 1;
+		s->level[port][pin] = (int8_t)((irq->value & 0xff) != 0);
+	}
+	return 0;
+}
+
+int rs_pin_level(rs_sim *s, int port, int pin) { return s->level[port][pin]; }
+
+int rs_port_state(rs_sim *s, int port, uint8_t *out3)
+{
+	avr_ioport_state_t st;
+	if (avr_ioctl(s->avr, AVR_IOCTL_IOPORT_GETSTATE('B' + port), &st) != 0) return -1;
+	out3[0] = st.port; out3[1] = st.ddr; out3[2] = st.pin;
+	return 0;
+}
+
+void rs_set_pin(rs_sim *s, int port, int pin, int level)
+{
+	avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ('B' + port), pin);
+	s->external = 1;
+	avr_raise_irq(irq, level ? 1 : 0);
+	s->external = 0;
+}
+
+void rs_set_adc_mv(rs_sim *s, int channel, uint32_t mv)
+{
+	avr_raise_irq(s->adc_base + ADC_IRQ_ADC0 + channel, mv);
+}
+
+uint8_t rs_read_data(rs_sim *s, uint16_t addr) { return s->avr->data[addr]; }
+
+void rs_set_stop_mask(rs_sim *s, unsigned mask) { s->stop_mask = mask; }
+
+uint64_t rs_cycle(rs_sim *s) { return s->avr->cycle; }
+int rs_state(rs_sim *s) { return s->avr->state; }
+unsigned rs_lost(rs_sim *s) { return s->lost; }
+
+/* Run until cycle `until` (an instruction may overshoot by its length) or a stop event. */
+unsigned rs_run(rs_sim *s, uint64_t until)
+{
+	avr_t *avr = s->avr;
+	s->reason = 0;
+	while (avr->cycle < until) {
+		int st = avr_run(avr);
+		if (st == cpu_Done || st == cpu_Crashed) { s->reason |= RS_STOP_DONE; break; }
+		if (s->reason) break;
+	}
+	return s->reason;
+}
+
+unsigned rs_take_pins(rs_sim *s, rs_pin_event *out, unsigned max)
+{
+	unsigned n = s->n_pin < max ? s->n_pin : max;
+	memcpy(out, s->pin_ev, n * sizeof(*out));
+	memmove(s->pin_ev, s->pin_ev + n, (s->n_pin - n) * sizeof(*out));
+	s->n_pin -= n;
+	return n;
+}
+
+unsigned rs_take_adc(rs_sim *s, rs_adc_event *out, unsigned max)
+{
+	unsigned n = s->n_adc < max ? s->n_adc : max;
+	memcpy(out, s->adc_ev, n * sizeof(*out));
+	memmove(s->adc_ev, s->adc_ev + n, (s->n_adc - n) * sizeof(*out));
+	s->n_adc -= n;
+	return n;
+}
+
+unsigned rs_take_tx(rs_sim *s, rs_tx_byte *out, unsigned max)
+{
+	unsigned n = s->n_tx < max ? s->n_tx : max;
+	memcpy(out, s->tx, n * sizeof(*out));
+	memmove(s->tx, s->tx + n, (s->n_tx - n) * sizeof(*out));
+	s->n_tx -= n;
+	return n;
+}
+
+/* Queue host->MCU bytes; they enter the UART FIFO only while it signals XON. */
+int rs_uart_send(rs_sim *s, const uint8_t *buf, unsigned n)
+{
+	unsigned used = (s->rx_head + RS_RXQ_CAP - s->rx_tail) % RS_RXQ_CAP;
+	if (n > RS_RXQ_CAP - 1 - used) return -1;
+	for (unsigned i = 0; i < n; i++) {
+		s->rxq[s->rx_head] = buf[i];
+		s->rx_head = (s->rx_head + 1) % RS_RXQ_CAP;
+	}
+	rs_uart_pump(s);
+	return 0;
+}
+
+unsigned rs_uart_pending(rs_sim *s) { return (s->rx_head + RS_RXQ_CAP - s->rx_tail) % RS_RXQ_CAP; }
+uint64_t rs_uart_fed(rs_sim *s) { return s->rx_fed; }
+uint64_t rs_uart_xoffs(rs_sim *s) { return s->xoff_count; }
+int rs_uart_xon(rs_sim *s) { return s->xon; }
+
+int rs_eeprom(rs_sim *s, uint8_t *buf, uint16_t offset, uint32_t size, int write)
+{
+	avr_eeprom_desc_t d = { .ee = buf, .offset = offset, .size = size };
+	return avr_ioctl(s->avr, write ? AVR_IOCTL_EEPROM_SET : AVR_IOCTL_EEPROM_GET, &d);
+}

@@ -1,0 +1,337 @@
+"""A deterministic ATmega328P running real firmware in libsimavr 1.6 (through :mod:`.shim`).
+
+:class:`Mcu` runs the core to a cycle or until the next watched pin change, ADC conversion
+start or UART byte; records pin changes with cycle stamps; raises ADC inputs at the
+sampling instant; moves UART bytes both ways (host bytes enter the 64-byte input FIFO only
+while simavr signals XON); and never waits for the wall clock.
+
+simavr 1.6 quirks, each corrected or accepted here and pinned by a test in ``tests/mcu``:
+
+- **Vref**: the ADC falls back to 3.3 V when ``avr->vcc/avcc/aref`` are 0 — :class:`Mcu` sets
+  all three in millivolts (5 V default).
+- **ADC scale**: simavr converts ``code = mV · 1023 / Vref`` where the ATmega328P gives
+  ``⌊V · 1024 / Vref⌋`` — :meth:`Mcu.set_adc` raises the millivolt value that makes simavr
+  return the datasheet's code (:func:`simavr_millivolts`).
+- **Sampling instant**: the result is computed from the last millivolts raised when the
+  firmware reads ADCL; :attr:`Mcu.adc_sample_delay_cycles` (1.5 ADC clocks after the start,
+  the datasheet's sample-and-hold) tells a host when to raise the value. Conversions take
+  13 ADC clocks (25 for the first): 104 µs at 125 kHz; simavr has no prescaler sync delay.
+- **UART timing** (accepted): a byte costs 11 bit-times (simavr counts a parity bit in 8N1),
+  93.5 µs at Arduino's 115200 setting (UBRR 16, U2X: 117647 Bd) instead of 85 µs; the
+  output callback fires when the firmware writes UDR (frame start).
+- **Sleep**: the default sleep callback and the UART's poll-sleep call ``usleep``; both are
+  disabled.
+- **PWM**: Timer0 fast PWM toggles OC0A/OC0B (D6/D5); Timer1/Timer2 phase-correct PWM pins do
+  not move in 1.6, which is why the sketch puts its PWM on D6.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+from .shim import STOP_ADC, STOP_DONE, STOP_FULL, STOP_PIN, STOP_UART, ShimError, load_shim
+
+__all__ = [
+    "Mcu",
+    "PinChange",
+    "AdcStart",
+    "UartByte",
+    "StopReason",
+    "pin_id",
+    "simavr_millivolts",
+    "datasheet_code",
+    "ADC_CLOCK_DIV",
+    "ADMUX_ADDR",
+]
+
+_PORTS = "BCD"
+ADMUX_ADDR = 0x7C       # ATmega328P ADMUX (REFS1:0 in bits 7:6)
+ADC_CLOCK_DIV = 128     # Arduino's init(): ADPS = 111, 16 MHz / 128 = 125 kHz
+INTERNAL_VREF_MV = 1100  # simavr's ADC_VREF_V110 for REFS = 11
+_BUF = 4096
+_ADC_MUX_SINGLE = 2  # avr_adc.h: NONE, NOISE, SINGLE, ...
+
+
+@dataclass(frozen=True, slots=True)
+class PinChange:
+    """A pin level change at ``cycle``; ``external`` if the host drove it."""
+
+    cycle: int
+    pin: str
+    level: int
+    external: bool
+
+
+@dataclass(frozen=True, slots=True)
+class AdcStart:
+    """An ADC conversion started at ``cycle`` on single-ended ``channel``."""
+
+    cycle: int
+    channel: int
+
+
+@dataclass(frozen=True, slots=True)
+class UartByte:
+    """A byte the firmware wrote to UDR0 at ``cycle``."""
+
+    cycle: int
+    value: int
+
+
+@dataclass(frozen=True, slots=True)
+class StopReason:
+    """Why :meth:`Mcu.run` returned (several may be true; none = reached the cycle)."""
+
+    pin: bool
+    adc: bool
+    uart: bool
+    buffer_full: bool
+    done: bool
+
+    @classmethod
+    def from_mask(cls, m: int) -> StopReason:
+        return cls(bool(m & STOP_PIN), bool(m & STOP_ADC), bool(m & STOP_UART),
+                   bool(m & STOP_FULL), bool(m & STOP_DONE))
+
+
+def pin_id(name: str) -> tuple[int, int]:
+    """``(port index into "BCD", bit)`` of an Arduino Nano pin: ``"D0"``–``"D13"``,
+    ``"A0"``–``"A5"`` or a port bit like ``"PD5"``."""
+    n = name.upper()
+    if n.startswith("P") and len(n) == 3 and n[1] in _PORTS and n[2] in "01234567":
+        return _PORTS.index(n[1]), int(n[2])
+    if n[:1] in "DA" and n[1:].isdigit():
+        k = int(n[1:])
+        if n[0] == "D" and 0 <= k <= 7:
+            return 2, k
+        if n[0] == "D" and 8 <= k <= 13:
+            return 0, k - 8
+        if n[0] == "A" and 0 <= k <= 5:
+            return 1, k
+    raise ValueError(f"unknown pin {name!r}; use D0–D13, A0–A5 or PB0..PD7")
+
+
+def _pin_name(port: int, bit: int) -> str:
+    if port == 2:
+        return f"D{bit}"
+    if port == 0 and bit <= 5:
+        return f"D{bit + 8}"
+    if port == 1 and bit <= 5:
+        return f"A{bit}"
+    return f"P{_PORTS[port]}{bit}"
+
+
+def datasheet_code(v_in: float, vref_v: float) -> int:
+    """The ATmega328P's conversion: ``⌊V_in · 1024 / V_ref⌋`` clipped to 0..1023."""
+    if not math.isfinite(v_in):
+        raise ValueError(f"ADC input must be finite, got {v_in!r} V")
+    return int(min(1023, max(0, math.floor(v_in * 1024.0 / vref_v))))
+
+
+def simavr_millivolts(v_in: float, vref_mv: int) -> int:
+    """Millivolts to raise so simavr 1.6 (``⌊mV · 1023 / Vref⌋``) returns the datasheet's
+    code for ``v_in`` (V): the smallest integer ``mV ≥ code · Vref / 1023``."""
+    code = datasheet_code(v_in, vref_mv / 1000.0)
+    mv = -(-code * vref_mv // 1023)
+    return int(mv)
+
+
+class Mcu:
+    """One emulated ATmega328P running an ELF.
+
+    Parameters
+    ----------
+    elf : path
+        Firmware ELF (e.g. :func:`reflexsim.mcu.build.build_firmware` ``.elf``).
+    freq_hz : int
+        Core clock (Hz), 16 MHz on the Nano.
+    vcc_v, aref_v : float
+        Supply (also AVCC) and AREF voltages (V).
+    """
+
+    def __init__(self, elf: str | Path, *, freq_hz: int = 16_000_000, vcc_v: float = 5.0,
+                 aref_v: float | None = None, mcu: str = "atmega328p") -> None:
+        self._ffi, self._lib = load_shim()
+        elf = Path(elf)
+        if not elf.is_file():
+            raise ShimError(f"firmware ELF {elf} not found")
+        self.freq_hz = int(freq_hz)
+        self.vcc_mv = round(vcc_v * 1000)
+        self.aref_mv = round((vcc_v if aref_v is None else aref_v) * 1000)
+        self._lib.rs_log_clear()
+        sim = self._lib.rs_new(str(elf).encode(), mcu.encode(), self.freq_hz, self.vcc_mv,
+                               self.vcc_mv, self.aref_mv)
+        if sim == self._ffi.NULL:
+            raise ShimError(f"simavr could not load {elf} for {mcu}: "
+                            f"{self._ffi.string(self._lib.rs_log()).decode(errors='replace')}")
+        self._sim = self._ffi.gc(sim, self._lib.rs_free)
+        self._pins = self._ffi.new("rs_pin_event[]", _BUF)
+        self._adc = self._ffi.new("rs_adc_event[]", 256)
+        self._tx = self._ffi.new("rs_tx_byte[]", _BUF)
+        self._state3 = self._ffi.new("uint8_t[3]")
+        self._mask = 0
+        self.pin_changes: list[PinChange] = []
+        self.adc_starts: list[AdcStart] = []
+        self.uart_out: list[UartByte] = []
+
+    # ------------------------------------------------------------------ time
+    @property
+    def cycle(self) -> int:
+        """Cycles executed (or slept) since reset."""
+        return int(self._lib.rs_cycle(self._sim))
+
+    @property
+    def t_s(self) -> float:
+        """Simulated time (s) since reset."""
+        return self.cycle / self.freq_hz
+
+    def cycles(self, t_s: float) -> int:
+        """The cycle at time ``t_s`` (s), rounded up."""
+        return math.ceil(t_s * self.freq_hz - 1e-9)
+
+    @property
+    def adc_sample_delay_cycles(self) -> int:
+        """Cycles from a conversion start to its sample-and-hold (1.5 ADC clocks)."""
+        return 3 * ADC_CLOCK_DIV // 2
+
+    # ------------------------------------------------------------------ run
+    def watch(self, pins: Iterable[str], *, stop: bool = True) -> None:
+        """Record level changes of ``pins`` (Arduino names); ``stop``: :meth:`run` returns
+        at each change."""
+        for name in pins:
+            port, bit = pin_id(name)
+            if self._lib.rs_watch_pin(self._sim, port, bit, int(stop)) != 0:
+                raise ValueError(f"cannot watch pin {name}")
+
+    def run(self, until_cycle: int, *, stop_on_pin: bool = False, stop_on_adc: bool = False,
+            stop_on_uart: bool = False) -> StopReason:
+        """Run until ``until_cycle`` or the first requested event; collect what happened into
+        :attr:`pin_changes`, :attr:`adc_starts` and :attr:`uart_out`.
+
+        An instruction can overshoot ``until_cycle`` by its length (≤ 5 cycles).
+        """
+        mask = (STOP_PIN if stop_on_pin else 0) | (STOP_ADC if stop_on_adc else 0) \
+            | (STOP_UART if stop_on_uart else 0)
+        if mask != self._mask:
+            self._lib.rs_set_stop_mask(self._sim, mask)
+            self._mask = mask
+        while True:
+            m = self._lib.rs_run(self._sim, int(until_cycle))
+            self._drain()
+            if m & STOP_DONE:
+                raise ShimError(f"firmware stopped (state {self._lib.rs_state(self._sim)}) at "
+                                f"cycle {self.cycle}: {self.log()}")
+            if m & ~STOP_FULL or self.cycle >= until_cycle:
+                return StopReason.from_mask(m)
+
+    def run_until(self, t_s: float, **stops: bool) -> StopReason:
+        """:meth:`run` to time ``t_s`` (s)."""
+        return self.run(self.cycles(t_s), **stops)
+
+    def _drain(self) -> None:
+        lib, sim = self._lib, self._sim
+        n = lib.rs_take_pins(sim, self._pins, _BUF)
+        while n:
+            self.pin_changes.extend(
+                PinChange(int(e.cycle), _pin_name(e.port, e.pin), int(e.level), bool(e.external))
+                for e in self._pins[0:n])
+            n = lib.rs_take_pins(sim, self._pins, _BUF)
+        n = lib.rs_take_adc(sim, self._adc, 256)
+        while n:
+            self.adc_starts.extend(AdcStart(int(e.cycle), int(e.src)) for e in self._adc[0:n]
+                                   if e.kind == _ADC_MUX_SINGLE)
+            n = lib.rs_take_adc(sim, self._adc, 256)
+        n = lib.rs_take_tx(sim, self._tx, _BUF)
+        while n:
+            self.uart_out.extend(UartByte(int(e.cycle), int(e.byte)) for e in self._tx[0:n])
+            n = lib.rs_take_tx(sim, self._tx, _BUF)
+        if lib.rs_lost(sim):
+            raise ShimError("shim event buffer overflowed (events lost)")
+
+    # ------------------------------------------------------------------ I/O
+    def pin_level(self, name: str) -> int:
+        """Last level seen on a watched pin (-1 if never seen)."""
+        port, bit = pin_id(name)
+        return int(self._lib.rs_pin_level(self._sim, port, bit))
+
+    def port_state(self, port: str) -> tuple[int, int, int]:
+        """``(PORTx, DDRx, PINx)`` register values of port ``"B"``, ``"C"`` or ``"D"``."""
+        self._lib.rs_port_state(self._sim, _PORTS.index(port.upper()), self._state3)
+        return int(self._state3[0]), int(self._state3[1]), int(self._state3[2])
+
+    def is_output(self, name: str) -> bool:
+        """Whether the firmware has made ``name`` an output (DDR bit set)."""
+        port, bit = pin_id(name)
+        return bool(self.port_state(_PORTS[port])[1] >> bit & 1)
+
+    def set_pin(self, name: str, level: int | bool) -> None:
+        """Drive an input pin from outside (the board)."""
+        port, bit = pin_id(name)
+        self._lib.rs_set_pin(self._sim, port, bit, 1 if level else 0)
+
+    def vref_mv(self) -> int:
+        """The ADC reference (mV) the firmware has selected in ADMUX."""
+        refs = self.read_io(ADMUX_ADDR) >> 6
+        return {0: self.aref_mv, 1: self.vcc_mv, 3: INTERNAL_VREF_MV}.get(refs, self.vcc_mv)
+
+    def set_adc(self, channel: int, v_in: float) -> int:
+        """Set ADC ``channel``'s input to ``v_in`` (V), corrected so the firmware reads the
+        datasheet's code; returns that code."""
+        if not 0 <= channel <= 7:
+            raise ValueError(f"ADC channel must be 0..7, got {channel}")
+        vref = self.vref_mv()
+        self._lib.rs_set_adc_mv(self._sim, channel, simavr_millivolts(v_in, vref))
+        return datasheet_code(v_in, vref / 1000.0)
+
+    def set_adc_raw_mv(self, channel: int, mv: int) -> None:
+        """Raise ``mv`` millivolts on an ADC channel without correction (simavr's own scale)."""
+        self._lib.rs_set_adc_mv(self._sim, channel, int(mv))
+
+    def read_io(self, addr: int) -> int:
+        """A data-space byte (register, I/O or SRAM) at ``addr``."""
+        return int(self._lib.rs_read_data(self._sim, addr))
+
+    def uart_send(self, data: bytes) -> None:
+        """Queue bytes for the firmware's UART0 RX (delivered under XON/XOFF)."""
+        buf = self._ffi.from_buffer(data)
+        if self._lib.rs_uart_send(self._sim, buf, len(data)) != 0:
+            raise ShimError("UART host queue full (64 KiB)")
+
+    @property
+    def uart_pending(self) -> int:
+        """Host bytes not yet accepted by the UART FIFO (XOFF or FIFO full)."""
+        return int(self._lib.rs_uart_pending(self._sim))
+
+    @property
+    def uart_xoff_count(self) -> int:
+        """How many times the UART signalled XOFF (input FIFO full)."""
+        return int(self._lib.rs_uart_xoffs(self._sim))
+
+    def take_uart_text(self) -> str:
+        """All bytes received from the firmware so far as text (and forget them)."""
+        text = bytes(b.value for b in self.uart_out).decode("latin-1")
+        self.uart_out.clear()
+        return text
+
+    def eeprom(self, size: int = 256, offset: int = 0) -> bytes:
+        """``size`` EEPROM bytes from ``offset`` (must end below address 1023: simavr 1.6's
+        bounds check rejects the last byte)."""
+        if not 0 < size or offset < 0 or offset + size >= 1024:
+            raise ValueError("EEPROM range must lie within 0..1022")
+        buf = self._ffi.new("uint8_t[]", size)
+        self._lib.rs_eeprom(self._sim, buf, offset, size, 0)
+        return bytes(buf)
+
+    def load_eeprom(self, data: bytes, offset: int = 0) -> None:
+        """Preload EEPROM bytes (before or while running)."""
+        if offset + len(data) >= 1024:
+            raise ValueError("EEPROM image must end below address 1023 (simavr bounds check)")
+        buf = self._ffi.new("uint8_t[]", data)
+        self._lib.rs_eeprom(self._sim, buf, offset, len(data), 1)
+
+    def log(self) -> str:
+        """simavr warnings and errors logged so far."""
+        return self._ffi.string(self._lib.rs_log()).decode(errors="replace")
