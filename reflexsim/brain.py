@@ -14,8 +14,9 @@ input, converts the divider on A0 (sample-and-hold ``sh_delay_s`` after the tick
   ``reset_margin_c`` (a 555 re-fires while its trigger is held low).
 
 Codes are those of a 10-bit ADC referenced to the logic rail, ``floor(1024 V / V_ref)``.
-Between events the loop's samples are evaluated in batches on the board's closed-form
-trajectory, so a long quiet hold costs little.
+Between events the loop's samples are not stepped one by one: the first tick that changes
+the brain's state is found by bisection on the board's closed-form trajectory, so a long quiet
+hold costs no more than a short one.
 """
 
 from __future__ import annotations
@@ -33,8 +34,6 @@ from .params import BoardParams
 __all__ = ["BehaviouralBrain", "firmware_constants", "adc_code", "ADC_COUNTS"]
 
 ADC_COUNTS = 1024
-#: Ticks evaluated per batch (bounds memory on very long quiet stretches).
-BATCH_TICKS = 65536
 
 
 def adc_code(v, ref_v: float):
@@ -107,59 +106,92 @@ class BehaviouralBrain:
         return k * self.b.sample_period_s
 
     def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
-        """Scan loop ticks up to ``t_limit_s`` for the first that changes the brain's state."""
+        """Find the first loop tick up to ``t_limit_s`` that changes the brain's state.
+
+        Until the next internal event the bead temperature is one exponential, so the ADC
+        codes of successive ticks are monotone, and so is each moving-average condition: the
+        first tick that meets one is found by bisection over tick indices, with O(log n)
+        closed-form evaluations however long the quiet stretch is.
+        """
         b = self.b
         t_pend = min((t for t, _, _ in self.pending), default=math.inf)
         horizon = min(t_limit_s, t_pend)
-        while True:
-            k0 = self.next_tick
-            t0 = self._tick_time(k0)
-            if t0 + b.sh_delay_s > horizon:
-                return t_pend
-            n = int(min(BATCH_TICKS, math.floor((horizon - b.sh_delay_s) / b.sample_period_s)
-                        - k0 + 1))
-            n = max(n, 1)
-            ks = np.arange(k0, k0 + n)
-            t_ticks = ks * b.sample_period_s
-            ok = t_ticks + b.sh_delay_s <= horizon
-            ks, t_ticks = ks[ok], t_ticks[ok]
-            if ks.size == 0:
-                return t_pend
-            codes = adc_code(sim.predict_divider_v(t_ticks + b.sh_delay_s),
-                             self.p.supply.logic_v).astype(int)
-            i = self._first_change(codes, sim.q_level())
-            if i is None:
-                for c in codes:
-                    self._push(int(c))
-                self.next_tick = int(ks[-1]) + 1
-                continue
-            for c in codes[:i]:
+        k0 = self.next_tick
+        if self._tick_time(k0) + b.sh_delay_s > horizon:
+            return t_pend
+        k1 = int(math.floor((horizon - b.sh_delay_s) / b.sample_period_s))
+        while self._tick_time(k1) + b.sh_delay_s > horizon:  # floor rounding
+            k1 -= 1
+        if k1 < k0:
+            return t_pend
+        if not self.window:
+            self._push(self._codes(sim, np.array([k0]))[0])
+        q = sim.q_level()
+        i = k0 if q != self.q_seen else self._first_tick(sim, k0, k1)
+        if i is None:
+            self._consume(sim, k1)
+            return t_pend
+        self._consume(sim, i - 1)
+        code = int(self._codes(sim, np.array([i]))[0])
+        self.next_tick = i + 1
+        t_act = self._tick_time(i) + b.conversion_s + b.processing_s
+        self.pending.append((t_act, "tick", (code, q)))
+        return min(t_act, t_pend)
+
+    def _codes(self, sim: Simulator, ks: np.ndarray) -> np.ndarray:
+        t_sh = ks * self.b.sample_period_s + self.b.sh_delay_s
+        return adc_code(sim.predict_divider_v(t_sh), self.p.supply.logic_v).astype(int)
+
+    def _sums(self, sim: Simulator, k: int, k0: int) -> int:
+        """Sum of the window as it would stand after tick ``k`` (ticks from ``k0`` new)."""
+        m = self.b.averaging
+        lo = max(k0, k - m + 1)
+        new = self._codes(sim, np.arange(lo, k + 1))
+        old = list(self.window)[len(self.window) - (m - new.size):] if new.size < m else []
+        return int(new.sum()) + sum(old)
+
+    def _conditions(self, total: int) -> bool:
+        m, k = self.b.averaging, self.k
+        hit = total < m * k["code_hot_off"] if self.hot else total >= m * k["code_hot_on"]
+        if self.reset_asserted:
+            hit = hit or total < m * k["code_reset_release"]
+        return hit
+
+    def _first_tick(self, sim: Simulator, k0: int, k1: int) -> int | None:
+        """First tick in ``[k0, k1]`` whose window meets a state-changing condition.
+
+        Each condition is monotone in the tick index here (see :meth:`next_action_s`), and
+        so is their disjunction, which is either a prefix or a suffix of the range.
+        """
+        first, last = self._conditions(self._sums(sim, k0, k0)), self._conditions(
+            self._sums(sim, k1, k0))
+        if first:
+            return k0
+        if not last:
+            return None
+        lo, hi = k0, k1  # cond(lo) false, cond(hi) true
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if self._conditions(self._sums(sim, mid, k0)):
+                hi = mid
+            else:
+                lo = mid
+        return hi
+
+    def _consume(self, sim: Simulator, k_last: int) -> None:
+        """Ticks up to ``k_last`` changed nothing: keep only the window they leave."""
+        k0 = self.next_tick
+        if k_last >= k0:
+            m = self.b.averaging
+            for c in self._codes(sim, np.arange(max(k0, k_last - m + 1), k_last + 1)):
                 self._push(int(c))
-            self.next_tick = int(ks[i]) + 1
-            t_act = float(t_ticks[i]) + b.conversion_s + b.processing_s
-            self.pending.append((t_act, "tick", (int(codes[i]), sim.q_level())))
-            return min(t_act, t_pend)
+            self.next_tick = k_last + 1
 
     def _push(self, code: int) -> None:
         if not self.window:
             self.window.extend([code] * self.b.averaging)  # the sketch pre-fills at boot
         else:
             self.window.append(code)
-
-    def _first_change(self, codes: np.ndarray, q: bool) -> int | None:
-        """Index of the first tick whose reading changes the state, or ``None``."""
-        if q != self.q_seen:
-            return 0
-        m = self.b.averaging
-        prev = list(self.window) if self.window else [int(codes[0])] * m
-        full = np.concatenate((np.array(prev[-(m - 1):] if m > 1 else [], dtype=int), codes))
-        sums = np.convolve(full, np.ones(m, dtype=int), mode="valid")
-        cond = (sums < m * self.k["code_hot_off"]) if self.hot else (
-            sums >= m * self.k["code_hot_on"])
-        if self.reset_asserted:
-            cond = cond | (sums < m * self.k["code_reset_release"])
-        idx = np.flatnonzero(cond)
-        return int(idx[0]) if idx.size else None
 
     def act(self, sim: Simulator) -> None:
         """Run every pending action due now."""

@@ -98,7 +98,8 @@ class FieldSpec:
         above = value >= self.hi if self.hi_open else value > self.hi
         if below or above:
             raise ParameterError(
-                name, value, f"{value:g} {self.unit} is outside the allowed range {self.range_text()}"
+                name, value,
+                f"{value:g} {self.unit} is outside the allowed range {self.range_text()}"
             )
 
 

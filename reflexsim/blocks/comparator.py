@@ -41,7 +41,8 @@ class ComparatorParams:
 
     pot_ratio: float = param(0.65, "1", 0.0, 1.0, lo_open=True, hi_open=True,
                              doc="reference potentiometer wiper position (V_ref = ratio·V_logic)")
-    offset_v: float = param(1e-3, "V", -50e-3, 50e-3, doc="input offset (LM393: 1 mV typ, 5 mV max)")
+    offset_v: float = param(1e-3, "V", -50e-3, 50e-3,
+                            doc="input offset (LM393: 1 mV typ, 5 mV max)")
     hysteresis_v: float = param(0.02, "V", 0.0, 1.0,
                                 doc="hysteresis width from positive feedback (0 disables)")
     bias_current_a: float = param(25e-9, "A", 0.0, 1e-6,

@@ -22,7 +22,8 @@ class FetInverterParams:
 
     vgs_th_v: float = param(2.1, "V", 0.8, 3.0, doc="gate threshold (2N7000: 0.8/2.1/3.0 V)")
     rds_on_ref_ohm: float = param(1.2, "ohm", 0.01, 100.0,
-                                  doc="on-resistance at rds_on_ref_vgs_v (2N7000: 1.2 Ω typ at 10 V)")
+                                  doc="on-resistance at rds_on_ref_vgs_v "
+                                      "(2N7000: 1.2 Ω typ at 10 V)")
     rds_on_ref_vgs_v: float = param(10.0, "V", 3.0, 20.0, doc="gate voltage of rds_on_ref_ohm")
     pullup_ohm: float = param(10e3, "ohm", 10.0, 10e6, doc="drain pull-up to the logic supply")
     load_c_f: float = param(100e-12, "F", 0.0, 1e-6, lo_open=True,

@@ -61,7 +61,8 @@ class HBridgeParams:
                                  f"must not exceed v_in_rise_v = {self.v_in_rise_v:g} V")
 
 
-def override_mux(cmd1: bool, cmd2: bool, q: bool, qbar: bool, p: HBridgeParams) -> tuple[bool, bool]:
+def override_mux(cmd1: bool, cmd2: bool, q: bool, qbar: bool,
+                 p: HBridgeParams) -> tuple[bool, bool]:
     """Bridge inputs ``(IN1, IN2)`` from the MCU commands and the reflex signals."""
     if not p.override_enabled:
         return cmd1, cmd2

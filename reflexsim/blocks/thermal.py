@@ -25,12 +25,14 @@ class ThermalParams:
     """Thermal coupling of the thermistor bead."""
 
     tau_contact_s: float = param(1.0, "s", 0.0, 1e3, lo_open=True,
-                                 doc="bead time constant in good contact (NTCLE100E3: 1.2 s in oil)")
+                                 doc="bead time constant in good contact "
+                                     "(NTCLE100E3: 1.2 s in oil)")
     tau_air_s: float = param(15.0, "s", 0.0, 1e4, lo_open=True,
                              doc="bead time constant in still air (NTCLE100E3: 15 s)")
     dissipation_w_per_k: float = param(7e-3, "W/K", 0.0, 1.0, lo_open=True,
                                        doc="dissipation factor (NTCLE100E3: about 7 mW/K)")
-    self_heating: bool = flag(False, doc="add the divider's self-heating rise P/delta to the target")
+    self_heating: bool = flag(False,
+                              doc="add the divider's self-heating rise P/delta to the target")
 
     def __post_init__(self) -> None:
         check_fields(self)

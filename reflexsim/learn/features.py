@@ -91,9 +91,10 @@ def colour_classes(images: np.ndarray) -> np.ndarray:
     """
     img = np.asarray(images, dtype=np.uint8)
     shift = 8 - _BITS
-    key = ((img[..., 0].astype(np.intp) >> shift) << (2 * _BITS)) \
-        | ((img[..., 1].astype(np.intp) >> shift) << _BITS) | (img[..., 2] >> shift)
-    return _lut()[key]
+    r = (img[..., 0] >> shift).astype(np.uint32)
+    g = (img[..., 1] >> shift).astype(np.uint32)
+    b = (img[..., 2] >> shift).astype(np.uint32)
+    return np.take(_lut(), (r << (2 * _BITS)) | (g << _BITS) | b)
 
 
 @lru_cache(maxsize=1)

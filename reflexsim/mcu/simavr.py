@@ -158,6 +158,7 @@ class Mcu:
         elf = Path(elf)
         if not elf.is_file():
             raise ShimError(f"firmware ELF {elf} not found")
+        self.elf = elf
         self.freq_hz = int(freq_hz)
         self.vcc_mv = round(vcc_v * 1000)
         self.aref_mv = round((vcc_v if aref_v is None else aref_v) * 1000)

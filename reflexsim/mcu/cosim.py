@@ -1,0 +1,206 @@
+"""Co-simulation: the behavioural board (:mod:`reflexsim.engine`) with the real firmware on an
+emulated ATmega328P as its brain.
+
+:class:`FirmwareBrain` is an engine *controller*. It runs the MCU ahead only up to the board's
+next own event (the engine's ``t_limit``), stopping at every output-pin edge (D5 ``cmd1``,
+D6 ``cmd2`` with each PWM edge, D7 ``reset_n``) and at every ADC sample-and-hold instant
+(1.5 ADC clocks after ``ADC_IRQ_OUT_TRIGGER``), so:
+
+- the H-bridge inputs follow the MCU pins edge by edge, at their cycle stamps;
+- A0 gets the divider voltage of the board at the sampling instant (datasheet code);
+- the Q-sense input D2 follows the 555 output at the board's event time;
+- firmware UART lines (``E <micros> <kind> ...``) become events with ``source="firmware"``
+  on the same time base (``micros()`` counts from the Timer0 start in ``init()``, a few µs
+  after reset; 4 µs resolution), merged into the board's event stream.
+
+Times: the MCU may overshoot a stop by one instruction (≤ 5 cycles, 0.31 µs); its pin edges
+are applied at their own cycle times.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+from ..engine import Simulator, SimResult, run
+from ..params import BoardParams
+from ..race import path_times, race_summary
+from .build import build_firmware
+from .simavr import Mcu, PinChange
+from .vcd import write_vcd
+
+__all__ = ["FirmwareBrain", "simulate_cosim", "run_race_cosim", "PIN_MAP", "FIRMWARE_KINDS"]
+
+#: MCU pin → board pin (outputs) — see the sketch's pin map.
+PIN_MAP = {"D5": "cmd1", "D6": "cmd2", "D7": "reset_n"}
+Q_SENSE_PIN = "D2"
+ADC_CHANNEL = 0
+
+#: Firmware line kinds → event kinds.
+FIRMWARE_KINDS = {
+    "detect": "brain.detect",
+    "clear": "brain.clear",
+    "open": "brain.release_cmd",
+    "stop": "brain.stop_cmd",
+    "reflex": "brain.reflex_sensed",
+}
+
+
+class FirmwareBrain:
+    """Engine controller running the real sketch in simavr.
+
+    Parameters
+    ----------
+    elf : path
+        Firmware built for this board (:func:`reflexsim.mcu.build.build_firmware`).
+    p : BoardParams
+        Board parameters (logic rail = the MCU's VCC and AVCC).
+    """
+
+    def __init__(self, elf: str | Path, p: BoardParams) -> None:
+        self.mcu = Mcu(elf, vcc_v=p.supply.logic_v)
+        self.mcu.watch(PIN_MAP, stop=True)
+        self.mcu.watch([Q_SENSE_PIN], stop=False)
+        self.f = self.mcu.freq_hz
+        self._pending: list[tuple[int, int, str, int]] = []  # (cycle, seq, kind, value)
+        self._seq = 0
+        self._q = False
+        self._rx = ""
+        self.lines: list[tuple[float, str]] = []
+        #: Every MCU pin change seen (cycle stamps), for VCD export.
+        self.pin_log: list[PinChange] = []
+        self._temp_t: list[float] = []
+        self._temp_c: list[float] = []
+        self.t_end_s = p.scenario.duration_s
+
+    # ---------------------------------------------------------------- controller protocol
+    def start(self, sim: Simulator) -> None:
+        """Drive D2 with the initial Q level."""
+        self._q = bool(sim.q_level())
+        self.mcu.set_pin(Q_SENSE_PIN, self._q)
+
+    def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
+        """Run the MCU up to ``t_limit_s`` or its next output edge / ADC sample."""
+        q = bool(sim.q_level())
+        if q != self._q:
+            self._q = q
+            self.mcu.set_pin(Q_SENSE_PIN, q)
+        limit = self.mcu.cycles(min(t_limit_s, self.t_end_s))
+        while True:
+            target = min(self._pending[0][0], limit) if self._pending else limit
+            if self.mcu.cycle >= target:
+                break
+            self.mcu.run(target, stop_on_pin=True, stop_on_adc=True)
+            self._collect(sim)
+        return self._pending[0][0] / self.f if self._pending else math.inf
+
+    def act(self, sim: Simulator) -> None:
+        """Apply every MCU action due at ``sim.t_s``."""
+        due_cycle = self.mcu.cycles(sim.t_s)
+        while self._pending and self._pending[0][0] <= due_cycle:
+            _, _, kind, value = self._pending.pop(0)
+            if kind == "adc":
+                v = sim.divider_v()
+                self.mcu.set_adc(ADC_CHANNEL, v)
+                self._temp_t.append(sim.t_s)
+                self._temp_c.append(float(sim.value("temp")[0]))
+            else:
+                sim.set_pin(kind, bool(value))
+
+    # ---------------------------------------------------------------- internals
+    def _push(self, cycle: int, kind: str, value: int) -> None:
+        self._seq += 1
+        bisect.insort(self._pending, (cycle, self._seq, kind, value))
+
+    def _collect(self, sim: Simulator) -> None:
+        m = self.mcu
+        self.pin_log.extend(m.pin_changes)
+        for c in m.pin_changes:
+            if c.pin in PIN_MAP and not c.external:
+                self._push(c.cycle, PIN_MAP[c.pin], c.level)
+        m.pin_changes.clear()
+        for a in m.adc_starts:
+            if a.channel == ADC_CHANNEL:
+                self._push(a.cycle + m.adc_sample_delay_cycles, "adc", 0)
+        m.adc_starts.clear()
+        if m.uart_out:
+            t_last = m.uart_out[-1].cycle / self.f
+            self._rx += m.take_uart_text()
+            *done, self._rx = self._rx.split("\n")
+            for line in done:
+                self._line(sim, line.rstrip("\r"), t_last)
+
+    def _bead_temp_at(self, t_s: float) -> float | None:
+        if not self._temp_t:
+            return None
+        i = bisect.bisect_right(self._temp_t, t_s) - 1
+        return self._temp_c[max(i, 0)]
+
+    def _line(self, sim: Simulator, line: str, t_uart_s: float) -> None:
+        self.lines.append((t_uart_s, line))
+        parts = line.split()
+        if len(parts) < 3 or parts[0] != "E" or not parts[1].isdigit():
+            return
+        t_s = int(parts[1]) * 1e-6
+        data: dict[str, Any] = {"uart_t_s": t_uart_s}
+        for kv in parts[3:]:
+            k, _, v = kv.partition("=")
+            data[k] = int(v) if v.lstrip("-").isdigit() else v
+        if "temp_cx100" in data:
+            data["temp_fw_c"] = data.pop("temp_cx100") / 100.0
+        kind = FIRMWARE_KINDS.get(parts[2])
+        if kind is None:
+            kind, data["event"] = "brain.log", parts[2]
+        if kind == "brain.detect":
+            temp = self._bead_temp_at(t_s)
+            data["temp_bead_c"] = temp if temp is not None else data.get("temp_fw_c")
+        sim.events.emit(t_s, "firmware", kind, **data)
+
+
+def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None,
+                   record: bool = True) -> tuple[SimResult, FirmwareBrain]:
+    """Simulate ``p`` over ``p.scenario.duration_s`` with the real firmware as the brain.
+
+    Returns the result (board and firmware events merged) and the controller (its MCU holds
+    the pin changes, its ``lines`` the UART text).
+    """
+    elf = elf or build_firmware(p).elf
+    sim = Simulator(p, record=record)
+    brain = FirmwareBrain(elf, p)
+    result = run(sim, brain, p.scenario.duration_s)
+    return result, brain
+
+
+def _vcd_signals(prefix: str, brain: FirmwareBrain, res: SimResult) -> dict[str, list]:
+    names = {"D2": "q_sense", "D5": "cmd1", "D6": "cmd2", "D7": "reset_n"}
+    sig: dict[str, list] = {f"{prefix}_{n}": [] for n in names.values()}
+    for c in brain.pin_log:
+        if c.pin in names:
+            sig[f"{prefix}_{names[c.pin]}"].append((c.cycle / brain.f, c.level))
+    sig[f"{prefix}_override"] = [(e.t_s, 1 if e.kind == "override.on" else 0)
+                                 for e in res.events.of_kind("override.on", "override.off")]
+    return sig
+
+
+def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None = None,
+                   *, record: bool = False) -> dict:
+    """The race of :func:`reflexsim.race.run_race` with the real firmware as the brain.
+
+    Returns the same JSON dict (``engine = "cosim"``). With ``vcd_path``, the MCU pins of both
+    runs (``reflex_*`` and ``brain_*``) and the override state are written as a VCD.
+    """
+    p = board or BoardParams()
+    elf = build_firmware(p).elf
+    with_reflex = replace(p, hbridge=replace(p.hbridge, override_enabled=True))
+    brain_only = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
+    r1, b1 = simulate_cosim(with_reflex, elf=elf, record=record)
+    r2, b2 = simulate_cosim(brain_only, elf=elf, record=record)
+    if vcd_path is not None:
+        sig = {**_vcd_signals("reflex", b1, r1), **_vcd_signals("brain", b2, r2)}
+        init = {k: 0 for k in sig}
+        write_vcd(vcd_path, sig, initial=init, end_s=p.scenario.duration_s)
+    return race_summary(path_times(r1.events, "reflex"), path_times(r2.events, "brain"), p,
+                        "cosim")

@@ -1,0 +1,152 @@
+"""Part models against analytic cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from reflexsim.blocks import comparator as cmp
+from reflexsim.blocks import gripper as grp
+from reflexsim.blocks import hbridge as hb
+from reflexsim.blocks import motor as mot
+from reflexsim.blocks import thermistor as ntc
+from reflexsim.blocks import timer555 as t555
+from reflexsim.linear import flow
+from reflexsim.params import ThermistorParams
+
+#: Relative tolerance of closed forms evaluated in double precision.
+RTOL_CLOSED_FORM = 1e-9
+
+
+def test_divider_operating_point_at_25c(board):
+    p = board.thermistor
+    v = float(ntc.divider_voltage_v(25.0, 5.0, 0.0, p))
+    r_load = 1.0 / (1.0 / p.r_fixed_ohm + 1.0 / p.adc_input_ohm)
+    assert v == pytest.approx(5.0 * r_load / (p.r25_ohm + r_load), rel=RTOL_CLOSED_FORM)
+    # The bias current flowing out of the comparator input raises the node by I·(R_ntc ∥ R_load).
+    vb = float(ntc.divider_voltage_v(25.0, 5.0, 25e-9, p))
+    r_th = 1.0 / (1.0 / p.r25_ohm + 1.0 / r_load)
+    assert vb - v == pytest.approx(25e-9 * r_th, rel=1e-6)
+
+
+@pytest.mark.parametrize("model", ["beta", "steinhart-hart"])
+@given(temp=st.floats(min_value=-40.0, max_value=150.0))
+def test_ntc_and_divider_inverses(model, temp):
+    p = ThermistorParams(model=model)
+    r = ntc.ntc_resistance_ohm(temp, p)
+    assert float(ntc.ntc_temperature_c(r, p)) == pytest.approx(temp, abs=1e-9)
+    v = ntc.divider_voltage_v(temp, 5.0, 25e-9, p)
+    assert float(ntc.divider_temperature_c(v, 5.0, 25e-9, p)) == pytest.approx(temp, abs=1e-7)
+
+
+def test_beta_model_hits_r25_and_steinhart_hart_default_is_the_same_part():
+    assert float(ntc.ntc_resistance_ohm(25.0, ThermistorParams())) == pytest.approx(10e3)
+    sh = float(ntc.ntc_temperature_c(10e3, ThermistorParams(model="steinhart-hart")))
+    assert abs(sh - 25.0) < 1.0  # the typical-fit coefficients describe a 10 kΩ part
+
+
+def test_555_pulse_is_ln3_rc(board):
+    p = board.timer555
+    a, b = t555.capacitor_flow(False, p)
+    fl = flow([[a]], [b])
+    t, k = fl.first_crossing([0.0], [((1.0,), t555.threshold_level_v(p), 1)], 0.0, 10.0)
+    assert k == 0
+    assert t == pytest.approx(math.log(3.0) * p.r_timing_ohm * p.c_timing_f, rel=1e-12)
+    assert t555.pulse_width_s(p) == pytest.approx(t, rel=1e-12)
+
+
+@pytest.mark.parametrize("q,trig_low,thresh_high,reset_low,expected", [
+    (False, True, False, False, True),
+    (True, True, True, False, True),   # set-dominant: trigger held low keeps Q high
+    (True, False, True, False, False),
+    (True, False, False, False, True),
+    (True, True, False, True, False),  # reset wins over everything
+    (False, True, True, True, False),
+], ids=["trigger-sets", "trigger-dominates-threshold", "threshold-resets", "holds",
+        "reset-wins", "reset-wins-all"])
+def test_555_latch_truth_table(q, trig_low, thresh_high, reset_low, expected):
+    assert t555.latch(q, trig_low, thresh_high, reset_low) is expected
+
+
+def test_comparator_output_rc_edge_and_response_time(board):
+    p = board.comparator
+    a, b = cmp.output_flow(False, 5.0, p)
+    fl = flow([[a]], [b])
+    tau = p.pullup_ohm * p.load_c_f
+    v_tau = float(fl.at([0.0], [tau])[0, 0])
+    assert v_tau == pytest.approx(5.0 * (1.0 - math.exp(-1.0)), rel=RTOL_CLOSED_FORM)
+    # Datasheet points: 1.3 µs at 5 mV step overdrive, ~0.3 µs at large overdrive.
+    assert cmp.response_delay_s(5e-3, 0.0, p) == pytest.approx(1.3e-6, rel=1e-9)
+    assert cmp.response_delay_s(1.0, 0.0, p) == pytest.approx(0.305e-6, rel=1e-9)
+    # A slow exponential approach integrates the same charge: check the integral.
+    vf, tau_in = 0.05, 1.0
+    d = cmp.response_delay_s(vf, tau_in, p) - p.t_prop_s
+    charge = vf * (d - tau_in * (1 - math.exp(-d / tau_in)))
+    assert charge == pytest.approx(p.overdrive_charge_v_s, rel=1e-9)
+    assert math.isinf(cmp.response_delay_s(0.0, 1.0, p))
+
+
+@pytest.mark.parametrize("volts", [12.0, 30.0], ids=["12V", "30V"])
+def test_motor_steady_state_speed_and_current(board, volts):
+    m, g = board.motor, board.gripper
+    j, tc = grp.shaft_inertia_kg_m2(g, m), grp.shaft_coulomb_n_m(g, m)
+    w_ss, i_ss = mot.steady_state(volts, 0.0, tc, m)
+    # Analytic: ω = (kV − Rτc)/(k² + Rb), i = (bω + τc)/k.
+    k, r, bb = m.k_v_s_per_rad, m.r_ohm, m.b_n_m_s
+    assert w_ss == pytest.approx((k * volts - r * tc) / (k * k + r * bb), rel=1e-12)
+    assert i_ss == pytest.approx((bb * w_ss + tc) / k, rel=1e-12)
+    a, b = mot.motor_flow("source", volts, 0.0, 1, j, tc, m)
+    x = flow(a, b).at([0.0, 0.0, 0.0], [2.0])[0]  # 2 s ≫ mechanical time constant
+    assert x[1] == pytest.approx(w_ss, rel=1e-9)
+    assert x[0] == pytest.approx(i_ss, rel=1e-9)
+
+
+def test_motor_no_load_speed_matches_pololu_figure(board):
+    m = board.motor
+    w, _ = mot.steady_state(12.0, 0.0, m.tau_coulomb_n_m, m)
+    rpm_out = w / m.gear_ratio * 60 / (2 * math.pi)
+    assert rpm_out == pytest.approx(450.0, rel=0.05)  # Pololu 12 V HPCB 75:1: 450 rpm
+
+
+def test_motor_electrical_time_constant(board):
+    m = board.motor
+    a, b = mot.motor_flow("source", 12.0, 0.565, 0, 1e-8, 0.0, m)  # rotor held
+    tau = mot.electrical_tau_s(0.565, m)
+    i = flow(a, b).at([0.0, 0.0, 0.0], [tau])[0, 0]
+    assert i == pytest.approx(12.0 / (m.r_ohm + 0.565) * (1 - math.exp(-1.0)), rel=1e-9)
+
+
+def test_bridge_truth_table_and_override(board):
+    p = board.hbridge
+    assert [hb.bridge_state(*x) for x in [(1, 0), (0, 1), (0, 0), (1, 1)]] == [
+        "forward", "reverse", "coast", "brake"]
+    # Reflex fired: Q high, Q̄ low force forward whatever the MCU says.
+    for cmd in [(False, False), (True, True), (False, True)]:
+        assert hb.bridge_state(*hb.override_mux(*cmd, True, False, p)) == "forward"
+    v, r = hb.drive_source("forward", 30.0, hb.HBridgeParams(style="l298"))
+    assert v == pytest.approx(30.0 - 1.2) and r == 1.0
+    with pytest.raises(ValueError):
+        hb.drive_source("coast", 30.0, p)
+
+
+@given(st.lists(st.floats(min_value=-50, max_value=-0.1), min_size=2, max_size=3, unique=True),
+       st.floats(min_value=-1.0, max_value=1.0))
+def test_eigen_path_agrees_with_matrix_exponential(rates, level):
+    rng = np.random.default_rng(0)
+    n = len(rates)
+    q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    a = q @ np.diag(rates) @ q.T
+    b = rng.normal(size=n)
+    fl = flow(a, b)
+    from scipy.linalg import expm
+
+    m = np.zeros((n + 1, n + 1))
+    m[:n, :n], m[:n, n] = a, b
+    x0 = rng.normal(size=n)
+    for t in (0.0, 0.01, 0.3, 2.0):
+        ref = expm(m * t)[:n] @ np.append(x0, 1.0)
+        np.testing.assert_allclose(fl.at(x0, [t])[0], ref, rtol=1e-8, atol=1e-10)

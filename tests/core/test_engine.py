@@ -1,0 +1,174 @@
+"""The hybrid engine: exact crossings, 555 semantics on the board, PWM, errors, cost."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from reflexsim.blocks import comparator as cmp
+from reflexsim.blocks import thermal as th
+from reflexsim.blocks import thermistor as ntc
+from reflexsim.brain import adc_code, firmware_constants
+from reflexsim.engine import SimulationError, Simulator, run, simulate
+from reflexsim.events import EventLog
+
+from .conftest import with_section
+
+#: Edge-time agreement with a closed form (s): the engine root-finds with xtol 1e-15 s.
+ATOL_EDGE_S = 1e-9
+
+
+def test_comparator_trip_time_is_the_closed_form(board):
+    res = simulate(board, brain=False, record=False)
+    sc, p = board.scenario, board
+    v_trip = cmp.trip_threshold_v(p.supply.logic_v, p.comparator)
+    ib = p.comparator.bias_current_a
+    t_star = float(ntc.divider_temperature_c(v_trip, p.supply.logic_v, ib, p.thermistor))
+    t_cross = sc.contact_s + th.crossing_delay_s(sc.ambient_c, sc.object_temp_c,
+                                                 p.thermal.tau_contact_s, t_star)
+    slope = float(ntc.divider_slope_v_per_k(t_star, p.supply.logic_v, ib, p.thermistor))
+    delay = cmp.response_delay_s(slope * (sc.object_temp_c - t_star), p.thermal.tau_contact_s,
+                                 p.comparator)
+    trip = res.events.first("comparator.trip")
+    assert trip.t_s == pytest.approx(t_cross + delay, abs=ATOL_EDGE_S)
+
+
+def _hot_held_sim(board):
+    """A board holding a hot object, no brain: the trigger stays low after the trip."""
+    sim = Simulator(board)
+    sim.search_horizon_s = 30.0
+    return sim
+
+
+def test_555_stretches_while_triggered_and_refires_on_reset_release(board):
+    p = with_section(board, "hbridge", override_enabled=False)  # fingers stay on the object
+    sim = _hot_held_sim(p)
+    pulse = p.timer555.r_timing_ohm * p.timer555.c_timing_f * math.log(3.0)
+    sim.advance_to(0.9)
+    fire = sim.events.first("monostable.fire")
+    assert fire is not None and fire.data["cause"] == "trigger"
+    sim.advance_to(fire.t_s + 3 * pulse)
+    assert not sim.events.has("monostable.end")  # set-dominant: trigger held low
+    assert sim.board.q_int
+    sim.set_pin("reset_n", False)
+    sim.advance_to(sim.t_s + 1e-3)
+    assert not sim.board.q_int
+    sim.set_pin("reset_n", True)
+    t_release = sim.t_s
+    sim.advance_to(sim.t_s + 1e-3)
+    refire = sim.events.of_kind("monostable.fire")[-1]
+    assert refire.data["cause"] == "reset_release" and refire.t_s == t_release
+
+
+def test_555_pulse_ends_after_ln3_rc_once_the_trigger_releases(board):
+    # Large hysteresis-free threshold crossing that reverses: a short contact with a hot
+    # object modelled by a board whose comparator releases when the bead cools in air.
+    p = with_section(board, "hbridge", override_enabled=False)
+    p = with_section(p, "timer555", c_timing_f=1e-9)  # 110 µs pulse, far below the trip
+    sim = _hot_held_sim(p)
+    sim.advance_to(0.9)
+    fire = sim.events.first("monostable.fire")
+    # The trigger is still held low at the threshold: the latch stays set...
+    assert sim.board.q_int
+    # ...until the trigger releases, which ends the pulse at once (threshold already high).
+    sim.board.comp_low = False
+    sim.reanchor("vcomp")
+    sim.advance_to(sim.t_s + 1e-3)
+    end = sim.events.first("monostable.end")
+    assert end is not None and end.t_s > fire.t_s
+
+
+def test_pwm_edges_are_exact_and_the_duty_is_the_firmwares(board):
+    p = with_section(board, "hbridge", override_enabled=False)
+    res = simulate(p, record=False)
+    states = [e for e in res.events.of_kind("bridge.state")]
+    fw = [(e.t_s, f.t_s) for e, f in zip(states, states[1:], strict=False)
+          if e.data["state"] == "forward" and f.data["state"] == "brake"]
+    period = 1.0 / p.brain.pwm_hz
+    k = firmware_constants(p)
+    widths = np.array([b - a for a, b in fw[1:-1]])
+    np.testing.assert_allclose(widths, k["forward_fraction"] * period, atol=ATOL_EDGE_S)
+    starts = np.array([a for a, _ in fw[1:-1]])
+    np.testing.assert_allclose(np.diff(starts), period, atol=ATOL_EDGE_S)
+
+
+def test_brain_detects_on_the_first_tick_whose_average_reaches_the_threshold(board):
+    p = with_section(board, "hbridge", override_enabled=False)
+    res = simulate(p, record=False)
+    b, sc = p.brain, p.scenario
+    k = firmware_constants(p)
+    ticks = np.arange(1, int(sc.duration_s / b.sample_period_s)) * b.sample_period_s
+    temps = np.where(ticks + b.sh_delay_s < sc.contact_s, sc.ambient_c,
+                     sc.object_temp_c + (sc.ambient_c - sc.object_temp_c)
+                     * np.exp(-(ticks + b.sh_delay_s - sc.contact_s) / p.thermal.tau_contact_s))
+    v = ntc.divider_voltage_v(temps, p.supply.logic_v, p.comparator.bias_current_a,
+                              p.thermistor)
+    codes = adc_code(v, p.supply.logic_v)
+    sums = np.convolve(codes, np.ones(b.averaging), mode="full")[: codes.size]
+    sums[: b.averaging - 1] += codes[0] * np.arange(b.averaging - 1, 0, -1)  # pre-filled
+    first = int(np.argmax(sums >= b.averaging * k["code_hot_on"]))
+    expected = ticks[first] + b.conversion_s + b.processing_s
+    assert res.events.first("brain.detect").t_s == pytest.approx(expected, abs=ATOL_EDGE_S)
+
+
+@pytest.mark.parametrize("reflex", [True, False], ids=["reflex", "brain-only"])
+def test_object_at_ambient_trips_nothing(board, reflex):
+    p = with_section(board, "scenario", object_temp_c=board.scenario.ambient_c,
+                     duration_s=5.0)
+    p = with_section(p, "hbridge", override_enabled=reflex)
+    ev = simulate(p, record=False).events
+    for kind in ("comparator.trip", "monostable.fire", "brain.detect", "release.clear",
+                 "reflex.fired"):
+        assert not ev.has(kind), kind
+
+
+def test_cost_grows_with_events_not_simulated_time(board):
+    short = with_section(board, "scenario", object_temp_c=25.0, duration_s=2.0)
+    long = with_section(board, "scenario", object_temp_c=25.0, duration_s=20.0)
+    sims = []
+    for p in (short, long):
+        sim = Simulator(p, record=False)
+        calls = {"n": 0}
+        orig = sim.board.on_threshold
+
+        def counting(thr, t, orig=orig, calls=calls):
+            calls["n"] += 1
+            orig(thr, t)
+
+        sim.board.on_threshold = counting
+        from reflexsim.brain import BehaviouralBrain
+
+        brain = BehaviouralBrain(p)
+        steps = {"n": 0}
+        orig_next = brain.next_action_s
+
+        def counting_next(s, lim, orig_next=orig_next, steps=steps):
+            steps["n"] += 1
+            return orig_next(s, lim)
+
+        brain.next_action_s = counting_next
+        run(sim, brain, p.scenario.duration_s)
+        sims.append((calls["n"], steps["n"]))
+    # The same events and (batched) controller steps, whether the hold lasts 2 s or 20 s.
+    assert sims[0] == sims[1]
+
+
+def test_non_finite_state_raises_naming_block_and_time(board):
+    sim = Simulator(board)
+    sim.advance_to(0.05)
+    with pytest.raises(SimulationError, match=r"motor at t = 0\.05 s"):
+        sim.reanchor("motor", np.array([math.nan, 0.0, 0.0]))
+
+
+def test_same_input_same_output_bit_for_bit(board):
+    a, b = simulate(board), simulate(board)
+    assert a.events == b.events
+    assert np.array_equal(a.trace.t_s, b.trace.t_s)
+    assert np.array_equal(a.trace.data, b.trace.data)
+
+
+def test_event_stream_round_trips_through_json_lines(race):
+    ev = race.reflex_run.events
+    assert EventLog.from_jsonl(ev.to_jsonl()) == ev

@@ -1,0 +1,101 @@
+"""Parameter validation, TOML round trip and error messages."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import fields
+
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from reflexsim.params import (
+    BoardParams,
+    ParameterError,
+    dump_toml,
+    from_dict,
+    load_toml,
+    with_value,
+)
+from reflexsim.validation import spec_of
+
+NUMERIC_FIELDS = [
+    (section.name, f.name, spec_of(f))
+    for section in fields(BoardParams)
+    for f in fields(section.default_factory())
+    if spec_of(f).kind in ("float", "int")
+]
+
+
+def test_defaults_are_valid_and_round_trip_through_toml(tmp_path):
+    board = BoardParams()
+    path = tmp_path / "board.toml"
+    path.write_text(dump_toml(board))
+    assert load_toml(path) == board
+
+
+@pytest.mark.parametrize("section,name,spec", NUMERIC_FIELDS,
+                         ids=[f"{s}.{n}" for s, n, _ in NUMERIC_FIELDS])
+def test_every_numeric_field_rejects_nan_and_out_of_range(section, name, spec):
+    with pytest.raises(ParameterError) as exc:
+        from_dict({section: {name: math.nan}})
+    assert f"{section}.{name}" in str(exc.value)
+    if math.isfinite(spec.hi):
+        with pytest.raises(ParameterError) as exc:
+            from_dict({section: {name: spec.hi * 2 + 1}})
+        msg = str(exc.value)
+        assert f"{section}.{name}" in msg and spec.unit in msg and "range" in msg
+    if math.isfinite(spec.lo):
+        with pytest.raises(ParameterError):
+            from_dict({section: {name: spec.lo - abs(spec.lo) - 1}})
+
+
+@pytest.mark.parametrize("data,fragment", [
+    ({"thermistor": {"r25_ohm": -5.0}}, "thermistor.r25_ohm"),
+    ({"timer555": {"c_timing_f": 0.0}}, "timer555.c_timing_f"),
+    ({"timer555": {"supply_v": 3.3}}, "[4.5, 16] V"),
+    ({"brain": {"drive_duty": 1.5}}, "brain.drive_duty"),
+    ({"scenario": {"object_temp_c": -300.0}}, "(-273.15, 500] degC"),
+    ({"comparator": {"pot_ratio": 0.999, "offset_v": 0.04}}, "outside the supply"),
+    ({"hbridge": {"style": "mosfet"}, "supply": {"motor_v": 46.0}}, "[6.5, 45] V"),
+    ({"thermistor": {"model": "linear"}}, "one of 'beta', 'steinhart-hart'"),
+    ({"brain": {"averaging": 2.5}}, "whole number"),
+    ({"thermal": {"self_heating": 1}}, "boolean"),
+], ids=["negative-resistance", "zero-capacitance", "555-supply", "pwm-duty",
+        "below-absolute-zero", "reference-outside-supply", "bridge-supply", "bad-choice",
+        "fractional-int", "bool-type"])
+def test_bad_values_name_field_unit_and_range(data, fragment):
+    with pytest.raises(ParameterError) as exc:
+        from_dict(data)
+    assert fragment in str(exc.value)
+
+
+def test_unknown_keys_and_tables_are_errors(tmp_path):
+    with pytest.raises(ParameterError, match="unknown parameter"):
+        from_dict({"thermistor": {"r25": 10e3}})
+    with pytest.raises(ParameterError, match="unknown table"):
+        from_dict({"thermistors": {}})
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[thermistor\nr25_ohm = 1")
+    with pytest.raises(ParameterError, match="not valid TOML"):
+        load_toml(bad)
+
+
+def test_toml_integers_are_accepted_for_float_fields():
+    assert from_dict({"thermistor": {"r25_ohm": 4700}}).thermistor.r25_ohm == 4700.0
+
+
+@given(st.floats(min_value=0.01, max_value=0.99))
+def test_with_value_sets_a_validated_field(ratio):
+    board = with_value(BoardParams(), "comparator.pot_ratio", ratio)
+    assert board.comparator.pot_ratio == ratio
+
+
+@given(st.text(max_size=30))
+def test_toml_parser_never_crashes_on_garbage(tmp_path_factory, text):
+    path = tmp_path_factory.mktemp("toml") / "x.toml"
+    path.write_text(text)
+    try:
+        load_toml(path)
+    except ParameterError:
+        pass  # the only acceptable failure: a one-line parameter error
