@@ -24,11 +24,11 @@ demo: setup
 	$(BIN)/reflexsim race --plot race.png --json
 
 test: setup
-	$(BIN)/ruff check reflexsim tests bench benchmarks
+	$(BIN)/ruff check .
 	@bash .ci/pytest $(BIN)/python -m pytest $(PYTEST_ARGS)
 
 lint: setup
-	$(BIN)/ruff check reflexsim tests bench benchmarks
+	$(BIN)/ruff check .
 
 firmware: setup
 	$(BIN)/reflexsim firmware build
