@@ -13,7 +13,9 @@ input, converts the divider on A0 (sample-and-hold ``sh_delay_s`` after the tick
   only once the reading is below the comparator's release temperature minus
   ``reset_margin_c`` (a 555 re-fires while its trigger is held low).
 
-Codes are those of a 10-bit ADC referenced to the logic rail, ``floor(1024 V / V_ref)``.
+Codes are those of a 10-bit ADC referenced to the logic rail, ``floor(1024 V / V_ref)``; the
+hot/clear/re-arm decisions use the sketch's own table arithmetic (see
+:func:`firmware_constants`), so they fall on the same ticks as the real firmware's.
 Between events the loop's samples are not stepped one by one: the first tick that changes
 the brain's state is found by bisection on the board's closed-form trajectory, so a long quiet
 hold costs no more than a short one.
@@ -42,35 +44,73 @@ def adc_code(v, ref_v: float):
     return np.clip(np.floor(np.asarray(v, dtype=float) * ADC_COUNTS / ref_v), 0, ADC_COUNTS - 1)
 
 
+def _min_sum(m: int, temp_c: float, table: list[int]) -> int:
+    """Smallest sum of ``m`` codes the firmware reads as at least ``temp_c`` (°C).
+
+    The sketch averages in 1/64 LSB (``(sum << 6) / m``) and interpolates its table; that
+    temperature is monotone in the sum, so bisect on it.
+    """
+    from .mcu.fwconfig import table_temperature_c  # the sketch's own integer arithmetic
+
+    def temp(total: int) -> float:
+        return table_temperature_c(((total << 6) // m) / 64.0, table)
+
+    lo, hi = 0, m * (ADC_COUNTS - 1)
+    if temp(hi) < temp_c:
+        return hi + 1  # never reached
+    if temp(lo) >= temp_c:
+        return lo
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if temp(mid) >= temp_c:
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
 def firmware_constants(p: BoardParams) -> dict[str, int | float]:
     """Constants the firmware is built with, all derived from ``p`` (one source of truth).
+
+    The sketch converts the average of the last ``averaging`` codes to °C through a table
+    generated from the same parameters (:mod:`reflexsim.mcu.fwconfig`) and compares
+    temperatures; the equivalent thresholds on the sum of codes are given here.
 
     Returns
     -------
     dict
-        ``code_hot_on``, ``code_hot_off``, ``code_reset_release`` (ADC codes),
-        ``pwm_value`` (``analogWrite`` value on the IN2 pin while opening),
+        ``sum_hot_on`` (hot once the sum reaches it), ``sum_hot_off`` (not hot below it),
+        ``sum_rearm`` (RESET released below it); ``code_hot_on`` etc., the same thresholds as
+        a steady single code; ``pwm_value`` (``analogWrite`` value on IN2 while opening),
         ``forward_fraction``, ``sample_period_us``, ``open_time_ms``, ``reset_delay_ms``,
         ``averaging``, ``comparator_release_c``.
     """
-    v, ib, tp = p.supply.logic_v, p.comparator.bias_current_a, p.thermistor
+    from .mcu.fwconfig import rearm_temperature_c, temperature_table_cx100
+
     b = p.brain
-
-    def code_at(temp_c: float) -> int:
-        return int(math.ceil(float(ntc.divider_voltage_v(temp_c, v, ib, tp)) * ADC_COUNTS / v))
-
-    t_rel = float(ntc.divider_temperature_c(cmp.release_threshold_v(v, p.comparator), v, ib, tp))
+    m = b.averaging
+    table = temperature_table_cx100(p)
+    # The sketch holds thresholds in 0.01 °C.
+    on = _min_sum(m, round(b.threshold_c * 100) / 100.0, table)
+    off = _min_sum(m, round((b.threshold_c - b.hysteresis_c) * 100) / 100.0, table)
+    rearm = _min_sum(m, round(rearm_temperature_c(p) * 100) / 100.0, table)
+    v, ib = p.supply.logic_v, p.comparator.bias_current_a
+    t_rel = float(ntc.divider_temperature_c(cmp.release_threshold_v(v, p.comparator), v, ib,
+                                            p.thermistor))
     pwm_value = int(min(255, max(0, round(256 * (1.0 - b.drive_duty) - 1))))
     return {
-        "code_hot_on": code_at(b.threshold_c),
-        "code_hot_off": code_at(b.threshold_c - b.hysteresis_c),
-        "code_reset_release": code_at(t_rel - b.reset_margin_c),
+        "sum_hot_on": on,
+        "sum_hot_off": off,
+        "sum_rearm": rearm,
+        "code_hot_on": -(-on // m),
+        "code_hot_off": -(-off // m),
+        "code_reset_release": -(-rearm // m),
         "pwm_value": pwm_value,
         "forward_fraction": 1.0 - (pwm_value + 1) / 256.0,
         "sample_period_us": int(round(b.sample_period_s * 1e6)),
         "open_time_ms": int(round(b.open_time_s * 1e3)),
         "reset_delay_ms": int(round(b.reset_delay_s * 1e3)),
-        "averaging": b.averaging,
+        "averaging": m,
         "comparator_release_c": t_rel,
     }
 
@@ -151,10 +191,10 @@ class BehaviouralBrain:
         return int(new.sum()) + sum(old)
 
     def _conditions(self, total: int) -> bool:
-        m, k = self.b.averaging, self.k
-        hit = total < m * k["code_hot_off"] if self.hot else total >= m * k["code_hot_on"]
+        k = self.k
+        hit = total < k["sum_hot_off"] if self.hot else total >= k["sum_hot_on"]
         if self.reset_asserted:
-            hit = hit or total < m * k["code_reset_release"]
+            hit = hit or total < k["sum_rearm"]
         return hit
 
     def _first_tick(self, sim: Simulator, k0: int, k1: int) -> int | None:
@@ -211,7 +251,7 @@ class BehaviouralBrain:
         self._push(code)
         total = sum(self.window)
         m = b.averaging
-        if not self.hot and total >= m * k["code_hot_on"]:
+        if not self.hot and total >= k["sum_hot_on"]:
             self.hot = True
             temp = float(sim.predict_temp_c([sim.t_s])[0])
             sim.emit("brain.detect", source="brain", adc_avg=total / m, temp_bead_c=temp)
@@ -220,10 +260,10 @@ class BehaviouralBrain:
             # Timer0 fast PWM, non-inverting: high for (v+1)/256 of each period from BOTTOM.
             sim.set_pin_pwm("cmd2", 1.0 / b.pwm_hz, (k["pwm_value"] + 1) / 256.0)
             self.pending.append((sim.t_s + b.open_time_s, "stop", None))
-        elif self.hot and total < m * k["code_hot_off"]:
+        elif self.hot and total < k["sum_hot_off"]:
             self.hot = False
             sim.emit("brain.clear", source="brain", adc_avg=total / m)
-        if self.reset_asserted and total < m * k["code_reset_release"]:
+        if self.reset_asserted and total < k["sum_rearm"]:
             self.reset_asserted = False
             sim.set_pin("reset_n", True)
 

@@ -25,7 +25,7 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-from ..engine import Simulator, SimResult, run
+from ..engine import SimResult, Simulator, run
 from ..params import BoardParams
 from ..race import path_times, race_summary
 from .build import build_firmware

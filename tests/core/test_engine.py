@@ -108,7 +108,7 @@ def test_brain_detects_on_the_first_tick_whose_average_reaches_the_threshold(boa
     codes = adc_code(v, p.supply.logic_v)
     sums = np.convolve(codes, np.ones(b.averaging), mode="full")[: codes.size]
     sums[: b.averaging - 1] += codes[0] * np.arange(b.averaging - 1, 0, -1)  # pre-filled
-    first = int(np.argmax(sums >= b.averaging * k["code_hot_on"]))
+    first = int(np.argmax(sums >= k["sum_hot_on"]))
     expected = ticks[first] + b.conversion_s + b.processing_s
     assert res.events.first("brain.detect").t_s == pytest.approx(expected, abs=ATOL_EDGE_S)
 

@@ -27,9 +27,10 @@ def mcu(firmware) -> Mcu:
 
 
 def run_until_text(m: Mcu, needle: str, t_max_s: float) -> str:
-    """Run ``m`` (stopping at each UART byte) until its output contains ``needle``."""
+    """Run ``m`` (stopping at each UART byte) until its output has a whole line containing
+    ``needle``."""
     text = ""
-    while needle not in text:
+    while needle not in text or "\n" not in text[text.index(needle):]:
         if m.t_s >= t_max_s:
             raise AssertionError(f"{needle!r} not seen by t = {t_max_s} s; got {text!r}")
         m.run_until(t_max_s, stop_on_uart=True)

@@ -34,7 +34,7 @@ def _hot_mcu(elf, v_hot=3.5, t_end=0.05):
     m.watch(["D5", "D6", "D7"])
     while m.t_s < t_end:
         m.run_until(t_end, stop_on_adc=True)
-        for a in m.adc_starts:
+        if m.adc_starts:
             m.set_adc(0, v_hot)
         m.adc_starts.clear()
     return m
@@ -90,20 +90,12 @@ def test_analog_read_duration(mcu):
 
 
 def test_uart_quirk_11_bit_times_per_byte(mcu):
-    run_until_text(mcu, "eeprom=", BOOT_S)
-    # take_uart_text consumed the bytes; rerun on a fresh core for the stamps
-    m2 = Mcu(mcu_elf := mcu_elf_path(mcu))
-    del mcu_elf
-    m2.run_until(BOOT_S)
-    gaps = np.diff([b.cycle for b in m2.uart_out[5:60]])
+    mcu.run_until(BOOT_S)
+    gaps = np.diff([b.cycle for b in mcu.uart_out[5:60]])
     expected = (UBRR + 1) * CYCLES_PER_BIT * SIMAVR_BITS_PER_BYTE  # 1496 cycles = 93.5 µs
     # The firmware refills the TX buffer from the UDRE interrupt: each byte follows the
     # previous one by the byte time plus the ISR's latency (< 60 cycles).
-    assert np.median(gaps) >= expected and np.median(gaps) < expected + 60
-
-
-def mcu_elf_path(m: Mcu):
-    return m.elf
+    assert expected <= np.median(gaps) < expected + 60
 
 
 def test_pwm_on_d6_frequency_and_duty(firmware):

@@ -1,0 +1,160 @@
+"""``reflexsim tune`` and ``reflexsim montecarlo``: threshold settings and tolerance analysis."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from .params import BoardParams, load_toml
+
+__all__ = ["register"]
+
+
+def _board(args: argparse.Namespace) -> BoardParams:
+    return load_toml(args.params) if getattr(args, "params", None) else BoardParams()
+
+
+def _fmt(x, spec: str) -> str:
+    return "n/a" if x is None else format(x, spec)
+
+
+def _tune(args: argparse.Namespace) -> int:
+    from .cli import UserError
+    from .tune import tune
+
+    if (args.trip_temp is None) == (args.pot_ratio is None):
+        raise UserError("give exactly one of --trip-temp C and --pot-ratio R")
+    res = tune(_board(args), trip_temp_c=args.trip_temp, pot_ratio=args.pot_ratio,
+               simulate_ramp=not args.no_sim)
+    if args.json:
+        json.dump(res.to_dict(), sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print(f"trip temperature     {res.trip_temp_c:.3f} °C (release {res.release_temp_c:.3f} °C)")
+    print(f"potentiometer ratio  {res.pot_ratio:.5f}  (V_ref = {res.v_ref_v:.4f} V, "
+          f"trips at V_div = {res.v_trip_v:.4f} V with {res.offset_v * 1e3:g} mV offset)")
+    print(f"firmware threshold   brain.threshold_c = {res.trip_temp_c:.2f} °C -> ADC code "
+          f"{_fmt(res.adc_threshold, 'd')} (reached at {_fmt(res.adc_threshold_temp_c, '.3f')} °C)")
+    print(f"simulated ramp trip  {_fmt(res.simulated_trip_temp_c, '.3f')} °C")
+    return 0
+
+
+def _montecarlo(args: argparse.Namespace) -> int:
+    from .montecarlo import load_spec, run_montecarlo, write_csv
+
+    spec = load_spec(args.spec) if args.spec else None
+    res = run_montecarlo(_board(args), args.n, seed=args.seed, spec=spec, jobs=args.jobs)
+    summary = res.summary()
+    if args.csv:
+        write_csv(res, args.csv)
+    if args.json:
+        json.dump(summary, sys.stdout, indent=2)
+        sys.stdout.write("\n")
+        return 0
+    print(f"{res.n} variants, seed {args.seed}")
+    for name, st in summary["metrics"].items():
+        print(f"  {name:22s} mean {st['mean']:.6g}  std {st['std']:.4g}  "
+              f"p1 {st['p01']:.6g}  p99 {st['p99']:.6g}")
+    print(f"  false trips            {summary['false_trips']} "
+          f"({summary['false_trip_rate']:.3%})")
+    print(f"  yield                  {summary['yield']:.3%}")
+    return 0
+
+
+def _parse_axis(text: str) -> tuple[str, list[float]]:
+    """``FIELD=START:STOP:N`` to the field name and its N values (linear, inclusive)."""
+    import numpy as np
+
+    from .cli import UserError
+    from .params import field_spec
+
+    name, eq, rng = text.partition("=")
+    parts = rng.split(":")
+    if not eq or len(parts) != 3:
+        raise UserError(f"sweep axis {text!r}: expected FIELD=START:STOP:N, "
+                        "e.g. comparator.pot_ratio=0.5:0.8:7")
+    field_spec(name)  # unknown field: ParameterError naming it
+    try:
+        start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
+    except ValueError:
+        raise UserError(f"sweep axis {text!r}: START and STOP must be numbers, N an integer") \
+            from None
+    if n < 1:
+        raise UserError(f"sweep axis {text!r}: N must be at least 1")
+    # 12 significant digits: 0.7, not 0.7000000000000001, in the CSV and the parameters.
+    return name, [float(f"{x:.12g}") for x in np.linspace(start, stop, n)]
+
+
+def _sweep(args: argparse.Namespace) -> int:
+    import csv
+    import itertools
+
+    from .params import with_value
+    from .race import run_race
+
+    axes = [_parse_axis(a) for a in args.axes]
+    base = _board(args)
+    out = open(args.csv, "w", newline="", encoding="utf-8") if args.csv else sys.stdout
+    cols = ["reflex_trip_s", "reflex_trip_temp_c", "reflex_release_s", "brain_release_s",
+            "reflex_release_latency_s", "speedup_total"]
+    try:
+        w = csv.writer(out)
+        w.writerow([name for name, _ in axes] + cols)
+        for combo in itertools.product(*(vals for _, vals in axes)):
+            board = base
+            for (name, _), v in zip(axes, combo, strict=True):
+                board = with_value(board, name, v)
+            d = run_race(board, record=False).to_dict()
+            r, b = d["reflex"], d["brain"]
+            lat = (None if r["release_s"] is None or r["contact_s"] is None
+                   else r["release_s"] - r["contact_s"])
+            row = [r["trip_s"], r["trip_temp_c"], r["release_s"], b["release_s"], lat,
+                   d["speedup_total"]]
+            w.writerow(list(combo) + ["" if x is None else repr(float(x)) for x in row])
+            if r["trip_s"] is not None and r["release_s"] is None:
+                print("reflexsim: warning: " + ", ".join(
+                    f"{n}={v:g}" for (n, _), v in zip(axes, combo, strict=True))
+                    + ": the reflex fired but the fingers never cleared the object "
+                      "(555 pulse too short?)", file=sys.stderr)
+    finally:
+        if out is not sys.stdout:
+            out.close()
+    return 0
+
+
+def register(sub) -> None:
+    """Add the ``tune``, ``montecarlo`` and ``sweep`` subcommands."""
+    p = sub.add_parser("tune", help="potentiometer and firmware threshold for a trip temperature",
+                       description="Closed-form potentiometer setting for a reflex trip "
+                                   "temperature (or the inverse), confirmed on a simulated "
+                                   "slow heating ramp.")
+    p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--trip-temp", type=float, metavar="C", help="wanted trip temperature (°C)")
+    g.add_argument("--pot-ratio", type=float, metavar="R",
+                   help="wiper ratio (0..1) whose trip temperature is wanted")
+    p.add_argument("--no-sim", action="store_true", help="skip the confirming simulation")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(handler=_tune)
+
+    m = sub.add_parser("montecarlo", help="component-tolerance Monte Carlo (vectorised)",
+                       description="Trip temperature, 555 pulse width and false trips over "
+                                   "sampled component tolerances; same seed, same numbers.")
+    m.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    m.add_argument("--spec", metavar="FILE", help="tolerances and yield spec (TOML)")
+    m.add_argument("--n", type=int, default=10_000, help="number of variants (default 10000)")
+    m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    m.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    m.add_argument("--json", action="store_true", help="print the summary as JSON")
+    m.add_argument("--csv", metavar="FILE", help="write every variant to CSV")
+    m.set_defaults(handler=_montecarlo)
+
+    w = sub.add_parser("sweep", help="race figures over a grid of parameter values (CSV)",
+                       description="Run the behavioural race over every combination of the "
+                                   "given axes FIELD=START:STOP:N and write one CSV row each.")
+    w.add_argument("axes", nargs="+", metavar="FIELD=START:STOP:N",
+                   help="e.g. comparator.pot_ratio=0.5:0.8:7")
+    w.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    w.add_argument("--csv", metavar="FILE", help="output CSV (default: stdout)")
+    w.set_defaults(handler=_sweep)
