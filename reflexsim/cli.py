@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import sys
 
 from .validation import ParameterError
@@ -19,11 +18,8 @@ __all__ = ["main", "UserError", "COMMAND_MODULES"]
 #: Modules that contribute subcommands, in help order.
 COMMAND_MODULES = (
     "reflexsim.race_cli",
-    "reflexsim.spice.cli",
     "reflexsim.mcu.cli",
-    "reflexsim.serve_cli",
     "reflexsim.tune_cli",
-    "reflexsim.learn.cli",
 )
 
 
@@ -39,10 +35,6 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
-        # A command module that is not part of this installation yet is simply absent;
-        # an import error inside an existing module still surfaces.
-        if importlib.util.find_spec(name) is None:
-            continue
         importlib.import_module(name).register(sub)
     return parser
 
