@@ -20,6 +20,7 @@ COMMAND_MODULES = (
     "reflexsim.race_cli",
     "reflexsim.mcu.cli",
     "reflexsim.tune_cli",
+    "reflexsim.learn.cli",
 )
 
 

@@ -1,0 +1,273 @@
+"""The hot-object detector: a protocol a YOLO model could implement, and a thin numpy one.
+
+:class:`HotDetector` is what Algorithm 1 needs from the paper's YOLOv5: ``detect`` returns, per
+image, boxes of objects it believes hot with a confidence; ``fit`` trains on the expanding data
+set starting from the current weights and keeps the epoch with the best validation loss;
+``state``/``load_state`` snapshot and restore the weights.
+
+:class:`ThinDetector` implements it with numpy: candidates are the green markers
+(:mod:`.detect`), each described by the colour statistics of its 1.4× box and its surroundings
+(:mod:`.features`), and logistic regression (or a small MLP, ``hidden > 0``) gives P(hot).
+Like YOLO it reports only detections at or above a confidence threshold, and nothing at all
+before its first training, so the learning loop's ``p = 0`` rule applies unchanged.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol, runtime_checkable
+
+import numpy as np
+
+from ..validation import check_fields, param
+from .detect import Box, detect_markers, enlarge
+from .features import BOX_SCALE, N_FEATURES, candidate_features, colour_classes
+
+__all__ = ["HotDetection", "TrainingImage", "FitReport", "HotDetector", "ThinParams",
+           "ThinDetector", "CONF_THRESHOLD"]
+
+#: Detections below this confidence are not reported (YOLOv5 ``detect.py`` default conf-thres).
+CONF_THRESHOLD = 0.25
+
+
+@dataclass(frozen=True, slots=True)
+class HotDetection:
+    """A box (px, the 1.4× enlarged marker box) believed to hold a hot object, with P(hot)."""
+
+    box: Box
+    confidence: float
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class TrainingImage:
+    """One (augmented) training or validation image with its labels.
+
+    ``hot`` are the boxes of objects that hurt (the paper's l_hot); ``cold`` are boxes known not
+    to be hot (objects picked without pain). Boxes are marker boxes in this image's pixels.
+    """
+
+    image: np.ndarray
+    hot: tuple[Box, ...]
+    cold: tuple[Box, ...]
+    split: str  # "train" or "val"
+
+
+@dataclass(frozen=True, slots=True)
+class FitReport:
+    """Result of one training: the best losses (mean binary cross-entropy) and epochs run."""
+
+    train_loss: float
+    val_loss: float
+    best_epoch: int
+    epochs: int
+    n_train: int
+    n_val: int
+
+
+@runtime_checkable
+class HotDetector(Protocol):
+    """What the learning loop needs from a hot-object detector."""
+
+    @property
+    def trained(self) -> bool:
+        """Whether the detector has been trained at least once."""
+
+    def detect(self, images: Sequence[np.ndarray]) -> list[list[HotDetection]]:
+        """Detections (confidence ≥ a threshold) in each (H, W, 3) uint8 image of a batch."""
+
+    def fit(self, dataset: Sequence[TrainingImage], *, seed: int) -> FitReport:
+        """Train on ``dataset`` from the current weights; keep the best validation weights."""
+
+    def state(self) -> Any:
+        """A snapshot of the weights (for :meth:`load_state`)."""
+
+    def load_state(self, state: Any) -> None:
+        """Restore a snapshot from :meth:`state`."""
+
+
+@dataclass(frozen=True, slots=True)
+class ThinParams:
+    """Training settings of the thin detector (the paper's batch size and epochs by default)."""
+
+    hidden: int = param(0, "units", 0, 256, integer=True,
+                        doc="hidden tanh units; 0 (default): logistic regression, which "
+                            "generalises best from the loop's few labelled scenes")
+    epochs: int = param(100, "epochs", 1, 10000, integer=True, doc="epochs per training (paper)")
+    batch_images: int = param(10, "images", 1, 1000, integer=True,
+                              doc="images per mini-batch (paper: batch size 10)")
+    learning_rate: float = param(0.01, "1", 0.0, 1.0, lo_open=True, doc="Adam step size")
+    weight_decay: float = param(1e-3, "1", 0.0, 1.0, doc="L2 penalty on the weights")
+    init_scale: float = param(0.1, "1", 0.0, 10.0, doc="standard deviation of the initial weights")
+    conf_threshold: float = param(CONF_THRESHOLD, "1", 0.0, 1.0,
+                                  doc="least reported confidence (YOLOv5 default 0.25)")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+def _sigmoid(z):
+    return 0.5 * (1.0 + np.tanh(0.5 * z))  # overflow-free logistic
+
+
+@dataclass(slots=True)
+class _Weights:
+    w1: np.ndarray
+    b1: np.ndarray
+    w2: np.ndarray
+    b2: np.ndarray
+
+    def copy(self) -> _Weights:
+        return _Weights(self.w1.copy(), self.b1.copy(), self.w2.copy(), self.b2.copy())
+
+    def arrays(self) -> list[np.ndarray]:
+        return [self.w1, self.b1, self.w2, self.b2]
+
+
+@dataclass(slots=True)
+class _Cached:
+    image: TrainingImage  # kept so the id() key cannot be reused while cached
+    x: np.ndarray
+    y: np.ndarray
+
+
+@dataclass(slots=True)
+class ThinDetector:
+    """Numpy MLP over green-marker candidates (see the module docstring)."""
+
+    params: ThinParams = field(default_factory=ThinParams)
+    seed: int = 0
+    _w: _Weights | None = None
+    _trained: bool = False
+    _cache: dict[int, _Cached] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x7A1]))
+        h, s = self.params.hidden, self.params.init_scale
+        if h == 0:  # logistic regression: a linear "hidden layer" of one unit, fixed identity out
+            self._w = _Weights(rng.normal(0.0, s, (N_FEATURES, 1)), np.zeros(1),
+                               np.ones(1), np.zeros(1))
+        else:
+            self._w = _Weights(rng.normal(0.0, s, (N_FEATURES, h)), np.zeros(h),
+                               rng.normal(0.0, s, h), np.zeros(1))
+
+    # -- protocol ------------------------------------------------------------------------
+
+    @property
+    def trained(self) -> bool:
+        return self._trained
+
+    def state(self) -> tuple[bool, list[np.ndarray]]:
+        return self._trained, [a.copy() for a in self._w.arrays()]
+
+    def load_state(self, state: tuple[bool, list[np.ndarray]]) -> None:
+        trained, arrays = state
+        self._trained = bool(trained)
+        self._w = _Weights(*[np.array(a, dtype=float) for a in arrays])
+
+    def detect(self, images: Sequence[np.ndarray]) -> list[list[HotDetection]]:
+        if not self._trained:
+            return [[] for _ in images]
+        out = []
+        for img in images:
+            boxes = [m.box for m in detect_markers(img)]
+            p = self.probabilities(img, boxes)
+            thr = self.params.conf_threshold
+            out.append([HotDetection(enlarge(b, BOX_SCALE), float(q))
+                        for b, q in zip(boxes, p, strict=True) if q >= thr])
+        return out
+
+    def fit(self, dataset: Sequence[TrainingImage], *, seed: int) -> FitReport:
+        train = [self._features(t) for t in dataset if t.split == "train"]
+        val = [self._features(t) for t in dataset if t.split == "val"]
+        live = {id(t) for t in dataset}
+        self._cache = {k: v for k, v in self._cache.items() if k in live}
+        rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(seed), 0xF17]))
+        xv = np.concatenate([c.x for c in val]) if val else np.zeros((0, N_FEATURES))
+        yv = np.concatenate([c.y for c in val]) if val else np.zeros(0)
+        p = self.params
+        w = self._w.copy()
+        m = [np.zeros_like(a) for a in w.arrays()]
+        v = [np.zeros_like(a) for a in w.arrays()]
+        step = 0
+        best = (np.inf, np.inf, 0, w.copy())
+        order = np.arange(len(train))
+        for epoch in range(1, p.epochs + 1):
+            rng.shuffle(order)
+            losses, counts = [], []
+            for start in range(0, len(order), p.batch_images):
+                chunk = [train[i] for i in order[start:start + p.batch_images]]
+                x = np.concatenate([c.x for c in chunk])
+                y = np.concatenate([c.y for c in chunk])
+                if y.size == 0:
+                    continue
+                loss, grads = self._loss_grad(w, x, y)
+                losses.append(loss * y.size)
+                counts.append(y.size)
+                step += 1
+                for k, (a, g) in enumerate(zip(w.arrays(), grads, strict=True)):
+                    if self.params.hidden == 0 and k >= 2:
+                        continue  # logistic regression: the output map stays the identity
+                    m[k] = 0.9 * m[k] + 0.1 * g
+                    v[k] = 0.999 * v[k] + 0.001 * g * g
+                    mh = m[k] / (1.0 - 0.9 ** step)
+                    vh = v[k] / (1.0 - 0.999 ** step)
+                    a -= p.learning_rate * mh / (np.sqrt(vh) + 1e-8)
+            train_loss = float(np.sum(losses) / max(np.sum(counts), 1))
+            val_loss = self._loss_grad(w, xv, yv, grad=False)[0] if yv.size else train_loss
+            if val_loss < best[1]:
+                best = (train_loss, val_loss, epoch, w.copy())
+            best = (min(best[0], train_loss), *best[1:])
+        self._w = best[3]
+        self._trained = True
+        n_train = int(sum(c.y.size for c in train))
+        return FitReport(float(best[0]), float(best[1]), int(best[2]), p.epochs, n_train,
+                         int(yv.size))
+
+    # -- the model -----------------------------------------------------------------------
+
+    def probabilities(self, image: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+        """P(hot) (M,) of the candidates at the marker ``boxes`` of one image."""
+        if not boxes:
+            return np.zeros(0)
+        x = candidate_features(colour_classes(image), boxes)
+        return self.predict_features(x)
+
+    def predict_features(self, x: np.ndarray) -> np.ndarray:
+        """P(hot) of feature rows ``x`` (M, N_FEATURES)."""
+        return _sigmoid(self._logits(self._w, x)[0])
+
+    def _logits(self, w: _Weights, x: np.ndarray):
+        a = x @ w.w1 + w.b1
+        hdn = a if self.params.hidden == 0 else np.tanh(a)
+        return hdn @ w.w2 + w.b2[0], hdn
+
+    def _loss_grad(self, w: _Weights, x, y, grad: bool = True):
+        z, hdn = self._logits(w, x)
+        # Binary cross-entropy from logits: log(1 + e^z) - y z, stably.
+        loss = float(np.mean(np.logaddexp(0.0, z) - y * z))
+        decay = self.params.weight_decay  # the L2 term is in the gradient, not the reported loss
+        if not grad:
+            return loss, None
+        n = y.size
+        dz = (_sigmoid(z) - y) / n
+        gw2 = hdn.T @ dz + decay * w.w2
+        gb2 = np.array([dz.sum()])
+        da = np.outer(dz, w.w2)
+        if self.params.hidden != 0:
+            da *= 1.0 - hdn ** 2
+        gw1 = x.T @ da + decay * w.w1
+        gb1 = da.sum(axis=0)
+        return loss, [gw1, gb1, gw2, gb2]
+
+    def _features(self, t: TrainingImage) -> _Cached:
+        hit = self._cache.get(id(t))
+        if hit is not None and hit.image is t:
+            return hit
+        boxes = list(t.hot) + list(t.cold)
+        x = candidate_features(colour_classes(t.image), boxes) if boxes \
+            else np.zeros((0, N_FEATURES))
+        y = np.concatenate([np.ones(len(t.hot)), np.zeros(len(t.cold))])
+        c = _Cached(t, x, y)
+        self._cache[id(t)] = c
+        return c

@@ -1,0 +1,147 @@
+"""Features of a candidate object for the thin detector: colour statistics at several scales.
+
+Every pixel is put in one of :data:`N_CLASSES` coarse colour classes (dark, grey, light, and
+five hue sectors of saturated colours). For a candidate, the features are the class fractions
+over the paper's context box (the marker box enlarged 1.4×) and over discs of growing radius
+around the grasp point (:data:`CONTEXT_RADII_PX`), each mapped through ``log(f + eps)`` to
+[0, 1]. Nothing here says which colours or scales matter: the classifier learns that.
+
+Speed: the class of a pixel is looked up in a table over 6-bit-per-channel colours (built once),
+and a candidate's disc fractions are one ``bincount`` over its window with a precomputed ring
+template, so a heatmap's thousand candidates cost a fraction of a second.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from functools import lru_cache
+
+import numpy as np
+
+from .detect import Box, enlarge
+
+__all__ = ["N_CLASSES", "CONTEXT_RADII_PX", "BOX_SCALE", "N_FEATURES", "colour_classes",
+           "candidate_features"]
+
+#: Colour classes: 0 dark, 1 grey, 2 light, 3 red, 4 orange–yellow, 5 green, 6 cyan–blue,
+#: 7 purple–magenta.
+N_CLASSES = 8
+#: Radii (px) of the context discs around the grasp point.
+CONTEXT_RADII_PX = (24.0, 48.0, 72.0, 96.0)
+#: The paper's enlargement of the green marker box (Sec. IV-A).
+BOX_SCALE = 1.4
+N_FEATURES = N_CLASSES * (1 + len(CONTEXT_RADII_PX))
+#: Floor of a fraction before the log (a colour covering 0.1 % of a region is "present").
+_EPS = 1e-3
+#: Bits kept per colour channel for the class look-up table.
+_BITS = 6
+
+
+def _classes_exact(img: np.ndarray) -> np.ndarray:
+    """Colour class (uint8, 0..7) of every pixel of an (..., 3) uint8 image or batch.
+
+    Thresholds on value ``v = max/255`` and saturation ``s = (max-min)/max``: dark below
+    v = 0.3; unsaturated (s < 0.35) grey below v = 0.65, light above; saturated pixels by hue
+    sector from which channel is largest and how the other two compare.
+    """
+    img = np.asarray(img)
+    r = img[..., 0].astype(np.int16)
+    g = img[..., 1].astype(np.int16)
+    b = img[..., 2].astype(np.int16)
+    mx = np.maximum(np.maximum(r, g), b)
+    mn = np.minimum(np.minimum(r, g), b)
+    d = mx - mn
+    out = np.full(mx.shape, 2, dtype=np.uint8)
+    out[mx < 166] = 1
+    sat = (100 * d.astype(np.int32) >= 35 * mx.astype(np.int32)) & (mx >= 77)
+    max_r = (r == mx)
+    max_g = (g == mx) & ~max_r
+    max_b = ~max_r & ~max_g
+    hue = np.empty(mx.shape, dtype=np.uint8)
+    # red is the largest: red unless green or blue clearly lead the other (|h| > 0.05)
+    hue[max_r] = 3
+    hue[max_r & (10 * (g - b) > 3 * d)] = 4
+    hue[max_r & (10 * (b - g) > 3 * d)] = 7
+    # green is the largest: h = (2 + (b - r)/d)/6; the marker band 0.22–0.45 is "green"
+    hue[max_g] = 5
+    hue[max_g & (100 * (b - r) < -68 * d)] = 4
+    hue[max_g & (10 * (b - r) > 7 * d)] = 6
+    # blue is the largest: h = (4 + (r - g)/d)/6; beyond 0.75 it is purple
+    hue[max_b] = 6
+    hue[max_b & (10 * (r - g) > 5 * d)] = 7
+    out[sat] = hue[sat]
+    out[mx < 77] = 0
+    return out
+
+
+@lru_cache(maxsize=1)
+def _lut() -> np.ndarray:
+    levels = (np.arange(2 ** _BITS) << (8 - _BITS)) + (1 << (7 - _BITS))  # bin centres
+    r, g, b = np.meshgrid(levels, levels, levels, indexing="ij")
+    rgb = np.stack([r, g, b], axis=-1).astype(np.uint8)
+    return _classes_exact(rgb).ravel()
+
+
+def colour_classes(images: np.ndarray) -> np.ndarray:
+    """Colour class (uint8, 0..7) of every pixel of an (..., 3) uint8 image or batch.
+
+    The class of a colour is that of the centre of its 6-bit-per-channel bin (see
+    :func:`_classes_exact` for the thresholds).
+    """
+    img = np.asarray(images, dtype=np.uint8)
+    shift = 8 - _BITS
+    r = (img[..., 0] >> shift).astype(np.uint32)
+    g = (img[..., 1] >> shift).astype(np.uint32)
+    b = (img[..., 2] >> shift).astype(np.uint32)
+    return np.take(_lut(), (r << (2 * _BITS)) | (g << _BITS) | b)
+
+
+@lru_cache(maxsize=1)
+def _ring_template() -> tuple[int, np.ndarray]:
+    """Half-size and ring index (times K) of every pixel of a candidate's context window."""
+    half = int(math.ceil(CONTEXT_RADII_PX[-1]))
+    yy, xx = np.mgrid[-half:half + 1, -half:half + 1]
+    d = np.hypot(xx, yy)
+    ring = np.searchsorted(np.asarray(CONTEXT_RADII_PX), d, side="left")  # len(radii) = outside
+    return half, (ring * N_CLASSES).astype(np.intp)
+
+
+def _edges(lo: float, hi: float) -> tuple[int, int]:
+    # Pixel j covers [j - 0.5, j + 0.5): the pixels whose centre lies in [lo, hi].
+    return int(math.ceil(lo)), int(math.floor(hi)) + 1
+
+
+def candidate_features(classes: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+    """Features (M, :data:`N_FEATURES`) float64 of M candidates in one image.
+
+    Parameters
+    ----------
+    classes : ndarray (H, W) uint8
+        The image's colour classes (:func:`colour_classes`).
+    boxes : sequence of Box, length M
+        Marker boxes (px); the grasp point is the box centre.
+    """
+    h, w = classes.shape
+    half, tmpl = _ring_template()
+    n_r = len(CONTEXT_RADII_PX)
+    out = np.empty((len(boxes), N_FEATURES))
+    for i, box in enumerate(boxes):
+        big = enlarge(box, BOX_SCALE)
+        x0, x1 = _edges(big.x0, big.x1)
+        y0, y1 = _edges(big.y0, big.y1)
+        crop = classes[max(y0, 0):max(min(y1, h), 0), max(x0, 0):max(min(x1, w), 0)]
+        local = np.bincount(crop.ravel(), minlength=N_CLASSES)[:N_CLASSES]
+        out[i, :N_CLASSES] = local / max(crop.size, 1)
+        cx, cy = int(round(box.cx)), int(round(box.cy))
+        wx0, wx1 = max(cx - half, 0), min(cx + half + 1, w)
+        wy0, wy1 = max(cy - half, 0), min(cy + half + 1, h)
+        if wx0 >= wx1 or wy0 >= wy1:
+            out[i, N_CLASSES:] = 0.0
+            continue
+        t = tmpl[wy0 - cy + half:wy1 - cy + half, wx0 - cx + half:wx1 - cx + half]
+        counts = np.bincount((t + classes[wy0:wy1, wx0:wx1]).ravel(),
+                             minlength=(n_r + 1) * N_CLASSES)[:n_r * N_CLASSES]
+        disc = np.cumsum(counts.reshape(n_r, N_CLASSES), axis=0)
+        out[i, N_CLASSES:] = (disc / np.maximum(disc.sum(axis=1, keepdims=True), 1)).ravel()
+    return np.log(out + _EPS) / -math.log(_EPS) + 1.0

@@ -1,0 +1,148 @@
+"""The "thought experiment" heatmap (paper, Sec. IV-B and Fig. 5).
+
+A cutout of one block, taken from a scene image through its detected green marker, is pasted
+at each point of a 15×15 grid over a new image (225 images). The detector runs on all of them
+as one batch; the confidence of the detection that matches the pasted block (0 if none) is the
+robot's belief that an object placed there would be hot. The grid of beliefs (each cell the
+mean over the pastes in it; one paste per cell by default) is smoothed with a Gaussian
+filter and interpolated to the image's pixels. Against the ground truth it is scored by the
+IoU of its thresholded area with the hot mask (plates that are on), and by its mean over the
+plates that are on and over those that are off.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from ..validation import check_fields, param
+from .classifier import HotDetector
+from .detect import Box, MarkerDetection, box_iou, detect_markers, enlarge
+from .features import BOX_SCALE
+from .scenes import BLOCK_PER_MARKER, Scene
+
+__all__ = ["HeatmapParams", "Heatmap", "extract_cutout", "paste", "thought_experiment",
+           "score_heatmap", "HEAT_THRESHOLD"]
+
+#: Belief above which the heatmap calls a pixel hot: 1/3 is where eq. (2) flips from pick to
+#: leave for r_pick,hot = -2, r_pick,cold = 1 (p q_hot + (1 - p) q_cold = 0), i.e. the area
+#: the robot would refuse to pick from.
+HEAT_THRESHOLD = 1.0 / 3.0
+
+
+@dataclass(frozen=True, slots=True)
+class HeatmapParams:
+    """Settings of the thought experiment (the paper's 15×15 grid)."""
+
+    grid: int = param(15, "cells", 2, 100, integer=True, doc="grid points per side (paper: 15)")
+    smooth_sigma_cells: float = param(0.7, "cells", 0.0, 10.0,
+                                      doc="Gaussian smoothing standard deviation")
+    match_iou: float = param(0.5, "1", 0.0, 1.0, lo_open=True,
+                             doc="least IoU for a detection to be the pasted block")
+    batch: int = param(75, "images", 1, 10000, integer=True,
+                       doc="images per inference batch (bounds memory)")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class Heatmap:
+    """A heatmap: ``grid`` (G, G) smoothed beliefs, ``raw`` before smoothing, ``pixels`` (H, W)."""
+
+    grid: np.ndarray
+    raw: np.ndarray
+    pixels: np.ndarray
+    centres_x: np.ndarray
+    centres_y: np.ndarray
+
+
+def extract_cutout(image: np.ndarray, marker: MarkerDetection) -> np.ndarray:
+    """The block around a detected marker: a square patch (S, S, 3) of the block's top face."""
+    side = 0.5 * (marker.box.width + marker.box.height) * BLOCK_PER_MARKER
+    half = int(math.floor(side / 2.0))  # stay inside the block: no background in the cutout
+    cx, cy = int(round(marker.grasp_x)), int(round(marker.grasp_y))
+    h, w = image.shape[:2]
+    if cx - half < 0 or cy - half < 0 or cx + half + 1 > w or cy + half + 1 > h:
+        raise ValueError("the marker is too close to the image border for a cutout")
+    return image[cy - half:cy + half + 1, cx - half:cx + half + 1].copy()
+
+
+def paste(image: np.ndarray, cutout: np.ndarray, cx: float, cy: float) -> np.ndarray:
+    """A copy of ``image`` with ``cutout`` centred on ``(cx, cy)`` px (clipped at the border)."""
+    out = image.copy()
+    s = cutout.shape[0]
+    half = s // 2
+    x0, y0 = int(round(cx)) - half, int(round(cy)) - half
+    h, w = image.shape[:2]
+    sx0, sy0 = max(0, -x0), max(0, -y0)
+    dx0, dy0 = max(0, x0), max(0, y0)
+    dx1, dy1 = min(w, x0 + s), min(h, y0 + s)
+    if dx1 > dx0 and dy1 > dy0:
+        out[dy0:dy1, dx0:dx1] = cutout[sy0:sy0 + dy1 - dy0, sx0:sx0 + dx1 - dx0]
+    return out
+
+
+def _pasted_box(cutout: np.ndarray, cx: float, cy: float) -> Box:
+    # The pasted marker's box: the cutout holds the marker, BLOCK_PER_MARKER smaller than it.
+    m = cutout.shape[0] / BLOCK_PER_MARKER
+    x, y = round(cx), round(cy)
+    return Box(x - m / 2.0, y - m / 2.0, x + m / 2.0, y + m / 2.0)
+
+
+def thought_experiment(detector: HotDetector, image: np.ndarray, cutout: np.ndarray,
+                       params: HeatmapParams | None = None) -> Heatmap:
+    """The heatmap of ``detector``'s belief over ``image`` (see the module docstring)."""
+    params = params or HeatmapParams()
+    h, w = image.shape[:2]
+    g = params.grid
+    xs = (np.arange(g) + 0.5) * w / g - 0.5
+    ys = (np.arange(g) + 0.5) * h / g - 0.5
+    points = [(float(x), float(y)) for y in ys for x in xs]
+    beliefs = np.zeros(len(points))
+    for start in range(0, len(points), params.batch):
+        chunk = points[start:start + params.batch]
+        images = [paste(image, cutout, x, y) for x, y in chunk]
+        for k, dets in enumerate(detector.detect(images)):
+            target = enlarge(_pasted_box(cutout, *chunk[k]), BOX_SCALE)
+            ok = [d.confidence for d in dets if box_iou(target, d.box) >= params.match_iou]
+            beliefs[start + k] = max(ok) if ok else 0.0
+    raw = beliefs.reshape(g, g)
+    grid = ndimage.gaussian_filter(raw, params.smooth_sigma_cells, mode="nearest") \
+        if params.smooth_sigma_cells > 0 else raw.copy()
+    # Pixel centres in grid-cell coordinates (cell centres at integers).
+    gy = (np.arange(h) + 0.5) * g / h - 0.5
+    gx = (np.arange(w) + 0.5) * g / w - 0.5
+    yy, xx = np.meshgrid(gy, gx, indexing="ij")
+    pixels = ndimage.map_coordinates(grid, [yy, xx], order=1, mode="nearest")
+    return Heatmap(grid, raw, pixels, xs, ys)
+
+
+def score_heatmap(heat: Heatmap, scene: Scene) -> dict[str, float]:
+    """IoU of ``pixels > HEAT_THRESHOLD`` with the hot mask; mean belief on on and off plates."""
+    pred = heat.pixels > HEAT_THRESHOLD
+    truth = scene.hot_mask
+    union = np.logical_or(pred, truth).sum()
+    iou = float(np.logical_and(pred, truth).sum() / union) if union else 1.0
+    h, w = truth.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    off = np.zeros_like(truth)
+    for p in scene.plates:
+        if not p.on:
+            off |= np.hypot(xx - p.cx, yy - p.cy) <= p.radius_px
+    on_mean = float(heat.pixels[truth].mean()) if truth.any() else 0.0
+    off_mean = float(heat.pixels[off].mean()) if off.any() else 0.0
+    return {"iou": iou, "on_mean": on_mean, "off_mean": off_mean}
+
+
+def first_cutout(image: np.ndarray) -> np.ndarray:
+    """The cutout of the first block in ``image`` that is far enough from the border."""
+    for m in detect_markers(image):
+        try:
+            return extract_cutout(image, m)
+        except ValueError:
+            continue
+    raise ValueError("no green-marked block in the image to cut out")

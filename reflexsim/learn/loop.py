@@ -1,0 +1,353 @@
+"""Algorithm 1 of the paper: the epsilon-greedy iterative learning process.
+
+Per stove configuration the :class:`Learner` takes the camera image, detects the green-marked
+objects and their grasp points, gets ``p_i = P(hot)`` from its detector (0 for an object with
+no matching detection, and for every object before the first training), computes the predicted
+reward (1) and the optimal actions (2), and draws the applied actions epsilon-greedily (3) with
+``epsilon = exp(-gamma n)`` (4), ``n`` the number of trainings so far. Every pick is executed by
+the :class:`Robot`, which runs the reflex board simulation with the picked object's true
+temperature and hands back only the pain label; a painful pick sets ``q_pick,hot = r_pick,hot``
+and a painless one ``q_pick,cold = r_pick,cold``. If a pick hurt, the image with its labels is
+augmented 14 times (Table I), split 10:4 into training and validation images, appended to the
+expanding data set, and the detector is trained on all of it from its current weights, keeping
+the best validation weights; then ``n`` grows by one.
+
+Choices where the paper is silent (each is tested):
+
+- **The empty Q table.** An entry no experience has filled yet counts as 0 in (1): an unknown
+  outcome is neither reward nor penalty. With ties in (2) resolved towards picking, a robot
+  that knows only ``q_pick,hot`` still picks objects it does not believe hot (``p = 0``), and
+  one that knows nothing acts on epsilon alone (``epsilon = 1`` until the first training).
+- **The random action** of (3) is pick or leave with equal probability.
+- **Labels besides l_hot.** The data set holds the image and l_hot only, so a detector trained
+  on it treats everything else as background; the thin detector classifies candidates, so by
+  default (``negatives="all"``) every detected object not in l_hot is a negative of its image,
+  as YOLO treats unlabelled regions. ``negatives="picked"`` keeps only the objects picked
+  without pain as negatives (cleaner labels, fewer of them; it learned less well over 10
+  seeds: benchmarks/bench_learn.py).
+- **The reward error of Fig. 7** uses the Q table the decision was made with, and ``R``, the
+  best reward the configuration allowed, counts ``r_pick,cold`` per cold object.
+
+The learner never sees the ground truth: only images, its own detections and pain labels. The
+ground truth is read by the :class:`Robot` (to know which object a grasp holds and how hot it
+is) and by the per-configuration metrics.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..validation import ParameterError, check_fields, choice, param
+from .augment import AugmentParams, apply_augmentation, draw_augmentation
+from .classifier import FitReport, HotDetector, ThinDetector, TrainingImage
+from .detect import MarkerDetection, box_iou, detect_markers, enlarge
+from .features import BOX_SCALE
+from .pain import PainSensor
+from .scenes import Scene, SceneSpec, generate_scene
+
+__all__ = ["LoopParams", "QTable", "predicted_reward", "optimal_actions", "epsilon",
+           "epsilon_greedy", "Learner", "Robot", "ConfigRecord", "LearningRun",
+           "run_learning", "scene_seed"]
+
+
+@dataclass(frozen=True, slots=True)
+class LoopParams:
+    """Settings of Algorithm 1 (the paper's values by default)."""
+
+    configs: int = param(30, "configurations", 1, 10000, integer=True,
+                         doc="stove configurations to run (paper: 30)")
+    gamma: float = param(0.3, "1", 0.0, 100.0, doc="epsilon decay per training, eq. (4)")
+    r_hot: float = param(-2.0, "reward", -1e6, 0.0, hi_open=True, doc="r_pick,hot")
+    r_cold: float = param(1.0, "reward", 0.0, 1e6, lo_open=True, doc="r_pick,cold")
+    images_per_scene: int = param(14, "images", 2, 1000, integer=True,
+                                  doc="augmented images per observed scene")
+    train_images: int = param(10, "images", 1, 999, integer=True,
+                              doc="of which training images (the rest validate): 10:4")
+    negatives: str = choice("all", ("all", "picked"),
+                            doc="negatives: every object not labelled hot (YOLO background), "
+                                "or only objects picked without pain")
+    match_iou: float = param(0.5, "1", 0.0, 1.0, lo_open=True,
+                             doc="least IoU for a detection to belong to an object")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        if self.train_images >= self.images_per_scene:
+            raise ParameterError("train_images", self.train_images,
+                                 f"must be below images_per_scene = {self.images_per_scene}")
+
+
+@dataclass(frozen=True, slots=True)
+class QTable:
+    """The immediate reward table; ``None`` is an entry no experience has filled yet."""
+
+    pick_hot: float | None = None
+    pick_cold: float | None = None
+
+    def hot(self) -> float:
+        """``q_pick,hot`` as used in (1): 0 while empty."""
+        return 0.0 if self.pick_hot is None else self.pick_hot
+
+    def cold(self) -> float:
+        """``q_pick,cold`` as used in (1): 0 while empty."""
+        return 0.0 if self.pick_cold is None else self.pick_cold
+
+
+def _pick_value(p: np.ndarray, q: QTable) -> np.ndarray:
+    return p * q.hot() + (1.0 - p) * q.cold()
+
+
+def predicted_reward(a: Sequence[int], p: Sequence[float], q: QTable) -> float:
+    """Eq. (1): ``R_pred = sum_i r(a_i, p_i, Q)``, ``r = p q_hot + (1 - p) q_cold`` if picked."""
+    a = np.asarray(a, dtype=bool)
+    p = np.asarray(p, dtype=float)
+    return float(np.sum(np.where(a, _pick_value(p, q), 0.0)))
+
+
+def optimal_actions(p: Sequence[float], q: QTable) -> np.ndarray:
+    """Eq. (2): the reward is a sum over objects, so pick iff ``r(1, p_i) >= r(0, p_i) = 0``."""
+    return (_pick_value(np.asarray(p, dtype=float), q) >= 0.0).astype(int)
+
+
+def epsilon(n: int, gamma: float) -> float:
+    """Eq. (4): ``exp(-gamma n)``."""
+    return math.exp(-gamma * n)
+
+
+def epsilon_greedy(a_opt: Sequence[int], eps: float, rng: np.random.Generator) -> np.ndarray:
+    """Eq. (3): per object the optimal action with probability 1 - eps, else a random one."""
+    a_opt = np.asarray(a_opt, dtype=int)
+    explore = rng.random(a_opt.size) < eps
+    random_a = rng.integers(0, 2, a_opt.size)
+    return np.where(explore, random_a, a_opt)
+
+
+def scene_seed(seed: int, k: int) -> int:
+    """Seed of configuration ``k`` of a run with ``seed``."""
+    return int(np.random.SeedSequence([int(seed), int(k), 0x5CE]).generate_state(1)[0])
+
+
+@dataclass(frozen=True, slots=True)
+class Perception:
+    """What the learner sees in one image: the markers and ``p_i`` for each."""
+
+    markers: tuple[MarkerDetection, ...]
+    p: np.ndarray
+
+
+class Learner:
+    """The robot's mind in Algorithm 1: sees images and pain, never the ground truth.
+
+    Parameters
+    ----------
+    detector : HotDetector
+        The hot-object detector (its weights are the paper's ``w``).
+    params : LoopParams
+    seed : int
+        Seed of the epsilon-greedy draws and of the augmentation.
+    """
+
+    def __init__(self, detector: HotDetector, params: LoopParams, seed: int,
+                 augment: AugmentParams | None = None) -> None:
+        self.detector = detector
+        self.params = params
+        self.augment = augment or AugmentParams()
+        self.q = QTable()
+        self.n = 0
+        self.dataset: list[TrainingImage] = []
+        ss = np.random.SeedSequence([int(seed), 0xA16])
+        policy_ss, aug_ss = ss.spawn(2)
+        self._policy_rng = np.random.default_rng(policy_ss)
+        self._aug_rng = np.random.default_rng(aug_ss)
+
+    def perceive(self, image: np.ndarray) -> Perception:
+        """Lines 8–9: the objects and their ``p_i`` (0 without a matching detection)."""
+        markers = tuple(detect_markers(image))
+        p = np.zeros(len(markers))
+        if markers and self.detector.trained:
+            dets = self.detector.detect([image])[0]
+            for i, m in enumerate(markers):
+                big = enlarge(m.box, BOX_SCALE)
+                ious = [(box_iou(big, d.box), d.confidence) for d in dets]
+                ok = [c for iou, c in ious if iou >= self.params.match_iou]
+                p[i] = max(ok) if ok else 0.0
+        return Perception(markers, p)
+
+    def decide(self, perception: Perception) -> tuple[np.ndarray, np.ndarray, float]:
+        """Lines 10–13: optimal actions, applied actions and the epsilon used."""
+        a_opt = optimal_actions(perception.p, self.q)
+        eps = epsilon(self.n, self.params.gamma)
+        return a_opt, epsilon_greedy(a_opt, eps, self._policy_rng), eps
+
+    def feel(self, pain: bool) -> None:
+        """Lines 17–23: a pick's pain label fills the Q table."""
+        if pain:
+            self.q = QTable(self.params.r_hot, self.q.pick_cold)
+        else:
+            self.q = QTable(self.q.pick_hot, self.params.r_cold)
+
+    def learn(self, image: np.ndarray, perception: Perception,
+              labels: dict[int, bool]) -> FitReport | None:
+        """Lines 27–33: augment, grow the data set and train if any pick hurt."""
+        hot = [perception.markers[i].box for i, pain in labels.items() if pain]
+        if not hot:
+            return None
+        if self.params.negatives == "picked":
+            cold = [perception.markers[i].box for i, pain in labels.items() if not pain]
+        else:
+            cold = [m.box for i, m in enumerate(perception.markers) if not labels.get(i, False)]
+        boxes = hot + cold
+        order = self._aug_rng.permutation(self.params.images_per_scene)
+        for k in range(self.params.images_per_scene):
+            aug = draw_augmentation(self._aug_rng, self.augment)
+            img, mapped = apply_augmentation(image, boxes, aug)
+            h, w = img.shape[:2]
+            # A label whose object left the picture is dropped, as a cropping pipeline does.
+            inside = [b.x0 >= -0.5 and b.y0 >= -0.5 and b.x1 <= w - 0.5 and b.y1 <= h - 0.5
+                      for b in mapped]
+            split = "train" if order[k] < self.params.train_images else "val"
+            self.dataset.append(TrainingImage(
+                img, tuple(b for b, ok in zip(mapped[:len(hot)], inside, strict=False) if ok),
+                tuple(b for b, ok in zip(mapped[len(hot):], inside[len(hot):], strict=True)
+                      if ok), split))
+        report = self.detector.fit(self.dataset, seed=self.n)
+        self.n += 1
+        return report
+
+
+class Robot:
+    """Executes picks in a scene: the grasp holds whatever block its point lands on.
+
+    The robot reads the scene's ground truth the way the physical gripper "reads" the world: to
+    know which object it holds and how hot that object is. It returns only the pain label.
+    """
+
+    def __init__(self, pain: PainSensor) -> None:
+        self.pain = pain
+
+    def pick_all(self, scene: Scene, markers: Sequence[MarkerDetection]) -> list[bool]:
+        """Pain labels of picking each marker's object (a grasp on nothing holds air: no pain)."""
+        objs = [scene.object_at(m.grasp_x, m.grasp_y) for m in markers]
+        temps = [o.temp_c if o is not None else scene.spec.ambient_c for o in objs]
+        return self.pain.pain(temps)
+
+
+@dataclass(frozen=True, slots=True)
+class ConfigRecord:
+    """One stove configuration of a run (Fig. 7's time series)."""
+
+    index: int
+    scene_seed: int
+    epsilon: float
+    trained: bool
+    iteration: int  # n after this configuration
+    R: float
+    r_pred_opt: float
+    r_pred_applied: float
+    error_opt: float
+    error_applied: float
+    n_objects: int
+    picked: int
+    hot_picked: int
+    tp_confidence: float | None
+    fp_confidence: float | None
+    fit: FitReport | None
+
+
+@dataclass(frozen=True, slots=True, eq=False)
+class LearningRun:
+    """A whole run: the records, weight snapshots after each training, summary figures."""
+
+    seed: int
+    params: LoopParams
+    records: tuple[ConfigRecord, ...]
+    snapshots: tuple[tuple[int, Any], ...] = field(default=())  # (iteration n, state)
+    pain_runs: int = 0
+
+    @property
+    def latter_half_perfect(self) -> int:
+        """Configurations in the second half (16–30 of 30) assessed perfectly (error_opt = 0)."""
+        half = len(self.records) // 2
+        return sum(1 for r in self.records[half:] if r.error_opt == 0.0)
+
+    @property
+    def hot_picks_total(self) -> int:
+        return sum(r.hot_picked for r in self.records)
+
+    def to_json(self) -> dict[str, Any]:
+        """The ``reflexsim learn --json`` document."""
+        return {"configs": [{"epsilon": r.epsilon, "trained": r.trained,
+                             "error_opt": r.error_opt, "error_applied": r.error_applied,
+                             "R": r.R, "hot_picked": r.hot_picked} for r in self.records],
+                "latter_half_perfect": self.latter_half_perfect,
+                "hot_picks_total": self.hot_picks_total}
+
+
+def _mean(values: list[float]) -> float | None:
+    return float(np.mean(values)) if values else None
+
+
+def run_learning(seed: int, params: LoopParams | None = None, *,
+                 detector: HotDetector | None = None, pain: PainSensor | None = None,
+                 scene_spec: SceneSpec | None = None,
+                 on_config: Callable[[ConfigRecord], None] | None = None) -> LearningRun:
+    """Run Algorithm 1 over ``params.configs`` random stove configurations.
+
+    Parameters
+    ----------
+    seed : int
+        Seed of everything random: scenes, epsilon-greedy draws, augmentation, training.
+    params : LoopParams, optional
+    detector : HotDetector, optional
+        Defaults to a fresh :class:`~.classifier.ThinDetector` seeded from ``seed``.
+    pain : PainSensor, optional
+        Defaults to one on the default board.
+    scene_spec : SceneSpec, optional
+        Scene generator settings.
+    on_config : callable, optional
+        Called with each :class:`ConfigRecord` as it completes (progress bars).
+    """
+    params = params or LoopParams()
+    detector = detector if detector is not None else ThinDetector(seed=int(seed))
+    pain = pain or PainSensor()
+    learner = Learner(detector, params, seed)
+    robot = Robot(pain)
+    records: list[ConfigRecord] = []
+    snapshots: list[tuple[int, Any]] = []
+    for k in range(params.configs):
+        s_seed = scene_seed(seed, k)
+        scene = generate_scene(s_seed, scene_spec)
+        seen = learner.perceive(scene.image)
+        q_decision = learner.q
+        a_opt, a, eps = learner.decide(seen)
+        picked = [i for i in range(len(a)) if a[i] == 1]
+        outcomes = robot.pick_all(scene, [seen.markers[i] for i in picked])
+        labels = dict(zip(picked, outcomes, strict=True))
+        for i in picked:
+            learner.feel(labels[i])
+        report = learner.learn(scene.image, seen, labels)
+        if report is not None:
+            snapshots.append((learner.n, detector.state()))
+        # Evaluation only (never shown to the learner): the truth about each detected object.
+        truth = [scene.object_at(m.grasp_x, m.grasp_y) for m in seen.markers]
+        hot = np.array([o is not None and o.hot for o in truth], dtype=bool)
+        best = float(np.sum(np.where(hot, 0.0, params.r_cold)))
+        r_opt = predicted_reward(a_opt, seen.p, q_decision)
+        r_app = predicted_reward(a, seen.p, q_decision)
+        det = seen.p > 0.0
+        rec = ConfigRecord(
+            index=k, scene_seed=s_seed, epsilon=eps, trained=report is not None,
+            iteration=learner.n, R=best, r_pred_opt=r_opt, r_pred_applied=r_app,
+            error_opt=abs(best - r_opt), error_applied=abs(best - r_app),
+            n_objects=len(seen.markers), picked=len(picked), hot_picked=int(sum(outcomes)),
+            tp_confidence=_mean([float(x) for x in seen.p[det & hot]]),
+            fp_confidence=_mean([float(x) for x in seen.p[det & ~hot]]),
+            fit=report)
+        records.append(rec)
+        if on_config is not None:
+            on_config(rec)
+    return LearningRun(int(seed), params, tuple(records), tuple(snapshots), pain.runs)
