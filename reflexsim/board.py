@@ -340,7 +340,7 @@ class ReflexBoard:
         sim = self.sim
         if q:
             sim.emit("monostable.fire", cause=cause)
-        elif cause == "threshold" or cause == "trigger":
+        elif cause in ("threshold", "trigger"):  # a reset already said monostable.reset
             sim.emit("monostable.end", cause=cause)
         sim.reanchor("vcap")
         sim.reanchor("vq")

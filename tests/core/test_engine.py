@@ -10,6 +10,7 @@ import pytest
 from reflexsim.blocks import comparator as cmp
 from reflexsim.blocks import thermal as th
 from reflexsim.blocks import thermistor as ntc
+from reflexsim.blocks.timer555 import pulse_width_s
 from reflexsim.brain import adc_code, firmware_constants
 from reflexsim.engine import SimulationError, Simulator, run, simulate
 from reflexsim.events import EventLog
@@ -62,22 +63,25 @@ def test_555_stretches_while_triggered_and_refires_on_reset_release(board):
     assert refire.data["cause"] == "reset_release" and refire.t_s == t_release
 
 
-def test_555_pulse_ends_after_ln3_rc_once_the_trigger_releases(board):
-    # Large hysteresis-free threshold crossing that reverses: a short contact with a hot
-    # object modelled by a board whose comparator releases when the bead cools in air.
-    p = with_section(board, "hbridge", override_enabled=False)
-    p = with_section(p, "timer555", c_timing_f=1e-9)  # 110 µs pulse, far below the trip
-    sim = _hot_held_sim(p)
-    sim.advance_to(0.9)
-    fire = sim.events.first("monostable.fire")
-    # The trigger is still held low at the threshold: the latch stays set...
-    assert sim.board.q_int
-    # ...until the trigger releases, which ends the pulse at once (threshold already high).
-    sim.board.comp_low = False
-    sim.reanchor("vcomp")
-    sim.advance_to(sim.t_s + 1e-3)
-    end = sim.events.first("monostable.end")
-    assert end is not None and end.t_s > fire.t_s
+def test_555_pulse_on_the_board_is_ln3_rc_when_the_trigger_releases_early(board):
+    # The reflex releases the object, then the bead cools fast in air (short tau_air) and
+    # the comparator lets the trigger go well before the 0.24 s pulse ends: the pulse must
+    # end on the threshold, ln 3 · R · C after it fired from a discharged capacitor.
+    p = with_section(board, "thermal", tau_air_s=0.02)
+    res = simulate(p, brain=False, record=False)
+    ev = res.events
+    fire, end = ev.first("monostable.fire"), ev.first("monostable.end")
+    rel = ev.first("comparator.release")
+    assert fire is not None and rel is not None and end is not None
+    assert rel.t_s < end.t_s  # the trigger released first; the threshold ended the pulse
+    assert end.data["cause"] == "threshold"
+    t5 = p.timer555
+    # Held discharged, the capacitor sits at the R / R_dis divider (0.75 mV), not at 0 V:
+    # the pulse is ln((Vcc − v0)/(Vcc/3))·RC, 33 µs shorter than ln 3·RC.
+    v0 = t5.supply_v * t5.r_discharge_ohm / (t5.r_timing_ohm + t5.r_discharge_ohm)
+    assert end.t_s - fire.t_s == pytest.approx(pulse_width_s(t5, v0), abs=ATOL_EDGE_S)
+    assert end.t_s - fire.t_s == pytest.approx(math.log(3.0) * t5.r_timing_ohm * t5.c_timing_f,
+                                               rel=2e-4)
 
 
 def test_pwm_edges_are_exact_and_the_duty_is_the_firmwares(board):
