@@ -272,7 +272,9 @@ class Simulator:
         """Time (s) of the board's next own event, if it comes before ``horizon_s``."""
         t_sched = self._next_scheduled()
         h = min(t_sched, horizon_s)
-        t_cross, _, _ = self._next_crossing(h if math.isfinite(h) else self.t_s + 1e6)
+        if not math.isfinite(h):
+            h = max(self.search_horizon_s, self.t_s)
+        t_cross, _, _ = self._next_crossing(h)
         return min(t_sched, t_cross)
 
     def advance_to(self, t_target: float) -> None:

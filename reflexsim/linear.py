@@ -77,11 +77,6 @@ class AffineFlow:
         rates = np.abs(lam[~self._zero])
         self._scales = (1.0 / rates.max(), 1.0 / rates.min()) if rates.size else (1.0, 1.0)
 
-    @property
-    def time_scales_s(self) -> tuple[float, float]:
-        """Fastest and slowest time constant (s) of the flow (1 s, 1 s if it has none)."""
-        return self._scales
-
     # ------------------------------------------------------------------ evaluation
     def _modes(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Modal form ``z_j(t) = u_j e^{λ_j t} + o_j + r_j t`` of the trajectory from ``x0``."""

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import csv
 import io
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -136,8 +135,3 @@ class Trace:
         vals = np.array([[float(x) for x in r] for r in rows[1:]], dtype=float).reshape(-1,
                                                                                        len(rows[0]))
         return cls(vals[:, 0], tuple(names), tuple(units), vals[:, 1:].T)
-
-    @staticmethod
-    def is_finite_number(x: float) -> bool:
-        """``True`` for a finite float (helper for callers that build traces)."""
-        return isinstance(x, int | float) and math.isfinite(x)
