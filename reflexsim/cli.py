@@ -18,6 +18,7 @@ __all__ = ["main", "UserError", "COMMAND_MODULES"]
 #: Modules that contribute subcommands, in help order.
 COMMAND_MODULES = (
     "reflexsim.race_cli",
+    "reflexsim.spice.cli",
     "reflexsim.mcu.cli",
     "reflexsim.tune_cli",
     "reflexsim.learn.cli",
