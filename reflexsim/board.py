@@ -26,6 +26,7 @@ from .blocks import thermal as th
 from .blocks import thermistor as ntc
 from .blocks import timer555 as t555
 from .linear import AffineFlow, flow
+from .nonlinear import WindowedFlow
 from .params import BoardParams
 
 if TYPE_CHECKING:
@@ -156,8 +157,9 @@ class ReflexBoard:
             self._comparator_crossed(0.0, tripping=True)
 
     # ------------------------------------------------------------------ flows
-    def flow_for(self, name: str) -> AffineFlow:
-        """The flow of ``name`` in the current discrete state."""
+    def flow_for(self, name: str, x: np.ndarray | None = None) -> AffineFlow | WindowedFlow:
+        """The flow of ``name`` in the current discrete state, starting now from ``x``
+        (needed only by the inverter's drain, whose turn-on is integrated numerically)."""
         p = self.p
         if name == "temp":
             env = p.scenario.object_temp_c if self.contact else p.scenario.ambient_c
@@ -177,14 +179,32 @@ class ReflexBoard:
             tau = t555.output_tau_s(self.q_int, p.timer555)
             return flow([[-1.0 / tau]], [target / tau])
         if name == "vqbar":
-            vgs = self.q_high if self.fet_on else 0.0
-            a, b = fet.drain_flow(vgs, self.v_logic, p.fet)
-            return flow([[a]], [b])
+            if not self.fet_on:
+                a, b = fet.drain_flow(0.0, self.v_logic, p.fet)
+                return flow([[a]], [b])
+            return self._drain_on_flow(float(x[0]))
         if name == "motor":
             a, b = mot.motor_flow(self.elec, self.v_src, self.r_series, self.direction,
                                   self.inertia, self.coulomb, p.motor)
             return flow(a, b)
         raise KeyError(name)
+
+    def _drain_on_flow(self, v0: float) -> WindowedFlow:
+        """The drain with the FET on: level-1 current under the gate's own closed-form
+        trajectory for ten gate time constants, then the affine small-V_DS limit."""
+        sim, p = self.sim, self.p
+        g = sim.anchor_flow("vq")
+        a, bb = float(g.a[0, 0]), float(g.b[0])
+        target, tau = -bb / a, -1.0 / a
+        vg0 = float(sim.value("vq")[0])
+        vdd = self.v_logic
+
+        def rhs(t: float, v: float) -> float:
+            vgs = target + (vg0 - target) * math.exp(-t / tau)
+            return float(fet.drain_dvdt(v, vgs, vdd, p.fet))
+
+        ta, tb = fet.drain_flow(max(target, 0.0), vdd, p.fet)
+        return WindowedFlow(rhs, v0, 10.0 * tau, flow([[ta]], [tb]))
 
     def thresholds_for(self, name: str) -> list[Threshold]:
         """The thresholds armed on flow ``name`` in the current discrete state."""
@@ -344,6 +364,8 @@ class ReflexBoard:
             sim.emit("monostable.end", cause=cause)
         sim.reanchor("vcap")
         sim.reanchor("vq")
+        if self.fet_on:  # the drain's turn-on follows the gate's trajectory
+            sim.reanchor("vqbar")
 
     def set_pin(self, name: str, level: bool) -> None:
         """An MCU pin changed (``cmd1``, ``cmd2``, ``reset_n``)."""

@@ -152,8 +152,8 @@ class Simulator:
         if not np.all(np.isfinite(x)):
             raise SimulationError(_BLOCK_OF_FLOW[name], self.t_s,
                                   f"state {FLOWS[name]} became {x.tolist()}")
-        return _Anchor(self.t_s, np.array(x, dtype=float), self.board.flow_for(name),
-                       self.board.thresholds_for(name))
+        x = np.array(x, dtype=float)
+        return _Anchor(self.t_s, x, self.board.flow_for(name, x), self.board.thresholds_for(name))
 
     def value(self, name: str, t_s: float | None = None) -> np.ndarray:
         """State of flow ``name`` at ``t_s`` (default: now), valid until the next event."""
@@ -162,6 +162,10 @@ class Simulator:
         if t == a.t0:
             return a.x0
         return a.flow.at(a.x0, [t - a.t0])[0]
+
+    def anchor_flow(self, name: str):
+        """The flow currently in force for ``name``."""
+        return self._anchors[name].flow
 
     def reanchor(self, name: str, x: np.ndarray | None = None) -> None:
         """Restart flow ``name`` now from ``x`` (default: its current value) in the current

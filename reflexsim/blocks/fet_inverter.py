@@ -1,9 +1,13 @@
 """2N7000 NOT gate: the 555 output on the gate, a pull-up resistor on the drain, Q̄ at the drain.
 
-The FET is a switch that closes when V_GS rises above V_GS(th) (onsemi 2N7000: 0.8 min,
-2.1 typ, 3.0 V max). Its on-resistance scales like a level-1 MOSFET in the linear region,
-``R(V_GS) = R_ref (V_ref - V_th) / (V_GS - V_th)``, from 1.2 Ω typical at 10 V. The drain
-node is a pull-up against the switch, loaded by a capacitance.
+The FET is a level-1 (Shichman–Hodges) MOSFET with threshold V_GS(th) (onsemi 2N7000: 0.8 min,
+2.1 typ, 3.0 V max) and a transconductance set so that its small-V_DS on-resistance is
+``R(V_GS) = R_ref (V_ref - V_th) / (V_GS - V_th)``, 1.2 Ω typical at 10 V:
+``β = 1 / (R_ref (V_ref - V_th))``. A turn-on starts in saturation (``β/2 · V_ov²``, far less
+current than the on-resistance suggests) and ends in the linear region. The drain node is a
+pull-up against the FET, loaded by a capacitance:
+
+.. math:: C\\,dv/dt = (V_{dd} - v)/R_{pu} - I_D(V_{GS}, v)
 """
 
 from __future__ import annotations
@@ -11,9 +15,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from ..validation import check_fields, param
 
-__all__ = ["FetInverterParams", "rds_on_ohm", "drain_flow"]
+__all__ = ["FetInverterParams", "beta_a_per_v2", "drain_current_a", "drain_dvdt",
+           "rds_on_ohm", "drain_flow"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -33,6 +40,25 @@ class FetInverterParams:
         check_fields(self)
 
 
+def beta_a_per_v2(p: FetInverterParams) -> float:
+    """Level-1 transconductance parameter ``β = K_P·W/L`` (A/V²)."""
+    return 1.0 / (p.rds_on_ref_ohm * (p.rds_on_ref_vgs_v - p.vgs_th_v))
+
+
+def drain_current_a(vgs_v, vds_v, p: FetInverterParams):
+    """Level-1 drain current (A): 0 below threshold, ``β(V_ov V_ds − V_ds²/2)`` in the
+    linear region, ``β/2 · V_ov²`` in saturation (no channel-length modulation)."""
+    vov = np.maximum(np.asarray(vgs_v, dtype=float) - p.vgs_th_v, 0.0)
+    vds = np.maximum(np.asarray(vds_v, dtype=float), 0.0)
+    beta = beta_a_per_v2(p)
+    return np.where(vds < vov, beta * (vov * vds - 0.5 * vds * vds), 0.5 * beta * vov * vov)
+
+
+def drain_dvdt(v, vgs_v, supply_v: float, p: FetInverterParams):
+    """Drain node slope (V/s) at drain voltage ``v`` with the gate at ``vgs_v``."""
+    return ((supply_v - np.asarray(v)) / p.pullup_ohm - drain_current_a(vgs_v, v, p)) / p.load_c_f
+
+
 def rds_on_ohm(vgs_v: float, p: FetInverterParams) -> float:
     """On-resistance (Ω) at gate voltage ``vgs_v``; ``inf`` at or below threshold."""
     if vgs_v <= p.vgs_th_v:
@@ -41,6 +67,7 @@ def rds_on_ohm(vgs_v: float, p: FetInverterParams) -> float:
 
 
 def drain_flow(vgs_v: float, supply_v: float, p: FetInverterParams) -> tuple[float, float]:
-    """Drain node dynamics ``dv/dt = a v + b`` (1/s, V/s) with the gate at ``vgs_v``."""
+    """Affine drain dynamics ``dv/dt = a v + b`` (1/s, V/s) with the gate at ``vgs_v``: exact
+    with the FET off, and the small-V_DS limit of :func:`drain_dvdt` with it on."""
     g = 1.0 / p.pullup_ohm + 1.0 / rds_on_ohm(vgs_v, p)
     return -g / p.load_c_f, supply_v / (p.pullup_ohm * p.load_c_f)

@@ -52,6 +52,19 @@ class MotorParams:
     gear_ratio: float = param(75.0, "1", 1.0, 1e4, doc="gearbox ratio (Pololu 75:1)")
     gear_efficiency: float = param(0.8, "1", 0.0, 1.0, lo_open=True,
                                    doc="gearbox efficiency for load torque reflected to the shaft")
+    # Design-rule limits of the overdrive (checked by reflexsim.vector / sweep / montecarlo).
+    current_limit_a: float = param(2.0, "A", 0.0, 100.0, lo_open=True,
+                                   doc="peak winding current allowed during the overdrive "
+                                       "(design limit, not a datasheet figure: the 12 V HPCB "
+                                       "stalls at 0.75 A, at 30 V it would draw about 1.8 A)")
+    winding_heat_capacity_j_per_k: float = param(
+        0.5, "J/K", 0.0, 1e3, lo_open=True,
+        doc="lumped heat capacity of the winding for the adiabatic overdrive heating estimate "
+            "(estimate: about 1.3 g of copper at 0.385 J/(g*K); not published)")
+    winding_rise_limit_k: float = param(80.0, "K", 0.0, 500.0, lo_open=True,
+                                        doc="allowed winding temperature rise during one "
+                                            "overdrive (design limit: enamel class 130 °C "
+                                            "from 25 °C ambient, with margin)")
 
     def __post_init__(self) -> None:
         check_fields(self)

@@ -3,7 +3,7 @@
 The NTC sits between the logic supply and the divider node, a fixed resistor from the node to
 ground, so the node voltage rises with temperature. The node is loaded by the ATmega328P ADC
 input (100 MΩ typical, datasheet table "ADC characteristics") and by the LM393 input bias
-current (25 nA typical, flowing out of its PNP input), so
+current (25 nA typical; the PNP input stage sources it into the node), so
 
 .. math:: V = \\frac{V_s / R_{ntc} + I_b}{1/R_{ntc} + 1/R_f + 1/R_{adc}}
 
@@ -103,7 +103,7 @@ def divider_voltage_v(temp_c, supply_v: float, bias_current_a: float, p: Thermis
     supply_v : float
         Divider supply (V).
     bias_current_a : float
-        Comparator input bias current flowing out of the node (A).
+        Comparator input bias current sourced into the node by the PNP input (A).
     """
     g_ntc = 1.0 / ntc_resistance_ohm(temp_c, p)
     return (supply_v * g_ntc + bias_current_a) / (g_ntc + _g_load(p))

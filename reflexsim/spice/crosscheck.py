@@ -45,13 +45,13 @@ TOL = {
     # Trigger/reset to output 50 %: 100 ns edges in both; latch (0.1 ns) and the 10 ns PWL
     # input edge of the testbench shift the ~35 ns delay by ~1 ns.
     "timer555.edge_delay": 0.05,
-    # Turn-off: the pull-up charges the drain C in both (same RC once the FET is off).
-    "fet.turn_off": 0.002,
-    # Turn-on: KNOWN MODEL GAP. The behavioural switch R(VGS) is the level-1 *linear-region*
-    # resistance at any V_DS; the level-1 FET starts in saturation (Id = beta/2 VOV^2, ~25x
-    # less current at V_DS = 5 V), so discharging the 100 pF drain node takes ~20 ns longer.
-    # The tolerance is that physics gap (measured ~45 %), not a target; see the report.
-    "fet.turn_on": 0.6,
+    # Turn-off: the pull-up charges the drain C in both (same RC once the FET is off);
+    # measured ~2e-6 with the testbench's 0.25 ns max step.
+    "fet.turn_off": 1e-4,
+    # Turn-on: both are level-1 with the same beta and threshold under the same gate edge
+    # (behavioural: reflexsim.blocks.fet_inverter.drain_current_a); the netlist's 0.25 ns max
+    # step on a ~66 ns delay leaves ~2e-5 (measured).
+    "fet.turn_on": 1e-4,
     # Divider: identical closed forms (Beta or Steinhart-Hart) and an RC analog of the lag;
     # the solver's reltol (1e-3 on a 1 s exponential) is what remains (measured ~1e-5).
     "divider.waveform": 1e-4,
@@ -241,7 +241,7 @@ def _fet(board: BoardParams):
     v_hi, v_lo = t555.output_level_v(True, tp), t555.output_level_v(False, tp)
     t_on, t_off = 1e-6, 6e-6
     tr = run_netlist("fet_inverter", board, dict(tb_t_on=t_on, tb_t_off=t_off, tb_stop=12e-6,
-                                                  tb_max_step=2e-9))
+                                                  tb_max_step=0.25e-9))
     tau_r, tau_f = t555.output_tau_s(True, tp), t555.output_tau_s(False, tp)
 
     def vgs(t: float) -> float:
@@ -253,9 +253,7 @@ def _fet(board: BoardParams):
         return v_lo + (v_at - v_lo) * math.exp(-(t - t_off) / tau_f)
 
     def rhs(t, y):
-        a, b = fetb.drain_flow(vgs(t), vdd, p) if vgs(t) > p.vgs_th_v else (
-            -1.0 / (p.pullup_ohm * p.load_c_f), vdd / (p.pullup_ohm * p.load_c_f))
-        return [a * y[0] + b]
+        return [float(fetb.drain_dvdt(y[0], vgs(t), vdd, p))]
 
     sol = solve_ivp(rhs, (0.0, 12e-6), [vdd], method="LSODA", rtol=1e-9, atol=1e-9,
                     max_step=1e-9, dense_output=False)

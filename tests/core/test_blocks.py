@@ -150,3 +150,46 @@ def test_eigen_path_agrees_with_matrix_exponential(rates, level):
     for t in (0.0, 0.01, 0.3, 2.0):
         ref = expm(m * t)[:n] @ np.append(x0, 1.0)
         np.testing.assert_allclose(fl.at(x0, [t])[0], ref, rtol=1e-8, atol=1e-10)
+
+
+def test_fet_level1_current_is_continuous_and_matches_the_on_resistance(board):
+    from reflexsim.blocks import fet_inverter as fet
+
+    p = board.fet
+    vgs = 4.5
+    vov = vgs - p.vgs_th_v
+    lin = float(fet.drain_current_a(vgs, vov * (1 - 1e-12), p))
+    sat = float(fet.drain_current_a(vgs, vov * (1 + 1e-12), p))
+    assert lin == pytest.approx(sat, rel=1e-9)
+    # Small V_DS: the level-1 FET is the resistance R(V_GS) the datasheet figure gives.
+    vds = 1e-6
+    assert vds / float(fet.drain_current_a(vgs, vds, p)) == pytest.approx(
+        fet.rds_on_ohm(vgs, p), rel=1e-6)
+    assert float(fet.drain_current_a(p.vgs_th_v - 0.1, 5.0, p)) == 0.0
+
+
+def test_board_inverter_turn_on_follows_the_level1_drain(board):
+    """The engine's Q̄ fall (windowed numeric flow) agrees with a direct integration of the
+    block's drain equation under the same closed-form gate edge."""
+    from scipy.integrate import solve_ivp
+
+    from reflexsim.blocks import fet_inverter as fet
+    from reflexsim.engine import simulate
+
+    res = simulate(board, brain=False)
+    fire = res.events.first("monostable.fire").t_s
+    tr = res.trace.window(fire, fire + 2e-6)
+    t5, vdd = board.timer555, board.supply.logic_v
+    hi, lo = t555.output_level_v(True, t5), t555.output_level_v(False, t5)
+    tau = t555.output_tau_s(True, t5)
+    t_on = fire + tau * math.log((hi - lo) / (hi - board.fet.vgs_th_v))
+
+    def rhs(t, y):
+        vgs = hi + (lo - hi) * math.exp(-(t - fire) / tau)
+        return [float(fet.drain_dvdt(y[0], vgs, vdd, board.fet))]
+
+    sol = solve_ivp(rhs, (t_on, fire + 2e-6), [vdd], method="LSODA", rtol=1e-10, atol=1e-10,
+                    dense_output=True)
+    m = tr.t_s > t_on
+    # Both integrate the same ODE to 1e-9: agreement to 1 mV on a 5 V swing.
+    np.testing.assert_allclose(tr["v_qbar"][m], sol.sol(tr.t_s[m])[0], atol=1e-3)
