@@ -9,6 +9,7 @@
 
 #define RG_VERSION "1.0.0"
 #define RG_BAUD 115200UL
+#define RG_PROTOCOL 1  // PROTOCOL.md version
 
 // Pin map (see the sketch header).
 #define PIN_THERMISTOR A0  // ADC0: thermistor divider
@@ -21,8 +22,19 @@
 #define DRIVE_COAST 0
 #define DRIVE_HOLD 1
 #define DRIVE_OPEN 2
+#define DRIVE_CLOSE 3  // reverse (01) for close_ms after GRIP, then hold
 
-#define RX_LINE_MAX 48
+// Serial protocol (PROTOCOL.md): bounded input line, telemetry limits, error codes.
+#define RX_LINE_MAX 64           // bytes of one host line, checksum included
+#define TX_T_LINE_MAX 48         // longest telemetry line: sent only if this much TX room
+#define STREAM_MAX_HZ 1000
+#define RG_CLOSE_MS_DEFAULT 300  // GRIP: drive closed this long, then hold (brake)
+#define ERR_CHECKSUM 1
+#define ERR_TOO_LONG 2
+#define ERR_UNKNOWN 3
+#define ERR_USAGE 4
+#define ERR_RANGE 5
+#define ERR_BUSY 6
 
 // Persistent settings (EEPROM address 0). config_id ties a record to the board figures the
 // firmware was built from; checksum must stay the last byte.

@@ -20,9 +20,9 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..validation import check_fields, param
+from ..validation import check_fields, choice, param
 from .detect import Box, detect_markers, enlarge
-from .features import BOX_SCALE, N_FEATURES, candidate_features, colour_classes
+from .features import BOX_SCALE, CONTEXTS, candidate_features, colour_classes, feature_columns
 
 __all__ = ["HotDetection", "TrainingImage", "FitReport", "HotDetector", "ThinParams",
            "ThinDetector", "CONF_THRESHOLD"]
@@ -99,6 +99,9 @@ class ThinParams:
     learning_rate: float = param(0.01, "1", 0.0, 1.0, lo_open=True, doc="Adam step size")
     weight_decay: float = param(1e-3, "1", 0.0, 1.0, doc="L2 penalty on the weights")
     init_scale: float = param(0.1, "1", 0.0, 10.0, doc="standard deviation of the initial weights")
+    context: str = choice("plates", CONTEXTS,
+                          doc="context features besides the 1.4x box: the plate under the "
+                              "object and its surroundings, discs around it, or both")
     conf_threshold: float = param(CONF_THRESHOLD, "1", 0.0, 1.0,
                                   doc="least reported confidence (YOLOv5 default 0.25)")
 
@@ -138,17 +141,20 @@ class ThinDetector:
     params: ThinParams = field(default_factory=ThinParams)
     seed: int = 0
     _w: _Weights | None = None
+    _cols: np.ndarray | None = None
     _trained: bool = False
     _cache: dict[int, _Cached] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x7A1]))
         h, s = self.params.hidden, self.params.init_scale
+        self._cols = feature_columns(self.params.context)
+        n_in = self._cols.size
         if h == 0:  # logistic regression: a linear "hidden layer" of one unit, fixed identity out
-            self._w = _Weights(rng.normal(0.0, s, (N_FEATURES, 1)), np.zeros(1),
+            self._w = _Weights(rng.normal(0.0, s, (n_in, 1)), np.zeros(1),
                                np.ones(1), np.zeros(1))
         else:
-            self._w = _Weights(rng.normal(0.0, s, (N_FEATURES, h)), np.zeros(h),
+            self._w = _Weights(rng.normal(0.0, s, (n_in, h)), np.zeros(h),
                                rng.normal(0.0, s, h), np.zeros(1))
 
     # -- protocol ------------------------------------------------------------------------
@@ -183,7 +189,7 @@ class ThinDetector:
         live = {id(t) for t in dataset}
         self._cache = {k: v for k, v in self._cache.items() if k in live}
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(seed), 0xF17]))
-        xv = np.concatenate([c.x for c in val]) if val else np.zeros((0, N_FEATURES))
+        xv = np.concatenate([c.x for c in val]) if val else np.zeros((0, self._cols.size))
         yv = np.concatenate([c.y for c in val]) if val else np.zeros(0)
         p = self.params
         w = self._w.copy()
@@ -230,11 +236,11 @@ class ThinDetector:
         """P(hot) (M,) of the candidates at the marker ``boxes`` of one image."""
         if not boxes:
             return np.zeros(0)
-        x = candidate_features(colour_classes(image), boxes)
+        x = candidate_features(colour_classes(image), boxes)[:, self._cols]
         return self.predict_features(x)
 
     def predict_features(self, x: np.ndarray) -> np.ndarray:
-        """P(hot) of feature rows ``x`` (M, N_FEATURES)."""
+        """P(hot) of feature rows ``x`` (M, features of :attr:`ThinParams.context`)."""
         return _sigmoid(self._logits(self._w, x)[0])
 
     def _logits(self, w: _Weights, x: np.ndarray):
@@ -265,8 +271,8 @@ class ThinDetector:
         if hit is not None and hit.image is t:
             return hit
         boxes = list(t.hot) + list(t.cold)
-        x = candidate_features(colour_classes(t.image), boxes) if boxes \
-            else np.zeros((0, N_FEATURES))
+        x = candidate_features(colour_classes(t.image), boxes)[:, self._cols] if boxes \
+            else np.zeros((0, self._cols.size))
         y = np.concatenate([np.ones(len(t.hot)), np.zeros(len(t.cold))])
         c = _Cached(t, x, y)
         self._cache[id(t)] = c

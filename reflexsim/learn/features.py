@@ -15,14 +15,17 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import dataclass
 from functools import lru_cache
 
 import numpy as np
+from scipy import ndimage
 
 from .detect import Box, enlarge
 
-__all__ = ["N_CLASSES", "CONTEXT_RADII_PX", "BOX_SCALE", "N_FEATURES", "colour_classes",
-           "candidate_features"]
+__all__ = ["N_CLASSES", "CONTEXT_RADII_PX", "BOX_SCALE", "N_FEATURES", "N_LOCAL_FEATURES",
+           "N_PLATE_FEATURES", "CONTEXTS", "PlateRegion", "feature_columns", "colour_classes", "candidate_features",
+           "find_plates", "plate_context"]
 
 #: Colour classes: 0 dark, 1 grey, 2 light, 3 red, 4 orange–yellow, 5 green, 6 cyan–blue,
 #: 7 purple–magenta.
@@ -31,7 +34,19 @@ N_CLASSES = 8
 CONTEXT_RADII_PX = (24.0, 48.0, 72.0, 96.0)
 #: The paper's enlargement of the green marker box (Sec. IV-A).
 BOX_SCALE = 1.4
-N_FEATURES = N_CLASSES * (1 + len(CONTEXT_RADII_PX))
+#: Least area (px) of a dark region that counts as a hotplate: the smallest default plate
+#: (radius 30 px) is about 2800 px even with two blocks on it; an indicator light is ~110 px.
+PLATE_MIN_AREA_PX = 700
+#: The annulus beyond a plate's rim, as (inner, outer) distances from the rim (px), whose colours
+#: are the plate's surroundings: where a stove puts the plate's indicator light. Another plate's
+#: light is never this close (:data:`~.scenes.INDICATOR_SEPARATION_PX`).
+PLATE_SURROUND_PX = (3.0, 28.0)
+#: Width (px) of the soft edge of the "on a plate" value across a plate's rim.
+PLATE_EDGE_PX = 4.0
+#: Features of the plate context: "on a plate" and the plate surroundings' class fractions.
+N_PLATE_FEATURES = 1 + N_CLASSES
+N_LOCAL_FEATURES = N_CLASSES * (1 + len(CONTEXT_RADII_PX))
+N_FEATURES = N_LOCAL_FEATURES + N_PLATE_FEATURES
 #: Floor of a fraction before the log (a colour covering 0.1 % of a region is "present").
 _EPS = 1e-3
 #: Bits kept per colour channel for the class look-up table.
@@ -125,7 +140,7 @@ def candidate_features(classes: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
     h, w = classes.shape
     half, tmpl = _ring_template()
     n_r = len(CONTEXT_RADII_PX)
-    out = np.empty((len(boxes), N_FEATURES))
+    out = np.empty((len(boxes), N_LOCAL_FEATURES))
     for i, box in enumerate(boxes):
         big = enlarge(box, BOX_SCALE)
         x0, x1 = _edges(big.x0, big.x1)
@@ -144,4 +159,93 @@ def candidate_features(classes: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
                              minlength=(n_r + 1) * N_CLASSES)[:n_r * N_CLASSES]
         disc = np.cumsum(counts.reshape(n_r, N_CLASSES), axis=0)
         out[i, N_CLASSES:] = (disc / np.maximum(disc.sum(axis=1, keepdims=True), 1)).ravel()
-    return np.log(out + _EPS) / -math.log(_EPS) + 1.0
+    local = np.log(out + _EPS) / -math.log(_EPS) + 1.0
+    return np.concatenate([local, plate_context(classes, boxes)], axis=1)
+
+
+#: Feature sets: ``"plates"`` the 1.4× box and the plate context; ``"discs"`` the 1.4× box and
+#: the context discs; ``"all"`` every feature.
+CONTEXTS = ("plates", "discs", "all")
+
+
+def feature_columns(context: str) -> np.ndarray:
+    """Column indices of :func:`candidate_features` that feature set ``context`` uses."""
+    box = np.arange(N_CLASSES)
+    discs = np.arange(N_CLASSES, N_LOCAL_FEATURES)
+    plates = np.arange(N_LOCAL_FEATURES, N_FEATURES)
+    parts = {"plates": (box, plates), "discs": (box, discs), "all": (box, discs, plates)}
+    if context not in parts:
+        raise ValueError(f"context must be one of {CONTEXTS}, got {context!r}")
+    return np.concatenate(parts[context])
+
+
+@dataclass(frozen=True, slots=True)
+class PlateRegion:
+    """A round dark region of an image (a hotplate candidate) and its surroundings.
+
+    ``surround`` are the colour-class fractions (log-mapped like the other features) of the
+    annulus :data:`PLATE_SURROUND_PX` beyond its rim.
+    """
+
+    cx: float
+    cy: float
+    radius_px: float
+    surround: np.ndarray
+
+
+def find_plates(classes: np.ndarray) -> list[PlateRegion]:
+    """The round dark regions of an image's colour classes (H, W), largest first.
+
+    A dark connected region of at least :data:`PLATE_MIN_AREA_PX` with its holes filled (the
+    objects standing on it) is a plate: its centre and radius come from its bounding box (the
+    larger side, so an object cutting into the rim does not shrink it).
+    """
+    h, w = classes.shape
+    labels, n = ndimage.label(classes == 0)
+    if n == 0:
+        return []
+    sizes = np.bincount(labels.ravel(), minlength=n + 1)
+    out = []
+    for k, sl in enumerate(ndimage.find_objects(labels)):
+        if sizes[k + 1] < PLATE_MIN_AREA_PX:
+            continue
+        ys, xs = sl
+        bw, bh = xs.stop - xs.start, ys.stop - ys.start
+        if not 0.6 <= bw / bh <= 1.67:  # not round: no plate
+            continue
+        r = 0.5 * max(bw, bh)
+        cx = 0.5 * (xs.start + xs.stop - 1)
+        cy = 0.5 * (ys.start + ys.stop - 1)
+        lo, hi = r + PLATE_SURROUND_PX[0], r + PLATE_SURROUND_PX[1]
+        x0, x1 = max(int(cx - hi), 0), min(int(cx + hi) + 2, w)
+        y0, y1 = max(int(cy - hi), 0), min(int(cy + hi) + 2, h)
+        yy, xx = np.ogrid[y0:y1, x0:x1]
+        d = np.hypot(xx - cx, yy - cy)
+        ring = classes[y0:y1, x0:x1][(d >= lo) & (d <= hi)]
+        frac = np.bincount(ring, minlength=N_CLASSES)[:N_CLASSES] / max(ring.size, 1)
+        out.append(PlateRegion(cx, cy, r, np.log(frac + _EPS) / -math.log(_EPS) + 1.0))
+    out.sort(key=lambda p: -p.radius_px)
+    return out
+
+
+def plate_context(classes: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+    """Plate features (M, :data:`N_PLATE_FEATURES`) of M candidates in one image.
+
+    For the plate whose rim is nearest a candidate's grasp point: ``on``, 1 well inside it and
+    0 well outside (a ramp :data:`PLATE_EDGE_PX` wide across the rim), then ``on`` times the
+    colour fractions of that plate's surroundings; all 0 in an image without plates. What a
+    plate's surroundings say (a red light, a dark one) is for the classifier to learn.
+    """
+    out = np.zeros((len(boxes), N_PLATE_FEATURES))
+    plates = find_plates(classes)
+    if not plates or not boxes:
+        return out
+    centres = np.array([[p.cx, p.cy] for p in plates])
+    radii = np.array([p.radius_px for p in plates])
+    for i, box in enumerate(boxes):
+        dist = np.hypot(centres[:, 0] - box.cx, centres[:, 1] - box.cy) - radii
+        j = int(np.argmin(dist))
+        on = float(np.clip(0.5 - dist[j] / PLATE_EDGE_PX, 0.0, 1.0))
+        out[i, 0] = on
+        out[i, 1:] = on * plates[j].surround
+    return out

@@ -74,7 +74,13 @@ class FirmwareBrain:
         self.pin_log: list[PinChange] = []
         self._temp_t: list[float] = []
         self._temp_c: list[float] = []
+        #: Every ADC input raised, in sample order: ``(channel, mV on simavr's scale)``
+        #: (replayed by :func:`replay_free_running`).
+        self.adc_log: list[tuple[int, int]] = []
+        self._adc_seen = 0
         self.t_end_s = p.scenario.duration_s
+        self._divider_v = getattr(sim_board_divider := None, "x", None) or None
+        del sim_board_divider
 
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:
@@ -140,20 +146,22 @@ class FirmwareBrain:
         return self._temp_c[max(i, 0)]
 
     def _line(self, sim: Simulator, line: str, t_uart_s: float) -> None:
+        # Protocol lines (firmware/reflex_gripper/PROTOCOL.md): "EV <micros> <kind> k=v ...*HH";
+        # lines with a bad checksum, replies and telemetry are kept in `lines` only.
+        from ..device import ProtocolError, parse_event_body, unframe
+
         self.lines.append((t_uart_s, line))
-        parts = line.split()
-        if len(parts) < 3 or parts[0] != "E" or not parts[1].isdigit():
+        try:
+            micros, fw_kind, fields = parse_event_body(unframe(line))
+        except ProtocolError:
             return
-        t_s = int(parts[1]) * 1e-6
-        data: dict[str, Any] = {"uart_t_s": t_uart_s}
-        for kv in parts[3:]:
-            k, _, v = kv.partition("=")
-            data[k] = int(v) if v.lstrip("-").isdigit() else v
+        t_s = micros * 1e-6
+        data: dict[str, Any] = {"uart_t_s": t_uart_s, **fields}
         if "temp_cx100" in data:
             data["temp_fw_c"] = data.pop("temp_cx100") / 100.0
-        kind = FIRMWARE_KINDS.get(parts[2])
+        kind = FIRMWARE_KINDS.get(fw_kind)
         if kind is None:
-            kind, data["event"] = "brain.log", parts[2]
+            kind, data["event"] = "brain.log", fw_kind
         if kind == "brain.detect":
             temp = self._bead_temp_at(t_s)
             data["temp_bead_c"] = temp if temp is not None else data.get("temp_fw_c")

@@ -20,12 +20,14 @@
 #include "avr_adc.h"
 #include "avr_uart.h"
 #include "avr_eeprom.h"
+#include "avr_extint.h"
 
 #define RS_STOP_PIN 1u
 #define RS_STOP_ADC 2u
 #define RS_STOP_UART 4u
 #define RS_STOP_FULL 8u
 #define RS_STOP_DONE 16u
+#define RS_STOP_SAMPLE 32u     /* an ADC conversion reached its sample-and-hold instant */
 
 #define RS_NPORTS 3            /* B, C, D */
 #define RS_PIN_CAP 8192
@@ -56,6 +58,13 @@ struct rs_sim {
 	avr_irq_t *uart_in;
 	avr_irq_t *adc_base;
 	unsigned lost;
+	uint32_t sample_delay;     /* cycles from ADC_IRQ_OUT_TRIGGER to the sample-and-hold */
+	int sample_due;            /* a sample instant passed and its value is not raised yet */
+	uint64_t n_samples;
+	/* replay: ADC millivolts (one per sample, in order) and host pin changes fed from C */
+	int replay;
+	uint32_t *rp_mv; uint8_t *rp_ch; uint64_t n_rp_mv, i_rp_mv;
+	uint64_t *rp_cycle; uint8_t *rp_port, *rp_pin, *rp_level; uint64_t n_rp_pin, i_rp_pin;
 };
 
 static char g_log[RS_LOG_CAP];
@@ -94,6 +103,16 @@ static void rs_pin_notify(avr_irq_t *irq, uint32_t value, void *param)
 	if (s->n_pin >= RS_PIN_CAP) s->reason |= RS_STOP_FULL;
 }
 
+static avr_cycle_count_t rs_sample_timer(avr_t *avr, avr_cycle_count_t when, void *param)
+{
+	(void)avr; (void)when;
+	rs_sim *s = (rs_sim *)param;
+	s->sample_due = 1;
+	s->n_samples++;
+	s->reason |= RS_STOP_SAMPLE & s->stop_mask;
+	return 0;
+}
+
 static void rs_adc_notify(avr_irq_t *irq, uint32_t value, void *param)
 {
 	(void)irq;
@@ -104,6 +123,8 @@ static void rs_adc_notify(avr_irq_t *irq, uint32_t value, void *param)
 	rs_adc_event *a = &s->adc_ev[s->n_adc++];
 	a->cycle = s->avr->cycle; a->kind = e.mux.kind; a->src = e.mux.src;
 	s->reason |= RS_STOP_ADC & s->stop_mask;
+	if (e.mux.kind == ADC_MUX_SINGLE)
+		avr_cycle_timer_register(s->avr, s->sample_delay, rs_sample_timer, s);
 	if (s->n_adc >= RS_ADC_CAP) s->reason |= RS_STOP_FULL;
 }
 
@@ -166,6 +187,11 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 	avr_init(avr);
 	avr->log = LOG_WARNING;
 	avr->sleep = rs_no_sleep;
+	/* simavr 1.6 polls a low INT0/INT1 pin every cycle (a cycle timer) while ISC = 00, even
+	 * with the interrupt disabled, from the moment a host drives it low until it goes high;
+	 * off by default (rs_set_strict_level_int), a low level then acts like a falling edge. */
+	avr_extint_set_strict_lvl_trig(avr, 0, 0);
+	avr_extint_set_strict_lvl_trig(avr, 1, 0);
 	avr_load_firmware(avr, &fw);
 	avr->frequency = freq_hz;
 	/* simavr 1.6 falls back to a 3.3 V reference when these are 0: set them in mV */
@@ -174,6 +200,7 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 	uint32_t flags = 0;    /* no poll usleep, no stdio echo */
 	avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
 
+	s->sample_delay = 192;     /* 1.5 ADC clocks at Arduino's prescaler of 128 */
 	memset(s->level, -1, sizeof(s->level));
 	for (int p = 0; p < RS_NPORTS; p++)
 		for (int i = 0; i < 8; i++) {
@@ -192,9 +219,19 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 	return s;
 }
 
+static void rs_replay_free(rs_sim *s)
+{
+	free(s->rp_mv); free(s->rp_ch); free(s->rp_cycle); free(s->rp_port); free(s->rp_pin);
+	free(s->rp_level);
+	s->rp_mv = NULL; s->rp_ch = NULL; s->rp_cycle = NULL; s->rp_port = s->rp_pin = NULL;
+	s->rp_level = NULL;
+	s->replay = 0;
+}
+
 void rs_free(rs_sim *s)
 {
 	if (!s) return;
+	rs_replay_free(s);
 	avr_terminate(s->avr);
 	free(s->avr);
 	free(s);
@@ -213,6 +250,20 @@ int rs_watch_pin(rs_sim *s, int port, int pin, int stop)
 		s->level[port][pin] = (int8_t)((irq->value & 0xff) != 0);
 	}
 	return 0;
+}
+
+void rs_set_strict_level_int(rs_sim *s, int on)
+{
+	avr_extint_set_strict_lvl_trig(s->avr, 0, (uint8_t)(on != 0));
+	avr_extint_set_strict_lvl_trig(s->avr, 1, (uint8_t)(on != 0));
+}
+
+/* Pending cycle timers (simavr's pool holds at most MAX_CYCLE_TIMERS). */
+unsigned rs_cycle_timer_count(rs_sim *s)
+{
+	unsigned n = 0;
+	for (avr_cycle_timer_slot_p t = s->avr->cycle_timers.timer; t; t = t->next) n++;
+	return n;
 }
 
 int rs_pin_level(rs_sim *s, int port, int pin) { return s->level[port][pin]; }
@@ -246,11 +297,68 @@ uint64_t rs_cycle(rs_sim *s) { return s->avr->cycle; }
 int rs_state(rs_sim *s) { return s->avr->state; }
 unsigned rs_lost(rs_sim *s) { return s->lost; }
 
+void rs_set_sample_delay(rs_sim *s, uint32_t cycles) { s->sample_delay = cycles; }
+uint64_t rs_samples(rs_sim *s) { return s->n_samples; }
+void rs_sample_taken(rs_sim *s) { s->sample_due = 0; }
+
+/*
+ * Replay a recorded stimulus from C: ADC millivolts raised at each sample instant (one value
+ * per single-ended conversion, in order) and host pin changes at their cycles, both applied
+ * between instructions exactly as a host would between rs_run calls.
+ */
+int rs_replay_load(rs_sim *s, const uint32_t *mv, const uint8_t *ch, uint64_t n_mv,
+		const uint64_t *cycle, const uint8_t *port, const uint8_t *pin, const uint8_t *level,
+		uint64_t n_pin)
+{
+	rs_replay_free(s);
+	s->rp_mv = malloc((n_mv + 1) * sizeof(uint32_t)); s->rp_ch = malloc(n_mv + 1);
+	s->rp_cycle = malloc((n_pin + 1) * sizeof(uint64_t));
+	s->rp_port = malloc(n_pin + 1); s->rp_pin = malloc(n_pin + 1); s->rp_level = malloc(n_pin + 1);
+	if (!s->rp_mv || !s->rp_ch || !s->rp_cycle || !s->rp_port || !s->rp_pin || !s->rp_level) {
+		rs_replay_free(s);
+		return -1;
+	}
+	memcpy(s->rp_mv, mv, n_mv * sizeof(uint32_t)); memcpy(s->rp_ch, ch, n_mv);
+	memcpy(s->rp_cycle, cycle, n_pin * sizeof(uint64_t));
+	memcpy(s->rp_port, port, n_pin); memcpy(s->rp_pin, pin, n_pin);
+	memcpy(s->rp_level, level, n_pin);
+	s->n_rp_mv = n_mv; s->n_rp_pin = n_pin; s->i_rp_mv = s->i_rp_pin = 0;
+	s->replay = 1;
+	return 0;
+}
+
+uint64_t rs_replay_left(rs_sim *s) { return (s->n_rp_mv - s->i_rp_mv) + (s->n_rp_pin - s->i_rp_pin); }
+
+static void rs_replay_step(rs_sim *s)
+{
+	while (s->i_rp_pin < s->n_rp_pin && s->avr->cycle >= s->rp_cycle[s->i_rp_pin]) {
+		uint64_t i = s->i_rp_pin++;
+		rs_set_pin(s, s->rp_port[i], s->rp_pin[i], s->rp_level[i]);
+	}
+	if (s->sample_due) {
+		s->sample_due = 0;
+		if (s->i_rp_mv < s->n_rp_mv) {
+			uint64_t i = s->i_rp_mv++;
+			rs_set_adc_mv(s, s->rp_ch[i], s->rp_mv[i]);
+		}
+	}
+}
+
 /* Run until cycle `until` (an instruction may overshoot by its length) or a stop event. */
 unsigned rs_run(rs_sim *s, uint64_t until)
 {
 	avr_t *avr = s->avr;
 	s->reason = 0;
+	if (s->replay) {
+		rs_replay_step(s);
+		while (avr->cycle < until) {
+			int st = avr_run(avr);
+			if (st == cpu_Done || st == cpu_Crashed) { s->reason |= RS_STOP_DONE; break; }
+			rs_replay_step(s);
+			if (s->reason) break;
+		}
+		return s->reason;
+	}
 	while (avr->cycle < until) {
 		int st = avr_run(avr);
 		if (st == cpu_Done || st == cpu_Crashed) { s->reason |= RS_STOP_DONE; break; }

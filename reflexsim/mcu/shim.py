@@ -24,10 +24,10 @@ from ..cli import UserError
 from .build import cache_dir
 
 __all__ = ["ShimError", "CDEF", "SIMAVR_INCLUDE", "load_shim",
-           "STOP_PIN", "STOP_ADC", "STOP_UART", "STOP_FULL", "STOP_DONE"]
+           "STOP_PIN", "STOP_ADC", "STOP_UART", "STOP_FULL", "STOP_DONE", "STOP_SAMPLE"]
 
 SIMAVR_INCLUDE = Path("/usr/include/simavr")
-STOP_PIN, STOP_ADC, STOP_UART, STOP_FULL, STOP_DONE = 1, 2, 4, 8, 16
+STOP_PIN, STOP_ADC, STOP_UART, STOP_FULL, STOP_DONE, STOP_SAMPLE = 1, 2, 4, 8, 16, 32
 
 CDEF = """
 typedef struct rs_pin_event { uint64_t cycle; uint8_t port; uint8_t pin; uint8_t level;
@@ -42,6 +42,8 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz, uint32_t
 void rs_free(rs_sim *s);
 int rs_watch_pin(rs_sim *s, int port, int pin, int stop);
 int rs_pin_level(rs_sim *s, int port, int pin);
+void rs_set_strict_level_int(rs_sim *s, int on);
+unsigned rs_cycle_timer_count(rs_sim *s);
 int rs_port_state(rs_sim *s, int port, uint8_t *out3);
 void rs_set_pin(rs_sim *s, int port, int pin, int level);
 void rs_set_adc_mv(rs_sim *s, int channel, uint32_t mv);
@@ -51,6 +53,13 @@ uint64_t rs_cycle(rs_sim *s);
 int rs_state(rs_sim *s);
 unsigned rs_lost(rs_sim *s);
 unsigned rs_run(rs_sim *s, uint64_t until);
+void rs_set_sample_delay(rs_sim *s, uint32_t cycles);
+uint64_t rs_samples(rs_sim *s);
+void rs_sample_taken(rs_sim *s);
+int rs_replay_load(rs_sim *s, const uint32_t *mv, const uint8_t *ch, uint64_t n_mv,
+                   const uint64_t *cycle, const uint8_t *port, const uint8_t *pin,
+                   const uint8_t *level, uint64_t n_pin);
+uint64_t rs_replay_left(rs_sim *s);
 unsigned rs_take_pins(rs_sim *s, rs_pin_event *out, unsigned max);
 unsigned rs_take_adc(rs_sim *s, rs_adc_event *out, unsigned max);
 unsigned rs_take_tx(rs_sim *s, rs_tx_byte *out, unsigned max);

@@ -21,6 +21,12 @@ simavr 1.6 quirks, each corrected or accepted here and pinned by a test in ``tes
   output callback fires when the firmware writes UDR (frame start).
 - **Sleep**: the default sleep callback and the UART's poll-sleep call ``usleep``; both are
   disabled.
+- **Level-triggered INT0/INT1** (corrected): while ``ISC`` = 00 (the reset value, before a
+  sketch calls ``attachInterrupt``), a host driving D2/D3 low starts a cycle timer that
+  re-reads the pin *every cycle* until it goes high, interrupt enabled or not, which more
+  than doubled the cost of simulating the firmware. :class:`Mcu` turns simavr's
+  ``strict_lvl_trig`` off (``strict_level_int=False``): a low level then requests INT0 once,
+  like a falling edge; pass ``True`` for firmware that relies on a held low level.
 - **PWM**: Timer0 fast PWM toggles OC0A/OC0B (D6/D5); Timer1/Timer2 phase-correct PWM pins do
   not move in 1.6, which is why the sketch puts its PWM on D6.
 """
@@ -32,7 +38,16 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
-from .shim import STOP_ADC, STOP_DONE, STOP_FULL, STOP_PIN, STOP_UART, ShimError, load_shim
+from .shim import (
+    STOP_ADC,
+    STOP_DONE,
+    STOP_FULL,
+    STOP_PIN,
+    STOP_SAMPLE,
+    STOP_UART,
+    ShimError,
+    load_shim,
+)
 
 __all__ = [
     "Mcu",
@@ -90,11 +105,12 @@ class StopReason:
     uart: bool
     buffer_full: bool
     done: bool
+    sample: bool = False
 
     @classmethod
     def from_mask(cls, m: int) -> StopReason:
         return cls(bool(m & STOP_PIN), bool(m & STOP_ADC), bool(m & STOP_UART),
-                   bool(m & STOP_FULL), bool(m & STOP_DONE))
+                   bool(m & STOP_FULL), bool(m & STOP_DONE), bool(m & STOP_SAMPLE))
 
 
 def pin_id(name: str) -> tuple[int, int]:
@@ -150,10 +166,14 @@ class Mcu:
         Core clock (Hz), 16 MHz on the Nano.
     vcc_v, aref_v : float
         Supply (also AVCC) and AREF voltages (V).
+    strict_level_int : bool
+        simavr's per-cycle polling of a low INT0/INT1 pin in level mode (see the module
+        notes); off by default.
     """
 
     def __init__(self, elf: str | Path, *, freq_hz: int = 16_000_000, vcc_v: float = 5.0,
-                 aref_v: float | None = None, mcu: str = "atmega328p") -> None:
+                 aref_v: float | None = None, mcu: str = "atmega328p",
+                 strict_level_int: bool = False) -> None:
         self._ffi, self._lib = load_shim()
         elf = Path(elf)
         if not elf.is_file():
@@ -169,6 +189,9 @@ class Mcu:
             raise ShimError(f"simavr could not load {elf} for {mcu}: "
                             f"{self._ffi.string(self._lib.rs_log()).decode(errors='replace')}")
         self._sim = self._ffi.gc(sim, self._lib.rs_free)
+        if strict_level_int:
+            self._lib.rs_set_strict_level_int(self._sim, 1)
+        self._lib.rs_set_sample_delay(self._sim, self.adc_sample_delay_cycles)
         self._pins = self._ffi.new("rs_pin_event[]", _BUF)
         self._adc = self._ffi.new("rs_adc_event[]", 256)
         self._tx = self._ffi.new("rs_tx_byte[]", _BUF)
@@ -208,14 +231,16 @@ class Mcu:
                 raise ValueError(f"cannot watch pin {name}")
 
     def run(self, until_cycle: int, *, stop_on_pin: bool = False, stop_on_adc: bool = False,
-            stop_on_uart: bool = False) -> StopReason:
+            stop_on_uart: bool = False, stop_on_sample: bool = False) -> StopReason:
         """Run until ``until_cycle`` or the first requested event; collect what happened into
         :attr:`pin_changes`, :attr:`adc_starts` and :attr:`uart_out`.
 
-        An instruction can overshoot ``until_cycle`` by its length (≤ 5 cycles).
+        ``stop_on_sample`` stops at the sample-and-hold instant of each single-ended
+        conversion (:attr:`adc_sample_delay_cycles` after its start), when its input must be
+        raised. An instruction can overshoot ``until_cycle`` by its length (≤ 5 cycles).
         """
         mask = (STOP_PIN if stop_on_pin else 0) | (STOP_ADC if stop_on_adc else 0) \
-            | (STOP_UART if stop_on_uart else 0)
+            | (STOP_UART if stop_on_uart else 0) | (STOP_SAMPLE if stop_on_sample else 0)
         if mask != self._mask:
             self._lib.rs_set_stop_mask(self._sim, mask)
             self._mask = mask
@@ -231,6 +256,38 @@ class Mcu:
     def run_until(self, t_s: float, **stops: bool) -> StopReason:
         """:meth:`run` to time ``t_s`` (s)."""
         return self.run(self.cycles(t_s), **stops)
+
+    @property
+    def samples(self) -> int:
+        """ADC sample-and-hold instants passed so far (single-ended conversions)."""
+        return int(self._lib.rs_samples(self._sim))
+
+    def replay(self, adc_mv: Iterable[tuple[int, int]],
+               pins: Iterable[tuple[int, str, int]]) -> None:
+        """Feed a recorded stimulus from C, with no host calls while running: the ``k``-th
+        ADC sample-and-hold instant raises ``adc_mv[k] = (channel, mV)`` (simavr's scale,
+        e.g. :func:`simavr_millivolts`), and each ``(cycle, pin, level)`` drives an input
+        pin at the first instruction boundary at or after ``cycle``. Both are applied
+        between instructions, exactly where a host applies them between :meth:`run`
+        calls, so a replay of a co-simulation's inputs reproduces its MCU run."""
+        ffi = self._ffi
+        mv = list(adc_mv)
+        pn = sorted(pins, key=lambda x: x[0])
+        ids = [pin_id(name) for _, name, _ in pn]
+        arrays = (ffi.new("uint32_t[]", [int(v) for _, v in mv] or [0]),
+                  ffi.new("uint8_t[]", [int(c) for c, _ in mv] or [0]),
+                  ffi.new("uint64_t[]", [int(c) for c, _, _ in pn] or [0]),
+                  ffi.new("uint8_t[]", [p for p, _ in ids] or [0]),
+                  ffi.new("uint8_t[]", [b for _, b in ids] or [0]),
+                  ffi.new("uint8_t[]", [1 if lv else 0 for _, _, lv in pn] or [0]))
+        if self._lib.rs_replay_load(self._sim, arrays[0], arrays[1], len(mv), arrays[2],
+                                    arrays[3], arrays[4], arrays[5], len(pn)) != 0:
+            raise ShimError("out of memory loading the replay stimulus")
+
+    @property
+    def replay_left(self) -> int:
+        """Replay entries (ADC values and pin changes) not applied yet."""
+        return int(self._lib.rs_replay_left(self._sim))
 
     def _drain(self) -> None:
         lib, sim = self._lib, self._sim

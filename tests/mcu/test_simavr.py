@@ -7,6 +7,7 @@ import struct
 import numpy as np
 import pytest
 
+from reflexsim.device import frame
 from reflexsim.mcu.simavr import Mcu, datasheet_code, simavr_millivolts
 from reflexsim.mcu.vcd import pin_changes_to_signals, write_vcd
 
@@ -120,9 +121,9 @@ def test_runs_are_deterministic(firmware):
 def test_uart_input_with_flow_control(mcu):
     run_until_text(mcu, "eeprom=", BOOT_S)
     n = 40
-    mcu.uart_send(b"ping\n" * n)  # 200 bytes: more than the 64-byte input FIFO
+    mcu.uart_send(frame("PING") * n)  # 360 bytes: more than the 64-byte input FIFO
     text = ""
-    while text.count("R pong") < n:
+    while text.count("OK PING*") < n:
         assert mcu.t_s < 0.2, text
         mcu.run_until(0.2, stop_on_uart=True)
         text += mcu.take_uart_text()
@@ -150,8 +151,8 @@ def test_eeprom_defaults_written_then_loaded(firmware, mcu):
     text = run_until_text(m, "eeprom=", BOOT_S)
     assert "threshold_cx100=4500 hysteresis_cx100=150 pwm=100 open_ms=250" in text
     assert "eeprom=loaded" in text
-    m.uart_send(b"set threshold_cx100 4200\n")
-    run_until_text(m, "R ok", 0.1)
+    m.uart_send(frame("SET threshold_cx100 4200"))
+    run_until_text(m, "OK SET threshold_cx100 4200*", 0.1)
     assert struct.unpack("<h", m.eeprom(6)[4:6])[0] == 4200
 
 
