@@ -129,6 +129,8 @@ class ReflexBoard:
         self.held = "closed"
         self.override_active = False
         self.reflex_emitted = False
+        self._drain_cache = None  # (gate epoch, WindowedFlow, its start time)
+        self._gate_epoch = 0  # bumped whenever the 555 output's trajectory changes
         self.sim: Simulator | None = None
 
     # ------------------------------------------------------------------ set-up
@@ -191,8 +193,18 @@ class ReflexBoard:
 
     def _drain_on_flow(self, v0: float) -> WindowedFlow:
         """The drain with the FET on: level-1 current under the gate's own closed-form
-        trajectory for ten gate time constants, then the affine small-V_DS limit."""
+        trajectory for ten gate time constants, then the affine small-V_DS limit.
+
+        Re-anchoring the drain while the gate's trajectory is unchanged reuses the solution
+        (the drain's own thresholds re-anchor it inside the window)."""
         sim, p = self.sim, self.p
+        gate = self._gate_epoch
+        cached = self._drain_cache
+        if cached is not None and cached[0] == gate:
+            base, t_base = cached[1], cached[2]
+            moved = base.shifted(sim.t_s - t_base)
+            if abs(moved.x0 - v0) <= 1e-9 * max(1.0, abs(v0)):
+                return moved
         g = sim.anchor_flow("vq")
         a, bb = float(g.a[0, 0]), float(g.b[0])
         target, tau = -bb / a, -1.0 / a
@@ -201,10 +213,12 @@ class ReflexBoard:
 
         def rhs(t: float, v: float) -> float:
             vgs = target + (vg0 - target) * math.exp(-t / tau)
-            return float(fet.drain_dvdt(v, vgs, vdd, p.fet))
+            return fet.drain_dvdt(float(v), vgs, vdd, p.fet)
 
         ta, tb = fet.drain_flow(max(target, 0.0), vdd, p.fet)
-        return WindowedFlow(rhs, v0, 10.0 * tau, flow([[ta]], [tb]))
+        wf = WindowedFlow(rhs, v0, 10.0 * tau, flow([[ta]], [tb]))
+        self._drain_cache = (gate, wf, sim.t_s)
+        return wf
 
     def thresholds_for(self, name: str) -> list[Threshold]:
         """The thresholds armed on flow ``name`` in the current discrete state."""
@@ -357,6 +371,7 @@ class ReflexBoard:
         if q == self.q_int:
             return
         self.q_int = q
+        self._gate_epoch += 1
         sim = self.sim
         if q:
             sim.emit("monostable.fire", cause=cause)

@@ -253,9 +253,15 @@ class Simulator:
         best_t, best_name, best_thr = math.inf, None, None
         for name, a in self._anchors.items():
             if a.best_t > horizon and a.searched_to < horizon:
-                # Search once as far as the run goes (scalar flows: for ever, analytically);
-                # the grid is geometric, so a longer window costs only logarithmically more.
-                until = math.inf if a.flow.n == 1 else max(horizon, self.search_horizon_s)
+                # Scalar flows: for ever, analytically. Others: ten times further ahead than
+                # asked each time (at most the end of the run), so a flow re-anchored at
+                # every PWM edge searches a short window, and one left alone extends its
+                # search a logarithmic number of times.
+                if a.flow.n == 1:
+                    until = math.inf
+                else:
+                    ahead = max(horizon - a.t0, 0.0)
+                    until = max(horizon, min(self.search_horizon_s, a.t0 + 10.0 * ahead))
                 tc, k = a.flow.first_crossing(
                     a.x0, [(t.c, t.level, t.direction) for t in a.thresholds],
                     max(a.searched_to - a.t0, 0.0), until - a.t0)

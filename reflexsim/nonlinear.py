@@ -20,9 +20,9 @@ from .linear import AffineFlow
 
 __all__ = ["WindowedFlow"]
 
-#: Relative and absolute (V) tolerances of the window's integration: far below the 1e-3
-#: agreement the crosscheck asks of the inverter delay.
-RTOL, ATOL_V = 1e-9, 1e-9
+#: Relative and absolute (V) tolerances of the window's integration: 0.1 µV on a 5 V swing
+#: moves the drain's threshold crossings by well under a picosecond.
+RTOL, ATOL_V = 1e-7, 1e-7
 #: Grid points over the window used to bracket crossings before refining on the dense output.
 WINDOW_POINTS = 400
 
@@ -53,8 +53,21 @@ class WindowedFlow:
                         method="LSODA", rtol=RTOL, atol=ATOL_V, dense_output=True)
         if not sol.success:
             raise FloatingPointError(f"turn-on integration failed: {sol.message}")
-        self._sol = sol.sol
+        dense = sol.sol
+        self._sol = dense
         self.x_end = float(sol.y[0, -1])
+
+    def shifted(self, offset_s: float) -> WindowedFlow:
+        """The same trajectory restarted ``offset_s`` (s) later, without integrating again
+        (a re-anchor inside the window, e.g. at a threshold on this very node)."""
+        new = object.__new__(WindowedFlow)
+        new.window_s = max(self.window_s - offset_s, 0.0)
+        new.tail = self.tail
+        new.x_end = self.x_end
+        base = self._sol
+        new._sol = lambda t, base=base, d=offset_s: base(np.asarray(t) + d)
+        new.x0 = float(np.asarray(self.at([self.x0], [offset_s]))[0, 0])
+        return new
 
     def at(self, x0, tau) -> np.ndarray:
         """Values at times ``tau`` (s) after the start, shape (m, 1)."""

@@ -48,15 +48,20 @@ def beta_a_per_v2(p: FetInverterParams) -> float:
 def drain_current_a(vgs_v, vds_v, p: FetInverterParams):
     """Level-1 drain current (A): 0 below threshold, ``β(V_ov V_ds − V_ds²/2)`` in the
     linear region, ``β/2 · V_ov²`` in saturation (no channel-length modulation)."""
+    beta = beta_a_per_v2(p)
+    if isinstance(vgs_v, float) and isinstance(vds_v, float):  # the ODE solver's hot path
+        vov, vds = max(vgs_v - p.vgs_th_v, 0.0), max(vds_v, 0.0)
+        return beta * (vov * vds - 0.5 * vds * vds) if vds < vov else 0.5 * beta * vov * vov
     vov = np.maximum(np.asarray(vgs_v, dtype=float) - p.vgs_th_v, 0.0)
     vds = np.maximum(np.asarray(vds_v, dtype=float), 0.0)
-    beta = beta_a_per_v2(p)
     return np.where(vds < vov, beta * (vov * vds - 0.5 * vds * vds), 0.5 * beta * vov * vov)
 
 
 def drain_dvdt(v, vgs_v, supply_v: float, p: FetInverterParams):
     """Drain node slope (V/s) at drain voltage ``v`` with the gate at ``vgs_v``."""
-    return ((supply_v - np.asarray(v)) / p.pullup_ohm - drain_current_a(vgs_v, v, p)) / p.load_c_f
+    if not isinstance(v, float):
+        v = np.asarray(v, dtype=float)
+    return ((supply_v - v) / p.pullup_ohm - drain_current_a(vgs_v, v, p)) / p.load_c_f
 
 
 def rds_on_ohm(vgs_v: float, p: FetInverterParams) -> float:
