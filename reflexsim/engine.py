@@ -26,6 +26,7 @@ import numpy as np
 
 from .board import FLOWS, ReflexBoard, Threshold
 from .events import Event, EventLog
+from .linear import AffineFlow
 from .params import BoardParams
 from .trace import Trace
 
@@ -161,6 +162,8 @@ class Simulator:
         t = self.t_s if t_s is None else t_s
         if t == a.t0:
             return a.x0
+        if isinstance(a.flow, AffineFlow):
+            return a.flow.at1(a.x0, t - a.t0)
         return a.flow.at(a.x0, [t - a.t0])[0]
 
     def anchor_flow(self, name: str):

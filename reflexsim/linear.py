@@ -83,6 +83,22 @@ class AffineFlow:
         z0 = self._vinv @ x0
         return (z0 + self._bl) * self._nz, z0 * self._zf - self._bl, self._r
 
+    def at1(self, x0: np.ndarray, tau: float) -> np.ndarray:
+        """State (shape (n,)) ``tau`` s after starting from ``x0``: :meth:`at` for one time,
+        without the array machinery (the engine asks this at every event)."""
+        if self._use_expm:
+            return self.at(x0, [tau])[0]
+        if self.n == 1:
+            z0 = float(x0[0])
+            lam, bl = float(self.lam[0]), float(self._bl[0])
+            if self._zero[0]:
+                return np.array([z0 + float(self._r[0]) * tau])
+            return np.array([(z0 + bl) * math.exp(lam * tau) - bl])
+        z0 = self._vinv @ x0
+        z = (z0 + self._bl) * self._nz * np.exp(self.lam * tau) + z0 * self._zf - self._bl \
+            + self._r * tau
+        return self._v @ z
+
     def at(self, x0, tau) -> np.ndarray:
         """States at times ``tau`` (s) after starting from ``x0``.
 

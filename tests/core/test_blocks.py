@@ -112,6 +112,14 @@ def test_motor_no_load_speed_matches_pololu_figure(board):
     assert rpm_out == pytest.approx(450.0, rel=0.05)  # Pololu 12 V HPCB 75:1: 450 rpm
 
 
+@pytest.mark.parametrize("a,b", [(-3.0, 6.0), (0.0, 2.5)], ids=["decay", "integrator"])
+def test_scalar_flow_single_time_path(a, b):
+    fl = flow([[a]], [b])
+    for t in (0.0, 0.1, 1.7):
+        assert fl.at1(np.array([1.0]), t)[0] == pytest.approx(fl.at([1.0], [t])[0, 0],
+                                                              rel=1e-14)
+
+
 def test_motor_electrical_time_constant(board):
     m = board.motor
     a, b = mot.motor_flow("source", 12.0, 0.565, 0, 1e-8, 0.0, m)  # rotor held
@@ -150,6 +158,7 @@ def test_eigen_path_agrees_with_matrix_exponential(rates, level):
     for t in (0.0, 0.01, 0.3, 2.0):
         ref = expm(m * t)[:n] @ np.append(x0, 1.0)
         np.testing.assert_allclose(fl.at(x0, [t])[0], ref, rtol=1e-8, atol=1e-10)
+        np.testing.assert_allclose(fl.at1(x0, t), ref, rtol=1e-8, atol=1e-10)
 
 
 def test_fet_level1_current_is_continuous_and_matches_the_on_resistance(board):
