@@ -160,7 +160,9 @@ class AffineFlow:
                     best = (t, i)
             return best
         fast, _slow = self._scales
-        lo = max(t_from, min(fast / 20.0, t_to) * 1e-3)
+        # Below a hundredth of the fastest time constant every mode is linear to 1e-4, so a
+        # functional crosses a level at most once there: the grid can start at that scale.
+        lo = max(t_from, min(fast / 100.0, t_to))
         hi = max(t_to, lo * 10.0)
         n_pts = int(POINTS_PER_DECADE * max(1.0, math.log10(hi / lo))) + 2
         grid = lo * np.exp(_unit_grid(n_pts) * math.log(hi / lo))
