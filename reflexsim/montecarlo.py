@@ -1,36 +1,51 @@
 """Component-tolerance Monte Carlo, vectorised over variants.
 
-Each variant is one board built from imperfect parts. Its metrics come from the same closed
-forms the behavioural engine uses, evaluated with numpy over a whole chunk of variants at once
-(no Python loop over variants):
+Each variant is one board built from imperfect parts. Its metrics are evaluated with numpy over
+a whole chunk of variants at once (no Python loop over variants):
 
 - trip temperature: the NTC (Beta model) with sampled ``R25`` and ``B``, the fixed resistor,
   the comparator offset and the potentiometer setting error, through the loaded divider with
   the comparator's bias current (:mod:`reflexsim.blocks.thermistor`);
 - 555 pulse width ``ln 3 · R · C`` with sampled ``R`` and ``C``;
+- release time (contact to the finger gap clearing the object) and the overdrive's peak
+  current and winding heating, with sampled motor constant and winding resistance, from the
+  vectorised reflex path :func:`reflexsim.vector.reflex_batch` (bead heating, comparator
+  delay, 555, inverter, bridge and the motor's exact ``[i, ω, θ]`` trajectory), which agrees
+  with the scalar engine to 1e-12 relative;
 - false trips at ambient: Gaussian sensor noise of ``noise_v_rms`` on the divider, with
   ``noise_bandwidth_hz · window_s`` independent samples over the observation window, gives a
   per-variant probability of at least one crossing; a seeded uniform draw decides whether that
   variant false-trips.
 
 Tolerances are "±tol" figures: with ``distribution = "normal"`` the ±tol is 3 σ, with
-``"uniform"`` values are spread evenly over ±tol. Work is split into fixed-size chunks, each
-with its own child of ``numpy.random.SeedSequence(seed)``, so the numbers depend on the seed
-only, never on ``jobs`` or the executor. Any :class:`concurrent.futures.Executor` can run the
-chunks (a process pool for ``--jobs``, or e.g. a Dask ``distributed.Client`` executor via
-``client.get_executor()``)::
+``"uniform"`` values are spread evenly over ±tol. A variant passes the yield spec when its trip
+temperature, pulse width and release latency are in spec, it has no false trip and breaks no
+design rule of :mod:`reflexsim.vector` (overdrive current and winding heating limits).
 
-    from concurrent.futures import ProcessPoolExecutor
-    with ProcessPoolExecutor(2) as ex:
-        res = run_montecarlo(BoardParams(), 100_000, seed=1, executor=ex)
+Work is split into fixed-size chunks, each with its own child of
+``numpy.random.SeedSequence(seed)``, so the numbers depend on the seed only, never on ``jobs``
+or the executor. ``jobs=0`` uses every core. Any :class:`concurrent.futures.Executor` can run
+the chunks through its ``map``: a process pool, or, for a user who outgrows one machine, a Dask
+``distributed`` client's executor (``pip install reflexsim[dask]``)::
 
-Release time per variant (with the motor) is not computed in this version.
+    from dask.distributed import Client, LocalCluster
+    from reflexsim.montecarlo import run_montecarlo
+    from reflexsim.params import BoardParams
+
+    with LocalCluster(n_workers=4) as cluster, Client(cluster) as client:
+        # or Client("tcp://scheduler:8786") for a real cluster
+        res = run_montecarlo(BoardParams(), 1_000_000, seed=1,
+                             executor=client.get_executor())
+    print(res.summary()["yield"])
+
+The same seed gives the same numbers there as with ``jobs=1``.
 """
 
 from __future__ import annotations
 
 import csv
 import math
+import os
 import tomllib
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, fields, replace
@@ -43,14 +58,23 @@ from scipy.special import log_ndtr
 from .blocks.thermistor import KELVIN, T25_K
 from .params import BoardParams, ParameterError
 from .validation import check_fields, choice, param
+from .vector import reflex_batch
 
 __all__ = ["MonteCarloSpec", "MonteCarloResult", "load_spec", "sample_chunk",
-           "run_montecarlo", "write_csv", "CHUNK", "METRICS"]
+           "run_montecarlo", "write_csv", "plot_histograms", "CHUNK", "METRICS"]
 
-#: Variants per chunk (fixed so results do not depend on the number of workers).
-CHUNK = 8192
+#: Variants per chunk (fixed so results do not depend on the number of workers; small enough
+#: that 10,000 variants keep two workers busy, large enough to amortise numpy's overhead).
+CHUNK = 2048
 LN3 = math.log(3.0)
-METRICS = ("trip_temp_c", "pulse_width_s", "false_trip_prob")
+#: Summarised metrics (units: °C, s, 1, s, s, A, K).
+METRICS = ("trip_temp_c", "pulse_width_s", "false_trip_prob", "t_release_s",
+           "release_latency_s", "i_peak_overdrive_a", "winding_rise_k")
+#: Reflex-path columns kept per variant from :func:`reflexsim.vector.reflex_batch`.
+_VECTOR_COLUMNS = ("t_release_s", "release_latency_s", "i_peak_overdrive_a", "winding_rise_k",
+                   "rule_pulse_short", "rule_current", "rule_heating")
+#: Design rules counted in the summary (and failing the yield where marked True).
+_RULES = {"rule_pulse_short": False, "rule_current": True, "rule_heating": True}
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,6 +92,12 @@ class MonteCarloSpec:
                            doc="potentiometer setting error (absolute wiper ratio)")
     r_timing_tol: float = param(0.05, "1", 0.0, 0.5, doc="555 timing resistor (5 % part)")
     c_timing_tol: float = param(0.10, "1", 0.0, 0.8, doc="555 timing capacitor (10 % part)")
+    motor_k_tol: float = param(0.10, "1", 0.0, 0.5,
+                               doc="motor torque/back-EMF constant spread (not published for "
+                                   "the Pololu HPCB; ±10 % assumed motor to motor)")
+    motor_r_tol: float = param(0.10, "1", 0.0, 0.5,
+                               doc="winding resistance spread (±10 % assumed; copper also "
+                                   "drifts +0.39 %/K)")
     noise_v_rms: float = param(5e-3, "V", 0.0, 1.0, doc="sensor noise on the divider node")
     noise_bandwidth_hz: float = param(1e3, "Hz", 0.0, 1e9, lo_open=True,
                                       doc="noise bandwidth (independent samples per second)")
@@ -77,6 +107,9 @@ class MonteCarloSpec:
                                doc="yield: trip within ± this of the nominal trip temperature")
     pulse_spec_rel: float = param(0.2, "1", 0.0, 1.0, lo_open=True,
                                   doc="yield: 555 pulse within ± this fraction of nominal")
+    release_spec_rel: float = param(0.2, "1", 0.0, 10.0, lo_open=True,
+                                    doc="yield: release latency (contact to release) at most "
+                                        "(1 + this) × nominal")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -138,6 +171,8 @@ def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
     rt = t5.r_timing_ohm * (1.0 + _spread(rng, n, spec.r_timing_tol, d))
     ct = t5.c_timing_f * (1.0 + _spread(rng, n, spec.c_timing_tol, d))
     u = rng.random(n)
+    mk = board.motor.k_v_s_per_rad * (1.0 + _spread(rng, n, spec.motor_k_tol, d))
+    mr = board.motor.r_ohm * (1.0 + _spread(rng, n, spec.motor_r_tol, d))
 
     g_load = 1.0 / rf + 1.0 / tp.adc_input_ohm
     ib = cp.bias_current_a
@@ -160,12 +195,21 @@ def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
     else:
         p_any = (margin <= 0).astype(float)
     p_any = np.where(margin <= 0, 1.0, p_any)
-    return {
+    # A wiper error can reach an end stop; clip into the open interval the field allows.
+    eps = np.finfo(float).eps
+    vec = reflex_batch(board, {
+        "thermistor.r25_ohm": r25, "thermistor.beta_k": beta, "thermistor.r_fixed_ohm": rf,
+        "comparator.offset_v": vos, "comparator.pot_ratio": np.clip(pot, eps, 1.0 - eps),
+        "timer555.r_timing_ohm": rt, "timer555.c_timing_f": ct,
+        "motor.k_v_s_per_rad": mk, "motor.r_ohm": mr}, n=n)
+    out = {
         "r25_ohm": r25, "beta_k": beta, "r_fixed_ohm": rf, "offset_v": vos, "pot_ratio": pot,
-        "r_timing_ohm": rt, "c_timing_f": ct,
+        "r_timing_ohm": rt, "c_timing_f": ct, "motor_k_v_s_per_rad": mk, "motor_r_ohm": mr,
         "trip_temp_c": trip, "pulse_width_s": LN3 * rt * ct,
         "false_trip_prob": p_any, "false_trip": u < p_any,
     }
+    out.update({k: vec[k] for k in _VECTOR_COLUMNS})
+    return out
 
 
 def _chunk_task(args: tuple) -> dict[str, np.ndarray]:
@@ -190,19 +234,28 @@ class MonteCarloResult:
     def nominal(self) -> dict[str, float]:
         """Metrics of the nominal board (zero tolerances)."""
         zero = replace(self.spec, r25_tol=0.0, beta_tol=0.0, r_fixed_tol=0.0, offset_tol_v=0.0,
-                       pot_tol=0.0, r_timing_tol=0.0, c_timing_tol=0.0)
+                       pot_tol=0.0, r_timing_tol=0.0, c_timing_tol=0.0, motor_k_tol=0.0,
+                       motor_r_tol=0.0)
         c = sample_chunk(self.board, zero, 1, 0)
-        return {k: float(c[k][0]) for k in ("trip_temp_c", "pulse_width_s")}
+        return {k: float(c[k][0]) for k in ("trip_temp_c", "pulse_width_s", "t_release_s",
+                                            "release_latency_s", "i_peak_overdrive_a",
+                                            "winding_rise_k")}
 
     def passing(self) -> np.ndarray:
-        """Per-variant yield verdict against the spec."""
+        """Per-variant yield verdict against the spec (NaN metrics fail)."""
         nom = self.nominal()
         c = self.columns
         with np.errstate(invalid="ignore"):
             trip_ok = np.abs(c["trip_temp_c"] - nom["trip_temp_c"]) <= self.spec.trip_spec_k
-        pulse_ok = (np.abs(c["pulse_width_s"] / nom["pulse_width_s"] - 1.0)
-                    <= self.spec.pulse_spec_rel)
-        return trip_ok & pulse_ok & ~c["false_trip"]
+            pulse_ok = (np.abs(c["pulse_width_s"] / nom["pulse_width_s"] - 1.0)
+                        <= self.spec.pulse_spec_rel)
+            release_ok = (c["release_latency_s"]
+                          <= (1.0 + self.spec.release_spec_rel) * nom["release_latency_s"])
+        ok = trip_ok & pulse_ok & release_ok & ~c["false_trip"]
+        for rule, fails in _RULES.items():
+            if fails:
+                ok &= ~c[rule]
+        return ok
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready statistics: mean, std and percentiles per metric, false trips, yield."""
@@ -218,6 +271,9 @@ class MonteCarloResult:
         ft = int(np.count_nonzero(self.columns["false_trip"]))
         return {"n": self.n, "seed": self.seed, "metrics": metrics, "nominal": self.nominal(),
                 "never_trips": int(np.count_nonzero(~np.isfinite(self.columns["trip_temp_c"]))),
+                "never_releases": int(np.count_nonzero(
+                    ~np.isfinite(self.columns["t_release_s"]))),
+                "design_rules": {k: int(np.count_nonzero(self.columns[k])) for k in _RULES},
                 "false_trips": ft, "false_trip_rate": ft / self.n,
                 "yield": float(np.mean(self.passing())),
                 "spec": {f.name: getattr(self.spec, f.name) for f in fields(self.spec)}}
@@ -237,7 +293,8 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
     seed : int
         Seed; the same seed gives the same numbers whatever ``jobs`` or ``executor``.
     jobs : int
-        Worker processes when no ``executor`` is given (1: in this process).
+        Worker processes when no ``executor`` is given (1: in this process; 0: one per
+        core).
     executor : concurrent.futures.Executor, optional
         Runs the chunks (its ``map``); e.g. a Dask client's ``get_executor()``.
     """
@@ -245,8 +302,10 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
     spec = spec or MonteCarloSpec()
     if isinstance(n, bool) or not isinstance(n, int | np.integer) or n < 1:
         raise ParameterError("n", n, "number of variants must be an integer ≥ 1")
-    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
-        raise ParameterError("jobs", jobs, "must be an integer ≥ 1")
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 0:
+        raise ParameterError("jobs", jobs, "must be an integer ≥ 0 (0: one per core)")
+    if jobs == 0:
+        jobs = os.cpu_count() or 1
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ParameterError("seed", seed, "must be a non-negative integer")
     n = int(n)
@@ -274,3 +333,53 @@ def write_csv(result: MonteCarloResult, path: str | Path) -> None:
         for i in range(result.n):
             w.writerow([i, *(repr(bool(c[i])) if c.dtype == bool else repr(float(c[i]))
                              for c in cols)])
+
+
+#: Histogram panels: column, axis label, scale to the plotted unit.
+_HISTS = (("trip_temp_c", "trip temperature (°C)", 1.0),
+          ("pulse_width_s", "555 pulse width (ms)", 1e3),
+          ("release_latency_s", "release latency, contact to release (ms)", 1e3),
+          ("i_peak_overdrive_a", "overdrive peak current (A)", 1.0),
+          ("winding_rise_k", "winding temperature rise over the overdrive (K)", 1.0))
+
+
+def plot_histograms(result: MonteCarloResult, directory: str | Path) -> list[Path]:
+    """One PNG histogram per metric in ``directory`` (created), with the nominal value and
+    the spec limits; returns the paths."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir = Path(directory)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    nom = result.nominal()
+    sp = result.spec
+    limits = {
+        "trip_temp_c": (nom["trip_temp_c"] - sp.trip_spec_k, nom["trip_temp_c"] + sp.trip_spec_k),
+        "pulse_width_s": (nom["pulse_width_s"] * (1 - sp.pulse_spec_rel),
+                          nom["pulse_width_s"] * (1 + sp.pulse_spec_rel)),
+        "release_latency_s": (None, nom["release_latency_s"] * (1 + sp.release_spec_rel)),
+        "i_peak_overdrive_a": (None, result.board.motor.current_limit_a),
+        "winding_rise_k": (None, result.board.motor.winding_rise_limit_k),
+    }
+    paths = []
+    for key, label, scale in _HISTS:
+        x = result.columns[key]
+        x = x[np.isfinite(x)] * scale
+        fig, ax = plt.subplots(figsize=(6.0, 3.6), constrained_layout=True)
+        if x.size:
+            ax.hist(x, bins=min(80, max(10, int(math.sqrt(x.size)))), color="#4575b4")
+        ax.axvline(nom[key] * scale, color="k", lw=1.2, label="nominal")
+        for lim in limits[key]:
+            if lim is not None:
+                ax.axvline(lim * scale, color="#d73027", ls="--", lw=1.0)
+        ax.set_xlabel(label)
+        ax.set_ylabel("variants")
+        ax.set_title(f"{result.n} variants, seed {result.seed} (red: spec/limit)", fontsize=9)
+        ax.legend(fontsize=8)
+        p = out_dir / f"mc_{key}.png"
+        fig.savefig(p, dpi=110)
+        plt.close(fig)
+        paths.append(p)
+    return paths

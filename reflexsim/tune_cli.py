@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
 
 from .params import BoardParams, load_toml
@@ -41,13 +42,19 @@ def _tune(args: argparse.Namespace) -> int:
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
-    from .montecarlo import load_spec, run_montecarlo, write_csv
+    from .montecarlo import load_spec, plot_histograms, run_montecarlo, write_csv
 
     spec = load_spec(args.spec) if args.spec else None
     res = run_montecarlo(_board(args), args.n, seed=args.seed, spec=spec, jobs=args.jobs)
     summary = res.summary()
     if args.csv:
         write_csv(res, args.csv)
+    if args.plot:
+        plot_histograms(res, args.plot)
+    for rule, count in summary["design_rules"].items():
+        if count:
+            print(f"reflexsim: warning: {count} of {res.n} variants: {_RULE_TEXT[rule]}",
+                  file=sys.stderr)
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -58,8 +65,17 @@ def _montecarlo(args: argparse.Namespace) -> int:
               f"p1 {st['p01']:.6g}  p99 {st['p99']:.6g}")
     print(f"  false trips            {summary['false_trips']} "
           f"({summary['false_trip_rate']:.3%})")
+    print(f"  never trip / release   {summary['never_trips']} / {summary['never_releases']}")
     print(f"  yield                  {summary['yield']:.3%}")
     return 0
+
+
+#: What each design rule of :mod:`reflexsim.vector` means, for warnings.
+_RULE_TEXT = {
+    "rule_pulse_short": "the 555 pulse ends before the fingers clear the object",
+    "rule_current": "the overdrive's peak motor current exceeds motor.current_limit_a",
+    "rule_heating": "the overdrive heats the winding beyond motor.winding_rise_limit_k",
+}
 
 
 def _parse_axis(text: str) -> tuple[str, list[float]]:
@@ -92,15 +108,18 @@ def _sweep(args: argparse.Namespace) -> int:
 
     from .params import with_value
     from .race import run_race
+    from .vector import reflex_batch
 
     axes = [_parse_axis(a) for a in args.axes]
     base = _board(args)
     out = open(args.csv, "w", newline="", encoding="utf-8") if args.csv else sys.stdout
     cols = ["reflex_trip_s", "reflex_trip_temp_c", "reflex_release_s", "brain_release_s",
-            "reflex_release_latency_s", "speedup_total"]
+            "reflex_release_latency_s", "speedup_total", "pulse_width_s",
+            "i_peak_overdrive_a", "winding_rise_k"]
+    rows: list[list] = []
     try:
         w = csv.writer(out)
-        w.writerow([name for name, _ in axes] + cols)
+        w.writerow([name for name, _ in axes] + cols + list(_RULE_TEXT))
         for combo in itertools.product(*(vals for _, vals in axes)):
             board = base
             for (name, _), v in zip(axes, combo, strict=True):
@@ -109,18 +128,64 @@ def _sweep(args: argparse.Namespace) -> int:
             r, b = d["reflex"], d["brain"]
             lat = (None if r["release_s"] is None or r["contact_s"] is None
                    else r["release_s"] - r["contact_s"])
+            vec = (reflex_batch(board) if board.thermistor.model == "beta" else {})
+            stress = [float(vec[k][0]) if vec else None
+                      for k in ("pulse_width_s", "i_peak_overdrive_a", "winding_rise_k")]
+            stress = [None if x is None or not math.isfinite(x) else x for x in stress]
+            rules = [bool(vec[k][0]) if vec else False for k in _RULE_TEXT]
             row = [r["trip_s"], r["trip_temp_c"], r["release_s"], b["release_s"], lat,
-                   d["speedup_total"]]
-            w.writerow(list(combo) + ["" if x is None else repr(float(x)) for x in row])
+                   d["speedup_total"], *stress]
+            rows.append(list(combo) + row)
+            w.writerow(list(combo) + ["" if x is None else repr(float(x)) for x in row]
+                       + [str(x).lower() for x in rules])
+            where = ", ".join(f"{n}={v:g}" for (n, _), v in zip(axes, combo, strict=True))
             if r["trip_s"] is not None and r["release_s"] is None:
-                print("reflexsim: warning: " + ", ".join(
-                    f"{n}={v:g}" for (n, _), v in zip(axes, combo, strict=True))
-                    + ": the reflex fired but the fingers never cleared the object "
-                      "(555 pulse too short?)", file=sys.stderr)
+                print(f"reflexsim: warning: {where}: the reflex fired but the fingers never "
+                      "cleared the object", file=sys.stderr)
+            for rule, hit in zip(_RULE_TEXT, rules, strict=True):
+                if hit:
+                    print(f"reflexsim: warning: {where}: {_RULE_TEXT[rule]}", file=sys.stderr)
     finally:
         if out is not sys.stdout:
             out.close()
+    if args.plot:
+        _plot_sweep(axes, rows, args.plot)
     return 0
+
+
+def _plot_sweep(axes, rows, directory) -> None:
+    """Trip temperature and release latency against the first axis, one line per
+    combination of the others; written to ``DIR/sweep.png``."""
+    from pathlib import Path
+
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    out_dir = Path(directory)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    na = len(axes)
+    groups: dict[tuple, list[list]] = {}
+    for row in rows:
+        groups.setdefault(tuple(row[1:na]), []).append(row)
+    fig, (ax_t, ax_l) = plt.subplots(2, 1, figsize=(6.4, 6.0), sharex=True,
+                                     constrained_layout=True)
+    for key, grp in groups.items():
+        label = ", ".join(f"{n}={v:g}" for (n, _), v in zip(axes[1:], key, strict=True))
+        x = [g[0] for g in grp]
+        trip = [math.nan if g[na + 1] is None else g[na + 1] for g in grp]
+        lat = [math.nan if g[na + 4] is None else g[na + 4] * 1e3 for g in grp]
+        ax_t.plot(x, trip, "o-", label=label or None)
+        ax_l.plot(x, lat, "o-", label=label or None)
+    ax_t.ticklabel_format(axis="y", useOffset=False)
+    ax_t.set_ylabel("reflex trip temperature (°C)")
+    ax_l.set_ylabel("reflex release latency (ms)")
+    ax_l.set_xlabel(axes[0][0])
+    if na > 1:
+        ax_t.legend(fontsize=7)
+    fig.savefig(out_dir / "sweep.png", dpi=110)
+    plt.close(fig)
 
 
 def register(sub) -> None:
@@ -139,22 +204,31 @@ def register(sub) -> None:
     p.set_defaults(handler=_tune)
 
     m = sub.add_parser("montecarlo", help="component-tolerance Monte Carlo (vectorised)",
-                       description="Trip temperature, 555 pulse width and false trips over "
-                                   "sampled component tolerances; same seed, same numbers.")
+                       description="Trip temperature, 555 pulse width, release time, "
+                                   "overdrive stress and false trips over sampled component "
+                                   "tolerances, with the yield against a spec; same seed, "
+                                   "same numbers.")
     m.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
     m.add_argument("--spec", metavar="FILE", help="tolerances and yield spec (TOML)")
     m.add_argument("--n", type=int, default=10_000, help="number of variants (default 10000)")
     m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    m.add_argument("--jobs", type=int, default=1, help="worker processes (default 1)")
+    m.add_argument("--jobs", type=int, nargs="?", default=1, const=0, metavar="N",
+                   help="worker processes (default 1; --jobs alone or 0: every core)")
     m.add_argument("--json", action="store_true", help="print the summary as JSON")
     m.add_argument("--csv", metavar="FILE", help="write every variant to CSV")
+    m.add_argument("--plot", metavar="DIR", help="write histograms (PNG) into DIR")
     m.set_defaults(handler=_montecarlo)
 
     w = sub.add_parser("sweep", help="race figures over a grid of parameter values (CSV)",
                        description="Run the behavioural race over every combination of the "
-                                   "given axes FIELD=START:STOP:N and write one CSV row each.")
+                                   "given axes FIELD=START:STOP:N and write one CSV row each, "
+                                   "with design-rule warnings (555 pulse shorter than the "
+                                   "release, overdrive current and heating limits).")
     w.add_argument("axes", nargs="+", metavar="FIELD=START:STOP:N",
                    help="e.g. comparator.pot_ratio=0.5:0.8:7")
     w.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
     w.add_argument("--csv", metavar="FILE", help="output CSV (default: stdout)")
+    w.add_argument("--plot", metavar="DIR",
+                   help="write DIR/sweep.png: trip temperature and release latency against "
+                        "the first axis")
     w.set_defaults(handler=_sweep)

@@ -2,9 +2,14 @@
 emulated ATmega328P as its brain.
 
 :class:`FirmwareBrain` is an engine *controller*. It runs the MCU ahead only up to the board's
-next own event (the engine's ``t_limit``), stopping at every output-pin edge (D5 ``cmd1``,
-D6 ``cmd2`` with each PWM edge, D7 ``reset_n``) and at every ADC sample-and-hold instant
-(1.5 ADC clocks after ``ADC_IRQ_OUT_TRIGGER``), so:
+next own event (the engine's ``t_limit``), handing back to the engine only at output-pin
+edges (D5 ``cmd1``, D6 ``cmd2`` with each PWM edge, D7 ``reset_n``). The MCU also stops at
+each ADC sample-and-hold instant (1.5 ADC clocks after ``ADC_IRQ_OUT_TRIGGER``, a cycle timer
+in the shim), where the value is served on the spot from the board's known trajectory up
+to ``t_limit`` (:meth:`~reflexsim.engine.Simulator.predict_temp_c`; the same number the
+engine would reach there), or, if an output edge comes first, after the engine applied it.
+Pin edges, ADC starts and UART bytes are buffered in C with cycle stamps and drained in
+batches. So:
 
 - the H-bridge inputs follow the MCU pins edge by edge, at their cycle stamps;
 - A0 gets the divider voltage of the board at the sampling instant (datasheet code);
@@ -15,6 +20,10 @@ D6 ``cmd2`` with each PWM edge, D7 ``reset_n``) and at every ADC sample-and-hold
 
 Times: the MCU may overshoot a stop by one instruction (≤ 5 cycles, 0.31 µs); its pin edges
 are applied at their own cycle times.
+
+:func:`replay_free_running` feeds the recorded stimulus (ADC millivolts per sample, Q-sense
+changes per cycle) back into a free-running MCU from C; it reproduces the co-simulation's
+MCU run exactly and is the fair reference of ``benchmarks/bench_cosim.py``.
 """
 
 from __future__ import annotations
@@ -29,10 +38,11 @@ from ..engine import SimResult, Simulator, run
 from ..params import BoardParams
 from ..race import path_times, race_summary
 from .build import build_firmware
-from .simavr import Mcu, PinChange
+from .simavr import Mcu, PinChange, simavr_millivolts
 from .vcd import write_vcd
 
-__all__ = ["FirmwareBrain", "simulate_cosim", "run_race_cosim", "PIN_MAP", "FIRMWARE_KINDS"]
+__all__ = ["FirmwareBrain", "simulate_cosim", "run_race_cosim", "PIN_MAP", "FIRMWARE_KINDS",
+           "recorded_stimulus", "replay_free_running"]
 
 #: MCU pin → board pin (outputs) — see the sketch's pin map.
 PIN_MAP = {"D5": "cmd1", "D6": "cmd2", "D7": "reset_n"}
@@ -79,8 +89,7 @@ class FirmwareBrain:
         self.adc_log: list[tuple[int, int]] = []
         self._adc_seen = 0
         self.t_end_s = p.scenario.duration_s
-        self._divider_v = getattr(sim_board_divider := None, "x", None) or None
-        del sim_board_divider
+        self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
 
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:
@@ -89,18 +98,26 @@ class FirmwareBrain:
         self.mcu.set_pin(Q_SENSE_PIN, self._q)
 
     def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
-        """Run the MCU up to ``t_limit_s`` or its next output edge / ADC sample."""
+        """Run the MCU up to ``t_limit_s`` or its next output edge.
+
+        ADC samples before ``t_limit_s`` with no MCU output edge before them are served here,
+        without handing back to the engine: the board's trajectory up to ``t_limit_s`` is
+        known (:meth:`Simulator.predict_temp_c`), so the divider voltage at the sampling
+        instant is the one the engine would reach there.
+        """
+        m = self.mcu
         q = bool(sim.q_level())
         if q != self._q:
             self._q = q
-            self.mcu.set_pin(Q_SENSE_PIN, q)
-        limit = self.mcu.cycles(min(t_limit_s, self.t_end_s))
+            m.set_pin(Q_SENSE_PIN, q)
+        t_lim = min(t_limit_s, self.t_end_s)
+        limit = m.cycles(t_lim)
         while True:
             target = min(self._pending[0][0], limit) if self._pending else limit
-            if self.mcu.cycle >= target:
+            if m.cycle >= target:
                 break
-            self.mcu.run(target, stop_on_pin=True, stop_on_adc=True)
-            self._collect(sim)
+            m.run(target, stop_on_pin=True, stop_on_sample=True)
+            self._collect(sim, t_lim)
         return self._pending[0][0] / self.f if self._pending else math.inf
 
     def act(self, sim: Simulator) -> None:
@@ -109,29 +126,44 @@ class FirmwareBrain:
         while self._pending and self._pending[0][0] <= due_cycle:
             _, _, kind, value = self._pending.pop(0)
             if kind == "adc":
-                v = sim.divider_v()
-                self.mcu.set_adc(ADC_CHANNEL, v)
-                self._temp_t.append(sim.t_s)
-                self._temp_c.append(float(sim.value("temp")[0]))
+                self._raise_adc(sim.t_s, float(sim.value("temp")[0]), sim.divider_v())
             else:
                 sim.set_pin(kind, bool(value))
+
+    def _raise_adc(self, t_s: float, temp_c: float, v: float) -> None:
+        mv = simavr_millivolts(v, self.mcu.vref_mv())
+        self.mcu.set_adc_raw_mv(ADC_CHANNEL, mv)
+        self.adc_log.append((ADC_CHANNEL, mv))
+        self._temp_t.append(t_s)
+        self._temp_c.append(temp_c)
 
     # ---------------------------------------------------------------- internals
     def _push(self, cycle: int, kind: str, value: int) -> None:
         self._seq += 1
         bisect.insort(self._pending, (cycle, self._seq, kind, value))
 
-    def _collect(self, sim: Simulator) -> None:
+    def _collect(self, sim: Simulator, t_lim: float) -> None:
         m = self.mcu
         self.pin_log.extend(m.pin_changes)
         for c in m.pin_changes:
             if c.pin in PIN_MAP and not c.external:
                 self._push(c.cycle, PIN_MAP[c.pin], c.level)
         m.pin_changes.clear()
-        for a in m.adc_starts:
-            if a.channel == ADC_CHANNEL:
-                self._push(a.cycle + m.adc_sample_delay_cycles, "adc", 0)
+        delay = m.adc_sample_delay_cycles
+        self._samples.extend((a.cycle + delay, a.channel) for a in m.adc_starts)
         m.adc_starts.clear()
+        while self._samples and self._samples[0][0] <= m.cycle:
+            cycle, channel = self._samples.pop(0)
+            if channel != ADC_CHANNEL:
+                self.adc_log.append((channel, 0))  # unconnected: simavr reads 0 V
+            elif cycle / self.f < t_lim and not (self._pending and self._pending[0][0] <= cycle):
+                # Before the board's next own event and before any output edge not yet
+                # applied: the board's trajectory there is known.
+                t_s = cycle / self.f
+                temp = float(sim.predict_temp_c([t_s])[0])
+                self._raise_adc(t_s, temp, float(sim.board.divider_v(temp)))
+            else:  # an edge or a board event comes first: the engine must get there first
+                self._push(cycle, "adc", 0)
         if m.uart_out:
             t_last = m.uart_out[-1].cycle / self.f
             self._rx += m.take_uart_text()
@@ -166,6 +198,27 @@ class FirmwareBrain:
             temp = self._bead_temp_at(t_s)
             data["temp_bead_c"] = temp if temp is not None else data.get("temp_fw_c")
         sim.events.emit(t_s, "firmware", kind, **data)
+
+
+def recorded_stimulus(brain: FirmwareBrain) -> tuple[list[tuple[int, int]],
+                                                     list[tuple[int, str, int]]]:
+    """What the board fed the MCU during a co-simulation: the ADC millivolts in sample order
+    and the host-driven pin changes ``(cycle, pin, level)``, for :meth:`Mcu.replay`."""
+    pins = [(c.cycle, c.pin, c.level) for c in brain.pin_log if c.external]
+    return list(brain.adc_log), pins
+
+
+def replay_free_running(elf: str | Path, brain: FirmwareBrain, t_end_s: float,
+                        vcc_v: float = 5.0) -> Mcu:
+    """Run ``elf`` free (no host calls while running) with the stimulus ``brain`` saw, fed
+    from C: the reference for the co-simulation's speed. Returns the MCU, whose pin changes
+    and UART output match the co-simulation's when the replay is faithful."""
+    m = Mcu(elf, vcc_v=vcc_v)
+    m.watch(PIN_MAP, stop=False)
+    m.watch([Q_SENSE_PIN], stop=False)
+    m.replay(*recorded_stimulus(brain))
+    m.run_until(t_end_s)
+    return m
 
 
 def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None,

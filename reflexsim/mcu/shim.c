@@ -367,6 +367,12 @@ unsigned rs_run(rs_sim *s, uint64_t until)
 	return s->reason;
 }
 
+/* Buffered events: pins | ADC starts << 1 | TX bytes << 2 | lost << 3 (non-zero flags). */
+unsigned rs_buffered(rs_sim *s)
+{
+	return (s->n_pin != 0) | (s->n_adc != 0) << 1 | (s->n_tx != 0) << 2 | (s->lost != 0) << 3;
+}
+
 unsigned rs_take_pins(rs_sim *s, rs_pin_event *out, unsigned max)
 {
 	unsigned n = s->n_pin < max ? s->n_pin : max;

@@ -60,6 +60,7 @@ int rs_replay_load(rs_sim *s, const uint32_t *mv, const uint8_t *ch, uint64_t n_
                    const uint64_t *cycle, const uint8_t *port, const uint8_t *pin,
                    const uint8_t *level, uint64_t n_pin);
 uint64_t rs_replay_left(rs_sim *s);
+unsigned rs_buffered(rs_sim *s);
 unsigned rs_take_pins(rs_sim *s, rs_pin_event *out, unsigned max);
 unsigned rs_take_adc(rs_sim *s, rs_adc_event *out, unsigned max);
 unsigned rs_take_tx(rs_sim *s, rs_tx_byte *out, unsigned max);

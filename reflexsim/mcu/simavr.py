@@ -1,9 +1,11 @@
 """A deterministic ATmega328P running real firmware in libsimavr 1.6 (through :mod:`.shim`).
 
 :class:`Mcu` runs the core to a cycle or until the next watched pin change, ADC conversion
-start or UART byte; records pin changes with cycle stamps; raises ADC inputs at the
-sampling instant; moves UART bytes both ways (host bytes enter the 64-byte input FIFO only
-while simavr signals XON); and never waits for the wall clock.
+start, ADC sample-and-hold instant or UART byte; records pin changes with cycle stamps
+(buffered in C, drained in batches); raises ADC inputs at the sampling instant; moves UART
+bytes both ways (host bytes enter the 64-byte input FIFO only while simavr signals XON);
+can replay a recorded stimulus from C (:meth:`Mcu.replay`); and never waits for the wall
+clock.
 
 simavr 1.6 quirks, each corrected or accepted here and pinned by a test in ``tests/mcu``:
 
@@ -258,6 +260,11 @@ class Mcu:
         return self.run(self.cycles(t_s), **stops)
 
     @property
+    def cycle_timer_count(self) -> int:
+        """Cycle timers simavr has pending (its pool holds 64)."""
+        return int(self._lib.rs_cycle_timer_count(self._sim))
+
+    @property
     def samples(self) -> int:
         """ADC sample-and-hold instants passed so far (single-ended conversions)."""
         return int(self._lib.rs_samples(self._sim))
@@ -291,21 +298,24 @@ class Mcu:
 
     def _drain(self) -> None:
         lib, sim = self._lib, self._sim
-        n = lib.rs_take_pins(sim, self._pins, _BUF)
+        have = lib.rs_buffered(sim)
+        if not have:
+            return
+        n = lib.rs_take_pins(sim, self._pins, _BUF) if have & 1 else 0
         while n:
             self.pin_changes.extend(
                 PinChange(int(e.cycle), _pin_name(e.port, e.pin), int(e.level), bool(e.external))
                 for e in self._pins[0:n])
-            n = lib.rs_take_pins(sim, self._pins, _BUF)
-        n = lib.rs_take_adc(sim, self._adc, 256)
+            n = lib.rs_take_pins(sim, self._pins, _BUF) if n == _BUF else 0
+        n = lib.rs_take_adc(sim, self._adc, 256) if have & 2 else 0
         while n:
             self.adc_starts.extend(AdcStart(int(e.cycle), int(e.src)) for e in self._adc[0:n]
                                    if e.kind == _ADC_MUX_SINGLE)
-            n = lib.rs_take_adc(sim, self._adc, 256)
-        n = lib.rs_take_tx(sim, self._tx, _BUF)
+            n = lib.rs_take_adc(sim, self._adc, 256) if n == 256 else 0
+        n = lib.rs_take_tx(sim, self._tx, _BUF) if have & 4 else 0
         while n:
             self.uart_out.extend(UartByte(int(e.cycle), int(e.byte)) for e in self._tx[0:n])
-            n = lib.rs_take_tx(sim, self._tx, _BUF)
+            n = lib.rs_take_tx(sim, self._tx, _BUF) if n == _BUF else 0
         if lib.rs_lost(sim):
             raise ShimError("shim event buffer overflowed (events lost)")
 

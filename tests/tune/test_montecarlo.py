@@ -134,3 +134,72 @@ def test_cli_json_and_csv(tmp_path, capsys):
     res = run_montecarlo(None, 500, seed=4)
     write_csv(res, tmp_path / "again.csv")
     assert (tmp_path / "again.csv").read_text(encoding="utf-8") == "\n".join(rows) + "\n"
+    # --jobs alone: every core; same numbers.
+    assert main(["montecarlo", "--n", "500", "--seed", "4", "--jobs", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == first
+    assert "t_release_s" in first["metrics"] and "release_latency_s" in first["nominal"]
+
+
+def test_dask_local_cluster_executor_same_numbers(board):
+    """The chunks run on a Dask LocalCluster through its concurrent.futures executor."""
+    from distributed import Client, LocalCluster
+
+    n = 2 * CHUNK + 77
+    ref = run_montecarlo(board, n, seed=21)
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        res = run_montecarlo(board, n, seed=21, executor=client.get_executor())
+    for k in ref.columns:
+        np.testing.assert_array_equal(ref.columns[k], res.columns[k])
+    assert np.isfinite(res.columns["t_release_s"]).all()
+
+
+@pytest.mark.parametrize(("tol_field", "field", "tol"), [
+    ("motor_k_tol", "motor.k_v_s_per_rad", 0.03),
+    ("motor_r_tol", "motor.r_ohm", 0.03),
+])
+def test_release_spread_follows_motor_tolerance(board, tol_field, field, tol):
+    """Only one motor figure spread: sigma_L = |dL/dx| sigma_x to first order, with the
+    derivative of the vectorised engine's release latency by a central difference."""
+    from reflexsim.vector import reflex_batch
+
+    spec = MonteCarloSpec(**{**ZERO, "motor_k_tol": 0.0, "motor_r_tol": 0.0, tol_field: tol})
+    n = 20_000
+    res = run_montecarlo(board, n, seed=13, spec=spec)
+    sec, name = field.split(".")
+    x0 = getattr(getattr(board, sec), name)
+    h = 1e-4 * x0
+    lat = reflex_batch(board, {field: np.array([x0 - h, x0 + h])})["release_latency_s"]
+    sigma = abs(lat[1] - lat[0]) / (2 * h) * x0 * tol / 3.0
+    s = res.columns["release_latency_s"].std(ddof=1)
+    # The latency is smooth in the motor figure: over ±3 sigma (±3 %) its curvature changes
+    # the spread by well under the 4-SE statistical band checked here.
+    assert abs(s - sigma) < N_SE * 2.0 * sigma / math.sqrt(2 * n)
+    assert sigma > 2e-5  # the motor really moves the release time (tens of µs)
+
+
+def test_release_spec_enters_the_yield(board):
+    res = run_montecarlo(board, 4000, seed=9)
+    summary = res.summary()
+    assert summary["never_releases"] == 0
+    assert set(summary["design_rules"]) == {"rule_pulse_short", "rule_current",
+                                           "rule_heating"}
+    lat = res.columns["release_latency_s"]
+    nominal = res.nominal()["release_latency_s"]
+    tight = replace(res.spec, release_spec_rel=1e-9)
+    strict = type(res)(res.columns, res.board, tight, res.seed)
+    # With a latency cap at the nominal value, about the slower half fails.
+    assert np.array_equal(strict.passing() & (lat > nominal * (1 + 1e-9)),
+                          np.zeros(res.n, dtype=bool))
+    assert strict.summary()["yield"] < summary["yield"]
+
+
+def test_histograms_written(tmp_path, board):
+    from reflexsim.montecarlo import plot_histograms
+
+    res = run_montecarlo(board, 500, seed=1)
+    paths = plot_histograms(res, tmp_path / "h")
+    assert {p.name for p in paths} >= {"mc_trip_temp_c.png", "mc_release_latency_s.png",
+                                       "mc_pulse_width_s.png"}
+    for p in paths:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

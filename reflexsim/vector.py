@@ -1,0 +1,490 @@
+"""Vectorised reflex path: release time and motor stress of many board variants at once.
+
+The reflex path of :mod:`reflexsim.board` (bead heating → comparator trip → 555 fire →
+override → bridge forward → motor at the full supply until the finger gap clears the object
+width plus the release clearance) is a chain of crossings of affine flows, the same ones
+:class:`~reflexsim.engine.Simulator` integrates one board at a time. Here every link is
+evaluated with numpy over an array of variants (no Python loop over variants):
+
+- scalar first-order flows (bead, comparator output, 555 output, inverter drain): closed-form
+  crossing times ``τ ln((y₀ − y∞)/(y − y∞))``;
+- the comparator's response delay: safeguarded vectorised Newton iterations on the overdrive
+  charge of :func:`reflexsim.blocks.comparator.response_delay_s`;
+- the motor: while held (direction 0) the current is first order, so break-away is closed
+  form; running, ``[i, ω]`` is a 2×2 affine system whose matrix exponential is written per
+  variant with Sylvester's formula (a divided difference where the eigenvalues nearly meet,
+  complex arithmetic where they are complex), the steady state comes from ``np.linalg.solve``
+  on the stacked ``(N, 2, 2)`` matrices, and ``θ = ∫ω`` follows in closed form. Crossings of
+  ``θ`` (release, open stop) and of ``di/dt = 0`` (peak current) are bracketed on one shared
+  geometric time grid and refined by vectorised Newton steps with a bisection safeguard.
+
+The brain is not modelled: the MCU pins hold the grip (brake), as in
+``simulate(board, brain=False)``, which this module is tested against. The 555 pulse is the
+monostable's own width ``ln 3 · R C``; the engine stretches it while the comparator still holds
+TRIG low, which does not change the release time (the override stays on), so the design rules
+below judge the designed width. A variant that never trips, never fires the override, stalls,
+or releases after ``scenario.duration_s`` gets NaN times (the engine's "no release").
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .blocks.thermistor import KELVIN, T25_K
+from .params import BoardParams, ParameterError, field_spec
+
+__all__ = ["reflex_batch", "OUTPUTS", "GRID_POINTS_PER_DECADE", "GRID_T_MIN_S"]
+
+LN3 = math.log(3.0)
+LN9 = math.log(9.0)
+#: Shared bracketing grid of the motor crossings: points per decade. θ is monotone while the
+#: motor runs (ω > 0) and di/dt of the overdamped [i, ω] changes sign once, so the grid only
+#: has to bracket the first sign change; Newton/bisection does the rest.
+GRID_POINTS_PER_DECADE = 6
+#: First grid time after break-away (s); far below the electrical time constant (~60 µs).
+GRID_T_MIN_S = 1e-10
+#: Newton/bisection iterations at most (each iteration at least halves a bracket).
+MAX_ITER = 200
+#: Window of the drain's numeric turn-on, in gate time constants (the engine's choice).
+DRAIN_WINDOW_TAUS = 10.0
+#: Largest drain-voltage change per RK4 step (V) and the cap on the number of steps.
+DRAIN_DV_STEP = 0.1
+MAX_DRAIN_STEPS = 20_000
+#: Composite Gauss–Legendre rule for the running-phase ∫i² dt: nodes per sub-interval and
+#: geometric sub-intervals of [0, T] (the first one [0, 1e-7·T]).
+GL_NODES, GL_INTERVALS = 8, 22
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(GL_NODES)
+_GL_EDGES = np.concatenate(([0.0], np.geomspace(1e-7, 1.0, GL_INTERVALS)))
+
+#: Output columns of :func:`reflex_batch` and their units.
+OUTPUTS: dict[str, str] = {
+    "trip_temp_c": "degC",          # closed-form trip temperature of the bead
+    "t_trip_s": "s",                # comparator output starts to fall (comparator.trip)
+    "t_fire_s": "s",                # 555 latch set (monostable.fire)
+    "t_forward_s": "s",             # bridge forward (reflex.fired)
+    "t_release_s": "s",             # gap clears width + clearance (release.clear)
+    "release_latency_s": "s",       # release after the contact starts
+    "t_stop_open_s": "s",           # fingers reach the open stop (motor.stall)
+    "pulse_width_s": "s",           # 555 monostable width ln3·R·C
+    "pulse_end_s": "s",             # fire + pulse width
+    "i_peak_run_a": "A",            # peak winding current while the fingers run
+    "i_peak_overdrive_a": "A",      # peak current over the overdrive (forward .. pulse end)
+    "overdrive_s": "s",             # forward .. pulse end
+    "winding_energy_j": "J",        # i²R heat in the winding over the overdrive
+    "winding_rise_k": "K",          # adiabatic winding temperature rise over the overdrive
+    "rule_pulse_short": "bool",     # the 555 pulse ends before the fingers clear the object
+    "rule_current": "bool",         # overdrive peak current above motor.current_limit_a
+    "rule_heating": "bool",         # winding rise above motor.winding_rise_limit_k
+}
+
+
+def _getter(board: BoardParams, overrides: dict[str, Any], n: int):
+    arrays: dict[str, np.ndarray] = {}
+    for name, value in overrides.items():
+        spec = field_spec(name)  # unknown field: ParameterError
+        if spec is None or spec.kind not in ("float", "int"):
+            raise ParameterError(name, value, "only numeric fields can vary per variant")
+        a = np.broadcast_to(np.asarray(value, dtype=float), (n,))
+        lo_bad = a <= spec.lo if spec.lo_open else a < spec.lo
+        hi_bad = a >= spec.hi if spec.hi_open else a > spec.hi
+        bad = ~np.isfinite(a) | lo_bad | hi_bad
+        if np.any(bad):
+            v = float(a[np.argmax(bad)])
+            raise ParameterError(name, v, f"outside the allowed range [{spec.lo:g}, {spec.hi:g}] "
+                                          f"{spec.unit}")
+        arrays[name] = a
+
+    def get(name: str) -> np.ndarray:
+        if name in arrays:
+            return arrays[name]
+        sec, _, fld = name.partition(".")
+        return np.full(n, float(getattr(getattr(board, sec), fld)))
+
+    return get
+
+
+def _first_order_cross(y0, y_inf, tau, level):
+    """Time for ``y = y∞ + (y₀ − y∞) e^{−t/τ}`` to reach ``level`` (NaN if never)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = (level - y_inf) / (y0 - y_inf)
+        t = -tau * np.log(r)
+    return np.where((r > 0) & (r <= 1) & np.isfinite(t), t, np.nan)
+
+
+def _response_delay(vf, tau, q, t_prop):
+    """Vectorised :func:`reflexsim.blocks.comparator.response_delay_s` (input approaching
+    ``vf`` with time constant ``tau``): root of ``vf (t + τ expm1(−t/τ)) = q``."""
+    hi = q / vf + tau  # the engine's upper bracket: the charge there is ≥ q
+    lo = np.zeros_like(hi)
+    # The charge is below vf t²/(2τ), so sqrt(2qτ/vf) is below the root; Newton on the convex
+    # charge steps over the root once and then descends monotonically onto it.
+    t = np.minimum(np.sqrt(2.0 * q * tau / vf), hi)
+    for _ in range(MAX_ITER):
+        f = vf * (t + tau * np.expm1(-t / tau)) - q
+        fp = -vf * np.expm1(-t / tau)
+        lo = np.where(f < 0, t, lo)
+        hi = np.where(f >= 0, t, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tn = t - f / fp
+        tn = np.where((tn > lo) & (tn < hi), tn, 0.5 * (lo + hi))
+        done = np.abs(tn - t) <= 4.0 * np.finfo(float).eps * t
+        t = tn
+        if np.all(done | ~np.isfinite(t)):
+            break
+    return t_prop + t
+
+
+class _Running:
+    """Closed form of the running motor ``[i, ω]`` (2×2 affine) and ``θ = ∫ω`` per variant."""
+
+    def __init__(self, a, b2, x0):
+        self.a = a
+        self.b2 = b2
+        self.x_inf = -np.linalg.solve(a, b2[..., None])[..., 0]
+        d0 = x0 - self.x_inf
+        tr = a[:, 0, 0] + a[:, 1, 1]
+        det = a[:, 0, 0] * a[:, 1, 1] - a[:, 0, 1] * a[:, 1, 0]
+        s = 0.5 * tr
+        disc = s * s - det
+        # Real modes (the usual, overdamped motor) stay in cheaper real arithmetic.
+        root = np.sqrt(disc) if np.all(disc >= 0) else np.sqrt(disc.astype(complex))
+        self.l1 = s + root  # slow mode
+        self.l2 = s - root  # fast mode
+        self.delta = self.l1 - self.l2
+        eye = np.eye(2)[None]
+        g = np.einsum("nij,nj->ni", a - self.l2[:, None, None] * eye, d0.astype(root.dtype))
+        w = np.stack([-a[:, 1, 0], a[:, 0, 0]], axis=1) / det[:, None]  # row ω of A⁻¹
+        self.d0, self.g = d0, g
+        self.wd0 = np.einsum("ni,ni->n", w, d0)
+        self.wg = np.einsum("ni,ni->n", w.astype(root.dtype), g)
+
+    @staticmethod
+    def _col(x, t):
+        """Per-variant constant ``x`` shaped to broadcast against ``t`` ((N,) or (N, K))."""
+        return x[:, None] if np.ndim(t) == 2 else x
+
+    def _e2_d(self, t):
+        """``e^{λ₂t}`` and ``D(t) = (e^{λ₁t} − e^{λ₂t})/(λ₁ − λ₂)`` at ``t`` (shape (N,) or
+        (N, K))."""
+        c = self._col
+        l1, l2, dl = c(self.l1, t), c(self.l2, t), c(self.delta, t)
+        e2 = np.exp(l2 * t)
+        d = (np.exp(l1 * t) - e2) / dl
+        z = dl * t
+        small = np.abs(z) <= 0.5
+        if small.any():
+            # Nearly equal modes: the divided difference without cancellation.
+            zs = z[small]
+            with np.errstate(invalid="ignore", divide="ignore"):
+                phi = np.where(zs == 0, 1.0, np.expm1(zs) / np.where(zs == 0, 1.0, zs))
+            d[small] = np.broadcast_to(t, z.shape)[small] * e2[small] * phi
+        return e2, d
+
+    def state(self, t):
+        """``(i, ω, θ)`` at times ``t`` (s) after break-away, shape (N,) or (N, K)."""
+        e2, d = self._e2_d(t)
+        c = self._col
+        x_i, x_w = c(self.x_inf[:, 0], t), c(self.x_inf[:, 1], t)
+        i = x_i + (c(self.d0[:, 0], t) * e2 + c(self.g[:, 0], t) * d).real
+        om = x_w + (c(self.d0[:, 1], t) * e2 + c(self.g[:, 1], t) * d).real
+        th = x_w * t + (c(self.wd0, t) * (e2 - 1.0) + c(self.wg, t) * d).real
+        return i, om, th
+
+    def didt(self, t):
+        """``di/dt`` (A/s) at ``t``."""
+        i, om, _ = self.state(t)
+        c, a = self._col, self.a
+        return c(a[:, 0, 0], t) * i + c(a[:, 0, 1], t) * om + c(self.b2[:, 0], t)
+
+    def on_grid(self, grid):
+        """``(θ, di/dt)`` on the shared ``grid`` (shape (N, K)) for bracketing."""
+        tg = np.broadcast_to(grid, (self.l1.size, grid.size))
+        i, om, th = self.state(tg)
+        a = self.a
+        return th, a[:, 0, 0, None] * i + a[:, 0, 1, None] * om + self.b2[:, 0, None]
+
+    def cross_theta(self, level, grid, th_grid):
+        """First time θ reaches ``level`` (rad); NaN beyond the grid."""
+        return _refine(lambda t: self.state(t)[2] - level, lambda t: self.state(t)[1],
+                       th_grid - level[:, None] >= 0, grid)
+
+    def peak_time(self, grid, didt_grid):
+        """First time di/dt falls to zero (the running current's peak); NaN if none."""
+        return _refine(lambda t: -self.didt(t), None, -didt_grid >= 0, grid)
+
+
+def _refine(f, fprime, above, grid):
+    """First upward zero of ``f`` per variant from its sign on ``grid`` (``above``: f ≥ 0),
+    refined to double precision by Newton steps (if ``fprime``) kept inside the bracket."""
+    has = above.any(axis=1)
+    k = np.argmax(above, axis=1)
+    hi = grid[k]
+    lo = np.where(k > 0, grid[np.maximum(k - 1, 0)], 0.0)
+    t = 0.5 * (lo + hi)
+    eps = np.finfo(float).eps
+    for _ in range(MAX_ITER):
+        v = f(t)
+        lo = np.where(v < 0, t, lo)
+        hi = np.where(v >= 0, t, hi)
+        if fprime is not None:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                tn = t - v / fprime(t)
+            tn = np.where((tn > lo) & (tn < hi), tn, 0.5 * (lo + hi))
+        else:
+            tn = 0.5 * (lo + hi)
+        done = (np.abs(tn - t) <= 2.0 * eps * t) | (hi - lo <= 2.0 * eps * hi) | ~has
+        t = tn
+        if np.all(done):
+            break
+    return np.where(has, t, np.nan)
+
+
+def _drain_fall(vdd, v_oh, vth, tau_g, beta, r_pu, c, level, window):
+    """Time after the FET's turn-on (gate at ``vth``, rising to ``v_oh`` with ``tau_g``) for
+    the drain to fall to ``level`` under the level-1 current of
+    :func:`reflexsim.blocks.fet_inverter.drain_dvdt`, integrated over ``window`` (s) like
+    the engine's windowed flow; also the drain voltage at the window's end (NaN if crossed).
+
+    Per-variant RK4 steps, at most ``tau_g / 20``, ``0.2`` of the local time constant and a
+    ``DRAIN_DV_STEP`` change of the drain; the crossing is refined on the step's cubic
+    Hermite interpolant (fourth order, like the step).
+    """
+    def rhs(t, v):
+        vov = np.maximum(v_oh + (vth - v_oh) * np.exp(-t / tau_g) - vth, 0.0)
+        vds = np.maximum(v, 0.0)
+        lin = vds < vov
+        i_d = np.where(lin, beta * (vov * vds - 0.5 * vds * vds), 0.5 * beta * vov * vov)
+        gd = np.where(lin, beta * (vov - vds), 0.0)
+        return ((vdd - v) / r_pu - i_d) / c, c / (1.0 / r_pu + gd)
+
+    n = vdd.size
+    t = np.zeros(n)
+    v = vdd.copy()
+    t_cross = np.full(n, np.nan)
+    active = v > level
+    for _ in range(MAX_DRAIN_STEPS):
+        if not active.any():
+            break
+        k1, tau_loc = rhs(t, v)
+        h = np.minimum(np.minimum(tau_g / 20.0, 0.2 * tau_loc),
+                       DRAIN_DV_STEP / np.maximum(np.abs(k1), 1e-300))
+        h = np.minimum(h, np.maximum(window - t, 0.0))
+        k2 = rhs(t + 0.5 * h, v + 0.5 * h * k1)[0]
+        k3 = rhs(t + 0.5 * h, v + 0.5 * h * k2)[0]
+        k4 = rhs(t + h, v + h * k3)[0]
+        vn = v + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4)
+        cross = active & (vn <= level)
+        if cross.any():
+            f1 = rhs(t + h, vn)[0]
+            lo, hi = np.zeros(n), np.ones(n)
+            for _ in range(60):
+                u = 0.5 * (lo + hi)
+                h00, h10 = (1 + 2 * u) * (1 - u) ** 2, u * (1 - u) ** 2
+                h01, h11 = u * u * (3 - 2 * u), u * u * (u - 1)
+                p = h00 * v + h10 * h * k1 + h01 * vn + h11 * h * f1
+                above = p > level
+                lo = np.where(above, u, lo)
+                hi = np.where(above, hi, u)
+            t_cross = np.where(cross, t + hi * h, t_cross)
+        t = np.where(active, t + h, t)
+        v = np.where(active, vn, v)
+        active &= ~cross & (t < window)
+    return t_cross, np.where(np.isnan(t_cross), v, np.nan)
+
+
+def _first_order_sq_integral(i_end, i0, tau, t):
+    """∫₀ᵗ (i_end + (i0 − i_end) e^{−s/τ})² ds, element-wise."""
+    c = i0 - i_end
+    return (i_end**2 * t - 2.0 * i_end * c * tau * np.expm1(-t / tau)
+            - 0.5 * c * c * tau * np.expm1(-2.0 * t / tau))
+
+
+def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | None = None,
+                 *, n: int | None = None) -> dict[str, np.ndarray]:
+    """Reflex-path timing and motor stress of ``n`` variants of ``board``.
+
+    Parameters
+    ----------
+    board : BoardParams, optional
+        Nominal board (defaults if omitted); must use the Beta NTC model.
+    overrides : dict of str to array_like, optional
+        ``"section.field"`` → per-variant values (shape ``(n,)`` or scalar), validated against
+        the field's declared range. Only numeric fields.
+    n : int, optional
+        Number of variants (default: the length of the override arrays, or 1).
+
+    Returns
+    -------
+    dict of numpy.ndarray
+        One array of length ``n`` per key of :data:`OUTPUTS` (units there).
+    """
+    board = board or BoardParams()
+    overrides = dict(overrides or {})
+    if board.thermistor.model != "beta":
+        raise ParameterError("thermistor.model", board.thermistor.model,
+                             "the vectorised engine uses the beta model")
+    if n is None:
+        sizes = {np.size(v) for v in overrides.values() if np.ndim(v) > 0}
+        n = max(sizes) if sizes else 1
+    g = _getter(board, overrides, int(n))
+    v = g("supply.logic_v")
+    # ---------------------------------------------------------------- divider and trip point
+    r25, beta = g("thermistor.r25_ohm"), g("thermistor.beta_k")
+    g_load = 1.0 / g("thermistor.r_fixed_ohm") + 1.0 / g("thermistor.adc_input_ohm")
+    ib = g("comparator.bias_current_a")
+
+    def r_ntc(temp_c):
+        return r25 * np.exp(beta * (1.0 / (temp_c + KELVIN) - 1.0 / T25_K))
+
+    def v_div(temp_c):
+        gn = 1.0 / r_ntc(temp_c)
+        return (v * gn + ib) / (gn + g_load)
+
+    v_trip = g("comparator.pot_ratio") * v + g("comparator.offset_v")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g_ntc = (v_trip * g_load - ib) / (v - v_trip)
+        r_trip = np.where(g_ntc > 0, 1.0 / g_ntc, np.nan)
+        t_trip_c = 1.0 / (1.0 / T25_K + np.log(r_trip / r25) / beta) - KELVIN
+    # ---------------------------------------------------------------- bead heating
+    amb, obj = g("scenario.ambient_c"), g("scenario.object_temp_c")
+    t_contact = g("scenario.contact_s")
+    tau_air, tau_c = g("thermal.tau_air_s"), g("thermal.tau_contact_s")
+    if board.thermal.self_heating:
+        delta = g("thermal.dissipation_w_per_k")
+
+        def target(env):
+            return env + (v - v_div(env)) ** 2 / r_ntc(env) / delta
+    else:
+        def target(env):
+            return env
+    tgt_air, tgt_obj = target(amb), target(obj)
+    contact0 = t_contact <= 0.0
+    tgt1 = np.where(contact0, tgt_obj, tgt_air)
+    tau1 = np.where(contact0, tau_c, tau_air)
+    tx1 = _first_order_cross(amb, tgt1, tau1, t_trip_c)
+    in_first = np.isfinite(tx1) & (contact0 | (tx1 < t_contact))
+    temp_at_contact = tgt_air + (amb - tgt_air) * np.exp(-np.maximum(t_contact, 0) / tau_air)
+    tx2 = t_contact + _first_order_cross(temp_at_contact, tgt_obj, tau_c, t_trip_c)
+    tx = np.where(in_first, tx1, tx2)
+    tgt = np.where(in_first, tgt1, tgt_obj)
+    tau_x = np.where(in_first, tau1, tau_c)
+    h = 1e-3  # the engine's central difference for dV/dT
+    slope = (v_div(t_trip_c + h) - v_div(t_trip_c - h)) / (2 * h)
+    q_od, tp_cmp = g("comparator.overdrive_charge_v_s"), g("comparator.t_prop_s")
+    vf = slope * (tgt - t_trip_c)
+    vf = np.where(vf > 0, vf, np.nan)
+    delay = _response_delay(vf, tau_x, q_od, tp_cmp)
+    hot_start = amb >= t_trip_c
+    step = tp_cmp + q_od / np.maximum(v_div(amb) - v_trip, 1e-9)
+    t_trip_s = np.where(hot_start, step, tx + delay)
+    # ---------------------------------------------------------------- comparator → 555 → FET
+    g_cmp = 1.0 / g("comparator.pullup_ohm") + 1.0 / g("comparator.r_sat_ohm")
+    v_cmp_low = v / g("comparator.pullup_ohm") / g_cmp
+    v555 = g("timer555.supply_v")
+    t_fire = t_trip_s + _first_order_cross(v, v_cmp_low, g("comparator.load_c_f") / g_cmp,
+                                           v555 / 3.0)
+    v_oh = v555 - g("timer555.v_oh_drop_v")
+    v_ol = g("timer555.v_ol_v")
+    tau_r = g("timer555.t_rise_s") / LN9
+    vth = g("fet.vgs_th_v")
+    t_fet = t_fire + _first_order_cross(v_ol, v_oh, tau_r, vth)
+    # Drain: level-1 turn-on for ten gate time constants (the engine's window), then the
+    # affine small-V_DS limit at the settled gate.
+    r_pu, c_d, v_fall = g("fet.pullup_ohm"), g("fet.load_c_f"), g("hbridge.v_in_fall_v")
+    r_ref = g("fet.rds_on_ref_ohm") * (g("fet.rds_on_ref_vgs_v") - vth)
+    window = DRAIN_WINDOW_TAUS * tau_r
+    fall, v_end = _drain_fall(v, v_oh, vth, tau_r, 1.0 / r_ref, r_pu, c_d, v_fall, window)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g_fet = 1.0 / r_pu + np.where(v_oh > vth, (v_oh - vth) / r_ref, 0.0)
+    tail = window + _first_order_cross(v_end, v / r_pu / g_fet, c_d / g_fet, v_fall)
+    t_qbar = t_fet + np.where(np.isfinite(fall), fall, tail)
+    t_fwd = t_qbar + g("hbridge.t_prop_s")
+    if not board.hbridge.override_enabled:
+        t_fwd = np.full(n, np.nan)
+    # ---------------------------------------------------------------- motor
+    vs = g("supply.motor_v")
+    if board.hbridge.style == "mosfet":
+        v_src, r_s = vs, g("hbridge.r_on_ohm")
+    else:
+        v_src, r_s = vs - g("hbridge.v_sat_v"), g("hbridge.r_sat_ohm")
+    r_w, l_h, k = g("motor.r_ohm"), g("motor.l_h"), g("motor.k_v_s_per_rad")
+    ratio, rp = g("motor.gear_ratio"), g("gripper.pinion_radius_m")
+    slides = 2.0 * g("gripper.slide_friction_n") * rp / (ratio * g("motor.gear_efficiency"))
+    inertia = g("motor.j_kg_m2") + 2.0 * g("gripper.finger_mass_kg") * (rp / ratio) ** 2
+    coulomb = g("motor.tau_coulomb_n_m") + slides
+    static = g("motor.tau_static_n_m") + slides
+    gpr = 2.0 * rp / ratio
+    theta_rel = g("scenario.release_clearance_m") / gpr
+    theta_open = (g("gripper.gap_max_m") - g("scenario.object_width_m")) / gpr
+    r_tot = r_w + r_s
+    i_stall = v_src / r_tot
+    tau_e = l_h / r_tot
+    i_b = static / k
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dt1 = np.where(i_stall > i_b, -tau_e * np.log1p(-i_b / i_stall), np.nan)
+    a = np.zeros((n, 2, 2))
+    a[:, 0, 0] = -r_tot / l_h
+    a[:, 0, 1] = -k / l_h
+    a[:, 1, 0] = k / inertia
+    a[:, 1, 1] = -g("motor.b_n_m_s") / inertia
+    b2 = np.stack([v_src / l_h, -coulomb / inertia], axis=1)
+    run = _Running(a, b2, np.stack([i_b, np.zeros(n)], axis=1))
+    runs = np.isfinite(dt1) & (run.x_inf[:, 1] > 0)
+    horizon = float(np.max(g("scenario.duration_s")))
+    n_pts = int(GRID_POINTS_PER_DECADE * math.log10(horizon / GRID_T_MIN_S)) + 2
+    grid = np.geomspace(GRID_T_MIN_S, horizon, n_pts)
+    th_grid, didt_grid = run.on_grid(grid)
+    t2_rel = np.where(runs, run.cross_theta(theta_rel, grid, th_grid), np.nan)
+    t2_open = np.where(runs, run.cross_theta(theta_open, grid, th_grid), np.nan)
+    t_release = t_fwd + dt1 + t2_rel
+    t_release = np.where(t_release <= g("scenario.duration_s"), t_release, np.nan)
+    t_stop = t_fwd + dt1 + t2_open
+    # ---------------------------------------------------------------- stress over the overdrive
+    pulse = g("timer555.r_timing_ohm") * g("timer555.c_timing_f") * LN3
+    pulse_end = t_fire + pulse
+    t_od = pulse_end - t_fwd
+    t_pk = run.peak_time(grid, didt_grid)
+    t_pk = np.where(np.isfinite(t_pk), t_pk, np.inf)
+    t_run_end = np.where(np.isfinite(t2_open), t2_open, np.inf)
+    i_pk_run = run.state(np.where(np.isfinite(np.minimum(t_pk, t_run_end)),
+                                  np.minimum(t_pk, t_run_end), 0.0))[0]
+    i_stop = run.state(np.where(np.isfinite(t2_open), t2_open, 0.0))[0]
+    t1 = np.clip(t_od, 0.0, dt1)
+    t2 = np.clip(t_od - dt1, 0.0, np.where(np.isfinite(t2_open), t2_open, np.inf))
+    t3 = np.maximum(t_od - dt1 - np.where(np.isfinite(t2_open), t2_open, np.inf), 0.0)
+    i_t2 = run.state(np.where(np.isfinite(t2), t2, 0.0))[0]
+    i3_end = i_stall + (i_stop - i_stall) * np.exp(-t3 / tau_e)
+    peak_od = np.where(t_od <= dt1, i_stall * -np.expm1(-t1 / tau_e),
+                       np.where(t2 <= t_pk, i_t2, i_pk_run))
+    peak_od = np.where(t3 > 0, np.maximum(peak_od, i3_end), peak_od)
+    # ∫i² dt: phase 1 and 3 closed form, phase 2 composite Gauss–Legendre.
+    e1 = _first_order_sq_integral(i_stall, 0.0, tau_e, t1)
+    lo_e, hi_e = _GL_EDGES[:-1], _GL_EDGES[1:]
+    u = (0.5 * (hi_e - lo_e)[:, None] * (_GL_X[None, :] + 1.0) + lo_e[:, None]).ravel()
+    wu = (0.5 * (hi_e - lo_e)[:, None] * _GL_W[None, :]).ravel()
+    t2f = np.where(np.isfinite(t2), t2, 0.0)
+    i_q = run.state(t2f[:, None] * u[None, :])[0]
+    e2 = t2f * (i_q**2 @ wu)
+    e3 = _first_order_sq_integral(i_stall, i_stop, tau_e, t3)
+    energy = r_w * (e1 + e2 + e3)
+    rise = energy / g("motor.winding_heat_capacity_j_per_k")
+    fired = np.isfinite(t_fwd) & runs
+    nan = np.full(n, np.nan)
+    out = {
+        "trip_temp_c": t_trip_c, "t_trip_s": t_trip_s, "t_fire_s": t_fire,
+        "t_forward_s": t_fwd, "t_release_s": t_release,
+        "release_latency_s": t_release - np.maximum(t_contact, 0.0),
+        "t_stop_open_s": t_stop, "pulse_width_s": pulse, "pulse_end_s": pulse_end,
+        "i_peak_run_a": np.where(fired, i_pk_run, nan),
+        "i_peak_overdrive_a": np.where(fired, peak_od, nan),
+        "overdrive_s": np.where(fired, t_od, nan),
+        "winding_energy_j": np.where(fired, energy, nan),
+        "winding_rise_k": np.where(fired, rise, nan),
+    }
+    out["rule_pulse_short"] = np.isfinite(t_fwd) & ~(pulse_end >= t_release)
+    out["rule_current"] = fired & (peak_od > g("motor.current_limit_a"))
+    out["rule_heating"] = fired & (rise > g("motor.winding_rise_limit_k"))
+    return out
