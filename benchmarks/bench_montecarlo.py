@@ -7,6 +7,7 @@ import os
 import time
 
 import numpy as np
+from _timing import best_of
 
 from reflexsim.montecarlo import run_montecarlo
 from reflexsim.params import BoardParams
@@ -16,20 +17,12 @@ SIZES = (1_000, 3_000, 10_000, 30_000, 100_000)
 GOAL_VARIANTS_PER_S = 2_000
 
 
-def _best_of(fn, n: int) -> float:
-    best = float("inf")
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
-
 
 def _scalar_engine_s(board: BoardParams, reps: int) -> float:
     """Wall time (s) of one reflex-path run of the scalar engine (no brain, no trace)."""
     from reflexsim.engine import simulate
 
-    return _best_of(lambda: simulate(board, brain=False, record=False), reps)
+    return best_of(lambda: simulate(board, brain=False, record=False), reps)
 
 
 def _ngspice_per_variant(board: BoardParams) -> dict:
@@ -63,10 +56,10 @@ def run(quick: bool = False) -> dict:
     out: dict = {"cores": os.cpu_count()}
     sizes = SIZES[:3] if quick else SIZES
     for n in sizes:
-        wall = _best_of(lambda n=n: run_montecarlo(board, n, seed=0), reps)
+        wall = best_of(lambda n=n: run_montecarlo(board, n, seed=0), reps)
         out[f"n{n}"] = {"wall_s": wall, "variants_per_s": n / wall}
     for jobs in (2, 0):
-        wall = _best_of(lambda j=jobs: run_montecarlo(board, 10_000, seed=0, jobs=j), reps)
+        wall = best_of(lambda j=jobs: run_montecarlo(board, 10_000, seed=0, jobs=j), reps)
         out[f"n10000_jobs{jobs or 'all'}"] = {"wall_s": wall, "variants_per_s": 10_000 / wall}
     # Cost growth: log-log slope of wall time against N (1 = linear).
     ns = np.array(sizes, dtype=float)

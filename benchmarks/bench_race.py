@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
+
+from _timing import best_of
 
 from reflexsim.engine import simulate
 from reflexsim.params import BoardParams
@@ -12,22 +13,14 @@ from reflexsim.race import run_race
 DURATIONS_S = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
 
 
-def _best_of(fn, n: int) -> float:
-    best = float("inf")
-    for _ in range(n):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
-
 
 def run(quick: bool = False) -> dict:
     reps = 2 if quick else 5
     board = BoardParams()
     run_race(board, record=False)  # warm caches and imports
     out = {
-        "race_wall_s_no_trace": _best_of(lambda: run_race(board, record=False), reps),
-        "race_wall_s_with_trace": _best_of(lambda: run_race(board), reps),
+        "race_wall_s_no_trace": best_of(lambda: run_race(board, record=False), reps),
+        "race_wall_s_with_trace": best_of(lambda: run_race(board), reps),
     }
     growth = {}
     for d in DURATIONS_S:
@@ -36,7 +29,7 @@ def run(quick: bool = False) -> dict:
                 p.scenario, object_temp_c=p.scenario.ambient_c)))):
             res = simulate(q, record=False)
             growth[f"{label}_{d:g}s"] = {
-                "wall_s": _best_of(lambda q=q: simulate(q, record=False), reps),
+                "wall_s": best_of(lambda q=q: simulate(q, record=False), reps),
                 "events": len(res.events),
             }
     out["cost_growth"] = growth

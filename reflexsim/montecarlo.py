@@ -46,7 +46,6 @@ from __future__ import annotations
 import csv
 import math
 import os
-import tomllib
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -56,7 +55,7 @@ import numpy as np
 from scipy.special import log_ndtr
 
 from .blocks.thermistor import KELVIN, T25_K
-from .params import BoardParams, ParameterError
+from .params import BoardParams, ParameterError, read_toml, section_from_dict
 from .validation import check_fields, choice, param
 from .vector import reflex_batch
 
@@ -117,25 +116,8 @@ class MonteCarloSpec:
 
 def load_spec(path: str | Path) -> MonteCarloSpec:
     """Read a :class:`MonteCarloSpec` from TOML (flat keys or a ``[montecarlo]`` table)."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ParameterError("spec", str(path), "file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError("spec", str(path), f"not valid TOML: {exc}") from None
-    data = data.get("montecarlo", data)
-    names = {f.name for f in fields(MonteCarloSpec)}
-    for k in data:
-        if k not in names:
-            raise ParameterError(f"montecarlo.{k}", data[k],
-                                 "unknown key; allowed: " + ", ".join(sorted(names)))
-    kw = {k: float(v) if isinstance(v, int) and not isinstance(v, bool) else v
-          for k, v in data.items()}
-    try:
-        return replace(MonteCarloSpec(), **kw)
-    except ParameterError as exc:
-        raise exc.with_prefix("montecarlo") from None
+    data = read_toml(path, "spec")
+    return section_from_dict("montecarlo", data.get("montecarlo", data), MonteCarloSpec())
 
 
 def _spread(rng: np.random.Generator, n: int, tol: float, dist: str) -> np.ndarray:

@@ -50,6 +50,8 @@ __all__ = [
     "load_toml",
     "dump_toml",
     "from_dict",
+    "section_from_dict",
+    "read_toml",
     "to_flat_dict",
     "with_value",
     "field_spec",
@@ -209,6 +211,24 @@ def _coerce(section: str, name: str, value: Any, cls: type) -> Any:
     return value
 
 
+def section_from_dict(section: str, values: Any, base: Any) -> Any:
+    """A copy of the parameter dataclass ``base`` with ``values`` (a TOML table) applied.
+
+    Raises
+    ------
+    ParameterError
+        Not a table, an unknown key, or a bad value (named ``section.field``).
+    """
+    if not isinstance(values, dict):
+        raise ParameterError(section, values, "must be a table of parameters")
+    cls = type(base)
+    kwargs = {k: _coerce(section, k, v, cls) for k, v in values.items()}
+    try:
+        return replace(base, **kwargs)
+    except ParameterError as exc:
+        raise exc.with_prefix(section) from None
+
+
 def from_dict(data: dict[str, Any], base: BoardParams | None = None) -> BoardParams:
     """Board parameters from nested ``{section: {field: value}}``, over ``base`` (defaults).
 
@@ -222,27 +242,25 @@ def from_dict(data: dict[str, Any], base: BoardParams | None = None) -> BoardPar
     for section, values in data.items():
         if section not in _SECTIONS:
             raise ParameterError(section, values, "unknown table; allowed: " + ", ".join(_SECTIONS))
-        if not isinstance(values, dict):
-            raise ParameterError(section, values, "must be a table of parameters")
-        cls = _SECTIONS[section]
-        kwargs = {k: _coerce(section, k, v, cls) for k, v in values.items()}
-        try:
-            parts[section] = replace(getattr(base, section), **kwargs)
-        except ParameterError as exc:
-            raise exc.with_prefix(section) from None
+        parts[section] = section_from_dict(section, values, getattr(base, section))
     return replace(base, **parts)
+
+
+def read_toml(path: str | Path, what: str = "params") -> dict[str, Any]:
+    """The tables of a TOML file; a missing or malformed file is a :class:`ParameterError`
+    naming ``what``."""
+    path = Path(path)
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ParameterError(what, str(path), "file not found") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ParameterError(what, str(path), f"not valid TOML: {exc}") from None
 
 
 def load_toml(path: str | Path) -> BoardParams:
     """Read board parameters from a TOML file (missing values keep their defaults)."""
-    path = Path(path)
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ParameterError("params", str(path), "file not found") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ParameterError("params", str(path), f"not valid TOML: {exc}") from None
-    return from_dict(data)
+    return from_dict(read_toml(path))
 
 
 def _toml_value(v: Any) -> str:

@@ -115,7 +115,7 @@ def test_spec_file_and_bad_input(tmp_path, board):
     with pytest.raises(ParameterError, match="montecarlo.c_timing_tol"):
         load_spec(f)
     f.write_text("bogus = 1\n", encoding="utf-8")
-    with pytest.raises(ParameterError, match="unknown key"):
+    with pytest.raises(ParameterError, match="unknown parameter"):
         load_spec(f)
     with pytest.raises(ParameterError, match="n"):
         run_montecarlo(board, 0)
