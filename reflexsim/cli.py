@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "reflexsim.mcu.cli",
     "reflexsim.tune_cli",
     "reflexsim.learn.cli",
+    "reflexsim.serve_cli",
 )
 
 

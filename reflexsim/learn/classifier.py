@@ -99,6 +99,8 @@ class ThinParams:
     learning_rate: float = param(0.01, "1", 0.0, 1.0, lo_open=True, doc="Adam step size")
     weight_decay: float = param(1e-3, "1", 0.0, 1.0, doc="L2 penalty on the weights")
     init_scale: float = param(0.1, "1", 0.0, 10.0, doc="standard deviation of the initial weights")
+    pos_weight: float = param(1.0, "1", 0.0, 100.0, lo_open=True,
+                              doc="weight of a hot label in the loss (YOLOv5's cls_pw/obj_pw)")
     context: str = choice("plates", CONTEXTS,
                           doc="context features besides the 1.4x box: the plate under the "
                               "object and its surroundings, discs around it, or both")
@@ -251,12 +253,13 @@ class ThinDetector:
     def _loss_grad(self, w: _Weights, x, y, grad: bool = True):
         z, hdn = self._logits(w, x)
         # Binary cross-entropy from logits: log(1 + e^z) - y z, stably.
-        loss = float(np.mean(np.logaddexp(0.0, z) - y * z))
+        wt = 1.0 + (self.params.pos_weight - 1.0) * y
+        loss = float(np.mean(wt * (np.logaddexp(0.0, z) - y * z)))
         decay = self.params.weight_decay  # the L2 term is in the gradient, not the reported loss
         if not grad:
             return loss, None
         n = y.size
-        dz = (_sigmoid(z) - y) / n
+        dz = wt * (_sigmoid(z) - y) / n
         gw2 = hdn.T @ dz + decay * w.w2
         gb2 = np.array([dz.sum()])
         da = np.outer(dz, w.w2)

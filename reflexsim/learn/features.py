@@ -51,6 +51,9 @@ N_FEATURES = N_LOCAL_FEATURES + N_PLATE_FEATURES
 _EPS = 1e-3
 #: Bits kept per colour channel for the class look-up table.
 _BITS = 6
+import os
+_CONTRAST = os.environ.get("CONTRAST", "1") == "1"
+_SCALE = float(os.environ.get("SCALE", "1"))
 
 
 def _classes_exact(img: np.ndarray) -> np.ndarray:
@@ -172,7 +175,7 @@ def feature_columns(context: str) -> np.ndarray:
     """Column indices of :func:`candidate_features` that feature set ``context`` uses."""
     box = np.arange(N_CLASSES)
     discs = np.arange(N_CLASSES, N_LOCAL_FEATURES)
-    plates = np.arange(N_LOCAL_FEATURES, N_FEATURES)
+    plates = np.arange(N_LOCAL_FEATURES + (1 if _CONTRAST else 0), N_FEATURES)
     parts = {"plates": (box, plates), "discs": (box, discs), "all": (box, discs, plates)}
     if context not in parts:
         raise ValueError(f"context must be one of {CONTEXTS}, got {context!r}")
@@ -242,10 +245,12 @@ def plate_context(classes: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
         return out
     centres = np.array([[p.cx, p.cy] for p in plates])
     radii = np.array([p.radius_px for p in plates])
+    surround = np.array([p.surround for p in plates])
+    contrast = _SCALE * (surround - surround.mean(axis=0)) if _CONTRAST else surround
     for i, box in enumerate(boxes):
         dist = np.hypot(centres[:, 0] - box.cx, centres[:, 1] - box.cy) - radii
         j = int(np.argmin(dist))
         on = float(np.clip(0.5 - dist[j] / PLATE_EDGE_PX, 0.0, 1.0))
         out[i, 0] = on
-        out[i, 1:] = on * plates[j].surround
+        out[i, 1:] = on * contrast[j]
     return out

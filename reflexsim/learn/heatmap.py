@@ -20,17 +20,20 @@ from scipy import ndimage
 
 from ..validation import check_fields, param
 from .classifier import HotDetector
-from .detect import Box, MarkerDetection, box_iou, detect_markers, enlarge
+from .detect import Box, MarkerDetection, box_iou, detect_markers, enlarge, green_mask
 from .features import BOX_SCALE
 from .scenes import BLOCK_PER_MARKER, Scene
 
 __all__ = ["HeatmapParams", "Heatmap", "extract_cutout", "paste", "thought_experiment",
-           "score_heatmap", "HEAT_THRESHOLD"]
+           "score_heatmap", "HEAT_THRESHOLD", "CUTOUT_INSET_PX"]
 
 #: Belief above which the heatmap calls a pixel hot: 1/3 is where eq. (2) flips from pick to
 #: leave for r_pick,hot = -2, r_pick,cold = 1 (p q_hot + (1 - p) q_cold = 0), i.e. the area
 #: the robot would refuse to pick from.
 HEAT_THRESHOLD = 1.0 / 3.0
+#: Pixels (px) a cutout keeps clear of the block's edge: the one-pixel soft edge and half a
+#: pixel of grasp-point rounding.
+CUTOUT_INSET_PX = 1.5
 
 
 @dataclass(frozen=True, slots=True)
@@ -63,7 +66,9 @@ class Heatmap:
 def extract_cutout(image: np.ndarray, marker: MarkerDetection) -> np.ndarray:
     """The block around a detected marker: a square patch (S, S, 3) of the block's top face."""
     side = 0.5 * (marker.box.width + marker.box.height) * BLOCK_PER_MARKER
-    half = int(math.floor(side / 2.0))  # stay inside the block: no background in the cutout
+    # Stay inside the block: its anti-aliased edge pixels (and the grasp point's rounding) would
+    # carry the block's old background along (dark when it stood on a plate).
+    half = int(math.floor(side / 2.0 - CUTOUT_INSET_PX))
     cx, cy = int(round(marker.grasp_x)), int(round(marker.grasp_y))
     h, w = image.shape[:2]
     if cx - half < 0 or cy - half < 0 or cx + half + 1 > w or cy + half + 1 > h:
@@ -87,10 +92,12 @@ def paste(image: np.ndarray, cutout: np.ndarray, cx: float, cy: float) -> np.nda
 
 
 def _pasted_box(cutout: np.ndarray, cx: float, cy: float) -> Box:
-    # The pasted marker's box: the cutout holds the marker, BLOCK_PER_MARKER smaller than it.
-    m = cutout.shape[0] / BLOCK_PER_MARKER
+    # The pasted marker's box: the green extent of the cutout, centred where it is pasted.
+    ys, xs = np.nonzero(green_mask(cutout))
+    mw = float(xs.max() - xs.min() + 1) if xs.size else cutout.shape[1] / BLOCK_PER_MARKER
+    mh = float(ys.max() - ys.min() + 1) if ys.size else cutout.shape[0] / BLOCK_PER_MARKER
     x, y = round(cx), round(cy)
-    return Box(x - m / 2.0, y - m / 2.0, x + m / 2.0, y + m / 2.0)
+    return Box(x - mw / 2.0, y - mh / 2.0, x + mw / 2.0, y + mh / 2.0)
 
 
 def thought_experiment(detector: HotDetector, image: np.ndarray, cutout: np.ndarray,
