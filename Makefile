@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 APT_PACKAGES := ngspice libngspice0-dev gcc-avr avr-libc binutils-avr arduino-core-avr \
 	simavr libsimavr-dev libsimavrparts1 python3-venv python3-dev libffi-dev gcc
 
-.PHONY: setup system-packages demo test lint firmware bench-serve benchmarks clean
+.PHONY: setup system-packages demo test lint firmware serve benchmarks clean
 
 setup: system-packages $(STAMP)
 
@@ -32,6 +32,9 @@ lint: setup
 
 firmware: setup
 	$(BIN)/reflexsim firmware build
+
+serve: setup
+	$(BIN)/reflexsim serve --pty
 
 benchmarks: setup
 	$(BIN)/python benchmarks/run.py --json

@@ -1,0 +1,195 @@
+"""Shared plumbing of the bench scripts: port option, flushed CSV rows, summary, plot,
+Ctrl-C and vanished-port handling.
+
+Every script runs unchanged against a Nano with the sketch flashed (``--port /dev/ttyUSB0``)
+or against ``reflexsim serve`` (``--port /dev/pts/N`` or ``--port socket://127.0.0.1:5555``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import math
+import statistics
+import sys
+import time
+from collections.abc import Callable, Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+from reflexsim.device import Device, DeviceError
+
+__all__ = ["base_parser", "CsvLog", "summarize", "wait_ready", "run_main", "plot_columns",
+           "fmt"]
+
+#: Exit codes: interrupted by Ctrl-C (the shell's 128 + SIGINT) and lost device.
+EXIT_INTERRUPTED = 130
+EXIT_DEVICE = 1
+
+
+def base_parser(description: str, default_out: str) -> argparse.ArgumentParser:
+    """Options every bench script shares."""
+    p = argparse.ArgumentParser(description=description)
+    p.add_argument("--port", required=True, metavar="URL",
+                   help="pyserial URL: /dev/ttyUSB0, /dev/pts/N, socket://HOST:PORT")
+    p.add_argument("--out", default=default_out, metavar="FILE.csv",
+                   help=f"CSV written row by row (default {default_out})")
+    p.add_argument("--plot", metavar="FILE.png", help="plot file (default: next to --out)")
+    p.add_argument("--no-plot", action="store_true", help="skip the plot")
+    p.add_argument("--summary", metavar="FILE.json", help="also write the summary as JSON")
+    p.add_argument("--timeout", type=float, default=30.0, metavar="S",
+                   help="longest wait for one step of a trial (s)")
+    p.add_argument("--boot-timeout", type=float, default=5.0, metavar="S",
+                   help="wait this long for the device to answer after opening (s)")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+def fmt(v: Any) -> Any:
+    """CSV cell: floats with µs resolution, None as empty."""
+    if v is None:
+        return ""
+    if isinstance(v, float):
+        return f"{v:.6f}" if math.isfinite(v) else ""
+    return v
+
+
+class CsvLog:
+    """A CSV file whose every row is flushed to disk as it is written."""
+
+    def __init__(self, path: str | Path, columns: Sequence[str]) -> None:
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.columns = list(columns)
+        self._f = self.path.open("w", newline="", encoding="utf-8")
+        self._w = csv.DictWriter(self._f, fieldnames=self.columns)
+        self._w.writeheader()
+        self._f.flush()
+        self.rows: list[dict[str, Any]] = []
+
+    def write(self, row: dict[str, Any]) -> None:
+        self._w.writerow({k: fmt(row.get(k)) for k in self.columns})
+        self._f.flush()
+        self.rows.append(row)
+
+    def close(self) -> None:
+        self._f.close()
+
+
+def summarize(rows: Iterable[dict[str, Any]], columns: Sequence[str]) -> dict[str, Any]:
+    """Median and spread (min, max, interquartile range, standard deviation) per column."""
+    rows = list(rows)
+    out: dict[str, Any] = {"n_rows": len(rows)}
+    for c in columns:
+        xs = sorted(float(r[c]) for r in rows if isinstance(r.get(c), int | float)
+                    and math.isfinite(float(r[c])))
+        if not xs:
+            out[c] = None
+            continue
+        q = statistics.quantiles(xs, n=4, method="inclusive") if len(xs) > 1 else [xs[0]] * 3
+        out[c] = {"n": len(xs), "median": statistics.median(xs), "min": xs[0], "max": xs[-1],
+                  "iqr": q[2] - q[0], "stdev": statistics.stdev(xs) if len(xs) > 1 else 0.0}
+    return out
+
+
+def print_summary(summary: dict[str, Any], unit_ms: Sequence[str] = ()) -> None:
+    print(f"summary over {summary['n_rows']} rows:")
+    for k, v in summary.items():
+        if not isinstance(v, dict):
+            continue
+        scale, unit = (1e3, "ms") if k in unit_ms else (1.0, "")
+        print(f"  {k:<22} median {v['median'] * scale:10.3f} {unit:<2}  min "
+              f"{v['min'] * scale:.3f}  max {v['max'] * scale:.3f}  IQR {v['iqr'] * scale:.3f}"
+              f"  (n={v['n']})")
+
+
+def wait_ready(dev: Device, timeout_s: float, poll_s: float = 0.05,
+               max_temp_c: float = math.inf) -> dict[str, Any]:
+    """Poll ``STATUS`` until the device can grip: not hot, reflex handed back, and the
+    firmware's temperature below ``max_temp_c`` (°C)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        st = dev.status()
+        if not st.get("hot") and not st.get("reflex") and not st.get("reset") \
+                and st.get("temp_cx100", 0) / 100.0 < max_temp_c:
+            return st
+        if time.monotonic() >= deadline:
+            raise DeviceError(f"device not ready within {timeout_s:g} s (still hot or the "
+                              f"reflex not handed back): {st}")
+        dev.next_event(poll_s)  # wait on the link, not on a sleep
+
+
+def plot_columns(path: str | Path, rows: list[dict[str, Any]], columns: Sequence[str],
+                 title: str, x: str = "trial", ylabel: str = "time (ms)",
+                 scale: float = 1e3) -> Path | None:
+    """Per-row values of ``columns`` against ``x`` plus a box plot of each."""
+    if not rows:
+        return None
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4), width_ratios=[2, 1])
+    data = []
+    for c in columns:
+        pts = [(r[x], r[c] * scale) for r in rows if isinstance(r.get(c), int | float)]
+        if pts:
+            a1.plot(*zip(*pts, strict=True), "o-", label=c)
+        data.append([v for _, v in pts])
+    a1.set_xlabel(x)
+    a1.set_ylabel(ylabel)
+    a1.legend()
+    a1.grid(alpha=0.3)
+    keep = [(c, d) for c, d in zip(columns, data, strict=True) if d]
+    if keep:
+        a2.boxplot([d for _, d in keep], tick_labels=[c for c, _ in keep])
+        a2.tick_params(axis="x", rotation=30)
+        a2.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    path = Path(path)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Sequence[str],
+             body: Callable[[Device, CsvLog], None], finish: Callable[[Device], None] | None,
+             plot: Callable[[Path, list[dict[str, Any]]], Any]) -> int:
+    """Open the device, run ``body``, and whatever happens keep the CSV, print the summary
+    and draw the plot. Returns the exit code."""
+    log = CsvLog(args.out, columns)
+    code = 0
+    dev: Device | None = None
+    try:
+        dev = Device.open(args.port, boot_timeout_s=args.boot_timeout)
+        body(dev, log)
+        if finish is not None:
+            finish(dev)
+    except KeyboardInterrupt:
+        print(f"interrupted: {len(log.rows)} rows kept in {log.path}", file=sys.stderr)
+        code = EXIT_INTERRUPTED
+        if dev is not None and finish is not None:
+            try:
+                finish(dev)
+            except (DeviceError, KeyboardInterrupt):
+                pass
+    except DeviceError as exc:
+        print(f"error: {exc}; {len(log.rows)} rows kept in {log.path}", file=sys.stderr)
+        code = EXIT_DEVICE
+    finally:
+        log.close()
+        if dev is not None:
+            dev.close()
+    summary = summarize(log.rows, summary_cols)
+    print_summary(summary, unit_ms=[c for c in summary_cols if c.endswith("_s")])
+    if args.summary:
+        Path(args.summary).write_text(json.dumps(summary, indent=2), encoding="utf-8")
+    if not args.no_plot and log.rows:
+        png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
+        plot(png, log.rows)
+        print(f"plot: {png}")
+    print(f"csv: {log.path} ({len(log.rows)} rows)")
+    return code

@@ -1,0 +1,534 @@
+"""Host side of the gripper's serial protocol (``firmware/reflex_gripper/PROTOCOL.md``).
+
+:class:`Device` talks to a Nano running the sketch, or to its emulation
+(``reflexsim serve``), over any pyserial URL (``/dev/ttyUSB0``, ``/dev/pts/7``,
+``socket://localhost:5555``, ``loop://``). A reader thread checks every line's ``*HH``
+checksum and sorts it: replies (``OK``/``ERR``) answer :meth:`Device.command`, events
+(``EV``) become :class:`~reflexsim.events.Event` records on the device's time base
+(``micros()`` unwrapped past its 2³² µs ≈ 71.6 min wrap), telemetry (``T``) becomes
+:class:`Telemetry` with gaps in its sequence numbers counted as drops.
+
+The framing helpers (:func:`checksum`, :func:`frame`, :func:`unframe`,
+:func:`parse_event_body`) are shared with the co-simulation and the emulated device.
+"""
+
+from __future__ import annotations
+
+import queue
+import threading
+import time
+from collections import deque
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from typing import Any
+
+from .cli import UserError
+from .events import Event
+
+__all__ = [
+    "checksum",
+    "frame",
+    "unframe",
+    "parse_event_body",
+    "event_kind",
+    "ProtocolError",
+    "DeviceError",
+    "CommandError",
+    "Reply",
+    "Telemetry",
+    "MicrosUnwrapper",
+    "SeqTracker",
+    "Device",
+    "DEVICE_KINDS",
+    "BAUDRATE",
+    "MICROS_WRAP",
+    "SEQ_WRAP",
+]
+
+BAUDRATE = 115200
+#: ``micros()`` is an unsigned 32-bit count of µs.
+MICROS_WRAP = 1 << 32
+#: Telemetry sequence numbers are unsigned 16-bit.
+SEQ_WRAP = 1 << 16
+
+#: Firmware event kinds (``EV <micros> <kind>``) → :data:`reflexsim.events.KINDS`; the rest
+#: become ``brain.log`` with ``data["event"]`` = the firmware's kind.
+DEVICE_KINDS = {
+    "detect": "brain.detect",
+    "clear": "brain.clear",
+    "open": "brain.release_cmd",
+    "stop": "brain.stop_cmd",
+    "reflex": "brain.reflex_sensed",
+    "reset": "monostable.reset",
+    "rearm": "monostable.reset_release",
+}
+
+
+class ProtocolError(ValueError):
+    """A line that breaks the protocol (bad checksum, malformed fields)."""
+
+
+class DeviceError(UserError):
+    """The device did not answer, went away, or the port could not be opened."""
+
+
+class CommandError(DeviceError):
+    """The device answered ``ERR <code> <text>``."""
+
+    def __init__(self, command: str, code: int, text: str) -> None:
+        self.code = code
+        self.text = text
+        super().__init__(f"{command.split()[0] if command else '?'}: ERR {code} {text}")
+
+
+def checksum(text: str | bytes) -> int:
+    """XOR of all bytes of ``text`` (NMEA 0183 convention), 0..255."""
+    data = text.encode("latin-1") if isinstance(text, str) else text
+    s = 0
+    for b in data:
+        s ^= b
+    return s
+
+
+def frame(text: str) -> bytes:
+    """``text`` as one protocol line: ``text*HH`` CR LF (ASCII)."""
+    if "*" in text or "\n" in text or "\r" in text:
+        raise ValueError(f"a protocol line cannot contain '*', CR or LF: {text!r}")
+    return f"{text}*{checksum(text):02X}\r\n".encode("ascii")
+
+
+def unframe(line: str) -> str:
+    """The text before ``*HH`` of a received line (CR LF already stripped or not).
+
+    Raises
+    ------
+    ProtocolError
+        If the checksum is missing or wrong.
+    """
+    line = line.rstrip("\r\n")
+    star = line.rfind("*")
+    if star < 0 or len(line) - star != 3:
+        raise ProtocolError(f"no *HH checksum: {line[:80]!r}")
+    body, hh = line[:star], line[star + 1:]
+    try:
+        want = int(hh, 16)
+    except ValueError:
+        raise ProtocolError(f"checksum {hh!r} is not hex: {line[:80]!r}") from None
+    if checksum(body) != want:
+        raise ProtocolError(f"checksum {hh} != {checksum(body):02X}: {line[:80]!r}")
+    return body
+
+
+def _value(v: str) -> Any:
+    return int(v) if v.lstrip("-").isdigit() else v
+
+
+def parse_event_body(body: str) -> tuple[int, str, dict[str, Any]]:
+    """``(micros, kind, data)`` of an unframed ``EV <micros> <kind> [k=v ...]`` line."""
+    parts = body.split()
+    if len(parts) < 3 or parts[0] != "EV" or not parts[1].isdigit():
+        raise ProtocolError(f"not an event line: {body[:80]!r}")
+    data: dict[str, Any] = {}
+    for kv in parts[3:]:
+        k, sep, v = kv.partition("=")
+        if not sep:
+            raise ProtocolError(f"event field {kv!r} is not key=value: {body[:80]!r}")
+        data[k] = _value(v)
+    return int(parts[1]), parts[2], data
+
+
+def event_kind(fw_kind: str, data: dict[str, Any]) -> str:
+    """Event kind for a firmware kind (unknown ones: ``brain.log``, noted in ``data``)."""
+    kind = DEVICE_KINDS.get(fw_kind)
+    if kind is None:
+        data["event"] = fw_kind
+        return "brain.log"
+    return kind
+
+
+@dataclass(frozen=True, slots=True)
+class Reply:
+    """An ``OK <COMMAND> [fields...]`` reply."""
+
+    command: str
+    fields: tuple[str, ...]
+
+    def values(self) -> dict[str, Any]:
+        """``key=value`` fields as a dict (ints where they parse)."""
+        out: dict[str, Any] = {}
+        for f in self.fields:
+            k, sep, v = f.partition("=")
+            if sep:
+                out[k] = _value(v)
+        return out
+
+
+@dataclass(frozen=True, slots=True)
+class Telemetry:
+    """One ``T`` line.
+
+    Attributes
+    ----------
+    seq : int
+        Sequence number (16 bit, wraps).
+    t_s : float
+        Device time (s), unwrapped.
+    adc : int
+        Last ADC code of the thermistor divider (0..1023).
+    q : int
+        Q-sense input level (0/1).
+    temp_c : float
+        The firmware's averaged temperature (°C).
+    drive : int
+        Drive mode (0 coast, 1 hold, 2 open, 3 close).
+    t_host_s : float
+        Host monotonic clock (s) when the line arrived.
+    """
+
+    seq: int
+    t_s: float
+    adc: int
+    q: int
+    temp_c: float
+    drive: int
+    t_host_s: float
+
+
+class MicrosUnwrapper:
+    """Extends a wrapping 32-bit µs counter: each value is placed nearest the previous one,
+    so small steps back (an ISR time stamp printed after a later line) stay in place."""
+
+    __slots__ = ("_last",)
+
+    def __init__(self) -> None:
+        self._last: int | None = None
+
+    def __call__(self, raw: int) -> int:
+        raw %= MICROS_WRAP
+        if self._last is None:
+            self._last = raw
+            return raw
+        d = (raw - self._last) % MICROS_WRAP
+        if d >= MICROS_WRAP // 2:
+            d -= MICROS_WRAP
+        value = self._last + d
+        self._last = max(self._last, value)
+        return value
+
+
+class SeqTracker:
+    """Counts lost telemetry lines from gaps in 16-bit sequence numbers."""
+
+    __slots__ = ("_last", "received", "dropped")
+
+    def __init__(self) -> None:
+        self._last: int | None = None
+        self.received = 0
+        self.dropped = 0
+
+    def __call__(self, seq: int) -> int:
+        """Record ``seq``; returns how many lines were lost just before it."""
+        lost = 0
+        if self._last is not None:
+            lost = (seq - self._last - 1) % SEQ_WRAP
+        self._last = seq
+        self.received += 1
+        self.dropped += lost
+        return lost
+
+
+_CLOSED = object()
+
+
+@dataclass
+class DeviceStats:
+    """Counters of a :class:`Device` session."""
+
+    lines: int = 0
+    bad_lines: int = 0
+    telemetry_dropped_device: int = 0
+    telemetry_dropped_host: int = 0
+    info: list[str] = field(default_factory=list)
+
+
+class Device:
+    """A gripper (real or emulated) on a serial port. Use :meth:`open`.
+
+    Parameters
+    ----------
+    port : serial.SerialBase
+        An open pyserial port (its read timeout is the reader thread's poll period).
+    url : str
+        For messages.
+    telemetry_buffer : int
+        Telemetry lines kept for :meth:`telemetry` (older ones are counted as host drops).
+    """
+
+    def __init__(self, port: Any, url: str, *, telemetry_buffer: int = 10000) -> None:
+        self._port = port
+        self.url = url
+        self._replies: queue.Queue = queue.Queue()
+        self._events: queue.Queue = queue.Queue()
+        self._telemetry: deque = deque()
+        self._telemetry_max = telemetry_buffer
+        self._tcond = threading.Condition()
+        self._cmd_lock = threading.Lock()
+        self._clock = MicrosUnwrapper()
+        self.seq = SeqTracker()
+        self.stats = DeviceStats()
+        self.error: DeviceError | None = None
+        self._stop = threading.Event()
+        self._reader = threading.Thread(target=self._read_loop, name="reflexsim-device",
+                                        daemon=True)
+        self._reader.start()
+
+    # ------------------------------------------------------------------ open / close
+    @classmethod
+    def open(cls, url: str, *, baudrate: int = BAUDRATE, boot_timeout_s: float = 5.0,
+             **kw: Any) -> Device:
+        """Open ``url`` with pyserial and wait until the device answers ``PING``.
+
+        A real Nano resets when its port opens (DTR) and needs ~1–2 s in its bootloader;
+        ``boot_timeout_s`` bounds that wait.
+
+        Raises
+        ------
+        DeviceError
+            The port cannot be opened or nothing answers within ``boot_timeout_s``.
+        """
+        import serial
+
+        try:
+            port = serial.serial_for_url(url, baudrate=baudrate, timeout=0.05)
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise DeviceError(f"cannot open serial port {url!r}: {exc}") from None
+        try:
+            port.reset_input_buffer()
+        except (serial.SerialException, OSError):  # pragma: no cover - port quirks
+            pass
+        dev = cls(port, url, **kw)
+        deadline = time.monotonic() + boot_timeout_s
+        while True:
+            try:
+                dev.command("PING", timeout_s=0.5)
+                return dev
+            except CommandError:
+                continue  # a half line from before we opened: ask again
+            except DeviceError:
+                if dev.error is not None or time.monotonic() >= deadline:
+                    dev.close()
+                    raise DeviceError(f"no answer to PING from {url!r} within "
+                                      f"{boot_timeout_s:g} s") from None
+
+    def close(self) -> None:
+        """Stop the reader and close the port."""
+        self._stop.set()
+        if self._reader.is_alive() and threading.current_thread() is not self._reader:
+            self._reader.join(timeout=1.0)
+        try:
+            self._port.close()
+        except Exception:  # noqa: BLE001 - closing a vanished port may fail any way
+            pass
+
+    def __enter__(self) -> Device:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ------------------------------------------------------------------ reader
+    def _fail(self, exc: BaseException) -> None:
+        self.error = DeviceError(f"serial port {self.url!r} went away: {exc}")
+        self._replies.put(_CLOSED)
+        self._events.put(_CLOSED)
+        with self._tcond:
+            self._tcond.notify_all()
+
+    def _read_loop(self) -> None:
+        import serial
+
+        buf = b""
+        while not self._stop.is_set():
+            try:
+                chunk = self._port.read(max(1, self._port.in_waiting))
+            except (serial.SerialException, OSError, TypeError, AttributeError) as exc:
+                if not self._stop.is_set():
+                    self._fail(exc)
+                return
+            if not chunk:
+                continue
+            buf += chunk
+            *lines, buf = buf.split(b"\n")
+            if len(buf) > 4096:  # no newline for ages: noise on the line
+                self.stats.bad_lines += 1
+                buf = b""
+            now = time.monotonic()
+            for raw in lines:
+                self._dispatch(raw.decode("latin-1").rstrip("\r"), now)
+
+    def _dispatch(self, line: str, now: float) -> None:
+        if not line:
+            return
+        self.stats.lines += 1
+        try:
+            body = unframe(line)
+        except ProtocolError:
+            self.stats.bad_lines += 1
+            return
+        head = body.split(" ", 1)[0]
+        try:
+            if head in ("OK", "ERR"):
+                self._replies.put(body)
+            elif head == "EV":
+                micros, fw_kind, data = parse_event_body(body)
+                t_us = self._clock(micros)
+                data["micros"] = micros
+                if "temp_cx100" in data:
+                    data["temp_fw_c"] = data.pop("temp_cx100") / 100.0
+                data["t_host_s"] = now
+                self._events.put(Event(t_us * 1e-6, "device", event_kind(fw_kind, data), data))
+            elif head == "T":
+                self._telemetry_line(body, now)
+            else:
+                self.stats.info.append(body)
+                del self.stats.info[:-50]
+        except (ProtocolError, ValueError):
+            self.stats.bad_lines += 1
+
+    def _telemetry_line(self, body: str, now: float) -> None:
+        p = body.split()
+        if len(p) != 7 or not all(x.lstrip("-").isdigit() for x in p[1:]):
+            raise ProtocolError(f"not a telemetry line: {body[:80]!r}")
+        seq, micros, adc, q, temp, drive = (int(x) for x in p[1:])
+        self.stats.telemetry_dropped_device += self.seq(seq)
+        t = Telemetry(seq, self._clock(micros) * 1e-6, adc, q, temp / 100.0, drive, now)
+        with self._tcond:
+            self._telemetry.append(t)
+            if len(self._telemetry) > self._telemetry_max:
+                self._telemetry.popleft()
+                self.stats.telemetry_dropped_host += 1
+            self._tcond.notify_all()
+
+    def _check(self) -> None:
+        if self.error is not None:
+            raise self.error
+
+    # ------------------------------------------------------------------ API
+    def send_raw(self, data: bytes) -> None:
+        """Write bytes as they are (tests, or a line built elsewhere)."""
+        import serial
+
+        self._check()
+        try:
+            self._port.write(data)
+            self._port.flush()
+        except (serial.SerialException, OSError) as exc:
+            self._fail(exc)
+            raise self.error from None
+
+    def command(self, text: str, *, timeout_s: float = 1.0) -> Reply:
+        """Send one command line and wait for its ``OK`` reply.
+
+        Raises
+        ------
+        CommandError
+            The device answered ``ERR``.
+        DeviceError
+            No reply within ``timeout_s`` (s), or the port went away.
+        """
+        with self._cmd_lock:
+            self._check()
+            while True:  # forget replies nobody waited for
+                try:
+                    if self._replies.get_nowait() is _CLOSED:
+                        self._check()
+                except queue.Empty:
+                    break
+            self.send_raw(frame(text))
+            name = text.split()[0].upper() if text.split() else ""
+            deadline = time.monotonic() + timeout_s
+            while True:
+                left = deadline - time.monotonic()
+                try:
+                    body = self._replies.get(timeout=max(left, 0.0)) if left > 0 else \
+                        self._replies.get_nowait()
+                except queue.Empty:
+                    raise DeviceError(f"no reply to {name} from {self.url!r} within "
+                                      f"{timeout_s:g} s") from None
+                if body is _CLOSED:
+                    self._check()
+                p = body.split()
+                if p[0] == "ERR":
+                    code = int(p[1]) if len(p) > 1 and p[1].isdigit() else -1
+                    raise CommandError(text, code, " ".join(p[2:]))
+                if len(p) > 1 and p[1] == name:
+                    return Reply(name, tuple(p[2:]))
+
+    def get(self, key: str, **kw: Any) -> int:
+        """``GET key`` → its integer value."""
+        r = self.command(f"GET {key}", **kw)
+        return int(r.fields[1])
+
+    def set(self, key: str, value: int, **kw: Any) -> None:
+        """``SET key value``."""
+        self.command(f"SET {key} {int(value)}", **kw)
+
+    def status(self, **kw: Any) -> dict[str, Any]:
+        """``STATUS`` fields (``t`` also converted to unwrapped seconds as ``t_s``)."""
+        v = self.command("STATUS", **kw).values()
+        if "t" in v:
+            v["t_s"] = self._clock(int(v["t"])) * 1e-6
+        return v
+
+    def next_event(self, timeout_s: float | None = None) -> Event | None:
+        """The next event, or ``None`` after ``timeout_s`` (s; ``None`` waits for ever)."""
+        self._check()
+        try:
+            e = self._events.get(timeout=timeout_s)
+        except queue.Empty:
+            return None
+        if e is _CLOSED:
+            self._check()
+        return e
+
+    def events(self, timeout_s: float | None = None) -> Iterator[Event]:
+        """Iterate over events; stops after ``timeout_s`` (s) without one."""
+        while True:
+            e = self.next_event(timeout_s)
+            if e is None:
+                return
+            yield e
+
+    def wait_event(self, *kinds: str, timeout_s: float, fw_kind: str | None = None
+                   ) -> tuple[Event | None, list[Event]]:
+        """Wait for an event of one of ``kinds`` (or firmware kind ``fw_kind``); returns it
+        (``None`` on timeout) and every event seen on the way, itself included."""
+        seen: list[Event] = []
+        deadline = time.monotonic() + timeout_s
+        while True:
+            left = deadline - time.monotonic()
+            if left <= 0:
+                return None, seen
+            e = self.next_event(left)
+            if e is None:
+                return None, seen
+            seen.append(e)
+            if e.kind in kinds or (fw_kind is not None and e.data.get("event") == fw_kind):
+                return e, seen
+
+    def telemetry(self, timeout_s: float | None = None) -> Telemetry | None:
+        """The oldest unread telemetry line, or ``None`` after ``timeout_s`` (s)."""
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        with self._tcond:
+            while not self._telemetry:
+                self._check()
+                left = None if deadline is None else deadline - time.monotonic()
+                if left is not None and left <= 0:
+                    return None
+                self._tcond.wait(left)
+            return self._telemetry.popleft()
+
+    def clear_telemetry(self) -> None:
+        """Forget unread telemetry."""
+        with self._tcond:
+            self._telemetry.clear()

@@ -1,0 +1,392 @@
+"""An emulated Nano on a serial port: the real sketch in simavr driving the behavioural board,
+its UART exposed as a pseudo-terminal or a TCP socket (``reflexsim serve``).
+
+:class:`EmulatedNano` is the co-simulation of :mod:`.cosim` run open-ended, in slices, with
+host bytes fed into the MCU's UART as they arrive and its lines handed out as they are
+complete. The board is one-shot (one object, released once), so each placement of an object
+starts a new board *session* at the current time: a fresh :class:`~reflexsim.engine.Simulator`
+brought up to now, with the bead temperature of the previous session carried over and the
+MCU's current pin levels applied, and the object's contact scheduled after
+``contact_delay_s``. By default the firmware's ``EV ... grip`` line places the object (the
+emulated board starts closed on it; the closing motion is not modelled).
+
+Pacing: :func:`serve` keeps simulated time at or behind the wall clock (``speed`` × real
+time), or runs as fast as it can (``fast``). The co-simulation currently runs at about half
+real time on a 2-core machine, so both modes are often the same; ``STATUS``'s ``t`` tells the
+device time either way.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import pty
+import selectors
+import signal
+import socket
+import sys
+import time
+import tty
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import IO
+
+import numpy as np
+
+from ..device import ProtocolError, parse_event_body, unframe
+from ..engine import Simulator
+from ..events import EventLog
+from ..params import BoardParams
+from .cosim import PIN_MAP, FirmwareBrain
+from .simavr import pin_id
+
+__all__ = ["Scenario", "EmulatedNano", "PtyPort", "TcpPort", "serve", "CONTROL_HELP",
+           "SLICE_S"]
+
+#: Simulated time (s) advanced between two looks at the serial port: 2 ms is about 23
+#: bytes at 115200 Bd, well inside the UART's 64-byte FIFO.
+SLICE_S = 2e-3
+#: Bead temperatures this close below the comparator's trip level are not carried into a
+#: new session (the new board could not see the crossing); it starts at ambient instead.
+TRIP_GUARD_K = 0.05
+
+CONTROL_HELP = """control lines (stdin of `reflexsim serve`), one per line:
+  object <degC>          temperature of the next object placed
+  ambient <degC>         ambient air (applies from the next placement)
+  contact_delay <s>      delay from GRIP (or place) to thermal contact
+  place [delay_s]        place the object now (contact after delay_s, default contact_delay)
+  remove                 take the object away (bead cools in air)
+  grip_places on|off     whether the firmware's GRIP places the object (default on)
+  status                 print the emulator's state as one line
+  quit                   exit (as SIGINT/SIGTERM)"""
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    """What the emulated bench does with the next object."""
+
+    object_temp_c: float
+    ambient_c: float
+    contact_delay_s: float
+    grip_places: bool = True
+
+
+class EmulatedNano:
+    """The sketch in simavr as the brain of the behavioural board, run open-ended.
+
+    Parameters
+    ----------
+    board : BoardParams
+        Board figures (the firmware must be built from the same, see ``build_firmware``).
+    elf : path
+        Firmware ELF.
+    scenario : Scenario
+        Object and ambient temperatures, contact delay.
+    """
+
+    def __init__(self, board: BoardParams, elf: str | Path, scenario: Scenario) -> None:
+        self.board = board
+        self.scenario = scenario
+        self.brain = FirmwareBrain(elf, board)
+        self.brain.t_end_s = math.inf
+        self.sessions = 0
+        self.sim = self._new_session(None)
+        self.brain.start(self.sim)
+        self._out: list[bytes] = []
+        self.board_events: list = []
+
+    # ---------------------------------------------------------------- sessions
+    @property
+    def t_s(self) -> float:
+        """Device time (s)."""
+        return self.sim.t_s
+
+    def bead_temp_c(self) -> float:
+        """Bead temperature (°C) now."""
+        return float(self.sim.value("temp")[0])
+
+    def _new_session(self, contact_at_s: float | None) -> Simulator:
+        """A new board at the current time; ``None``: no object (ambient-temperature)."""
+        old = getattr(self, "sim", None)
+        now = old.t_s if old is not None else 0.0
+        sc = self.scenario
+        obj = sc.ambient_c if contact_at_s is None else sc.object_temp_c
+        scen = replace(self.board.scenario, ambient_c=sc.ambient_c, object_temp_c=obj,
+                       contact_s=0.0 if contact_at_s is None else contact_at_s,
+                       duration_s=max(self.board.scenario.duration_s, now + 1.0))
+        sim = Simulator(replace(self.board, scenario=scen), record=False)
+        sim.search_horizon_s = now + 1.0
+        if now > 0.0:
+            sim.advance_to(now)
+        if old is not None:
+            self.board_events.extend(old.events)
+            temp = float(old.value("temp")[0])
+            if temp < sim.board.t_trip_c - TRIP_GUARD_K:
+                sim.reanchor("temp", np.array([temp]))
+            for pin, name in PIN_MAP.items():
+                sim.set_pin(name, self._pin_now(pin))
+        self.sessions += 1
+        return sim
+
+    def _pin_now(self, pin: str) -> bool:
+        """Output level of an MCU pin now: the watched level (follows Timer0's PWM), else
+        the PORT register of a digitalWrite pin."""
+        m = self.brain.mcu
+        level = m.pin_level(pin)
+        if level < 0:
+            port, bit = pin_id(pin)
+            level = m.port_state("BCD"[port])[0] >> bit & 1
+        return bool(level)
+
+    def place(self, delay_s: float | None = None) -> None:
+        """Place an object now; thermal contact after ``delay_s`` (s)."""
+        d = self.scenario.contact_delay_s if delay_s is None else delay_s
+        if not (d >= 0.0 and math.isfinite(d)):
+            raise ValueError(f"contact delay must be >= 0 s, got {d!r}")
+        self.sim = self._new_session(self.sim.t_s + d)
+
+    def remove(self) -> None:
+        """Take the object away."""
+        self.sim = self._new_session(None)
+
+    # ---------------------------------------------------------------- I/O and time
+    def feed(self, data: bytes) -> None:
+        """Host bytes into the MCU's UART now."""
+        if data:
+            self.brain.mcu.uart_send(data)
+
+    def take_output(self) -> bytes:
+        """Complete lines the firmware has written since the last call (CR LF each)."""
+        out, self._out = b"".join(self._out), []
+        return out
+
+    def _collect_lines(self) -> bool:
+        """Move finished UART lines to the output; True if one asked to place the object."""
+        placed = False
+        lines = self.brain.lines
+        for _, line in lines:
+            self._out.append(line.encode("latin-1") + b"\r\n")
+            if self.scenario.grip_places and line.startswith("EV "):
+                try:
+                    _, kind, _ = parse_event_body(unframe(line))
+                except ProtocolError:
+                    continue
+                if kind == "grip":
+                    placed = True
+        lines.clear()
+        return placed
+
+    def advance(self, t_end_s: float) -> None:
+        """Run board and MCU together up to ``t_end_s`` (s)."""
+        ctl = self.brain
+        while self.sim.t_s < t_end_s:
+            sim = self.sim
+            sim.search_horizon_s = max(sim.search_horizon_s, t_end_s + 1.0)
+            t_int = sim.next_internal_event_s(t_end_s)
+            t_ctl = ctl.next_action_s(sim, min(t_int, t_end_s))
+            if t_ctl <= min(t_int, t_end_s):
+                sim.advance_to(max(t_ctl, sim.t_s))
+                ctl.act(sim)
+            else:
+                sim.advance_to(min(t_int, t_end_s))
+            if self._collect_lines():
+                self.place()
+
+    def all_events(self) -> EventLog:
+        """Board and firmware events of every session so far."""
+        return EventLog([*self.board_events, *self.sim.events])
+
+    def status_line(self) -> str:
+        """One line describing the emulator's state."""
+        sc = self.scenario
+        return (f"status t_s={self.t_s:.6f} bead_c={self.bead_temp_c():.3f} "
+                f"object_c={sc.object_temp_c:g} ambient_c={sc.ambient_c:g} "
+                f"contact_delay_s={sc.contact_delay_s:g} grip_places={int(sc.grip_places)} "
+                f"sessions={self.sessions}")
+
+    def control(self, line: str) -> str:
+        """Apply one control line (see :data:`CONTROL_HELP`); returns the reply."""
+        p = line.split()
+        if not p:
+            return ""
+        cmd, args = p[0].lower(), p[1:]
+        try:
+            if cmd in ("object", "ambient", "contact_delay") and len(args) == 1:
+                v = float(args[0])
+                if not math.isfinite(v) or (cmd == "contact_delay" and v < 0):
+                    raise ValueError(f"{cmd} needs a finite number"
+                                     + (" >= 0 s" if cmd == "contact_delay" else " in degC"))
+                field = {"object": "object_temp_c", "ambient": "ambient_c",
+                         "contact_delay": "contact_delay_s"}[cmd]
+                self.scenario = replace(self.scenario, **{field: v})
+            elif cmd == "place" and len(args) <= 1:
+                self.place(float(args[0]) if args else None)
+            elif cmd == "remove" and not args:
+                self.remove()
+            elif cmd == "grip_places" and len(args) == 1 and args[0] in ("on", "off"):
+                self.scenario = replace(self.scenario, grip_places=args[0] == "on")
+            elif cmd == "status" and not args:
+                return self.status_line()
+            elif cmd == "help":
+                return CONTROL_HELP.replace("\n", " | ")
+            else:
+                return f"error: unknown control line {line.strip()!r} (try: help)"
+        except ValueError as exc:
+            return f"error: {exc}"
+        return f"ok {line.strip()}"
+
+
+class PtyPort:
+    """A pseudo-terminal: the client opens :attr:`path` like a USB serial port."""
+
+    def __init__(self) -> None:
+        self.master, self._slave = pty.openpty()
+        tty.setraw(self._slave)  # no echo, no line discipline: bytes as on a UART
+        self.path = os.ttyname(self._slave)
+        os.set_blocking(self.master, False)
+        self.url = self.path
+        self.dropped = 0
+
+    def fileno(self) -> int:
+        return self.master
+
+    def read(self) -> bytes:
+        try:
+            return os.read(self.master, 4096)
+        except (BlockingIOError, OSError):
+            return b""
+
+    def write(self, data: bytes) -> None:
+        try:
+            n = os.write(self.master, data)
+        except (BlockingIOError, OSError):
+            n = 0
+        self.dropped += len(data) - n  # nobody reading: a UART's bytes are lost too
+
+    def close(self) -> None:
+        for fd in (self.master, self._slave):
+            try:
+                os.close(fd)
+            except OSError:
+                pass
+
+
+class TcpPort:
+    """A TCP socket for pyserial's ``socket://host:port`` (one client at a time)."""
+
+    def __init__(self, port: int, host: str = "127.0.0.1") -> None:
+        self._lsock = socket.create_server((host, port))
+        self._lsock.setblocking(False)
+        self.host, self.port = self._lsock.getsockname()[:2]
+        self.url = f"socket://{self.host}:{self.port}"
+        self._conn: socket.socket | None = None
+        self.dropped = 0
+
+    def fileno(self) -> int:
+        return (self._conn or self._lsock).fileno()
+
+    def read(self) -> bytes:
+        if self._conn is None:
+            try:
+                self._conn, _ = self._lsock.accept()
+                self._conn.setblocking(False)
+                self._conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+            except BlockingIOError:
+                return b""
+        try:
+            data = self._conn.recv(4096)
+        except BlockingIOError:
+            return b""
+        except OSError:
+            data = b""
+        if not data:  # the client went away: wait for the next one
+            self._conn.close()
+            self._conn = None
+        return data
+
+    def write(self, data: bytes) -> None:
+        if self._conn is None:
+            self.dropped += len(data)
+            return
+        try:
+            n = self._conn.send(data)
+        except (BlockingIOError, OSError):
+            n = 0
+        self.dropped += len(data) - n
+
+    def close(self) -> None:
+        if self._conn is not None:
+            self._conn.close()
+        self._lsock.close()
+
+
+def serve(nano: EmulatedNano, port: PtyPort | TcpPort, *, fast: bool = False,
+          speed: float = 1.0, duration_s: float = math.inf, control: IO[str] | None = None,
+          out: IO[str] = sys.stdout, events_path: str | Path | None = None) -> int:
+    """Run ``nano`` behind ``port`` until SIGINT/SIGTERM, ``quit`` or ``duration_s``.
+
+    The first line on ``out`` is the port's URL (pty path or ``socket://host:port``);
+    control lines are read from ``control`` (see :data:`CONTROL_HELP`), replies go to ``out``.
+    With ``events_path``, the board's and the firmware's events of every session are written
+    there as JSON Lines on exit. Returns the exit code (0).
+    """
+    stop = {"flag": False}
+
+    def _stop(signum: int, frame: object) -> None:
+        stop["flag"] = True
+
+    old = {s: signal.signal(s, _stop) for s in (signal.SIGINT, signal.SIGTERM)}
+    sel = selectors.DefaultSelector()
+    ctl_buf = ""
+    if control is not None:
+        try:
+            os.set_blocking(control.fileno(), False)
+            sel.register(control.fileno(), selectors.EVENT_READ, "control")
+        except (OSError, ValueError):  # /dev/null or a file: epoll refuses it, nothing to read
+            pass
+    print(port.url, file=out, flush=True)
+    wall0, t0 = time.monotonic(), nano.t_s
+    try:
+        while not stop["flag"] and nano.t_s < duration_s:
+            nano.feed(port.read())
+            if fast:
+                target = nano.t_s + SLICE_S
+            else:
+                target = min(nano.t_s + SLICE_S, t0 + (time.monotonic() - wall0) * speed)
+            target = min(target, duration_s)
+            wait = 0.0 if target > nano.t_s else min(SLICE_S, (nano.t_s - target) / speed
+                                                      + 1e-4)
+            for key, _ in sel.select(timeout=wait):
+                if key.data != "control":
+                    continue
+                try:
+                    chunk = os.read(key.fd, 4096).decode(errors="replace")
+                except BlockingIOError:
+                    chunk = None
+                if chunk == "":  # EOF: no more control input
+                    sel.unregister(key.fd)
+                    continue
+                ctl_buf += chunk or ""
+                *lines, ctl_buf = ctl_buf.split("\n")
+                for line in lines:
+                    if line.strip().lower() == "quit":
+                        stop["flag"] = True
+                        continue
+                    reply = nano.control(line)
+                    if reply:
+                        print(reply, file=out, flush=True)
+            if target > nano.t_s:
+                nano.advance(target)
+                data = nano.take_output()
+                if data:
+                    port.write(data)
+    finally:
+        for s, h in old.items():
+            signal.signal(s, h)
+        sel.close()
+        port.close()
+    if events_path is not None:
+        nano.all_events().to_jsonl(events_path)
+    print(f"stopped at t_s={nano.t_s:.6f} sessions={nano.sessions} "
+          f"bytes_dropped={port.dropped}", file=sys.stderr, flush=True)
+    return 0

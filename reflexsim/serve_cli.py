@@ -1,0 +1,96 @@
+"""``reflexsim serve``: an emulated gripper Nano on a pseudo-terminal or a TCP socket."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .cli import UserError
+from .params import BoardParams, load_toml, with_value
+
+__all__ = ["register"]
+
+
+def _board(args: argparse.Namespace) -> BoardParams:
+    b = load_toml(args.params) if args.params else BoardParams()
+    for item in args.set or []:
+        key, sep, value = item.partition("=")
+        if not sep:
+            raise UserError(f"--set wants SECTION.FIELD=VALUE, got {item!r}")
+        try:
+            v: object = float(value)
+        except ValueError:
+            v = value
+        if isinstance(v, float) and v.is_integer() and "." not in value and "e" not in value:
+            v = int(v)
+        b = with_value(b, key.strip(), v)
+    return b
+
+
+def _serve(args: argparse.Namespace) -> int:
+    from .mcu.build import build_firmware
+    from .mcu.serve import EmulatedNano, PtyPort, Scenario, TcpPort, serve
+
+    board = _board(args)
+    sc = board.scenario
+    scenario = Scenario(
+        object_temp_c=sc.object_temp_c if args.object_temp is None else args.object_temp,
+        ambient_c=sc.ambient_c if args.ambient is None else args.ambient,
+        contact_delay_s=sc.contact_s if args.contact_delay is None else args.contact_delay,
+        grip_places=not args.no_grip_places)
+    if scenario.contact_delay_s < 0:
+        raise UserError(f"--contact-delay must be >= 0 s, got {scenario.contact_delay_s}")
+    if args.speed <= 0:
+        raise UserError(f"--speed must be > 0 (times real time), got {args.speed}")
+    elf = build_firmware(board).elf
+    nano = EmulatedNano(board, elf, scenario)
+    if args.place_now:
+        nano.place()
+    try:
+        port = PtyPort() if args.pty else TcpPort(args.tcp, args.host)
+    except OSError as exc:
+        raise UserError(f"cannot open the {'pty' if args.pty else 'TCP port'}: {exc}") from None
+    control = None if args.no_control else sys.stdin
+    return serve(nano, port, fast=args.fast, speed=args.speed, duration_s=args.duration,
+                 control=control, events_path=args.events)
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add the ``serve`` command."""
+    from .mcu.serve import CONTROL_HELP
+
+    p = subparsers.add_parser(
+        "serve", help="emulated Nano (firmware in simavr + board) on a pty or TCP port",
+        description="Run the reflex_gripper firmware in simavr as the brain of the simulated "
+                    "board and expose its UART as a serial port. The first output line is the "
+                    "port: a pty path, or socket://HOST:PORT for pyserial. The firmware's GRIP "
+                    "places the object (thermal contact after --contact-delay).",
+        epilog=CONTROL_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
+    g = p.add_mutually_exclusive_group(required=True)
+    g.add_argument("--pty", action="store_true", help="expose the UART as a pseudo-terminal")
+    g.add_argument("--tcp", type=int, metavar="PORT",
+                   help="expose the UART on a TCP port (0: any free port)")
+    p.add_argument("--host", default="127.0.0.1", help="TCP address to listen on")
+    p.add_argument("--fast", action="store_true",
+                   help="run as fast as possible instead of pacing to the wall clock")
+    p.add_argument("--speed", type=float, default=1.0,
+                   help="pace to this multiple of real time (default 1)")
+    p.add_argument("--duration", type=float, default=float("inf"), metavar="S",
+                   help="stop after S simulated seconds (default: run until signalled)")
+    p.add_argument("--params", metavar="FILE", help="board TOML")
+    p.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
+                   help="override one board parameter (repeatable), e.g. thermal.tau_air_s=0.5")
+    p.add_argument("--object-temp", type=float, metavar="DEGC",
+                   help="object temperature (default scenario.object_temp_c)")
+    p.add_argument("--ambient", type=float, metavar="DEGC",
+                   help="ambient temperature (default scenario.ambient_c)")
+    p.add_argument("--contact-delay", type=float, metavar="S",
+                   help="GRIP to thermal contact (default scenario.contact_s)")
+    p.add_argument("--no-grip-places", action="store_true",
+                   help="GRIP does not place the object (use the 'place' control line)")
+    p.add_argument("--place-now", action="store_true", help="place an object at start")
+    p.add_argument("--events", metavar="FILE.jsonl",
+                   help="on exit, write the board's and firmware's events (all sessions)")
+    p.add_argument("--no-control", action="store_true", help="do not read control lines "
+                                                             "from stdin")
+    p.set_defaults(handler=_serve)
