@@ -14,9 +14,9 @@ batches. So:
 - the H-bridge inputs follow the MCU pins edge by edge, at their cycle stamps;
 - A0 gets the divider voltage of the board at the sampling instant (datasheet code);
 - the Q-sense input D2 follows the 555 output at the board's event time;
-- firmware UART lines (``EV <micros> <kind> ...*HH``, see PROTOCOL.md) become events with ``source="firmware"``
-  on the same time base (``micros()`` counts from the Timer0 start in ``init()``, a few µs
-  after reset; 4 µs resolution), merged into the board's event stream.
+- firmware UART lines (``EV <micros> <kind> ...*HH``, see PROTOCOL.md) become events with
+  ``source="firmware"`` on the same time base (``micros()`` counts from the Timer0 start
+  in ``init()``, a few µs after reset; 4 µs resolution), merged into the board's event stream.
 
 Times: the MCU may overshoot a stop by one instruction (≤ 5 cycles, 0.31 µs); its pin edges
 are applied at their own cycle times.
