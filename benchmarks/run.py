@@ -1,7 +1,8 @@
 """Run reflexsim's speed measurements and print them (``--json`` for machine reading).
 
 Every ``benchmarks/bench_*.py`` module exposes ``run(quick: bool) -> dict``; each entry is a
-ratio measured in one run against its reference, or a wall time, never a pass/fail.
+ratio measured in one run against its reference, or a wall time. A module may add its goal
+verdicts (``goals_met``) for the closing notes; nothing here fails a build.
 """
 
 from __future__ import annotations

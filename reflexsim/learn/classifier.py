@@ -6,8 +6,12 @@ set starting from the current weights and keeps the epoch with the best validati
 ``state``/``load_state`` snapshot and restore the weights.
 
 :class:`ThinDetector` implements it with numpy: candidates are the green markers
-(:mod:`.detect`), each described by the colour statistics of its 1.4× box and its surroundings
-(:mod:`.features`), and logistic regression (or a small MLP, ``hidden > 0``) gives P(hot).
+(:mod:`.detect`), each described by the colour statistics of its 1.4× box and by its context,
+by default the plate it stands on and how that plate's surroundings (its indicator light)
+compare with the other plates' (:mod:`.features`); logistic regression (or a small MLP,
+``hidden > 0``) gives P(hot). The loss weighs hot labels ``pos_weight`` times (YOLOv5's
+``cls_pw``/``obj_pw``): with l_hot as the only labels, an unpicked hot object is a negative of
+its image, so the hot labels are outnumbered by look-alikes.
 Like YOLO it reports only detections at or above a confidence threshold, and nothing at all
 before its first training, so the learning loop's ``p = 0`` rule applies unchanged.
 """
@@ -96,11 +100,15 @@ class ThinParams:
     epochs: int = param(100, "epochs", 1, 10000, integer=True, doc="epochs per training (paper)")
     batch_images: int = param(10, "images", 1, 1000, integer=True,
                               doc="images per mini-batch (paper: batch size 10)")
-    learning_rate: float = param(0.01, "1", 0.0, 1.0, lo_open=True, doc="Adam step size")
+    learning_rate: float = param(0.1, "1", 0.0, 1.0, lo_open=True,
+                                 doc="Adam step size: 0.1 lets the first training (10 images, "
+                                     "one batch per epoch, 100 steps) reach confident weights")
     weight_decay: float = param(1e-3, "1", 0.0, 1.0, doc="L2 penalty on the weights")
     init_scale: float = param(0.1, "1", 0.0, 10.0, doc="standard deviation of the initial weights")
-    pos_weight: float = param(1.0, "1", 0.0, 100.0, lo_open=True,
-                              doc="weight of a hot label in the loss (YOLOv5's cls_pw/obj_pw)")
+    pos_weight: float = param(3.0, "1", 0.0, 100.0, lo_open=True,
+                              doc="weight of a hot label in the loss (as YOLOv5's cls_pw and "
+                                  "obj_pw): an unpicked hot object is a negative of its image "
+                                  "(l_hot only), so hot labels are outnumbered by look-alikes")
     context: str = choice("plates", CONTEXTS,
                           doc="context features besides the 1.4x box: the plate under the "
                               "object and its surroundings, discs around it, or both")

@@ -6,6 +6,13 @@ over the paper's context box (the marker box enlarged 1.4×) and over discs of g
 around the grasp point (:data:`CONTEXT_RADII_PX`), each mapped through ``log(f + eps)`` to
 [0, 1]. Nothing here says which colours or scales matter: the classifier learns that.
 
+The plate context (:func:`plate_context`) answers "what am I standing on" from the picture: the
+round dark regions are found (:func:`find_plates`), and a candidate inside one gets the colours
+of that plate's surroundings (where a stove has its indicator light) as a contrast with the
+other plates' surroundings in the same picture. The thin detector uses, by default
+(:attr:`~.classifier.ThinParams.context`), the 1.4× box and the plate context; pasted cutouts
+of the heatmap get exactly the same computation.
+
 Speed: the class of a pixel is looked up in a table over 6-bit-per-channel colours (built once),
 and a candidate's disc fractions are one ``bincount`` over its window with a precomputed ring
 template, so a heatmap's thousand candidates cost a fraction of a second.
@@ -24,8 +31,8 @@ from scipy import ndimage
 from .detect import Box, enlarge
 
 __all__ = ["N_CLASSES", "CONTEXT_RADII_PX", "BOX_SCALE", "N_FEATURES", "N_LOCAL_FEATURES",
-           "N_PLATE_FEATURES", "CONTEXTS", "PlateRegion", "feature_columns", "colour_classes", "candidate_features",
-           "find_plates", "plate_context"]
+           "N_PLATE_FEATURES", "SURROUND_GAIN", "CONTEXTS", "PlateRegion", "feature_columns",
+           "colour_classes", "candidate_features", "find_plates", "plate_context"]
 
 #: Colour classes: 0 dark, 1 grey, 2 light, 3 red, 4 orange–yellow, 5 green, 6 cyan–blue,
 #: 7 purple–magenta.
@@ -43,6 +50,11 @@ PLATE_MIN_AREA_PX = 700
 PLATE_SURROUND_PX = (3.0, 28.0)
 #: Width (px) of the soft edge of the "on a plate" value across a plate's rim.
 PLATE_EDGE_PX = 4.0
+#: Gain of the surroundings' contrast features: the log-mapped fraction of an indicator light
+#: in a plate's surroundings differs by about 0.4 between lights on and off; the gain brings
+#: that contrast to about ±0.5, the range of the box features, so that plain Adam steps move
+#: both kinds of weight alike.
+SURROUND_GAIN = 2.5
 #: Features of the plate context: "on a plate" and the plate surroundings' class fractions.
 N_PLATE_FEATURES = 1 + N_CLASSES
 N_LOCAL_FEATURES = N_CLASSES * (1 + len(CONTEXT_RADII_PX))
@@ -51,9 +63,6 @@ N_FEATURES = N_LOCAL_FEATURES + N_PLATE_FEATURES
 _EPS = 1e-3
 #: Bits kept per colour channel for the class look-up table.
 _BITS = 6
-import os
-_CONTRAST = os.environ.get("CONTRAST", "1") == "1"
-_SCALE = float(os.environ.get("SCALE", "1"))
 
 
 def _classes_exact(img: np.ndarray) -> np.ndarray:
@@ -166,8 +175,10 @@ def candidate_features(classes: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
     return np.concatenate([local, plate_context(classes, boxes)], axis=1)
 
 
-#: Feature sets: ``"plates"`` the 1.4× box and the plate context; ``"discs"`` the 1.4× box and
-#: the context discs; ``"all"`` every feature.
+#: Feature sets: ``"plates"`` the 1.4× box and the plate surroundings' contrast (without the
+#: bare "on a plate" value, which by itself says nothing about heat and which the box shows
+#: anyway); ``"discs"`` the 1.4× box and the context discs; ``"all"`` both (still without
+#: the bare "on").
 CONTEXTS = ("plates", "discs", "all")
 
 
@@ -175,7 +186,7 @@ def feature_columns(context: str) -> np.ndarray:
     """Column indices of :func:`candidate_features` that feature set ``context`` uses."""
     box = np.arange(N_CLASSES)
     discs = np.arange(N_CLASSES, N_LOCAL_FEATURES)
-    plates = np.arange(N_LOCAL_FEATURES + (1 if _CONTRAST else 0), N_FEATURES)
+    plates = np.arange(N_LOCAL_FEATURES + 1, N_FEATURES)  # "on" itself: see plate_context
     parts = {"plates": (box, plates), "discs": (box, discs), "all": (box, discs, plates)}
     if context not in parts:
         raise ValueError(f"context must be one of {CONTEXTS}, got {context!r}")
@@ -236,8 +247,11 @@ def plate_context(classes: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
 
     For the plate whose rim is nearest a candidate's grasp point: ``on``, 1 well inside it and
     0 well outside (a ramp :data:`PLATE_EDGE_PX` wide across the rim), then ``on`` times the
-    colour fractions of that plate's surroundings; all 0 in an image without plates. What a
-    plate's surroundings say (a red light, a dark one) is for the classifier to learn.
+    contrast of that plate's surroundings with the other plates' in the same picture: each
+    class fraction minus its midrange over the picture's plates, times
+    :data:`SURROUND_GAIN`. All 0 in an image without plates. What the contrast means (a red
+    light where the other plates have a dark one) is for the classifier to learn; the
+    contrast makes it independent of the camera's colour balance and of the mix of plates.
     """
     out = np.zeros((len(boxes), N_PLATE_FEATURES))
     plates = find_plates(classes)
@@ -246,7 +260,10 @@ def plate_context(classes: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
     centres = np.array([[p.cx, p.cy] for p in plates])
     radii = np.array([p.radius_px for p in plates])
     surround = np.array([p.surround for p in plates])
-    contrast = _SCALE * (surround - surround.mean(axis=0)) if _CONTRAST else surround
+    # Relative to the midrange over the picture's plates: + for the odd ones out on one side,
+    # - on the other, the same whatever the mix of on and off plates.
+    mid = 0.5 * (surround.max(axis=0) + surround.min(axis=0))
+    contrast = SURROUND_GAIN * (surround - mid)
     for i, box in enumerate(boxes):
         dist = np.hypot(centres[:, 0] - box.cx, centres[:, 1] - box.cy) - radii
         j = int(np.argmin(dist))

@@ -23,8 +23,8 @@ Choices where the paper is silent (each is tested):
   on it treats everything else as background; the thin detector classifies candidates, so by
   default (``negatives="all"``) every detected object not in l_hot is a negative of its image,
   as YOLO treats unlabelled regions. ``negatives="picked"`` keeps only the objects picked
-  without pain as negatives (cleaner labels, fewer of them; it learned less well over 10
-  seeds: benchmarks/bench_learn.py).
+  without pain as negatives (cleaner labels, fewer of them; with an earlier feature set it
+  reached the latter-half goal on only 3–4 of 10 seeds, and it has not been re-measured).
 - **The reward error of Fig. 7** uses the Q table the decision was made with, and ``R``, the
   best reward the configuration allowed, counts ``r_pick,cold`` per cold object.
 

@@ -10,9 +10,10 @@ from reflexsim.learn.scenes import generate_scene
 
 from .conftest import labelled
 
-#: Most misjudged blocks allowed in the 30 held-out scenes (about 120 blocks): the logistic
-#: model trained on 20 labelled scenes misjudged 2 (cold blocks near another plate's light).
-MAX_ERRORS = 4
+#: Most misjudged blocks allowed in the 30 held-out scenes (126 blocks): the logistic model
+#: over the box and plate context, trained on 20 labelled scenes, misjudged none; one is
+#: allowed for a block on a plate's very rim.
+MAX_ERRORS = 1
 
 
 def test_is_a_hot_detector():

@@ -16,9 +16,9 @@ from reflexsim.learn.heatmap import (
 )
 from reflexsim.learn.scenes import generate_scene
 
-#: IoU floor on one unseen-object scene for a detector trained on 12 labelled scenes
-#: (measured 0.6-0.7; the 15x15 grid blurs the plates' rims).
-MIN_IOU = 0.45
+#: IoU floor on one unseen-object scene for the detector trained on 20 labelled scenes
+#: (measured 0.56-0.60 on scenes 77-79; the 15x15 grid blurs the plates' rims).
+MIN_IOU = 0.5
 
 
 def test_cutout_and_paste_make_a_detectable_block():
