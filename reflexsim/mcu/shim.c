@@ -373,31 +373,29 @@ unsigned rs_buffered(rs_sim *s)
 	return (s->n_pin != 0) | (s->n_adc != 0) << 1 | (s->n_tx != 0) << 2 | (s->lost != 0) << 3;
 }
 
+/* Move up to max records of size bytes from the front of buf (count records) to out. */
+static unsigned take_front(void *out, void *buf, unsigned *count, size_t size, unsigned max)
+{
+	unsigned n = *count < max ? *count : max;
+	memcpy(out, buf, n * size);
+	memmove(buf, (char *)buf + n * size, (*count - n) * size);
+	*count -= n;
+	return n;
+}
+
 unsigned rs_take_pins(rs_sim *s, rs_pin_event *out, unsigned max)
 {
-	unsigned n = s->n_pin < max ? s->n_pin : max;
-	memcpy(out, s->pin_ev, n * sizeof(*out));
-	memmove(s->pin_ev, s->pin_ev + n, (s->n_pin - n) * sizeof(*out));
-	s->n_pin -= n;
-	return n;
+	return take_front(out, s->pin_ev, &s->n_pin, sizeof(*out), max);
 }
 
 unsigned rs_take_adc(rs_sim *s, rs_adc_event *out, unsigned max)
 {
-	unsigned n = s->n_adc < max ? s->n_adc : max;
-	memcpy(out, s->adc_ev, n * sizeof(*out));
-	memmove(s->adc_ev, s->adc_ev + n, (s->n_adc - n) * sizeof(*out));
-	s->n_adc -= n;
-	return n;
+	return take_front(out, s->adc_ev, &s->n_adc, sizeof(*out), max);
 }
 
 unsigned rs_take_tx(rs_sim *s, rs_tx_byte *out, unsigned max)
 {
-	unsigned n = s->n_tx < max ? s->n_tx : max;
-	memcpy(out, s->tx, n * sizeof(*out));
-	memmove(s->tx, s->tx + n, (s->n_tx - n) * sizeof(*out));
-	s->n_tx -= n;
-	return n;
+	return take_front(out, s->tx, &s->n_tx, sizeof(*out), max);
 }
 
 /* Queue host->MCU bytes; they enter the UART FIFO only while it signals XON. */
