@@ -155,11 +155,23 @@ def plot_columns(path: str | Path, rows: list[dict[str, Any]], columns: Sequence
     return path
 
 
+def _restore(dev: Device, saved: dict[str, int]) -> None:
+    """Stop telemetry and put back every setting the script changed."""
+    dev.command("STREAM 0")
+    for key, value in saved.items():
+        dev.set(key, value)
+
+
 def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Sequence[str],
-             body: Callable[[Device, CsvLog], None], finish: Callable[[Device], None] | None,
-             plot: Callable[[Path, list[dict[str, Any]]], Any]) -> int:
+             body: Callable[[Device, CsvLog], None],
+             plot: Callable[[Path, list[dict[str, Any]]], Any],
+             saved: dict[str, int] | None = None) -> int:
     """Open the device, run ``body``, and whatever happens keep the CSV, print the summary
-    and draw the plot. Returns the exit code."""
+    and draw the plot. Returns the exit code.
+
+    ``saved`` is filled by ``body`` with the settings it changes (their values before); they
+    are restored, and telemetry stopped, when ``body`` ends or is interrupted."""
+    finish = None if saved is None else (lambda dev: _restore(dev, saved))
     log = CsvLog(args.out, columns)
     code = 0
     dev: Device | None = None

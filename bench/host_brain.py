@@ -100,16 +100,11 @@ def main(argv: list[str] | None = None) -> int:
                            file=sys.stdout)
                 sys.stdout.flush()
 
-    def finish(dev: Device) -> None:
-        dev.command("STREAM 0")
-        if "auto" in saved:
-            dev.set("auto", saved["auto"])
-
     def plot(path: Path, rows: list[dict]) -> None:
         plot_columns(path, rows, ["host_latency_s", "host_round_trip_s"],
                      f"host-brain latency ({args.port})")
 
-    return run_main(args, COLUMNS, SUMMARY, body, finish, plot)
+    return run_main(args, COLUMNS, SUMMARY, body, plot, saved)
 
 
 if __name__ == "__main__":

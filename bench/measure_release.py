@@ -91,7 +91,7 @@ def main(argv: list[str] | None = None) -> int:
         plot_columns(path, rows, ["reflex_s", "open_s", "brain_lag_s"],
                      f"release times from GRIP ({args.port})")
 
-    return run_main(args, COLUMNS, SUMMARY, body, None, plot)
+    return run_main(args, COLUMNS, SUMMARY, body, plot)
 
 
 if __name__ == "__main__":

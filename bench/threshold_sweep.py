@@ -99,11 +99,6 @@ def main(argv: list[str] | None = None) -> int:
                                f"{row['reflex_temp_c']} degC", file=sys.stdout)
                     sys.stdout.flush()
 
-    def finish(dev: Device) -> None:
-        dev.command("STREAM 0")
-        if "threshold_cx100" in saved:
-            dev.set("threshold_cx100", saved["threshold_cx100"])
-
     def plot(path: Path, rows: list[dict]) -> None:
         import matplotlib
 
@@ -125,7 +120,7 @@ def main(argv: list[str] | None = None) -> int:
         fig.savefig(path, dpi=100)
         plt.close(fig)
 
-    return run_main(args, COLUMNS, SUMMARY, body, finish, plot)
+    return run_main(args, COLUMNS, SUMMARY, body, plot, saved)
 
 
 if __name__ == "__main__":

@@ -238,9 +238,7 @@ class Simulator:
 
     def predict_divider_v(self, times_s) -> np.ndarray:
         """ADC input (V) at future instants, valid up to the next internal event."""
-        a = self._anchors["temp"]
-        tau = np.asarray(times_s, dtype=float) - a.t0
-        return self.board.divider_v(a.flow.at(a.x0, tau)[:, 0])
+        return self.board.divider_v(self.predict_temp_c(times_s))
 
     def predict_temp_c(self, times_s) -> np.ndarray:
         """Bead temperature (°C) at future instants, valid up to the next internal event."""
