@@ -164,12 +164,8 @@ class ReflexBoard:
         (needed only by the inverter's drain, whose turn-on is integrated numerically)."""
         p = self.p
         if name == "temp":
-            env = p.scenario.object_temp_c if self.contact else p.scenario.ambient_c
             tau = th.bead_tau_s(self.contact, p.thermal)
-            p_self = float(ntc.ntc_power_w(env, self.v_logic, p.comparator.bias_current_a,
-                                           p.thermistor))
-            target = th.bead_target_c(env, p_self, p.thermal)
-            return flow([[-1.0 / tau]], [target / tau])
+            return flow([[-1.0 / tau]], [self.bead_target_c(self.contact) / tau])
         if name == "vcomp":
             a, b = cmp.output_flow(self.comp_low, self.v_logic, p.comparator)
             return flow([[a]], [b])
@@ -190,6 +186,15 @@ class ReflexBoard:
                                   self.inertia, self.coulomb, p.motor)
             return flow(a, b)
         raise KeyError(name)
+
+    def bead_target_c(self, contact: bool) -> float:
+        """Temperature (°C) the bead settles at in contact with the object or in air,
+        self-heating included."""
+        p = self.p
+        env = p.scenario.object_temp_c if contact else p.scenario.ambient_c
+        p_self = float(ntc.ntc_power_w(env, self.v_logic, p.comparator.bias_current_a,
+                                       p.thermistor))
+        return float(th.bead_target_c(env, p_self, p.thermal))
 
     def _drain_on_flow(self, v0: float) -> WindowedFlow:
         """The drain with the FET on: level-1 current under the gate's own closed-form
@@ -396,11 +401,16 @@ class ReflexBoard:
     def _update_mux(self) -> None:
         in1, in2 = hb.override_mux(self.pins["cmd1"], self.pins["cmd2"], self.q_mux,
                                    self.qbar_mux, self.p.hbridge)
-        if (in1, in2) == (self.in1, self.in2):
-            return
-        self.in1, self.in2 = in1, in2
-        state = hb.bridge_state(in1, in2)
-        self.sim.schedule(self.sim.t_s + self.p.hbridge.t_prop_s, lambda: self._set_bridge(state))
+        sim = self.sim
+        if (in1, in2) != (self.in1, self.in2):
+            self.in1, self.in2 = in1, in2
+            state = hb.bridge_state(in1, in2)
+            sim.schedule(sim.t_s + self.p.hbridge.t_prop_s, lambda: self._set_bridge(state))
+        if self.override_active and not self.qbar_mux and not self.reflex_emitted:
+            # Q and Q-bar now force forward whatever the MCU commands, also when the brain's
+            # PWM already had the bridge forward (no bridge change marks it then).
+            self.reflex_emitted = True
+            sim.schedule(sim.t_s + self.p.hbridge.t_prop_s, self._override_applied)
 
     def _set_bridge(self, state: hb.BridgeState) -> None:
         if state == self.bridge:
@@ -420,10 +430,11 @@ class ReflexBoard:
             self.elec = "source"
             self.v_src, self.r_series = hb.drive_source(state, vs, self.p.hbridge)
         sim.emit("bridge.state", state=state)
-        if state == "forward" and self.override_active and not self.reflex_emitted:
-            self.reflex_emitted = True
-            sim.emit("reflex.fired", temp_bead_c=float(sim.value("temp")[0]))
         sim.reanchor("motor")
+
+    def _override_applied(self) -> None:
+        """The full-supply override reaches the bridge (the reflex acts: the pain label)."""
+        self.sim.emit("reflex.fired", temp_bead_c=float(self.sim.value("temp")[0]))
 
     def _motor_event(self, name: str, t: float) -> None:
         sim = self.sim

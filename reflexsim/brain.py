@@ -33,7 +33,8 @@ from .blocks import thermistor as ntc
 from .engine import Simulator
 from .params import BoardParams
 
-__all__ = ["BehaviouralBrain", "firmware_constants", "adc_code", "ADC_COUNTS"]
+__all__ = ["BehaviouralBrain", "firmware_constants", "firmware_trip_temp_c", "adc_code",
+           "ADC_COUNTS"]
 
 ADC_COUNTS = 1024
 
@@ -113,6 +114,18 @@ def firmware_constants(p: BoardParams) -> dict[str, int | float]:
         "averaging": m,
         "comparator_release_c": t_rel,
     }
+
+
+def firmware_trip_temp_c(p: BoardParams) -> float | None:
+    """Lowest steady bead temperature (°C) at which the firmware decides "hot": where the
+    divider reaches the code ``code_hot_on`` (all samples of the average equal); ``None``
+    if no code reaches it."""
+    code = int(firmware_constants(p)["code_hot_on"])
+    if code > ADC_COUNTS - 1:
+        return None
+    v, ib = p.supply.logic_v, p.comparator.bias_current_a
+    t = float(ntc.divider_temperature_c(code * v / ADC_COUNTS, v, ib, p.thermistor))
+    return t if math.isfinite(t) else None
 
 
 class BehaviouralBrain:

@@ -18,9 +18,9 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Collection
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Literal, Protocol
 
 import numpy as np
 
@@ -30,7 +30,8 @@ from .linear import AffineFlow
 from .params import BoardParams
 from .trace import Trace
 
-__all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "simulate", "SIGNALS"]
+__all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "simulate", "run",
+           "SIGNALS", "SETTLE_TAUS", "StopReason"]
 
 #: Recorded signals and their units, in trace order.
 SIGNALS: tuple[tuple[str, str], ...] = (
@@ -98,13 +99,39 @@ class Controller(Protocol):
         """Act at ``sim.t_s`` (the time last returned by :meth:`next_action_s`)."""
 
 
+#: Why a run ended: a stop event was emitted, nothing could happen any more (``settled``), or
+#: the end time was reached.
+StopReason = Literal["event", "settled", "duration"]
+
+#: A run is settled when nothing happens for this many of the slowest time constant in force:
+#: every continuous state is then within e^-20 (2e-9) of its asymptote, so no threshold short
+#: of that residue can still be crossed.
+SETTLE_TAUS = 20.0
+
+
 @dataclass(frozen=True)
 class SimResult:
-    """Outcome of a simulation: the recorded signals and the event stream."""
+    """Outcome of a simulation: the recorded signals and the event stream.
+
+    Attributes
+    ----------
+    trace : Trace
+        Recorded signals (empty when not recorded).
+    events : EventLog
+        The event stream.
+    params : BoardParams
+        Parameters simulated.
+    stopped_by : {"event", "settled", "duration"}
+        Why the run ended (see :func:`run`).
+    t_end_s : float
+        Simulated time at which it ended (s).
+    """
 
     trace: Trace
     events: EventLog
     params: BoardParams
+    stopped_by: StopReason = "duration"
+    t_end_s: float = math.nan
 
 
 @dataclass
@@ -382,35 +409,77 @@ class Simulator:
         }
         return ts, np.vstack([rows[name] for name, _ in SIGNALS])
 
-    def finish(self) -> SimResult:
+    def finish(self, stopped_by: StopReason = "duration") -> SimResult:
         """The trace recorded so far and the event stream."""
         if self._record and self._segments:
             t, d = self._evaluate_segments()
         else:
             t, d = np.zeros(0), np.zeros((len(SIGNALS), 0))
         trace = Trace(t, tuple(n for n, _ in SIGNALS), tuple(u for _, u in SIGNALS), d)
-        return SimResult(trace, self.events, self.p)
+        return SimResult(trace, self.events, self.p, stopped_by, self.t_s)
+
+    # ------------------------------------------------------------------ settling
+    def queue_empty(self) -> bool:
+        """True when no callback (delay, propagation, PWM edge, scenario event) is pending."""
+        return self._next_scheduled() == math.inf
+
+    def settle_time_s(self) -> float:
+        """:data:`SETTLE_TAUS` times the slowest time constant of the flows in force (s)."""
+        return SETTLE_TAUS * max(a.flow.slowest_tau_s for a in self._anchors.values())
 
 
-def run(sim: Simulator, controller: Controller | None, t_end_s: float) -> SimResult:
-    """Run ``sim`` with ``controller`` until ``t_end_s`` (s)."""
-    sim.search_horizon_s = t_end_s
-    if controller is not None:
+def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
+        stop_kinds: Collection[str] = (), settle: bool = False,
+        start: bool = True) -> SimResult:
+    """Run ``sim`` with ``controller`` until ``t_end_s`` (s), or earlier.
+
+    Parameters
+    ----------
+    sim : Simulator
+    controller : Controller or None
+    t_end_s : float
+        Latest end time (s).
+    stop_kinds : collection of str
+        Stop right after an event of one of these kinds (``stopped_by = "event"``).
+    settle : bool
+        Stop once nothing can happen any more (``stopped_by = "settled"``): no callback is
+        pending, the controller has nothing to do, and no threshold is crossed for
+        :meth:`Simulator.settle_time_s`.
+    start : bool
+        Call ``controller.start`` first (False to continue an earlier run).
+    """
+    sim.search_horizon_s = max(t_end_s, sim.search_horizon_s if not start else t_end_s)
+    if controller is not None and start:
         controller.start(sim)
+    stops = frozenset(stop_kinds)
     while sim.t_s < t_end_s:
+        if stops and any(sim.events.has(k) for k in stops):
+            return sim.finish("event")
         t_int = sim.next_internal_event_s(t_end_s)
+        if settle and sim.queue_empty():
+            quiet_to = sim.t_s + sim.settle_time_s()
+            if t_int > quiet_to and quiet_to < t_end_s:
+                t_ctl = controller.next_action_s(sim, quiet_to) if controller else math.inf
+                if t_ctl == math.inf:
+                    sim.advance_to(quiet_to)
+                    return sim.finish("settled")
+                sim.advance_to(max(t_ctl, sim.t_s))
+                controller.act(sim)
+                continue
         t_ctl = controller.next_action_s(sim, min(t_int, t_end_s)) if controller else math.inf
         if t_ctl <= min(t_int, t_end_s):
             sim.advance_to(max(t_ctl, sim.t_s))
             controller.act(sim)
         else:
             sim.advance_to(min(t_int, t_end_s))
-    return sim.finish()
+    if stops and any(sim.events.has(k) for k in stops):
+        return sim.finish("event")
+    return sim.finish("duration")
 
 
-def simulate(p: BoardParams | None = None, *, brain: bool = True,
-             record: bool = True) -> SimResult:
-    """Simulate the board over ``p.scenario.duration_s`` with the behavioural brain.
+def simulate(p: BoardParams | None = None, *, brain: bool = True, record: bool = True,
+             until: Literal["settled", "duration"] = "settled") -> SimResult:
+    """Simulate the board with the behavioural brain.
 
     Parameters
     ----------
@@ -420,6 +489,9 @@ def simulate(p: BoardParams | None = None, *, brain: bool = True,
         Run the behavioural firmware brain; without it the MCU pins hold the grip (brake).
     record : bool
         Record the trace.
+    until : {"settled", "duration"}
+        ``"settled"``: stop once nothing can happen any more (see :func:`run`), at the latest
+        at ``p.scenario.duration_s``; ``"duration"``: simulate the whole ``duration_s``.
 
     Returns
     -------
@@ -427,6 +499,9 @@ def simulate(p: BoardParams | None = None, *, brain: bool = True,
     """
     from .brain import BehaviouralBrain
 
+    if until not in ("settled", "duration"):
+        raise ValueError(f"until must be 'settled' or 'duration', not {until!r}")
     p = p or BoardParams()
     sim = Simulator(p, record=record)
-    return run(sim, BehaviouralBrain(p) if brain else None, p.scenario.duration_s)
+    return run(sim, BehaviouralBrain(p) if brain else None, p.scenario.duration_s,
+               settle=until == "settled")

@@ -87,14 +87,16 @@ class Event:
 class EventLog:
     """An ordered stream of :class:`Event` (kept sorted by time, stable for equal times)."""
 
-    __slots__ = ("_events",)
+    __slots__ = ("_events", "_kinds")
 
     def __init__(self, events: Iterable[Event] = ()) -> None:
         self._events: list[Event] = sorted(events, key=lambda e: e.t_s)
+        self._kinds: set[str] = {e.kind for e in self._events}
 
     def append(self, event: Event) -> None:
         """Add an event; out-of-order times are inserted in place."""
         ev = self._events
+        self._kinds.add(event.kind)
         if ev and event.t_s < ev[-1].t_s:
             i = len(ev)
             while i > 0 and ev[i - 1].t_s > event.t_s:
@@ -131,7 +133,11 @@ class EventLog:
 
     def has(self, kind: str) -> bool:
         """Whether any event of ``kind`` occurred."""
-        return any(e.kind == kind for e in self._events)
+        return kind in self._kinds
+
+    def kinds(self) -> frozenset[str]:
+        """Every kind that occurred."""
+        return frozenset(self._kinds)
 
     def merged(self, other: Iterable[Event]) -> EventLog:
         """A new log with the events of both (one time base assumed)."""

@@ -77,6 +77,12 @@ class AffineFlow:
         rates = np.abs(lam[~self._zero])
         self._scales = (1.0 / rates.max(), 1.0 / rates.min()) if rates.size else (1.0, 1.0)
 
+    @property
+    def slowest_tau_s(self) -> float:
+        """Longest time constant (s) of the flow's decaying modes (0 for a pure integrator):
+        after twenty of them the state has settled to within e^-20 of its asymptote."""
+        return self._scales[1] if np.any(~self._zero) else 0.0
+
     # ------------------------------------------------------------------ evaluation
     def _modes(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Modal form ``z_j(t) = u_j e^{λ_j t} + o_j + r_j t`` of the trajectory from ``x0``."""

@@ -57,6 +57,12 @@ class WindowedFlow:
         self._sol = dense
         self.x_end = float(sol.y[0, -1])
 
+    @property
+    def slowest_tau_s(self) -> float:
+        """The window still to run plus the tail's longest time constant (s): a bound on how
+        long the flow takes to settle, in the units of :attr:`AffineFlow.slowest_tau_s`."""
+        return self.window_s + self.tail.slowest_tau_s
+
     def shifted(self, offset_s: float) -> WindowedFlow:
         """The same trajectory restarted ``offset_s`` (s) later, without integrating again
         (a re-anchor inside the window, e.g. at a threshold on this very node)."""

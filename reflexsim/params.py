@@ -82,7 +82,9 @@ class ScenarioParams:
     object_temp_c: float = param(60.0, "degC", ABS_ZERO_C, 500.0, lo_open=True,
                                  doc="temperature of the held object")
     contact_s: float = param(0.2, "s", 0.0, 1e4, doc="when the finger starts touching the object")
-    duration_s: float = param(1.5, "s", 0.0, 1e5, lo_open=True, doc="simulated time")
+    duration_s: float = param(3600.0, "s", 0.0, 1e5, lo_open=True,
+                              doc="longest simulated time: runs stop earlier, once their "
+                                  "outcome is decided (the race) or the board is at rest")
     object_width_m: float = param(0.04, "m", 0.0, 1.0, lo_open=True,
                                   doc="width of the held object (gap when gripped)")
     release_clearance_m: float = param(0.012, "m", 0.0, 1.0, lo_open=True,

@@ -18,14 +18,16 @@ BRAIN_COLOUR = "#7f0000"  # maroon
 
 
 def _window(race: RaceResult) -> tuple[float, float]:
-    starts = [t for t in (race.reflex.trip_s, race.brain.trip_s) if t is not None]
+    t_end = min(float(race.reflex_run.trace.t_s[-1]), float(race.brain_run.trace.t_s[-1]))
+    starts = [t for t in (race.reflex.trip_s, race.brain.trip_s, race.reflex.drive_s)
+              if t is not None]
     ends = [t for t in (race.reflex.release_s, race.brain.release_s) if t is not None]
     if not starts:
-        return 0.0, race.params.scenario.duration_s
+        return 0.0, t_end
     t0 = min(starts)
     t1 = max(ends) if ends else t0 + 0.2
     span = max(t1 - t0, 1e-3)
-    return max(0.0, t0 - 0.25 * span), min(race.params.scenario.duration_s, t1 + 0.6 * span)
+    return max(0.0, t0 - 0.25 * span), min(t_end, t1 + 0.6 * span)
 
 
 def plot_race(race: RaceResult, path: str | Path) -> Path:

@@ -1,33 +1,85 @@
 """The race of the paper's Fig. 4: reflex against brain, releasing a hot object.
 
-The same board is simulated twice: with the reflex connected to the override gates, and with
-it disconnected so that only the firmware brain can open the gripper. Each path's figures come
-from its own event stream.
+The same board is simulated twice: with the reflex connected to the override gates (the
+*reflex* run, where either path may act first) and with it disconnected so that only the
+firmware brain can open the gripper (the *brain* run). Each run goes on until its outcome is
+decided: the object is released, or it is certain it never will be (the bead settles below
+every threshold, or the fingers came to rest short of the release gap with nothing left to
+drive them), or the scenario's ``duration_s`` cap is reached. Each path's figures come from
+its own event stream and are defined by what the hardware does:
+
+- ``trip_s``: the path's detection (comparator trip in the reflex run, the firmware's
+  decision in the brain run);
+- ``drive_s``: the first opening drive at any level (the brain's PWM or the override);
+- ``override_s``: when the full-supply override reached the bridge (reflex run only);
+- ``release_s``: when the finger gap passed the object width plus the release clearance.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, Literal
 
-from .engine import SimResult, simulate
+from .board import ReflexBoard
+from .brain import BehaviouralBrain, firmware_trip_temp_c
+from .engine import SimResult, Simulator, run
 from .events import EventLog
 from .params import BoardParams, to_flat_dict
 
-__all__ = ["PathTimes", "RaceResult", "run_race", "path_times", "race_summary"]
+__all__ = ["PathTimes", "RaceResult", "Outcome", "run_race", "run_path", "path_times",
+           "race_summary", "race_warnings", "STOP_KINDS", "DISPLAY_TAIL"]
+
+#: What became of a path: released, never tripped, tripped but never released, or the cap came
+#: first.
+Outcome = Literal["released", "no_trip", "no_release", "capped"]
+
+#: Event kinds after which a run's figures are decided.
+STOP_KINDS = ("release.clear",)
+#: With traces recorded, both runs go on this fraction of the later decision time past it (and
+#: at least 50 ms), so the figure shows what follows the releases.
+DISPLAY_TAIL = 0.25
 
 
 @dataclass(frozen=True, slots=True)
 class PathTimes:
-    """Milestones of one release path (s; ``None`` where the path never got there)."""
+    """Milestones and outcome of one run (times in s; ``None`` where it never got there).
+
+    Attributes
+    ----------
+    contact_s : float or None
+        Contact with the object starts.
+    trip_s : float or None
+        The path's detection: ``comparator.trip`` (reflex run) or ``brain.detect`` (brain run).
+    trip_temp_c : float or None
+        Bead temperature at that detection (°C).
+    drive_s : float or None
+        First opening drive of the bridge, at any level (brain PWM or override).
+    override_s : float or None
+        Full-supply override applied to the bridge (reflex run only).
+    release_s : float or None
+        The finger gap cleared the object.
+    first_actor : {"reflex", "brain"} or None
+        Which path drove the bridge open first.
+    outcome : {"released", "no_trip", "no_release", "capped"}
+    reason : str
+        The outcome in numbers.
+    t_end_s : float
+        Simulated time at which the run stopped.
+    """
 
     contact_s: float | None
     trip_s: float | None
-    drive_s: float | None
-    release_s: float | None
     trip_temp_c: float | None
+    drive_s: float | None
+    override_s: float | None
+    release_s: float | None
+    first_actor: str | None
+    outcome: Outcome
+    reason: str
+    t_end_s: float
 
-    def to_dict(self) -> dict[str, float | None]:
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready mapping."""
         return {k: getattr(self, k) for k in self.__slots__}
 
@@ -36,28 +88,87 @@ def _time(ev) -> float | None:
     return None if ev is None else float(ev.t_s)
 
 
-def path_times(events: EventLog, path: str) -> PathTimes:
-    """Milestones of ``path`` (``"reflex"`` or ``"brain"``) from its run's event stream.
+def _on_time_s(events: EventLog, on: str, off: str, t_end: float) -> float:
+    """Total time (s) between ``on`` and ``off`` events (an open interval ends at ``t_end``)."""
+    total, since = 0.0, None
+    for e in events.of_kind(on, off):
+        if e.kind == on and since is None:
+            since = e.t_s
+        elif e.kind == off and since is not None:
+            total, since = total + e.t_s - since, None
+    return total + (t_end - since if since is not None else 0.0)
 
-    ``trip_s`` is the comparator trip (reflex) or the firmware's decision (brain);
-    ``drive_s`` the first switch of the bridge to forward (opening) at or after it;
-    ``release_s`` when the finger gap cleared the object, if that path drove it.
+
+def _settle_reason(p: BoardParams, path: str) -> str:
+    """Why nothing trips: where the bead settles against each threshold that could act."""
+    board = ReflexBoard(p)
+    settle = board.bead_target_c(True)
+    fw = firmware_trip_temp_c(p)
+    fw_text = ("the firmware never trips" if fw is None
+               else f"the firmware trips at {fw:.1f} °C")
+    if path == "brain":
+        return f"bead settles at {settle:.1f} °C, {fw_text}"
+    return f"bead settles at {settle:.1f} °C, trip is {board.t_trip_c:.1f} °C, {fw_text}"
+
+
+def _stop_reason(p: BoardParams, events: EventLog, gap_end_m: float, t_end: float) -> str:
+    """Why a tripped run never released: where the fingers stopped and what drove them."""
+    need = p.scenario.object_width_m + p.scenario.release_clearance_m
+    override = _on_time_s(events, "override.on", "override.off", t_end)
+    brain = _on_time_s(events, "brain.release_cmd", "brain.stop_cmd", t_end)
+    return (f"fingers stopped at a gap of {gap_end_m * 1e3:.1f} mm, "
+            f"{(need - gap_end_m) * 1e3:.1f} mm short of the {need * 1e3:.1f} mm release gap "
+            f"(override on for {override * 1e3:.1f} ms, brain drive {brain * 1e3:.1f} ms)")
+
+
+def path_times(result: SimResult, path: str, *, gap_end_m: float | None = None) -> PathTimes:
+    """Milestones and outcome of ``path`` (``"reflex"`` or ``"brain"``) from its run.
+
+    Parameters
+    ----------
+    result : SimResult
+        The run (its events, parameters and why it stopped).
+    path : {"reflex", "brain"}
+    gap_end_m : float, optional
+        Finger gap (m) when the run stopped, for the reason of a ``no_release``.
     """
     if path not in ("reflex", "brain"):
         raise ValueError(f"path must be 'reflex' or 'brain', not {path!r}")
+    events, p = result.events, result.params
+    t_end = result.t_end_s if math.isfinite(result.t_end_s) else (
+        events[-1].t_s if len(events) else 0.0)
     contact = events.first("contact.start")
     trip = events.first("comparator.trip" if path == "reflex" else "brain.detect")
-    if path == "reflex" and trip is not None and not events.has("reflex.fired"):
-        trip_temp = float(trip.data["temp_bead_c"])
-        return PathTimes(_time(contact), float(trip.t_s), None, None, trip_temp)
-    if trip is None:
-        return PathTimes(_time(contact), None, None, None, None)
-    drive = next((e for e in events.of_kind("bridge.state")
-                  if e.t_s >= trip.t_s and e.data.get("state") == "forward"), None)
-    release = events.first("release.clear", after_s=trip.t_s)
-    return PathTimes(_time(contact), float(trip.t_s), _time(drive),
-                     _time(release) if drive is not None else None,
-                     float(trip.data["temp_bead_c"]))
+    fired = events.first("reflex.fired")
+    forward = next((e for e in events.of_kind("bridge.state")
+                    if e.data.get("state") == "forward"), None)
+    drive = min((t for t in (_time(forward), _time(fired)) if t is not None), default=None)
+    release = events.first("release.clear")
+    actor = None
+    if drive is not None:
+        actor = "reflex" if fired is not None and fired.t_s <= drive else "brain"
+    if release is not None:
+        outcome: Outcome = "released"
+        reason = (f"released at {release.t_s:.6f} s, {actor} first "
+                  f"({(release.t_s - drive) * 1e3:.2f} ms after the first opening drive)")
+    elif drive is None and trip is None and not events.has("brain.detect"):
+        if result.stopped_by == "settled":
+            outcome, reason = "no_trip", _settle_reason(p, path)
+        else:
+            outcome = "capped"
+            reason = (f"stopped at the {t_end:.6g} s cap before anything tripped "
+                      f"({_settle_reason(p, path)})")
+    elif result.stopped_by == "settled":
+        outcome = "no_release"
+        reason = _stop_reason(p, events, math.nan if gap_end_m is None else gap_end_m, t_end)
+    else:
+        outcome = "capped"
+        reason = f"stopped at the {t_end:.6g} s cap before the fingers cleared the object"
+    return PathTimes(
+        contact_s=_time(contact), trip_s=_time(trip),
+        trip_temp_c=None if trip is None else float(trip.data["temp_bead_c"]),
+        drive_s=drive, override_s=_time(fired), release_s=_time(release),
+        first_actor=actor, outcome=outcome, reason=reason, t_end_s=float(t_end))
 
 
 def _ratio(num: float | None, den: float | None) -> float | None:
@@ -76,29 +187,45 @@ class RaceResult:
     brain: PathTimes
     params: BoardParams
     engine: str = "behavioural"
+    warnings: tuple[str, ...] = ()
 
     @property
     def speedup_motion(self) -> float | None:
-        """Brain's drive-to-release time over the reflex's."""
+        """Brain's drive-to-release time over the reflex run's."""
         return self.to_dict()["speedup_motion"]
 
     @property
     def speedup_total(self) -> float | None:
-        """Brain's contact-to-release time over the reflex's."""
+        """Brain's contact-to-release time over the reflex run's."""
         return self.to_dict()["speedup_total"]
 
     def to_dict(self) -> dict[str, Any]:
         """The race JSON: both paths, the speed-ups and every parameter used."""
-        return race_summary(self.reflex, self.brain, self.params, self.engine)
+        return race_summary(self.reflex, self.brain, self.params, self.engine,
+                            list(self.warnings))
 
 
-def race_summary(reflex: PathTimes, brain: PathTimes, params: BoardParams,
-                 engine: str) -> dict[str, Any]:
-    """The race JSON from two paths' milestones (shared with the co-simulated race)."""
+def race_warnings(reflex: PathTimes, reflex_events: EventLog) -> list[str]:
+    """Design-rule warnings the reflex run shows (shared with the co-simulated race)."""
+    out = []
+    off = reflex_events.first("override.off", after_s=reflex.override_s or math.inf)
+    if reflex.override_s is not None and off is not None and (
+            reflex.release_s is None or off.t_s < reflex.release_s):
+        out.append(f"the override ended at {off.t_s:.6f} s, before the fingers cleared the "
+                   f"object ({(off.t_s - reflex.override_s) * 1e3:.2f} ms after it began)")
+    return out
+
+
+def race_summary(reflex: PathTimes, brain: PathTimes, params: BoardParams, engine: str,
+                 warnings: list[str] | None = None) -> dict[str, Any]:
+    """The race JSON from two paths' milestones (shared with the co-simulated race).
+
+    ``speedup_motion`` is the brain run's drive-to-release time over the reflex run's and
+    ``speedup_total`` the same from contact; both are defined whenever both runs released.
+    """
     motion = total = None
-    if None not in (reflex.release_s, reflex.drive_s, brain.release_s, brain.drive_s):
+    if reflex.outcome == "released" and brain.outcome == "released":
         motion = _ratio(brain.release_s - brain.drive_s, reflex.release_s - reflex.drive_s)
-    if None not in (reflex.release_s, reflex.contact_s, brain.release_s, brain.contact_s):
         total = _ratio(brain.release_s - brain.contact_s, reflex.release_s - reflex.contact_s)
     return {
         "engine": engine,
@@ -106,23 +233,55 @@ def race_summary(reflex: PathTimes, brain: PathTimes, params: BoardParams,
         "brain": brain.to_dict(),
         "speedup_motion": motion,
         "speedup_total": total,
+        "warnings": list(warnings or []),
         "params": to_flat_dict(params),
     }
 
 
+def _run_board(p: BoardParams, override: bool) -> BoardParams:
+    return replace(p, hbridge=replace(p.hbridge, override_enabled=override))
+
+
+def run_path(p: BoardParams, path: str, *, record: bool = False
+             ) -> tuple[Simulator, BehaviouralBrain, SimResult]:
+    """One run of the race on the behavioural engine, up to its outcome.
+
+    Returns the simulator and brain (to continue the run) and its result.
+    """
+    sim = Simulator(_run_board(p, path == "reflex"), record=record)
+    brain = BehaviouralBrain(sim.p)
+    res = run(sim, brain, p.scenario.duration_s, stop_kinds=STOP_KINDS, settle=True)
+    return sim, brain, res
+
+
+def _gap_now(sim: Simulator) -> float:
+    return float(sim.board.gap_m(sim.value("motor")[2]))
+
+
 def run_race(p: BoardParams | None = None, *, record: bool = True) -> RaceResult:
-    """Run the race on the behavioural engine.
+    """Run the race on the behavioural engine, each run up to its outcome.
 
     Parameters
     ----------
     p : BoardParams, optional
         Parameters (defaults if omitted); ``hbridge.override_enabled`` is set per run.
+        ``scenario.duration_s`` caps each run.
     record : bool
-        Record traces (needed for plots).
+        Record traces (needed for plots); both runs then go on to a common end a little past
+        the later decision (:data:`DISPLAY_TAIL`).
     """
     p = p or BoardParams()
-    with_reflex = replace(p, hbridge=replace(p.hbridge, override_enabled=True))
-    brain_only = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
-    r1 = simulate(with_reflex, record=record)
-    r2 = simulate(brain_only, record=record)
-    return RaceResult(r1, r2, path_times(r1.events, "reflex"), path_times(r2.events, "brain"), p)
+    runs = {path: run_path(p, path, record=record) for path in ("reflex", "brain")}
+    times = {path: path_times(res, path, gap_end_m=_gap_now(sim))
+             for path, (sim, _, res) in runs.items()}
+    results = {path: res for path, (_, _, res) in runs.items()}
+    if record:
+        t_dec = max(res.t_end_s for res in results.values())
+        t_show = min(p.scenario.duration_s, max(t_dec * (1.0 + DISPLAY_TAIL), t_dec + 0.05))
+        for path, (sim, brain, res) in runs.items():
+            if res.t_end_s < t_show:
+                more = run(sim, brain, t_show, start=False)
+                results[path] = replace(more, stopped_by=res.stopped_by, t_end_s=res.t_end_s)
+    warnings = race_warnings(times["reflex"], results["reflex"].events)
+    return RaceResult(results["reflex"], results["brain"], times["reflex"], times["brain"], p,
+                      warnings=tuple(warnings))

@@ -17,7 +17,8 @@ def _add_common(p: argparse.ArgumentParser) -> None:
                    help="temperature of the held object (°C; default 60)")
     p.add_argument("--ambient", type=float, metavar="C", help="ambient temperature (°C)")
     p.add_argument("--contact", type=float, metavar="S", help="when contact starts (s)")
-    p.add_argument("--duration", type=float, metavar="S", help="simulated time (s)")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="cap on simulated time (s); runs stop at their outcome before it")
 
 
 def scenario_overrides(args: argparse.Namespace) -> dict:
@@ -71,12 +72,21 @@ def _race(args: argparse.Namespace) -> int:
     else:
         for path in ("reflex", "brain"):
             d = summary[path]
-            fmt = {k: ("—" if v is None else f"{v:.6f}") for k, v in d.items()}
-            print(f"{path:7s} trip {fmt['trip_s']} s  drive {fmt['drive_s']} s  "
-                  f"release {fmt['release_s']} s  (trip at {fmt['trip_temp_c']} °C)")
+            if d["outcome"] != "released" and d["trip_s"] is None:
+                print(f"{path:7s} {d['outcome']}: {d['reason']}")
+                continue
+            fmt = {k: ("—" if v is None else f"{v:.6f}") for k, v in d.items()
+                   if k not in ("outcome", "reason", "first_actor")}
+            line = (f"{path:7s} trip {fmt['trip_s']} s  drive {fmt['drive_s']} s  "
+                    f"release {fmt['release_s']} s  (trip at {fmt['trip_temp_c']} °C")
+            line += f", {d['first_actor']} first)" if d["first_actor"] else ")"
+            print(line if d["outcome"] == "released" else f"{line}\n        {d['outcome']}: "
+                  f"{d['reason']}")
         sm, st = summary["speedup_motion"], summary["speedup_total"]
-        print(f"speed-up: motion {sm:.3f}×, total {st:.3f}×" if sm and st
-              else "speed-up: n/a (a path did not release)")
+        print(f"speed-up: motion {sm:.3f}×, total {st:.3f}×" if sm is not None and st is not None
+              else "speed-up: n/a (defined when both paths release)")
+        for w in summary.get("warnings", []):
+            print(f"reflexsim: warning: {w}", file=sys.stderr)
     return 0
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 
 from .params import BoardParams, load_toml
@@ -51,9 +50,11 @@ def _montecarlo(args: argparse.Namespace) -> int:
         write_csv(res, args.csv)
     if args.plot:
         plot_histograms(res, args.plot)
+    from .sweep import RULES
+
     for rule, count in summary["design_rules"].items():
         if count:
-            print(f"reflexsim: warning: {count} of {res.n} variants: {_RULE_TEXT[rule]}",
+            print(f"reflexsim: warning: {count} of {res.n} variants: {RULES[rule]}",
                   file=sys.stderr)
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
@@ -70,122 +71,42 @@ def _montecarlo(args: argparse.Namespace) -> int:
     return 0
 
 
-#: What each design rule of :mod:`reflexsim.vector` means, for warnings.
-_RULE_TEXT = {
-    "rule_pulse_short": "the 555 pulse ends before the fingers clear the object",
-    "rule_current": "the overdrive's peak motor current exceeds motor.current_limit_a",
-    "rule_heating": "the overdrive heats the winding beyond motor.winding_rise_limit_k",
-}
-
-
-def _parse_axis(text: str) -> tuple[str, list[float]]:
-    """``FIELD=START:STOP:N`` to the field name and its N values (linear, inclusive)."""
-    import numpy as np
-
-    from .cli import UserError
-    from .params import field_spec
-
-    name, eq, rng = text.partition("=")
-    parts = rng.split(":")
-    if not eq or len(parts) != 3:
-        raise UserError(f"sweep axis {text!r}: expected FIELD=START:STOP:N, "
-                        "e.g. comparator.pot_ratio=0.5:0.8:7")
-    field_spec(name)  # unknown field: ParameterError naming it
-    try:
-        start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
-    except ValueError:
-        raise UserError(f"sweep axis {text!r}: START and STOP must be numbers, N an integer") \
-            from None
-    if n < 1:
-        raise UserError(f"sweep axis {text!r}: N must be at least 1")
-    # 12 significant digits: 0.7, not 0.7000000000000001, in the CSV and the parameters.
-    return name, [float(f"{x:.12g}") for x in np.linspace(start, stop, n)]
-
-
 def _sweep(args: argparse.Namespace) -> int:
     import csv
-    import itertools
 
-    from .params import with_value
-    from .race import run_race
-    from .vector import reflex_batch
+    from .sweep import COLUMNS, RULES, build_grid, parse_axis, plot_sweep, sweep_rows
 
-    axes = [_parse_axis(a) for a in args.axes]
-    base = _board(args)
+    axes = [parse_axis(a) for a in args.axes]
+    grid = build_grid(_board(args), axes)
     out = open(args.csv, "w", newline="", encoding="utf-8") if args.csv else sys.stdout
-    cols = ["reflex_trip_s", "reflex_trip_temp_c", "reflex_release_s", "brain_release_s",
-            "reflex_release_latency_s", "speedup_total", "pulse_width_s",
-            "i_peak_overdrive_a", "winding_rise_k"]
-    rows: list[list] = []
+    done: list[tuple[tuple[float, ...], dict]] = []
     try:
         w = csv.writer(out)
-        w.writerow([name for name, _ in axes] + cols + list(_RULE_TEXT))
-        for combo in itertools.product(*(vals for _, vals in axes)):
-            board = base
-            for (name, _), v in zip(axes, combo, strict=True):
-                board = with_value(board, name, v)
-            d = run_race(board, record=False).to_dict()
-            r, b = d["reflex"], d["brain"]
-            lat = (None if r["release_s"] is None or r["contact_s"] is None
-                   else r["release_s"] - r["contact_s"])
-            vec = (reflex_batch(board) if board.thermistor.model == "beta" else {})
-            stress = [float(vec[k][0]) if vec else None
-                      for k in ("pulse_width_s", "i_peak_overdrive_a", "winding_rise_k")]
-            stress = [None if x is None or not math.isfinite(x) else x for x in stress]
-            rules = [bool(vec[k][0]) if vec else False for k in _RULE_TEXT]
-            row = [r["trip_s"], r["trip_temp_c"], r["release_s"], b["release_s"], lat,
-                   d["speedup_total"], *stress]
-            rows.append(list(combo) + row)
-            w.writerow(list(combo) + ["" if x is None else repr(float(x)) for x in row]
-                       + [str(x).lower() for x in rules])
-            where = ", ".join(f"{n}={v:g}" for (n, _), v in zip(axes, combo, strict=True))
-            if r["trip_s"] is not None and r["release_s"] is None:
-                print(f"reflexsim: warning: {where}: the reflex fired but the fingers never "
-                      "cleared the object", file=sys.stderr)
-            for rule, hit in zip(_RULE_TEXT, rules, strict=True):
-                if hit:
-                    print(f"reflexsim: warning: {where}: {_RULE_TEXT[rule]}", file=sys.stderr)
+        w.writerow([a.name for a in axes] + list(COLUMNS))
+        for combo, row in sweep_rows(grid):
+            done.append((combo, row))
+            cells = []
+            for col in COLUMNS:
+                v = row[col]
+                cells.append("" if v is None else str(v).lower() if isinstance(v, bool)
+                             else repr(float(v)) if isinstance(v, float) else str(v))
+            w.writerow([repr(float(x)) for x in combo] + cells)
+            out.flush()
+            where = ", ".join(f"{a.name}={v:g}" for a, v in zip(axes, combo, strict=True))
+            if row["note"]:
+                print(f"reflexsim: note: {where}: {row['note']}", file=sys.stderr)
+            for rule, text in RULES.items():
+                if row[rule]:
+                    print(f"reflexsim: warning: {where}: {text}", file=sys.stderr)
     finally:
         if out is not sys.stdout:
             out.close()
     if args.plot:
-        _plot_sweep(axes, rows, args.plot)
+        from pathlib import Path
+
+        path = plot_sweep(axes, done, Path(args.plot) / "sweep.png")
+        print(f"plot written to {path}", file=sys.stderr)
     return 0
-
-
-def _plot_sweep(axes, rows, directory) -> None:
-    """Trip temperature and release latency against the first axis, one line per
-    combination of the others; written to ``DIR/sweep.png``."""
-    from pathlib import Path
-
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out_dir = Path(directory)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    na = len(axes)
-    groups: dict[tuple, list[list]] = {}
-    for row in rows:
-        groups.setdefault(tuple(row[1:na]), []).append(row)
-    fig, (ax_t, ax_l) = plt.subplots(2, 1, figsize=(6.4, 6.0), sharex=True,
-                                     constrained_layout=True)
-    for key, grp in groups.items():
-        label = ", ".join(f"{n}={v:g}" for (n, _), v in zip(axes[1:], key, strict=True))
-        x = [g[0] for g in grp]
-        trip = [math.nan if g[na + 1] is None else g[na + 1] for g in grp]
-        lat = [math.nan if g[na + 4] is None else g[na + 4] * 1e3 for g in grp]
-        ax_t.plot(x, trip, "o-", label=label or None)
-        ax_l.plot(x, lat, "o-", label=label or None)
-    ax_t.ticklabel_format(axis="y", useOffset=False)
-    ax_t.set_ylabel("reflex trip temperature (°C)")
-    ax_l.set_ylabel("reflex release latency (ms)")
-    ax_l.set_xlabel(axes[0][0])
-    if na > 1:
-        ax_t.legend(fontsize=7)
-    fig.savefig(out_dir / "sweep.png", dpi=110)
-    plt.close(fig)
 
 
 def register(sub) -> None:

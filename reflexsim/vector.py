@@ -18,12 +18,17 @@ evaluated with numpy over an array of variants (no Python loop over variants):
   ``θ`` (release, open stop) and of ``di/dt = 0`` (peak current) are bracketed on one shared
   geometric time grid and refined by vectorised Newton steps with a bisection safeguard.
 
-The brain is not modelled: the MCU pins hold the grip (brake), as in
-``simulate(board, brain=False)``, which this module is tested against. The 555 pulse is the
-monostable's own width ``ln 3 · R C``; the engine stretches it while the comparator still holds
-TRIG low, which does not change the release time (the override stays on), so the design rules
-below judge the designed width. A variant that never trips, never fires the override, stalls,
-or releases after ``scenario.duration_s`` gets NaN times (the engine's "no release").
+The brain's own opening is not modelled: the MCU pins hold the grip (brake), as in
+``simulate(board, brain=False)``, which this module is tested against. Its RESET of the 555 is
+(``brain=True``, the default): the comparator holds TRIG low while the hot object is held, so
+the 555 output stays set past its designed width ``ln 3 · R C`` until the firmware, on the first
+loop tick after it senses Q, waits ``brain.reset_delay_s`` and pulls RESET low (or until the
+bead has cooled below the comparator's release point, whichever comes later than the designed
+width). That real override length is what the design rules and the stress figures use.
+A variant without a release time gets NaN and a reason code in ``nan_reason``
+(:data:`NAN_REASONS`): it never trips, the override is disabled, the motor cannot break away,
+the override ends before the fingers clear, or the release comes after
+``scenario.duration_s``.
 """
 
 from __future__ import annotations
@@ -36,7 +41,8 @@ import numpy as np
 from .blocks.thermistor import KELVIN, T25_K
 from .params import BoardParams, ParameterError, field_spec
 
-__all__ = ["reflex_batch", "OUTPUTS", "GRID_POINTS_PER_DECADE", "GRID_T_MIN_S"]
+__all__ = ["reflex_batch", "OUTPUTS", "NAN_REASONS", "GRID_POINTS_PER_DECADE",
+           "GRID_T_MIN_S"]
 
 LN3 = math.log(3.0)
 LN9 = math.log(9.0)
@@ -68,16 +74,29 @@ OUTPUTS: dict[str, str] = {
     "t_release_s": "s",             # gap clears width + clearance (release.clear)
     "release_latency_s": "s",       # release after the contact starts
     "t_stop_open_s": "s",           # fingers reach the open stop (motor.stall)
-    "pulse_width_s": "s",           # 555 monostable width ln3·R·C
-    "pulse_end_s": "s",             # fire + pulse width
+    "pulse_width_s": "s",           # 555 monostable's designed width ln3·R·C
+    "pulse_end_s": "s",             # fire + designed width
+    "t_reset_s": "s",               # the firmware pulls the 555 RESET low (inf without brain)
+    "override_end_s": "s",          # the bridge leaves the forced forward state (real end)
     "i_peak_run_a": "A",            # peak winding current while the fingers run
-    "i_peak_overdrive_a": "A",      # peak current over the overdrive (forward .. pulse end)
-    "overdrive_s": "s",             # forward .. pulse end
+    "i_peak_overdrive_a": "A",      # peak current over the overdrive (forward .. real end)
+    "overdrive_s": "s",             # real override length: forward .. override end
     "winding_energy_j": "J",        # i²R heat in the winding over the overdrive
     "winding_rise_k": "K",          # adiabatic winding temperature rise over the overdrive
-    "rule_pulse_short": "bool",     # the 555 pulse ends before the fingers clear the object
+    "rule_pulse_short": "bool",     # the override ends before the fingers clear the object
     "rule_current": "bool",         # overdrive peak current above motor.current_limit_a
     "rule_heating": "bool",         # winding rise above motor.winding_rise_limit_k
+    "nan_reason": "code",           # why t_release_s is NaN (NAN_REASONS; 0: it is not)
+}
+
+#: ``nan_reason`` codes: why a variant has no release time.
+NAN_REASONS: dict[int, str] = {
+    0: "",
+    1: "no_trip: the bead never reaches the trip temperature",
+    2: "override_disabled: hbridge.override_enabled is false",
+    3: "no_breakaway: the overdrive cannot overcome the static friction",
+    4: "override_short: the override ends before the fingers clear the object",
+    5: "after_duration: the release comes after scenario.duration_s",
 }
 
 
@@ -303,7 +322,7 @@ def _first_order_sq_integral(i_end, i0, tau, t):
 
 
 def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | None = None,
-                 *, n: int | None = None) -> dict[str, np.ndarray]:
+                 *, n: int | None = None, brain: bool = True) -> dict[str, np.ndarray]:
     """Reflex-path timing and motor stress of ``n`` variants of ``board``.
 
     Parameters
@@ -315,6 +334,9 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
         the field's declared range. Only numeric fields.
     n : int, optional
         Number of variants (default: the length of the override arrays, or 1).
+    brain : bool
+        The firmware resets the 555 after sensing Q (as in the race); ``False`` for the
+        board alone (``simulate(board, brain=False)``), whose override lasts while TRIG is low.
 
     Returns
     -------
@@ -439,13 +461,46 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     th_grid, didt_grid = run.on_grid(grid)
     t2_rel = np.where(runs, run.cross_theta(theta_rel, grid, th_grid), np.nan)
     t2_open = np.where(runs, run.cross_theta(theta_open, grid, th_grid), np.nan)
-    t_release = t_fwd + dt1 + t2_rel
-    t_release = np.where(t_release <= g("scenario.duration_s"), t_release, np.nan)
+    t_release_drive = t_fwd + dt1 + t2_rel  # if the override lasts
     t_stop = t_fwd + dt1 + t2_open
-    # ---------------------------------------------------------------- stress over the overdrive
+    # ---------------------------------------------------------------- real override length
     pulse = g("timer555.r_timing_ohm") * g("timer555.c_timing_f") * LN3
     pulse_end = t_fire + pulse
-    t_od = pulse_end - t_fwd
+    if brain:
+        # The first loop tick whose sample-and-hold comes after Q-sense rises sees Q; the
+        # RESET follows reset_delay_s after that tick's decision.
+        per, sh = g("brain.sample_period_s"), g("brain.sh_delay_s")
+        t_qs = t_fire + _first_order_cross(v_ol, v_oh, tau_r, g("brain.input_rise_v"))
+        tick = (np.floor((t_qs - sh) / per) + 1.0) * per
+        t_reset = (tick + g("brain.conversion_s") + g("brain.processing_s")
+                   + g("brain.reset_delay_s"))
+    else:
+        t_reset = np.full(n, np.inf)
+    # TRIG stays low until the bead, in air after the release, cools below the comparator's
+    # release point; the latch holds Q until then or the designed width, whichever is later.
+    v_rel = v_trip - g("comparator.hysteresis_v")
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g_rel = (v_rel * g_load - ib) / (v - v_rel)
+        t_rel_c = 1.0 / (1.0 / T25_K + np.log(np.where(g_rel > 0, 1.0 / g_rel, np.nan) / r25)
+                         / beta) - KELVIN
+    bead_at_release = tgt + (t_trip_c - tgt) * np.exp(-np.maximum(t_release_drive - tx, 0.0)
+                                                      / tau_x)
+    t_cool = _first_order_cross(bead_at_release, tgt_air, tau_air, t_rel_c)
+    t_trig_high = np.where(np.isfinite(t_cool), t_release_drive + t_cool, np.inf)
+    q_end = np.minimum(t_reset, np.maximum(pulse_end, t_trig_high))
+    # Q falls; the FET turns off below V_th and the drain's pull-up lifts Q-bar back to the
+    # bridge input's rising level: the MCU commands take over after the bridge's delay.
+    tau_f = g("timer555.t_fall_s") / LN9
+    a_off, b_off = -1.0 / (r_pu * c_d), v / (r_pu * c_d)
+    t_off = _first_order_cross(v_oh, v_ol, tau_f, vth)
+    t_up = _first_order_cross(0.0, -b_off / a_off, -1.0 / a_off, g("hbridge.v_in_rise_v"))
+    override_end = q_end + np.nan_to_num(t_off) + np.nan_to_num(t_up) + g("hbridge.t_prop_s")
+    short = np.isfinite(t_fwd) & (override_end < t_release_drive)
+    t_release = np.where(short, np.nan, t_release_drive)
+    late = ~(t_release <= g("scenario.duration_s"))
+    t_release = np.where(late, np.nan, t_release)
+    # ---------------------------------------------------------------- stress over the overdrive
+    t_od = override_end - t_fwd
     t_pk = run.peak_time(grid, didt_grid)
     t_pk = np.where(np.isfinite(t_pk), t_pk, np.inf)
     t_run_end = np.where(np.isfinite(t2_open), t2_open, np.inf)
@@ -484,7 +539,17 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
         "winding_energy_j": np.where(fired, energy, nan),
         "winding_rise_k": np.where(fired, rise, nan),
     }
-    out["rule_pulse_short"] = np.isfinite(t_fwd) & ~(pulse_end >= t_release)
+    out["t_reset_s"] = t_reset
+    out["override_end_s"] = np.where(np.isfinite(t_fwd), override_end, np.nan)
+    out["rule_pulse_short"] = short
     out["rule_current"] = fired & (peak_od > g("motor.current_limit_a"))
     out["rule_heating"] = fired & (rise > g("motor.winding_rise_limit_k"))
+    reason = np.zeros(n, dtype=int)
+    reason = np.where(late, 5, reason)
+    reason = np.where(short, 4, reason)
+    reason = np.where(np.isfinite(t_fwd) & ~runs, 3, reason)
+    if not board.hbridge.override_enabled:
+        reason = np.where(np.isfinite(t_trip_s), 2, reason)
+    reason = np.where(~np.isfinite(t_trip_s), 1, reason)
+    out["nan_reason"] = np.where(np.isfinite(t_release), 0, reason)
     return out

@@ -36,7 +36,7 @@ from typing import Any
 
 from ..engine import SimResult, Simulator, run
 from ..params import BoardParams
-from ..race import path_times, race_summary
+from ..race import STOP_KINDS, path_times, race_summary, race_warnings
 from .build import build_firmware
 from .simavr import Mcu, PinChange, simavr_millivolts
 from .vcd import write_vcd
@@ -89,6 +89,8 @@ class FirmwareBrain:
         self.adc_log: list[tuple[int, int]] = []
         self._adc_seen = 0
         self.t_end_s = p.scenario.duration_s
+        #: Finger gap (m) when the run stopped (set by :func:`simulate_cosim`).
+        self.gap_end_m = math.nan
         self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
 
     # ---------------------------------------------------------------- controller protocol
@@ -221,17 +223,26 @@ def replay_free_running(elf: str | Path, brain: FirmwareBrain, t_end_s: float,
     return m
 
 
-def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None,
-                   record: bool = True) -> tuple[SimResult, FirmwareBrain]:
-    """Simulate ``p`` over ``p.scenario.duration_s`` with the real firmware as the brain.
+def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None, record: bool = True,
+                   until: str = "settled", stop_kinds: tuple[str, ...] = ()
+                   ) -> tuple[SimResult, FirmwareBrain]:
+    """Simulate ``p`` with the real firmware as the brain, up to ``p.scenario.duration_s``.
+
+    ``until`` is as for :func:`reflexsim.engine.simulate` (``"settled"`` stops once nothing
+    can happen any more, ``"duration"`` runs the whole ``duration_s``); ``stop_kinds`` stops
+    right after the first event of one of those kinds.
 
     Returns the result (board and firmware events merged) and the controller (its MCU holds
     the pin changes, its ``lines`` the UART text).
     """
+    if until not in ("settled", "duration"):
+        raise ValueError(f"until must be 'settled' or 'duration', not {until!r}")
     elf = elf or build_firmware(p).elf
     sim = Simulator(p, record=record)
     brain = FirmwareBrain(elf, p)
-    result = run(sim, brain, p.scenario.duration_s)
+    result = run(sim, brain, p.scenario.duration_s, stop_kinds=stop_kinds,
+                 settle=until == "settled")
+    brain.gap_end_m = float(sim.board.gap_m(sim.value("motor")[2]))
     return result, brain
 
 
@@ -257,11 +268,12 @@ def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None
     elf = build_firmware(p).elf
     with_reflex = replace(p, hbridge=replace(p.hbridge, override_enabled=True))
     brain_only = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
-    r1, b1 = simulate_cosim(with_reflex, elf=elf, record=record)
-    r2, b2 = simulate_cosim(brain_only, elf=elf, record=record)
+    r1, b1 = simulate_cosim(with_reflex, elf=elf, record=record, stop_kinds=STOP_KINDS)
+    r2, b2 = simulate_cosim(brain_only, elf=elf, record=record, stop_kinds=STOP_KINDS)
     if vcd_path is not None:
         sig = {**_vcd_signals("reflex", b1, r1), **_vcd_signals("brain", b2, r2)}
         init = {k: 0 for k in sig}
-        write_vcd(vcd_path, sig, initial=init, end_s=p.scenario.duration_s)
-    return race_summary(path_times(r1.events, "reflex"), path_times(r2.events, "brain"), p,
-                        "cosim")
+        write_vcd(vcd_path, sig, initial=init, end_s=max(r1.t_end_s, r2.t_end_s))
+    reflex = path_times(r1, "reflex", gap_end_m=b1.gap_end_m)
+    return race_summary(reflex, path_times(r2, "brain", gap_end_m=b2.gap_end_m), p, "cosim",
+                        race_warnings(reflex, r1.events))

@@ -52,9 +52,9 @@ def board_checks(board: BoardParams):
     from ..engine import simulate
     from .crosscheck import Check, Overlay
 
-    res = simulate(board, brain=False)
+    res = simulate(board, brain=False, until="duration")
     beh = board_event_times(res.events)
-    tr = run_netlist("reflex_board", board)
+    tr = run_netlist("reflex_board", board, dict(tb_stop_s=board.scenario.duration_s))
     spi = spice_board_times(board, tr)
     t0 = board.scenario.contact_s
     checks = []

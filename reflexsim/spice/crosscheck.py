@@ -23,7 +23,7 @@ from ..blocks import motor as motb
 from ..blocks import thermal as thb
 from ..blocks import thermistor as ntcb
 from ..blocks import timer555 as t555
-from ..params import BoardParams
+from ..params import BoardParams, with_value
 from . import run_netlist
 from .metrics import crossing_time, nrms_error, rel_error
 
@@ -279,7 +279,7 @@ def _divider(board: BoardParams):
     for model in ("beta", "steinhart-hart"):
         b = replace(board, thermistor=replace(board.thermistor, model=model),
                     thermal=replace(th, self_heating=False))
-        tr = run_netlist("ntc_divider", b, dict(tb_max_step=5e-3))
+        tr = run_netlist("ntc_divider", b, dict(tb_max_step=5e-3, tb_stop_s=s.duration_s))
         t = tr.t_s
         temp = np.where(t <= s.contact_s, s.ambient_c,
                         s.object_temp_c + (s.ambient_c - s.object_temp_c)
@@ -456,12 +456,20 @@ PART_CHECKS: dict[str, Callable[[BoardParams], tuple[list, list]]] = {
 }
 
 
+#: Simulated window (s) of the waveform and board checks: holds the default race with margin.
+VERIFY_WINDOW_S = 1.5
+
+
 def run_crosscheck(board: BoardParams | None = None, *, board_level: bool = True,
                    blocks: tuple[str, ...] | None = None) -> CrosscheckResult:
     """Run the part crosschecks (and the whole board) on ``board`` (defaults)."""
     from .board_check import board_checks
 
     board = board or BoardParams()
+    # Both sides simulate one fixed window (a cap far past the outcome would only make
+    # ngspice integrate a quiet board).
+    board = with_value(board, "scenario.duration_s",
+                       min(board.scenario.duration_s, VERIFY_WINDOW_S))
     checks: list[Check] = []
     overlays: list[Overlay] = []
     for name, fn in PART_CHECKS.items():

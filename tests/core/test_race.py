@@ -17,7 +17,8 @@ from reflexsim.trace import Trace, TraceError
 
 #: The paper's claim (Sect. III-B): the reflex releases about twice as fast.
 PAPER_MOTION_SPEEDUP = 2.0
-PATH_KEYS = {"contact_s", "trip_s", "drive_s", "release_s", "trip_temp_c"}
+PATH_KEYS = {"contact_s", "trip_s", "drive_s", "release_s", "trip_temp_c", "override_s",
+             "first_actor", "outcome", "reason", "t_end_s"}
 
 
 def test_race_reproduces_the_papers_speedup(race):

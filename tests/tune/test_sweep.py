@@ -30,19 +30,43 @@ def test_sweep_bad_axis(capsys):
 
 def test_sweep_design_rules_and_plot(tmp_path, capsys):
     out = tmp_path / "s.csv"
-    # A 10 nF timing capacitor: a 1.1 ms pulse, far shorter than the ~22 ms the fingers need;
-    # a 1 A current limit, below the ~1.8 A the motor draws at 30 V.
-    args = ["sweep", "timer555.c_timing_f=1e-8:2.2e-6:2", "motor.current_limit_a=1:2:2",
+    # A firmware that resets the 555 1 ms after it senses Q ends the override long before the
+    # ~22 ms the fingers need; a 1 A current limit, below the ~1.8 A the motor draws at 30 V.
+    args = ["sweep", "brain.reset_delay_s=0.001:0.1:2", "motor.current_limit_a=1:2:2",
             "--csv", str(out), "--plot", str(tmp_path / "p")]
     assert main(args) == 0
     err = capsys.readouterr().err
-    assert "timer555.c_timing_f=1e-08, motor.current_limit_a=1: the 555 pulse ends" in err
-    assert "c_timing_f=2.2e-06, motor.current_limit_a=1: the overdrive's peak motor current" in err
-    assert "c_timing_f=2.2e-06, motor.current_limit_a=2:" not in err
+    assert "brain.reset_delay_s=0.001, motor.current_limit_a=1: the override ends" in err
+    assert "reset_delay_s=0.1, motor.current_limit_a=1: the overdrive's peak motor current" in err
+    assert "reset_delay_s=0.1, motor.current_limit_a=2:" not in err
     with out.open(encoding="utf-8", newline="") as fh:
         rows = list(csv.DictReader(fh))
     assert [r["rule_pulse_short"] for r in rows] == ["true", "true", "false", "false"]
-    # Even the 1.1 ms pulse outlasts the current's rise to its running peak (~1.79 A).
+    # Even the ~2 ms override outlasts the current's rise to its running peak (~1.79 A).
     assert [r["rule_current"] for r in rows] == ["true", "false", "true", "false"]
     assert all(r["rule_heating"] == "false" for r in rows)
+    # The cut override leaves the release to the brain's drive, later than with it.
+    rel = [float(r["reflex_release_s"]) for r in rows]
+    assert rel[0] > rel[2] and all(r["reflex_outcome"] == "released" for r in rows)
     assert (tmp_path / "p" / "sweep.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_sweep_integer_axis_and_holes_say_why(tmp_path, capsys):
+    """A whole-number field sweeps in whole steps; a grid point without a value says why in
+    its note (and on stderr), and the plot marks it."""
+    out = tmp_path / "s.csv"
+    args = ["sweep", "brain.averaging=2:8:4", "--csv", str(out)]
+    assert main(args) == 0
+    with out.open(encoding="utf-8", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert [float(r["brain.averaging"]) for r in rows] == [2.0, 4.0, 6.0, 8.0]
+    assert all(r["speedup_motion"] for r in rows)
+    out2 = tmp_path / "cold.csv"
+    assert main(["sweep", "scenario.object_temp_c=30:60:2", "--csv", str(out2),
+                 "--plot", str(tmp_path / "q")]) == 0
+    err = capsys.readouterr().err
+    with out2.open(encoding="utf-8", newline="") as fh:
+        cold, hot = list(csv.DictReader(fh))
+    assert cold["reflex_release_s"] == "" and cold["reflex_outcome"] == "no_trip"
+    assert "bead settles at 30.0 °C" in cold["note"] and "bead settles at 30.0 °C" in err
+    assert hot["note"] == "" and hot["reflex_release_s"]

@@ -11,7 +11,8 @@ from scipy.optimize import minimize_scalar
 
 from reflexsim.engine import simulate
 from reflexsim.params import ParameterError, with_value
-from reflexsim.vector import reflex_batch
+from reflexsim.race import run_race
+from reflexsim.vector import NAN_REASONS, reflex_batch
 
 #: Agreement of event times (relative). Both sides solve the same closed forms to double
 #: precision (the engine with Brent's method at xtol 1e-15 s, this module with Newton steps to
@@ -152,14 +153,40 @@ def test_design_rules(board):
     base = reflex_batch(board)
     assert not (base["rule_pulse_short"][0] or base["rule_current"][0]
                 or base["rule_heating"][0])
-    # A 10 nF timing capacitor: the pulse (1.1 ms) ends long before the fingers clear.
+    # A 10 nF timing capacitor: the designed pulse (1.1 ms) ends long before the fingers
+    # clear, but the comparator holds TRIG low while the object is held, so the override
+    # lasts until the firmware's RESET, after the release: no rule is broken.
     short = reflex_batch(board, {"timer555.c_timing_f": 10e-9})
-    assert short["rule_pulse_short"][0]
-    assert short["pulse_end_s"][0] < short["t_release_s"][0]
-    # A limit below the stall current at the overdrive supply, and a tiny heat capacity.
+    assert short["pulse_end_s"][0] < short["t_release_s"][0] < short["override_end_s"][0]
+    assert not short["rule_pulse_short"][0] and short["nan_reason"][0] == 0
+    # A firmware that resets the 555 1 ms after sensing Q cuts the override short.
+    cut = reflex_batch(board, {"brain.reset_delay_s": 1e-3})
+    assert cut["rule_pulse_short"][0] and np.isnan(cut["t_release_s"][0])
+    assert NAN_REASONS[int(cut["nan_reason"][0])].startswith("override_short")
+    # A limit below the stall current at the overdrive supply, and a tiny heat capacity
+    # (0.02 J/K: the ~3.4 J of the 0.1 s real override heat it by ~170 K).
     hot = reflex_batch(board, {"motor.current_limit_a": 1.0,
-                               "motor.winding_heat_capacity_j_per_k": 0.05})
+                               "motor.winding_heat_capacity_j_per_k": 0.02})
     assert hot["rule_current"][0] and hot["rule_heating"][0]
+
+
+@pytest.mark.parametrize("reset_delay_s", [1e-3, 5e-3, 0.015, 0.02, 0.03, 0.1])
+@pytest.mark.parametrize("c_timing_f", [1e-8, 2.2e-6])
+def test_override_length_rule_agrees_with_the_race(board, reset_delay_s, c_timing_f):
+    """The vectorised override end (the firmware's RESET after it senses Q) against the
+    race on the engine: the rule fires exactly when the race warns, and the override ends
+    where the engine's ``override.off`` says."""
+    b = with_value(with_value(board, "brain.reset_delay_s", reset_delay_s),
+                   "timer555.c_timing_f", c_timing_f)
+    vec = reflex_batch(b)
+    race = run_race(b, record=False)
+    warned = any("override ended" in w for w in race.to_dict()["warnings"])
+    assert bool(vec["rule_pulse_short"][0]) == warned
+    if warned:
+        off = race.reflex_run.events.first("override.off")
+        # The engine's override.off marks Q crossing the bridge input's falling level; the
+        # vector's end adds Q-bar's rise and the bridge's delay: a few µs.
+        assert vec["override_end_s"][0] == pytest.approx(off.t_s, abs=20e-6)
 
 
 def test_override_validation(board):
