@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "reflexsim.tune_cli",
     "reflexsim.learn.cli",
     "reflexsim.serve_cli",
+    "reflexsim.params_cli",
 )
 
 
@@ -30,11 +31,23 @@ class UserError(Exception):
     """An error the user can fix; printed as one line, exit code 2."""
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("reflexsim")
+    except PackageNotFoundError:  # running from a checkout that was never installed
+        from . import __version__
+
+        return __version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available subcommand."""
     parser = argparse.ArgumentParser(
         prog="reflexsim",
         description="Simulate a robot gripper's reflex arc and race it against its firmware.")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {_version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:

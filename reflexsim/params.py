@@ -18,7 +18,10 @@ Unknown tables or keys are errors, never ignored.
 
 from __future__ import annotations
 
+import math
+import re
 import tomllib
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 from typing import Any
@@ -31,12 +34,13 @@ from .blocks.motor import MotorParams
 from .blocks.thermal import ThermalParams
 from .blocks.thermistor import ThermistorParams
 from .blocks.timer555 import Timer555Params, output_level_v
-from .validation import ParameterError, check_fields, param, spec_of
+from .validation import ParameterError, check_fields, choice, param, spec_of
 
 __all__ = [
     "SupplyParams",
     "ScenarioParams",
     "BrainParams",
+    "McuParams",
     "BoardParams",
     "ThermalParams",
     "ThermistorParams",
@@ -55,6 +59,13 @@ __all__ = [
     "to_flat_dict",
     "with_value",
     "field_spec",
+    "parse_quantity",
+    "parse_field_value",
+    "parse_assignment",
+    "apply_sets",
+    "iter_fields",
+    "SET_HELP",
+    "NANO_DIGITAL_PINS",
 ]
 
 ABS_ZERO_C = -273.15
@@ -131,6 +142,51 @@ class BrainParams:
         check_fields(self)
 
 
+#: Nano pins a sketch may use for the bridge commands, the 555 RESET and the Q sense (D0/D1
+#: are the UART).
+NANO_DIGITAL_PINS = tuple(f"D{k}" for k in range(2, 14)) + tuple(f"A{k}" for k in range(6))
+
+
+@dataclass(frozen=True, slots=True)
+class McuParams:
+    """Pin map of the brain's sketch on the Arduino Nano (ATmega328P); defaults are the
+    project's sketch (``firmware/reflex_gripper``). The emulated board wires these pins."""
+
+    cmd1_pin: str = choice("D5", NANO_DIGITAL_PINS,
+                           doc="H-bridge IN1 command output (project sketch: D5, OC0B)")
+    cmd2_pin: str = choice("D6", NANO_DIGITAL_PINS,
+                           doc="H-bridge IN2 command output (project sketch: D6, OC0A PWM)")
+    reset_n_pin: str = choice("D7", NANO_DIGITAL_PINS,
+                              doc="555 RESET output, active low (project sketch: D7)")
+    q_sense_pin: str = choice("D2", NANO_DIGITAL_PINS,
+                              doc="input sensing the 555 output Q (project sketch: D2, INT0)")
+    thermistor_adc: int = param(0, "channel", 0, 7, integer=True,
+                                doc="ADC channel of the thermistor divider (A0..A7; "
+                                    "project sketch: A0)")
+    uart_baud: int = param(115200, "Bd", 300, 2_000_000, integer=True,
+                           doc="USART0 (D0 RX, D1 TX) rate of Serial.begin; the emulator moves "
+                               "bytes at simavr's UART timing whatever the rate")
+
+    def __post_init__(self) -> None:
+        check_fields(self)
+        pins = {"cmd1_pin": self.cmd1_pin, "cmd2_pin": self.cmd2_pin,
+                "reset_n_pin": self.reset_n_pin, "q_sense_pin": self.q_sense_pin}
+        seen: dict[str, str] = {}
+        for name, pin in pins.items():
+            if pin in seen:
+                raise ParameterError(name, pin, f"is already used by {seen[pin]}; the four "
+                                                "pins must differ")
+            seen[pin] = name
+        adc_pin = f"A{self.thermistor_adc}"
+        if adc_pin in seen:
+            raise ParameterError("thermistor_adc", self.thermistor_adc,
+                                 f"{adc_pin} is already used by {seen[adc_pin]}")
+
+    def output_pins(self) -> dict[str, str]:
+        """``{MCU pin: board input}`` of the three outputs (``cmd1``, ``cmd2``, ``reset_n``)."""
+        return {self.cmd1_pin: "cmd1", self.cmd2_pin: "cmd2", self.reset_n_pin: "reset_n"}
+
+
 @dataclass(frozen=True, slots=True)
 class BoardParams:
     """Every parameter of the reflex board, its firmware brain and the race scenario."""
@@ -146,6 +202,7 @@ class BoardParams:
     hbridge: HBridgeParams = field(default_factory=HBridgeParams)
     motor: MotorParams = field(default_factory=MotorParams)
     gripper: GripperParams = field(default_factory=GripperParams)
+    mcu: McuParams = field(default_factory=McuParams)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -194,17 +251,21 @@ _SECTIONS: dict[str, type] = {
     "hbridge": HBridgeParams,
     "motor": MotorParams,
     "gripper": GripperParams,
+    "mcu": McuParams,
 }
 
 
 def _coerce(section: str, name: str, value: Any, cls: type) -> Any:
-    """TOML gives ints for whole floats (``r = 10000``): accept them where a float is due."""
+    """TOML gives ints for whole floats (``r = 10000``): accept them where a float is due;
+    strings of numeric fields are read in engineering notation (``"100k"``)."""
     f = next((f for f in fields(cls) if f.name == name), None)
     if f is None:
         allowed = ", ".join(x.name for x in fields(cls))
         raise ParameterError(f"{section}.{name}", value, f"unknown parameter; {section} has: "
                                                          f"{allowed}")
     spec = spec_of(f)
+    if spec is not None and spec.kind in ("float", "int", "bool") and isinstance(value, str):
+        return parse_field_value(f"{section}.{name}", value, spec)
     if spec is not None and spec.kind == "float" and isinstance(value, int) \
             and not isinstance(value, bool):
         return float(value)
@@ -273,17 +334,37 @@ def _toml_value(v: Any) -> str:
     return str(v)
 
 
-def dump_toml(board: BoardParams) -> str:
-    """TOML text of every parameter; :func:`load_toml` reads it back to an equal object."""
+def dump_toml(board: BoardParams, *, comments: bool = False) -> str:
+    """TOML text of every parameter; :func:`load_toml` reads it back to an equal object.
+
+    Parameters
+    ----------
+    comments : bool
+        Annotate each table with its part and each field with its unit, allowed range and
+        source (the text ``reflexsim params --toml`` writes).
+    """
     lines: list[str] = ["# reflexsim board parameters (SI units unless the name says otherwise)"]
+    if comments:
+        lines += ["# Numbers may use engineering notation in strings: \"100k\", \"2.2uF\".",
+                  "# Every field: value  # unit, allowed range; meaning and source"]
     for f in fields(board):
         part = getattr(board, f.name)
         lines.append(f"\n[{f.name}]")
+        if comments and type(part).__doc__:
+            lines.append("# " + type(part).__doc__.strip().splitlines()[0])
         for pf in fields(part):
             spec = spec_of(pf)
-            unit = f"  # {spec.unit}" if spec is not None and spec.unit else ""
-            lines.append(f"{pf.name} = {_toml_value(getattr(part, pf.name))}{unit}")
+            value = f"{pf.name} = {_toml_value(getattr(part, pf.name))}"
+            if comments and spec is not None:
+                value += f"  # {_unit_text(spec)}, {spec.range_text()}; {spec.doc}"
+            elif spec is not None and spec.unit:
+                value += f"  # {spec.unit}"
+            lines.append(value)
     return "\n".join(lines) + "\n"
+
+
+def _unit_text(spec) -> str:
+    return spec.unit if spec.unit else spec.kind
 
 
 def to_flat_dict(board: BoardParams) -> dict[str, Any]:
@@ -307,3 +388,119 @@ def field_spec(dotted: str):
     if f is None:
         raise ParameterError(dotted, None, "unknown parameter")
     return spec_of(f)
+
+
+#: SI prefixes accepted by :func:`parse_quantity` (``u`` and ``µ`` both mean micro).
+_PREFIX = {"f": 1e-15, "p": 1e-12, "n": 1e-9, "u": 1e-6, "\u00b5": 1e-6, "\u03bc": 1e-6,
+           "m": 1e-3, "k": 1e3, "K": 1e3, "M": 1e6, "G": 1e9, "T": 1e12}
+#: Other spellings of a unit after a number.
+_UNIT_ALIASES = {"ohm": ("ohm", "Ohm", "ohms", "\u03a9", "\u2126"), "degC": ("degC", "\u00b0C"),
+                 "1": ()}
+_NUMBER = re.compile(r"\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)\s*(\S*)\s*\Z")
+
+#: Help text of every command's ``--set`` option.
+SET_HELP = ("override one parameter (repeatable), e.g. comparator.pot_ratio=0.66 or "
+            "timer555.c_timing_f=2.2u; engineering notation allowed; see `reflexsim params`")
+
+
+def parse_quantity(text: str, unit: str = "", name: str = "value") -> float:
+    """A number in plain or engineering notation: ``"100k"``, ``"2.2u"``, ``"4.7nF"``,
+    ``"1e-6"``, ``"30 V"``.
+
+    Parameters
+    ----------
+    text : str
+        The number, optionally followed by one SI prefix (f p n u/µ m k M G T) and/or ``unit``.
+        A suffix equal to the unit itself is the unit, not a prefix (``"0.04m"`` is 0.04 m
+        for a length in m; write ``"40mm"`` for millimetres).
+    unit : str
+        The unit of the field the value is for (accepted after the number).
+    name : str
+        Parameter name for the error.
+
+    Raises
+    ------
+    ParameterError
+        Anything else, naming the parameter and what is accepted.
+    """
+    if not isinstance(text, str):
+        raise ParameterError(name, text, "expected a number as text")
+    m = _NUMBER.match(text)
+    units = (unit, *_UNIT_ALIASES.get(unit, ())) if unit and unit != "1" else ()
+    if m is not None:
+        number, suffix = float(m[1]), m[2]
+        if suffix == "" or suffix in units:
+            return number
+        head, rest = suffix[:1], suffix[1:]
+        if head in _PREFIX and (rest == "" or rest in units):
+            value = number * _PREFIX[head]
+            if math.isfinite(value):
+                return value
+    unit_hint = f" optionally followed by {unit!r}" if units else ""
+    raise ParameterError(name, text, "not a number; use plain or engineering notation such as "
+                                     f"100k, 2.2u, 4.7n (prefixes f p n u m k M G T){unit_hint}")
+
+
+def parse_field_value(name: str, text: str, spec) -> Any:
+    """The typed value of a text ``text`` for the field declared by ``spec`` (a
+    :class:`~reflexsim.validation.FieldSpec`): a float, a whole number for integer fields,
+    ``true``/``false`` for flags, the text itself for choices. Range checks are left to the
+    dataclass (which names the allowed range).
+
+    Raises
+    ------
+    ParameterError
+        Not readable as the field's type.
+    """
+    if spec is None or spec.kind == "choice":
+        return text.strip()
+    if spec.kind == "bool":
+        low = text.strip().lower()
+        if low in ("true", "1", "yes", "on"):
+            return True
+        if low in ("false", "0", "no", "off"):
+            return False
+        raise ParameterError(name, text, "must be true or false")
+    try:
+        value = parse_quantity(text, spec.unit, name)
+    except ParameterError as exc:
+        raise ParameterError(name, text, f"{exc.message}; allowed {spec.range_text()}") from None
+    if spec.kind == "int":
+        if not value.is_integer():
+            raise ParameterError(name, text, f"must be a whole number in {spec.range_text()}")
+        return int(value)
+    return value
+
+
+def parse_assignment(item: str) -> tuple[str, str]:
+    """``("part.field", "value")`` of a ``--set`` item ``"part.field=value"``.
+
+    Raises
+    ------
+    ParameterError
+        No ``=`` or no ``part.field`` before it.
+    """
+    key, sep, value = item.partition("=")
+    key = key.strip()
+    section, _, name = key.partition(".")
+    if not sep or not section or not name:
+        raise ParameterError("--set", item, "expected PART.FIELD=VALUE, e.g. "
+                                            "comparator.pot_ratio=0.66")
+    return key, value.strip()
+
+
+def apply_sets(board: BoardParams, items: Iterable[str] | None) -> BoardParams:
+    """``board`` with every ``"part.field=value"`` of ``items`` applied in order, validated
+    like a TOML value (engineering notation allowed)."""
+    for item in items or ():
+        dotted, text = parse_assignment(item)
+        board = with_value(board, dotted, text)
+    return board
+
+
+def iter_fields(board: BoardParams):
+    """``(dotted name, value, FieldSpec)`` of every parameter of ``board``, in table order."""
+    for f in fields(board):
+        part = getattr(board, f.name)
+        for pf in fields(part):
+            yield f"{f.name}.{pf.name}", getattr(part, pf.name), spec_of(pf)

@@ -6,13 +6,15 @@ import argparse
 import json
 import sys
 
-from .params import BoardParams, from_dict, load_toml
+from .params import SET_HELP, BoardParams, apply_sets, from_dict, load_toml
 
 __all__ = ["register", "scenario_overrides", "load_board"]
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
     p.add_argument("--object-temp", type=float, metavar="C",
                    help="temperature of the held object (°C; default 60)")
     p.add_argument("--ambient", type=float, metavar="C", help="ambient temperature (°C)")
@@ -32,8 +34,9 @@ def scenario_overrides(args: argparse.Namespace) -> dict:
 
 
 def load_board(args: argparse.Namespace) -> BoardParams:
-    """Parameters from ``--params`` plus command-line scenario values."""
+    """Parameters from ``--params``, then ``--set`` items, then command-line scenario values."""
     base = load_toml(args.params) if getattr(args, "params", None) else BoardParams()
+    base = apply_sets(base, getattr(args, "set", None))
     over = scenario_overrides(args)
     return from_dict({"scenario": over}, base=base) if over else base
 

@@ -6,25 +6,13 @@ import argparse
 import sys
 
 from .cli import UserError
-from .params import BoardParams, load_toml, with_value
+from .params import SET_HELP, BoardParams, apply_sets, load_toml
 
 __all__ = ["register"]
 
 
 def _board(args: argparse.Namespace) -> BoardParams:
-    b = load_toml(args.params) if args.params else BoardParams()
-    for item in args.set or []:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise UserError(f"--set wants SECTION.FIELD=VALUE, got {item!r}")
-        try:
-            v: object = float(value)
-        except ValueError:
-            v = value
-        if isinstance(v, float) and v.is_integer() and "." not in value and "e" not in value:
-            v = int(v)
-        b = with_value(b, key.strip(), v)
-    return b
+    return apply_sets(load_toml(args.params) if args.params else BoardParams(), args.set)
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -78,8 +66,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=float, default=float("inf"), metavar="S",
                    help="stop after S simulated seconds (default: run until signalled)")
     p.add_argument("--params", metavar="FILE", help="board TOML")
-    p.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
-                   help="override one board parameter (repeatable), e.g. thermal.tau_air_s=0.5")
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
     p.add_argument("--object-temp", type=float, metavar="DEGC",
                    help="object temperature (default scenario.object_temp_c)")
     p.add_argument("--ambient", type=float, metavar="DEGC",

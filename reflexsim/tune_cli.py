@@ -7,13 +7,14 @@ import json
 import math
 import sys
 
-from .params import BoardParams, load_toml
+from .params import SET_HELP, BoardParams, apply_sets, load_toml
 
 __all__ = ["register"]
 
 
 def _board(args: argparse.Namespace) -> BoardParams:
-    return load_toml(args.params) if getattr(args, "params", None) else BoardParams()
+    base = load_toml(args.params) if getattr(args, "params", None) else BoardParams()
+    return apply_sets(base, getattr(args, "set", None))
 
 
 def _fmt(x, spec: str) -> str:
@@ -195,6 +196,8 @@ def register(sub) -> None:
                                    "temperature (or the inverse), confirmed on a simulated "
                                    "slow heating ramp.")
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--trip-temp", type=float, metavar="C", help="wanted trip temperature (°C)")
     g.add_argument("--pot-ratio", type=float, metavar="R",
@@ -209,6 +212,8 @@ def register(sub) -> None:
                                    "tolerances, with the yield against a spec; same seed, "
                                    "same numbers.")
     m.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    m.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
     m.add_argument("--spec", metavar="FILE", help="tolerances and yield spec (TOML)")
     m.add_argument("--n", type=int, default=10_000, help="number of variants (default 10000)")
     m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -227,6 +232,8 @@ def register(sub) -> None:
     w.add_argument("axes", nargs="+", metavar="FIELD=START:STOP:N",
                    help="e.g. comparator.pot_ratio=0.5:0.8:7")
     w.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    w.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
     w.add_argument("--csv", metavar="FILE", help="output CSV (default: stdout)")
     w.add_argument("--plot", metavar="DIR",
                    help="write DIR/sweep.png: trip temperature and release latency against "

@@ -6,6 +6,8 @@ import json
 import sys
 from pathlib import Path
 
+from ..params import SET_HELP
+
 __all__ = ["register", "format_table", "plot_overlays"]
 
 
@@ -18,6 +20,8 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", metavar="DIR", help="write waveform overlays (PNG) per part")
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
     p.set_defaults(handler=_handle)
 
 
@@ -68,11 +72,11 @@ def plot_overlays(result, folder: str | Path) -> list[Path]:
 
 def _handle(args) -> int:
     from ..cli import UserError
-    from ..params import BoardParams, load_toml
+    from ..params import BoardParams, apply_sets, load_toml
     from .crosscheck import run_crosscheck
     from .runner import SpiceError
 
-    board = load_toml(args.params) if args.params else BoardParams()
+    board = apply_sets(load_toml(args.params) if args.params else BoardParams(), args.set)
     try:
         result = run_crosscheck(board)
     except SpiceError as exc:
