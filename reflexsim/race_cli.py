@@ -41,34 +41,58 @@ def load_board(args: argparse.Namespace) -> BoardParams:
     return from_dict({"scenario": over}, base=base) if over else base
 
 
+def _wrote(path) -> None:
+    print(f"wrote {path}", file=sys.stderr)
+
+
 def _race(args: argparse.Namespace) -> int:
     board = load_board(args)
     if args.engine == "cosim":
+        from .mcu.cli import elf_for
         from .mcu.cosim import run_race_cosim
 
-        result = run_race_cosim(board, vcd_path=args.vcd)
+        if args.plot or args.trace or args.events:
+            from .cli import UserError
+
+            raise UserError("--plot, --trace and --events need the behavioural engine; "
+                            "with --engine cosim use --vcd FILE")
+        result = run_race_cosim(board, vcd_path=args.vcd, elf=elf_for(args, board))
+        if args.vcd:
+            _wrote(args.vcd)
         summary = result
         race = None
     else:
-        if args.vcd:
+        if args.sketch or args.elf:
             from .cli import UserError
 
-            raise UserError("--vcd needs --engine cosim (the digital pins of the real firmware)")
+            raise UserError("--sketch and --elf need --engine cosim (the firmware runs in "
+                            "simavr)")
         from .race import run_race
 
-        race = run_race(board, record=bool(args.plot or args.trace))
+        race = run_race(board, record=bool(args.plot or args.trace or args.vcd))
         summary = race.to_dict()
     if args.plot and race is not None:
+        from pathlib import Path
+
         from .plot import plot_race
 
-        plot_race(race, args.plot)
-        print(f"plot written to {args.plot}", file=sys.stderr)
+        out = Path(args.plot)
+        out = out if out.suffix else out.with_suffix(".png")  # matplotlib would add it
+        _wrote(plot_race(race, out))
     if args.trace and race is not None:
-        race.reflex_run.trace.to_csv(f"{args.trace}.reflex.csv")
-        race.brain_run.trace.to_csv(f"{args.trace}.brain.csv")
+        for run, res in (("reflex", race.reflex_run), ("brain", race.brain_run)):
+            res.trace.to_csv(f"{args.trace}.{run}.csv")
+            _wrote(f"{args.trace}.{run}.csv")
     if args.events and race is not None:
-        race.reflex_run.events.to_jsonl(f"{args.events}.reflex.jsonl")
-        race.brain_run.events.to_jsonl(f"{args.events}.brain.jsonl")
+        for run, res in (("reflex", race.reflex_run), ("brain", race.brain_run)):
+            res.events.to_jsonl(f"{args.events}.{run}.jsonl")
+            _wrote(f"{args.events}.{run}.jsonl")
+    if args.vcd and race is not None:
+        from .mcu.vcd import write_race_vcd
+
+        write_race_vcd(args.vcd, {"reflex": race.reflex_run, "brain": race.brain_run},
+                       board.scenario.duration_s)
+        _wrote(args.vcd)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -95,5 +119,10 @@ def register(sub) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 4 into this file")
     p.add_argument("--trace", metavar="PREFIX", help="write both traces as PREFIX.*.csv")
     p.add_argument("--events", metavar="PREFIX", help="write both event streams as JSON Lines")
-    p.add_argument("--vcd", metavar="FILE", help="with --engine cosim: digital pins as VCD")
+    p.add_argument("--vcd", metavar="FILE",
+                   help="write both runs as VCD: board logic levels and (cosim) MCU pins as "
+                        "wires, v_div, v_cap, i_motor, ... as real variables")
+    from .mcu.cli import add_firmware_options
+
+    add_firmware_options(p)
     p.set_defaults(handler=_race)

@@ -30,5 +30,12 @@ static const int16_t RG_TEMP_TABLE[RG_TABLE_LEN] PROGMEM = {
     7647,   8123,   8680,   9349,  10190,  11316,  12999,  15000,
    15000,
 };
+// pin map ([mcu] table of the parameters)
+#define RG_PIN_CMD1 5  // mcu.cmd1_pin = D5
+#define RG_PIN_CMD2 6  // mcu.cmd2_pin = D6
+#define RG_PIN_RESET_N 7  // mcu.reset_n_pin = D7
+#define RG_PIN_Q_SENSE 2  // mcu.q_sense_pin = D2
+#define RG_PIN_THERMISTOR A0  // mcu.thermistor_adc
+#define RG_UART_BAUD 115200UL  // mcu.uart_baud
 
 #endif

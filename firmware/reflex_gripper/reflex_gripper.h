@@ -8,15 +8,15 @@
 #include <Arduino.h>
 
 #define RG_VERSION "1.0.0"
-#define RG_BAUD 115200UL
+#define RG_BAUD RG_UART_BAUD  // mcu.uart_baud (reflex_config.h)
 #define RG_PROTOCOL 1  // PROTOCOL.md version
 
-// Pin map (see the sketch header).
-#define PIN_THERMISTOR A0  // ADC0: thermistor divider
-#define PIN_Q_SENSE 2      // INT0: 555 output Q
-#define PIN_CMD1 5         // OC0B: H-bridge IN1 command
-#define PIN_CMD2 6         // OC0A: H-bridge IN2 command (PWM)
-#define PIN_RESET_N 7      // 555 RESET, active low
+// Pin map (see the sketch header): the [mcu] table, generated into reflex_config.h.
+#define PIN_THERMISTOR RG_PIN_THERMISTOR  // A0 (ADC0): thermistor divider
+#define PIN_Q_SENSE RG_PIN_Q_SENSE        // D2 (INT0): 555 output Q
+#define PIN_CMD1 RG_PIN_CMD1              // D5 (OC0B): H-bridge IN1 command
+#define PIN_CMD2 RG_PIN_CMD2              // D6 (OC0A): H-bridge IN2 command (PWM)
+#define PIN_RESET_N RG_PIN_RESET_N        // D7: 555 RESET, active low
 
 // Drive modes of the H-bridge commands.
 #define DRIVE_COAST 0

@@ -6,6 +6,13 @@ Board: Arduino Nano (ATmega328P, 16 MHz, variant ``eightanaloginputs``), flags f
 compiled with ``-Wall -Wextra`` and its warnings are reported; the core keeps the IDE's
 default warning level.
 
+Any sketch folder builds (``sketch_dir``): its main ``.ino`` is the one named like the folder,
+or the only one; further ``.ino`` files are appended in name order, as the IDE does (no
+prototypes are generated: declare functions before use). Given board parameters, the
+generated ``reflex_config.h`` (figures and the ``[mcu]`` pin map) is put beside the sketch's
+files in the build copy; the sketch may include it. The build writes the ELF and an Intel HEX
+for avrdude (:func:`avrdude_command`).
+
 The ELF is cached by a content hash of everything that goes into it (sketch files with the
 generated config header, core sources, flags, compiler version) under
 ``$REFLEXSIM_CACHE/firmware/<hash>/`` (default ``~/.cache/reflexsim``).
@@ -40,6 +47,9 @@ __all__ = [
     "find_toolchain",
     "build_firmware",
     "size_report",
+    "find_sketch",
+    "avrdude_command",
+    "prebuilt_firmware",
 ]
 
 #: Debian's arduino-core-avr tree.
@@ -82,6 +92,7 @@ class Toolchain:
     gxx: str
     ar: str
     size: str
+    objcopy: str
     core_dir: Path
     variant_dir: Path
     eeprom_dir: Path
@@ -104,6 +115,10 @@ class BuildResult:
         Compiler diagnostics of the sketch (empty if clean).
     cached : bool
         True if the ELF came from the cache without compiling.
+    hex : Path or None
+        Intel HEX of the flash image (beside the ELF), for avrdude.
+    sketch : str
+        Name of the sketch (its main ``.ino`` without the suffix).
     """
 
     elf: Path
@@ -112,6 +127,8 @@ class BuildResult:
     ram_bytes: int
     warnings: tuple[str, ...]
     cached: bool
+    hex: Path | None = None
+    sketch: str = SKETCH
 
 
 def cache_dir() -> Path:
@@ -129,7 +146,7 @@ def find_toolchain() -> Toolchain:
         With the command that installs what is missing.
     """
     tools = {}
-    for name in ("avr-gcc", "avr-g++", "avr-gcc-ar", "avr-size"):
+    for name in ("avr-gcc", "avr-g++", "avr-gcc-ar", "avr-size", "avr-objcopy"):
         path = shutil.which(name)
         if path is None:
             raise ToolchainError(f"{name} not found; {INSTALL_HINT}")
@@ -145,17 +162,57 @@ def find_toolchain() -> Toolchain:
     out = subprocess.run([tools["avr-gcc"], "--version"], capture_output=True, text=True,
                          check=True).stdout
     return Toolchain(tools["avr-gcc"], tools["avr-g++"], tools["avr-gcc-ar"], tools["avr-size"],
-                     core, variant, eeprom, out.splitlines()[0])
+                     tools["avr-objcopy"], core, variant, eeprom, out.splitlines()[0])
 
 
-def _sketch_files(sketch_dir: Path, board: BoardParams | None) -> dict[str, bytes]:
+def find_sketch(sketch_dir: str | Path) -> str:
+    """The main ``.ino`` file name of an Arduino sketch folder: the one named like the folder,
+    else the only one.
+
+    Raises
+    ------
+    BuildError
+        Not a folder, no ``.ino``, or several with none named like the folder.
+    """
+    d = Path(sketch_dir)
+    if not d.is_dir():
+        raise BuildError(f"sketch folder {d}: not a folder (give an Arduino sketch folder)")
+    inos = sorted(p.name for p in d.iterdir() if p.suffix == ".ino" and p.is_file())
+    if f"{d.resolve().name}.ino" in inos:
+        return f"{d.resolve().name}.ino"
+    if len(inos) == 1:
+        return inos[0]
+    if not inos:
+        raise BuildError(f"sketch folder {d}: no .ino file in the folder")
+    raise BuildError(f"sketch folder {d}: {len(inos)} .ino files and none named "
+                     f"{d.resolve().name}.ino; name the main one like the folder")
+
+
+def _sketch_files(sketch_dir: Path, board: BoardParams | None) -> tuple[str, dict[str, bytes]]:
+    main = find_sketch(sketch_dir)
     files = {p.name: p.read_bytes() for p in sorted(sketch_dir.iterdir())
-             if p.suffix in (".ino", ".h", ".cpp", ".c")}
-    if f"{SKETCH}.ino" not in files:
-        raise BuildError(f"{sketch_dir} has no {SKETCH}.ino")
+             if p.suffix in (".ino", ".h", ".cpp", ".c") and p.is_file()}
     if board is not None:
         files["reflex_config.h"] = render_config_header(board).encode()
-    return files
+    return main, files
+
+
+def _sketch_source(sketch_dir: Path, main: str, files: dict[str, bytes]) -> str:
+    """The ``.ino.cpp`` the IDE compiles: ``Arduino.h``, the main ``.ino``, then the others in
+    name order, each under a ``#line`` directive so diagnostics name the real file."""
+    order = [main] + sorted(n for n in files if n.endswith(".ino") and n != main)
+    parts = ["#include <Arduino.h>\n"]
+    for name in order:
+        parts.append(f'#line 1 "{sketch_dir / name}"\n' + files[name].decode("utf-8") + "\n")
+    return "".join(parts)
+
+
+def avrdude_command(hex_path: str | Path, port: str = "/dev/ttyUSB0",
+                    baud: int = 115200) -> str:
+    """The avrdude command that flashes ``hex_path`` onto a Nano through its bootloader
+    (``-c arduino``; 115200 Bd for the Optiboot bootloader, 57600 for the old one)."""
+    return (f"avrdude -p {MCU} -c arduino -P {port} -b {baud} -D "
+            f"-U flash:w:{hex_path}:i")
 
 
 def _core_sources(tc: Toolchain) -> list[Path]:
@@ -215,7 +272,7 @@ def build_firmware(board: BoardParams | None = None, *, cache: Path | None = Non
     cache : Path, optional
         Cache folder (default :func:`cache_dir`).
     sketch_dir : Path
-        The sketch folder.
+        An Arduino sketch folder (any main ``.ino`` name, see :func:`find_sketch`).
     force : bool
         Rebuild even if cached.
 
@@ -224,40 +281,45 @@ def build_firmware(board: BoardParams | None = None, *, cache: Path | None = Non
     ToolchainError, BuildError
     """
     tc = find_toolchain()
-    files = _sketch_files(Path(sketch_dir), board)
+    sketch_dir = Path(sketch_dir)
+    main, files = _sketch_files(sketch_dir, board)
+    name = Path(main).stem
     core = _core_sources(tc)
-    digest = _content_hash(tc, files, core)
+    digest = _content_hash(tc, {**files, "\0main": main.encode()}, core)
     out_dir = (cache or cache_dir()) / "firmware" / digest[:20]
-    elf = out_dir / f"{SKETCH}.elf"
+    elf = out_dir / f"{name}.elf"
+    hex_path = out_dir / f"{name}.hex"
     meta_path = out_dir / "build.json"
-    if not force and elf.is_file() and meta_path.is_file():
+    if not force and elf.is_file() and hex_path.is_file() and meta_path.is_file():
         meta = json.loads(meta_path.read_text())
         return BuildResult(elf, digest, meta["flash_bytes"], meta["ram_bytes"],
-                           tuple(meta["warnings"]), cached=True)
+                           tuple(meta["warnings"]), cached=True, hex=hex_path, sketch=name)
     out_dir.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=out_dir.parent, prefix=".build-") as tmp:
         work = Path(tmp)
-        src_dir = work / SKETCH
+        src_dir = work / name
         src_dir.mkdir()
-        for name, data in files.items():
-            (src_dir / name).write_bytes(data)
-        ino = src_dir / f"{SKETCH}.ino"
-        # What the IDE does with a .ino: include Arduino.h, keep line numbers of the sketch.
-        sketch_cpp = work / f"{SKETCH}.ino.cpp"
-        sketch_cpp.write_text(f'#include <Arduino.h>\n#line 1 "{sketch_dir / ino.name}"\n'
-                              + ino.read_text(encoding="utf-8"), encoding="utf-8")
+        for fname, data in files.items():
+            (src_dir / fname).write_bytes(data)
+        # What the IDE does with .ino files: include Arduino.h, keep the sketch's line numbers.
+        sketch_cpp = work / f"{name}.ino.cpp"
+        sketch_cpp.write_text(_sketch_source(sketch_dir, main, files), encoding="utf-8")
         includes = [tc.core_dir, tc.variant_dir, tc.eeprom_dir]
         jobs = [(sketch_cpp, work / "sketch.o", [src_dir, *includes], _SKETCH_WARNINGS)]
         jobs += [(src, work / "core" / (src.name + ".o"), includes, _CORE_WARNINGS)
                  for src in core]
+        jobs += [(src_dir / f, work / f"sketch_{f}.o", [src_dir, *includes], _SKETCH_WARNINGS)
+                 for f in sorted(files) if f.endswith((".c", ".cpp"))]
+        n_core = len(core)
         (work / "core").mkdir()
         with ThreadPoolExecutor(max_workers=os.cpu_count() or 2) as pool:
             diags = list(pool.map(lambda j: _run(_compile_cmd(tc, *j), j[0].name), jobs))
-        warnings = tuple(line for line in diags[0].splitlines() if line.strip())
+        sketch_diags = [diags[0], *diags[1 + n_core:]]
+        warnings = tuple(line for d in sketch_diags for line in d.splitlines() if line.strip())
         core_a = work / "core.a"
-        _run([tc.ar, "rcs", str(core_a), *(str(j[1]) for j in jobs[1:])], "core.a")
+        _run([tc.ar, "rcs", str(core_a), *(str(j[1]) for j in jobs[1:1 + n_core])], "core.a")
         _run([tc.gcc, "-w", *_LINK_FLAGS, "-o", str(work / elf.name), str(jobs[0][1]),
-              str(core_a), "-lm"], "link")
+              *(str(j[1]) for j in jobs[1 + n_core:]), str(core_a), "-lm"], "link")
         flash, ram = size_report(work / elf.name, tc)
         if flash > NANO_FLASH_BYTES:
             raise BuildError(f"sketch needs {flash} bytes of flash; the Nano has "
@@ -267,10 +329,44 @@ def build_firmware(board: BoardParams | None = None, *, cache: Path | None = Non
         staged = work / "out"
         staged.mkdir()
         shutil.copy2(work / elf.name, staged / elf.name)
+        _run([tc.objcopy, "-O", "ihex", "-R", ".eeprom", str(work / elf.name),
+              str(staged / hex_path.name)], "objcopy")
         (staged / "build.json").write_text(json.dumps(
             {"flash_bytes": flash, "ram_bytes": ram, "warnings": list(warnings),
              "toolchain": tc.version}, indent=1))
         if out_dir.exists():
             shutil.rmtree(out_dir)
         os.replace(staged, out_dir)
-    return BuildResult(elf, digest, flash, ram, warnings, cached=False)
+    return BuildResult(elf, digest, flash, ram, warnings, cached=False, hex=hex_path, sketch=name)
+
+
+def prebuilt_firmware(elf: str | Path, *, cache: Path | None = None) -> BuildResult:
+    """A :class:`BuildResult` for an ELF built elsewhere (``--elf``): its size report and an
+    Intel HEX written into the cache (named by the ELF's hash).
+
+    Raises
+    ------
+    BuildError
+        The file is missing, not an AVR ELF, or too big for the Nano.
+    """
+    elf = Path(elf)
+    if not elf.is_file():
+        raise BuildError(f"--elf {elf}: file not found")
+    head = elf.read_bytes()[:20]
+    # ELF magic, and e_machine 83 = EM_AVR (little-endian half-word at offset 18).
+    if head[:4] != b"\x7fELF" or int.from_bytes(head[18:20], "little") != 83:
+        raise BuildError(f"--elf {elf}: not an AVR ELF file (build it for the ATmega328P)")
+    tc = find_toolchain()
+    digest = hashlib.sha256(elf.read_bytes()).hexdigest()
+    flash, ram = size_report(elf, tc)
+    if flash > NANO_FLASH_BYTES or ram > NANO_RAM_BYTES:
+        raise BuildError(f"--elf {elf}: needs {flash} bytes of flash and {ram} of RAM; the Nano "
+                         f"has {NANO_FLASH_BYTES} and {NANO_RAM_BYTES}")
+    out_dir = (cache or cache_dir()) / "hex" / digest[:20]
+    out_dir.mkdir(parents=True, exist_ok=True)
+    hex_path = out_dir / f"{elf.stem}.hex"
+    if not hex_path.is_file():
+        tmp = out_dir / f".{elf.stem}.hex.tmp"
+        _run([tc.objcopy, "-O", "ihex", "-R", ".eeprom", str(elf), str(tmp)], "objcopy")
+        os.replace(tmp, hex_path)
+    return BuildResult(elf, digest, flash, ram, (), cached=True, hex=hex_path, sketch=elf.stem)

@@ -1,38 +1,85 @@
-"""``reflexsim firmware ...``: build the sketch, generate its config header."""
+"""``reflexsim firmware ...``: build the sketch, generate its config header; the ``--sketch`` /
+``--elf`` options other commands share."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
+import sys
 from pathlib import Path
 
-from ..params import BoardParams, load_toml
+from ..params import SET_HELP, BoardParams, apply_sets, load_toml
 
-__all__ = ["register"]
+__all__ = ["register", "add_firmware_options", "firmware_for", "elf_for"]
 
 
 def _board(args: argparse.Namespace) -> BoardParams | None:
-    return load_toml(args.params) if args.params else None
+    """``None`` (the committed header) unless ``--params`` or ``--set`` is given."""
+    if not args.params and not args.set:
+        return None
+    return apply_sets(load_toml(args.params) if args.params else BoardParams(), args.set)
+
+
+def add_firmware_options(p: argparse.ArgumentParser) -> None:
+    """``--sketch DIR`` / ``--elf FILE``: the brain's firmware instead of the project's."""
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--sketch", metavar="DIR",
+                   help="an Arduino sketch folder to build and run as the brain (any .ino "
+                        "name; its pins are the [mcu] table of the parameters)")
+    g.add_argument("--elf", metavar="FILE",
+                   help="a firmware ELF already built for the ATmega328P (16 MHz) to run")
+
+
+def firmware_for(args: argparse.Namespace, board: BoardParams | None):
+    """The :class:`~reflexsim.mcu.build.BuildResult` that ``--sketch`` / ``--elf`` (or
+    neither: the project's sketch) select, built for ``board``."""
+    from .build import build_firmware, prebuilt_firmware
+    from .fwconfig import FIRMWARE_DIR
+
+    if getattr(args, "elf", None):
+        return prebuilt_firmware(args.elf)
+    sketch = getattr(args, "sketch", None)
+    return build_firmware(board, sketch_dir=Path(sketch) if sketch else FIRMWARE_DIR,
+                          force=getattr(args, "force", False))
+
+
+def elf_for(args: argparse.Namespace, board: BoardParams) -> Path:
+    """The ELF path of :func:`firmware_for` (what ``race --engine cosim`` and ``serve`` run)."""
+    return firmware_for(args, board).elf
 
 
 def _build(args: argparse.Namespace) -> int:
-    from .build import NANO_FLASH_BYTES, NANO_RAM_BYTES, build_firmware
+    from .build import NANO_FLASH_BYTES, NANO_RAM_BYTES, avrdude_command
 
-    res = build_firmware(_board(args), force=args.force)
+    res = firmware_for(args, _board(args))
+    elf, hex_path = res.elf, res.hex
+    if args.output_dir:
+        out = Path(args.output_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        elf = Path(shutil.copy2(res.elf, out / res.elf.name))
+        hex_path = Path(shutil.copy2(res.hex, out / res.hex.name))
+        print(f"wrote {elf}", file=sys.stderr)
+        print(f"wrote {hex_path}", file=sys.stderr)
+    flash_cmd = avrdude_command(hex_path, args.port)
     for line in res.warnings:
-        print(line)
+        print(line, file=sys.stderr if args.json else sys.stdout)
     if args.json:
-        print(json.dumps({"elf": str(res.elf), "content_hash": res.content_hash,
+        print(json.dumps({"sketch": res.sketch, "elf": str(elf), "hex": str(hex_path),
+                          "avrdude": flash_cmd, "content_hash": res.content_hash,
                           "flash_bytes": res.flash_bytes, "flash_max_bytes": NANO_FLASH_BYTES,
                           "ram_bytes": res.ram_bytes, "ram_max_bytes": NANO_RAM_BYTES,
                           "warnings": list(res.warnings), "cached": res.cached}, indent=2))
         return 0
-    print(res.elf)
+    print(elf)
+    print(f"hex:   {hex_path}")
     print(f"flash: {res.flash_bytes} of {NANO_FLASH_BYTES} bytes "
           f"({100 * res.flash_bytes / NANO_FLASH_BYTES:.1f} %)")
     print(f"RAM:   {res.ram_bytes} of {NANO_RAM_BYTES} bytes "
           f"({100 * res.ram_bytes / NANO_RAM_BYTES:.1f} %) static; the rest is stack")
     print("cached" if res.cached else "built", f"({len(res.warnings)} warning lines)")
+    print(f"flash a Nano: {flash_cmd}")
+    print("  (Nanos with the old bootloader: -b 57600)")
     return 0
 
 
@@ -47,12 +94,18 @@ def _config(args: argparse.Namespace) -> int:
         if current != text:
             raise UserError(f"{target} is out of date; run `reflexsim firmware config --write`")
         print(f"{target} is up to date")
-    elif args.write:
+    elif args.write or args.output:
         target.write_text(text, encoding="utf-8")
-        print(target)
+        print(f"wrote {target}", file=sys.stderr)
     else:
         print(text, end="")
     return 0
+
+
+def _param_options(p: argparse.ArgumentParser, params_help: str) -> None:
+    p.add_argument("--params", metavar="FILE", help=params_help)
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -62,19 +115,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     sub = p.add_subparsers(dest="firmware_command", metavar="ACTION")
     sub.required = True
 
-    b = sub.add_parser("build", help="compile the sketch with avr-gcc (cached ELF)",
-                       description="Compile firmware/reflex_gripper for the Arduino Nano "
-                                   "(ATmega328P, 16 MHz) against Debian's Arduino core; print "
-                                   "the ELF path and a flash/RAM report.")
-    b.add_argument("--params", metavar="FILE", help="board TOML; generates the config header "
-                                                    "from it instead of the committed one")
+    b = sub.add_parser("build", help="compile the sketch with avr-gcc (cached ELF and HEX)",
+                       description="Compile firmware/reflex_gripper (or --sketch DIR) for the "
+                                   "Arduino Nano (ATmega328P, 16 MHz) against Debian's Arduino "
+                                   "core; print the ELF and HEX paths, a flash/RAM report and "
+                                   "the avrdude command that flashes a Nano.")
+    _param_options(b, "board TOML; generates the config header from it instead of the "
+                      "committed one")
+    add_firmware_options(b)
+    b.add_argument("--output-dir", metavar="DIR", help="also copy the ELF and HEX into DIR")
+    b.add_argument("--port", default="/dev/ttyUSB0",
+                   help="serial port in the printed avrdude command (default /dev/ttyUSB0)")
     b.add_argument("--force", action="store_true", help="rebuild even if cached")
     b.add_argument("--json", action="store_true", help="print the report as JSON")
     b.set_defaults(handler=_build)
 
     c = sub.add_parser("config", help="generate reflex_config.h from the board parameters",
                        description="Print, write or check the sketch's generated config header.")
-    c.add_argument("--params", metavar="FILE", help="board TOML (default: built-in defaults)")
+    _param_options(c, "board TOML (default: built-in defaults)")
     g = c.add_mutually_exclusive_group()
     g.add_argument("--write", action="store_true", help="write the header into the sketch")
     g.add_argument("--check", action="store_true", help="fail if the header is out of date")

@@ -35,19 +35,19 @@ from pathlib import Path
 from typing import Any
 
 from ..engine import SimResult, Simulator, run
-from ..params import BoardParams
+from ..params import BoardParams, McuParams
 from ..race import path_times, race_summary
 from .build import build_firmware
 from .simavr import Mcu, PinChange, simavr_millivolts
-from .vcd import write_vcd
 
 __all__ = ["FirmwareBrain", "simulate_cosim", "run_race_cosim", "PIN_MAP", "FIRMWARE_KINDS",
            "recorded_stimulus", "replay_free_running"]
 
-#: MCU pin → board pin (outputs) — see the sketch's pin map.
-PIN_MAP = {"D5": "cmd1", "D6": "cmd2", "D7": "reset_n"}
-Q_SENSE_PIN = "D2"
-ADC_CHANNEL = 0
+#: MCU pin → board pin (outputs) of the project's sketch (the ``[mcu]`` defaults); a
+#: :class:`FirmwareBrain` uses its board's ``[mcu]`` table (:attr:`FirmwareBrain.pin_map`).
+PIN_MAP = McuParams().output_pins()
+Q_SENSE_PIN = McuParams().q_sense_pin
+ADC_CHANNEL = McuParams().thermistor_adc
 
 #: Firmware line kinds → event kinds.
 FIRMWARE_KINDS = {
@@ -67,13 +67,17 @@ class FirmwareBrain:
     elf : path
         Firmware built for this board (:func:`reflexsim.mcu.build.build_firmware`).
     p : BoardParams
-        Board parameters (logic rail = the MCU's VCC and AVCC).
+        Board parameters (logic rail = the MCU's VCC and AVCC; ``p.mcu`` the pin map).
     """
 
     def __init__(self, elf: str | Path, p: BoardParams) -> None:
         self.mcu = Mcu(elf, vcc_v=p.supply.logic_v)
-        self.mcu.watch(PIN_MAP, stop=True)
-        self.mcu.watch([Q_SENSE_PIN], stop=False)
+        #: MCU output pin → board input (``cmd1``, ``cmd2``, ``reset_n``), from ``p.mcu``.
+        self.pin_map = p.mcu.output_pins()
+        self.q_pin = p.mcu.q_sense_pin
+        self.adc_channel = p.mcu.thermistor_adc
+        self.mcu.watch(self.pin_map, stop=True)
+        self.mcu.watch([self.q_pin], stop=False)
         self.f = self.mcu.freq_hz
         self._pending: list[tuple[int, int, str, int]] = []  # (cycle, seq, kind, value)
         self._seq = 0
@@ -95,7 +99,7 @@ class FirmwareBrain:
     def start(self, sim: Simulator) -> None:
         """Drive D2 with the initial Q level."""
         self._q = bool(sim.q_level())
-        self.mcu.set_pin(Q_SENSE_PIN, self._q)
+        self.mcu.set_pin(self.q_pin, self._q)
 
     def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
         """Run the MCU up to ``t_limit_s`` or its next output edge.
@@ -109,7 +113,7 @@ class FirmwareBrain:
         q = bool(sim.q_level())
         if q != self._q:
             self._q = q
-            m.set_pin(Q_SENSE_PIN, q)
+            m.set_pin(self.q_pin, q)
         t_lim = min(t_limit_s, self.t_end_s)
         limit = m.cycles(t_lim)
         while True:
@@ -132,8 +136,8 @@ class FirmwareBrain:
 
     def _raise_adc(self, t_s: float, temp_c: float, v: float) -> None:
         mv = simavr_millivolts(v, self.mcu.vref_mv())
-        self.mcu.set_adc_raw_mv(ADC_CHANNEL, mv)
-        self.adc_log.append((ADC_CHANNEL, mv))
+        self.mcu.set_adc_raw_mv(self.adc_channel, mv)
+        self.adc_log.append((self.adc_channel, mv))
         self._temp_t.append(t_s)
         self._temp_c.append(temp_c)
 
@@ -146,15 +150,15 @@ class FirmwareBrain:
         m = self.mcu
         self.pin_log.extend(m.pin_changes)
         for c in m.pin_changes:
-            if c.pin in PIN_MAP and not c.external:
-                self._push(c.cycle, PIN_MAP[c.pin], c.level)
+            if c.pin in self.pin_map and not c.external:
+                self._push(c.cycle, self.pin_map[c.pin], c.level)
         m.pin_changes.clear()
         delay = m.adc_sample_delay_cycles
         self._samples.extend((a.cycle + delay, a.channel) for a in m.adc_starts)
         m.adc_starts.clear()
         while self._samples and self._samples[0][0] <= m.cycle:
             cycle, channel = self._samples.pop(0)
-            if channel != ADC_CHANNEL:
+            if channel != self.adc_channel:
                 self.adc_log.append((channel, 0))  # unconnected: simavr reads 0 V
             elif cycle / self.f < t_lim and not (self._pending and self._pending[0][0] <= cycle):
                 # Before the board's next own event and before any output edge not yet
@@ -214,8 +218,8 @@ def replay_free_running(elf: str | Path, brain: FirmwareBrain, t_end_s: float,
     from C: the reference for the co-simulation's speed. Returns the MCU, whose pin changes
     and UART output match the co-simulation's when the replay is faithful."""
     m = Mcu(elf, vcc_v=vcc_v)
-    m.watch(PIN_MAP, stop=False)
-    m.watch([Q_SENSE_PIN], stop=False)
+    m.watch(brain.pin_map, stop=False)
+    m.watch([brain.q_pin], stop=False)
     m.replay(*recorded_stimulus(brain))
     m.run_until(t_end_s)
     return m
@@ -235,33 +239,48 @@ def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None,
     return result, brain
 
 
-def _vcd_signals(prefix: str, brain: FirmwareBrain, res: SimResult) -> dict[str, list]:
-    names = {"D2": "q_sense", "D5": "cmd1", "D6": "cmd2", "D7": "reset_n"}
-    sig: dict[str, list] = {f"{prefix}_{n}": [] for n in names.values()}
+def _pin_signals(brain: FirmwareBrain) -> dict[str, list]:
+    names = {pin: name for pin, name in brain.pin_map.items()} | {brain.q_pin: "q_sense"}
+    sig: dict[str, list] = {f"mcu_{n}": [] for n in names.values()}
     for c in brain.pin_log:
         if c.pin in names:
-            sig[f"{prefix}_{names[c.pin]}"].append((c.cycle / brain.f, c.level))
-    sig[f"{prefix}_override"] = [(e.t_s, 1 if e.kind == "override.on" else 0)
-                                 for e in res.events.of_kind("override.on", "override.off")]
+            sig[f"mcu_{names[c.pin]}"].append((c.cycle / brain.f, c.level))
     return sig
 
 
 def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None = None,
-                   *, record: bool = False) -> dict:
+                   *, record: bool = False, elf: str | Path | None = None) -> dict:
     """The race of :func:`reflexsim.race.run_race` with the real firmware as the brain.
 
-    Returns the same JSON dict (``engine = "cosim"``). With ``vcd_path``, the MCU pins of both
-    runs (``reflex_*`` and ``brain_*``) and the override state are written as a VCD.
+    Parameters
+    ----------
+    board : BoardParams, optional
+        Parameters (``board.mcu`` is the firmware's pin map).
+    vcd_path : path, optional
+        Write a VCD: per run (``reflex_*``, ``brain_*``) the MCU pins as seen by the MCU
+        (``*_mcu_cmd1``, ``*_mcu_q_sense``, ...), the board's traced signals (digital levels
+        as wires, ``v_div``, ``v_cap``, ``i_motor``, ... as reals) and the override state.
+    record : bool
+        Record the traces (implied by ``vcd_path``).
+    elf : path, optional
+        Firmware to run (default: the project's sketch built for ``board``).
+
+    Returns
+    -------
+    dict
+        The race JSON (``engine = "cosim"``).
     """
     p = board or BoardParams()
-    elf = build_firmware(p).elf
+    elf = elf or build_firmware(p).elf
+    record = record or vcd_path is not None
     with_reflex = replace(p, hbridge=replace(p.hbridge, override_enabled=True))
     brain_only = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
     r1, b1 = simulate_cosim(with_reflex, elf=elf, record=record)
     r2, b2 = simulate_cosim(brain_only, elf=elf, record=record)
     if vcd_path is not None:
-        sig = {**_vcd_signals("reflex", b1, r1), **_vcd_signals("brain", b2, r2)}
-        init = {k: 0 for k in sig}
-        write_vcd(vcd_path, sig, initial=init, end_s=p.scenario.duration_s)
+        from .vcd import write_race_vcd
+
+        write_race_vcd(vcd_path, {"reflex": r1, "brain": r2}, p.scenario.duration_s,
+                       pins={"reflex": _pin_signals(b1), "brain": _pin_signals(b2)})
     return race_summary(path_times(r1.events, "reflex"), path_times(r2.events, "brain"), p,
                         "cosim")

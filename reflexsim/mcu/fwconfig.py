@@ -1,9 +1,11 @@
 """The sketch's ``reflex_config.h``, generated from :class:`~reflexsim.params.BoardParams`.
 
-The firmware types no board figure itself: threshold, hysteresis, PWM value, timing and the
-ADC-code-to-temperature table all come from here, so the firmware, the behavioural models and
-the netlists share one source of truth. The committed header holds the defaults and a test
-checks it equals :func:`render_config_header` of ``BoardParams()``; regenerate it with
+The firmware types no board figure itself: threshold, hysteresis, PWM value, timing, the
+ADC-code-to-temperature table and the pin map (``[mcu]``: ``RG_PIN_*``, ``RG_UART_BAUD``;
+not part of :func:`config_id`, which ties EEPROM settings to the figures) all come from here,
+so the firmware, the behavioural models and the netlists share one source of truth. The
+committed header holds the defaults and a test checks it equals
+:func:`render_config_header` of ``BoardParams()``; regenerate it with
 ``reflexsim firmware config --write``.
 
 Temperature table: ``RG_TABLE_LEN`` entries in 0.01 °C for ADC codes ``0, 16, 32, ..., 1024``,
@@ -15,13 +17,13 @@ the NTC's usable −55…150 °C. The firmware interpolates linearly between ent
 from __future__ import annotations
 
 import hashlib
-from pathlib import Path
 
 import numpy as np
 
 from ..blocks.comparator import release_threshold_v, trip_threshold_v
 from ..blocks.thermistor import divider_temperature_c
 from ..params import BoardParams
+from ..resources import data_dir
 
 __all__ = [
     "FIRMWARE_DIR",
@@ -38,10 +40,12 @@ __all__ = [
     "table_temperature_c",
     "render_config_header",
     "config_id",
+    "arduino_pin",
+    "pin_map_defines",
 ]
 
 #: The sketch folder (opens in the Arduino IDE as is).
-FIRMWARE_DIR = Path(__file__).resolve().parents[2] / "firmware" / "reflex_gripper"
+FIRMWARE_DIR = data_dir("firmware") / "reflex_gripper"
 #: The generated header inside it.
 CONFIG_HEADER = FIRMWARE_DIR / "reflex_config.h"
 
@@ -138,6 +142,28 @@ def _body(board: BoardParams) -> list[str]:
     ]
 
 
+def arduino_pin(name: str) -> str:
+    """The Arduino pin number (``"5"``) or analog macro (``"A0"``) of a Nano pin name."""
+    return name[1:] if name.startswith("D") else name
+
+
+def pin_map_defines(board: BoardParams) -> list[str]:
+    """``#define RG_PIN_* / RG_UART_BAUD`` lines of the ``[mcu]`` table (a sketch may use
+    them; the project's sketch takes its pin map from them)."""
+    m = board.mcu
+    return [
+        "// pin map ([mcu] table of the parameters)",
+        f"#define RG_PIN_CMD1 {arduino_pin(m.cmd1_pin)}  // mcu.cmd1_pin = {m.cmd1_pin}",
+        f"#define RG_PIN_CMD2 {arduino_pin(m.cmd2_pin)}  // mcu.cmd2_pin = {m.cmd2_pin}",
+        f"#define RG_PIN_RESET_N {arduino_pin(m.reset_n_pin)}  // mcu.reset_n_pin = "
+        f"{m.reset_n_pin}",
+        f"#define RG_PIN_Q_SENSE {arduino_pin(m.q_sense_pin)}  // mcu.q_sense_pin = "
+        f"{m.q_sense_pin}",
+        f"#define RG_PIN_THERMISTOR A{m.thermistor_adc}  // mcu.thermistor_adc",
+        f"#define RG_UART_BAUD {m.uart_baud}UL  // mcu.uart_baud",
+    ]
+
+
 def config_id(board: BoardParams) -> int:
     """16-bit identifier of the generated figures (stored with the EEPROM settings)."""
     digest = hashlib.sha256("\n".join(_body(board)).encode()).digest()
@@ -156,6 +182,7 @@ def render_config_header(board: BoardParams) -> str:
         "",
         f"#define RG_CONFIG_ID 0x{config_id(board):04X}u",
         *_body(board),
+        *pin_map_defines(board),
         "",
         "#endif",
     ]

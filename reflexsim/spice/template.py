@@ -17,13 +17,14 @@ from dataclasses import fields
 from pathlib import Path
 
 from ..params import BoardParams
+from ..resources import data_dir
 from ..validation import ParameterError, spec_of
 
 __all__ = ["NETLIST_DIR", "netlist_path", "netlist_params", "board_values", "format_number",
            "render", "PARAM_NAME"]
 
 #: Folder of the shipped netlists (``netlists/`` at the project root).
-NETLIST_DIR = Path(__file__).resolve().parents[2] / "netlists"
+NETLIST_DIR = data_dir("netlists")  # the wheel's copy or the checkout's
 
 #: A parameter name reflexsim may set: lower-case identifier.
 PARAM_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
