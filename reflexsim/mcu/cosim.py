@@ -94,6 +94,9 @@ class FirmwareBrain:
         self._adc_seen = 0
         self.t_end_s = p.scenario.duration_s
         self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
+        self._cmd: dict[str, bool] = {}
+        #: When the MCU first commanded the bridge open (``cmd1`` high, ``cmd2`` low), s.
+        self.first_open_cmd_s: float | None = None
 
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:
@@ -133,6 +136,10 @@ class FirmwareBrain:
                 self._raise_adc(sim.t_s, float(sim.value("temp")[0]), sim.divider_v())
             else:
                 sim.set_pin(kind, bool(value))
+                self._cmd[kind] = bool(value)
+                if (self.first_open_cmd_s is None and self._cmd.get("cmd1") is True
+                        and self._cmd.get("cmd2") is False):
+                    self.first_open_cmd_s = sim.t_s
 
     def _raise_adc(self, t_s: float, temp_c: float, v: float) -> None:
         mv = simavr_millivolts(v, self.mcu.vref_mv())
@@ -230,12 +237,19 @@ def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None,
     """Simulate ``p`` over ``p.scenario.duration_s`` with the real firmware as the brain.
 
     Returns the result (board and firmware events merged) and the controller (its MCU holds
-    the pin changes, its ``lines`` the UART text).
+    the pin changes, its ``lines`` the UART text). A sketch that reports no ``EV detect`` line
+    gets a ``brain.detect`` event (``from_pins=True``) at its first opening command on the
+    bridge pins (``cmd1`` high, ``cmd2`` low), so the race measures any sketch.
     """
     elf = elf or build_firmware(p).elf
     sim = Simulator(p, record=record)
     brain = FirmwareBrain(elf, p)
     result = run(sim, brain, p.scenario.duration_s)
+    if not result.events.has("brain.detect") and brain.first_open_cmd_s is not None:
+        # A sketch that prints no "EV detect" line: its decision is its first opening command.
+        t = brain.first_open_cmd_s
+        result.events.emit(t, "firmware", "brain.detect", from_pins=True,
+                           temp_bead_c=brain._bead_temp_at(t))
     return result, brain
 
 

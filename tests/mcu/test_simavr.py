@@ -9,7 +9,7 @@ import pytest
 
 from reflexsim.device import frame
 from reflexsim.mcu.simavr import Mcu, datasheet_code, simavr_millivolts
-from reflexsim.mcu.vcd import pin_changes_to_signals, write_vcd
+from reflexsim.mcu.vcd import pin_changes_to_signals, read_vcd, write_vcd
 
 from .conftest import run_until_text
 
@@ -161,6 +161,7 @@ def test_vcd_export(firmware, tmp_path):
     path = write_vcd(tmp_path / "pins.vcd", pin_changes_to_signals(m.pin_changes, F_CPU),
                      end_s=0.02)
     text = path.read_text()
-    assert "$timescale 1ps $end" in text and "$var wire 1" in text and " D6 $end" in text
+    assert "$timescale 1 ps $end" in text and "$var wire 1" in text and " D6 $end" in text
     first_d6 = next(c for c in m.pin_changes if c.pin == "D6")
-    assert f"#{first_d6.cycle * 62500}" in text  # 62.5 ns per cycle, exact in ps
+    d6 = read_vcd(path)["reflexsim.D6"]
+    assert (first_d6.cycle * 62500, str(first_d6.level)) in d6  # 62.5 ns a cycle, exact in ps
