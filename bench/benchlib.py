@@ -42,7 +42,7 @@ def base_parser(description: str, default_out: str) -> argparse.ArgumentParser:
                    help="longest wait for one step of a trial (s)")
     p.add_argument("--boot-timeout", type=float, default=5.0, metavar="S",
                    help="wait this long for the device to answer after opening (s)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", "--quiet", action="store_true", help="no progress bar")
     return p
 
 

@@ -46,6 +46,7 @@ from __future__ import annotations
 import csv
 import math
 import os
+from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
@@ -263,7 +264,8 @@ class MonteCarloResult:
 
 def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
                    spec: MonteCarloSpec | None = None, jobs: int = 1,
-                   executor: Executor | None = None) -> MonteCarloResult:
+                   executor: Executor | None = None,
+                   on_chunk: Callable[[int], None] | None = None) -> MonteCarloResult:
     """Run ``n`` variants.
 
     Parameters
@@ -279,6 +281,8 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
         core).
     executor : concurrent.futures.Executor, optional
         Runs the chunks (its ``map``); e.g. a Dask client's ``get_executor()``.
+    on_chunk : callable, optional
+        Called with the number of variants of each chunk as it completes (progress bars).
     """
     board = board or BoardParams()
     spec = spec or MonteCarloSpec()
@@ -294,13 +298,19 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
     sizes = [CHUNK] * (n // CHUNK) + ([n % CHUNK] if n % CHUNK else [])
     seeds = np.random.SeedSequence(int(seed)).spawn(len(sizes))
     tasks = [(board, spec, k, s) for k, s in zip(sizes, seeds, strict=True)]
+    def done(results):
+        for size, part in zip(sizes, results, strict=True):
+            if on_chunk is not None:
+                on_chunk(size)
+            yield part
+
     if executor is not None:
-        parts = list(executor.map(_chunk_task, tasks))
+        parts = list(done(executor.map(_chunk_task, tasks)))
     elif jobs > 1 and len(tasks) > 1:
         with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as ex:
-            parts = list(ex.map(_chunk_task, tasks))
+            parts = list(done(ex.map(_chunk_task, tasks)))
     else:
-        parts = [_chunk_task(t) for t in tasks]
+        parts = list(done(_chunk_task(t) for t in tasks))
     cols = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
     return MonteCarloResult(cols, board, spec, int(seed))
 

@@ -429,7 +429,9 @@ def parse_quantity(text: str, unit: str = "", name: str = "value") -> float:
     units = (unit, *_UNIT_ALIASES.get(unit, ())) if unit and unit != "1" else ()
     if m is not None:
         number, suffix = float(m[1]), m[2]
-        if suffix == "" or suffix in units:
+        if not math.isfinite(number):
+            suffix = "\0"  # 1e400: not a number a part can have
+        elif suffix == "" or suffix in units:
             return number
         head, rest = suffix[:1], suffix[1:]
         if head in _PREFIX and (rest == "" or rest in units):

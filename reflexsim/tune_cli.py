@@ -8,6 +8,7 @@ import math
 import sys
 
 from .params import SET_HELP, BoardParams, apply_sets, load_toml
+from .progress import add_quiet_option
 
 __all__ = ["register"]
 
@@ -44,14 +45,20 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _montecarlo(args: argparse.Namespace) -> int:
     from .montecarlo import load_spec, plot_histograms, run_montecarlo, write_csv
+    from .progress import progress
 
     spec = load_spec(args.spec) if args.spec else None
-    res = run_montecarlo(_board(args), args.n, seed=args.seed, spec=spec, jobs=args.jobs)
+    board = _board(args)
+    with progress(args.n, "montecarlo", "variant", quiet=args.quiet) as bar:
+        res = run_montecarlo(board, args.n, seed=args.seed, spec=spec, jobs=args.jobs,
+                             on_chunk=bar.update)
     summary = res.summary()
     if args.csv:
         write_csv(res, args.csv)
+        print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
-        plot_histograms(res, args.plot)
+        for path in plot_histograms(res, args.plot):
+            print(f"wrote {path}", file=sys.stderr)
     for rule, count in summary["design_rules"].items():
         if count:
             print(f"reflexsim: warning: {count} of {res.n} variants: {_RULE_TEXT[rule]}",
@@ -107,17 +114,22 @@ def _sweep(args: argparse.Namespace) -> int:
     import csv
     import itertools
 
+    from tqdm import tqdm
+
     from .params import with_value
+    from .progress import progress
     from .race import run_race
     from .vector import reflex_batch
 
     axes = [_parse_axis(a) for a in args.axes]
     base = _board(args)
+    n_points = math.prod(len(vals) for _, vals in axes)
     out = open(args.csv, "w", newline="", encoding="utf-8") if args.csv else sys.stdout
     cols = ["reflex_trip_s", "reflex_trip_temp_c", "reflex_release_s", "brain_release_s",
             "reflex_release_latency_s", "speedup_total", "pulse_width_s",
             "i_peak_overdrive_a", "winding_rise_k"]
     rows: list[list] = []
+    bar = progress(n_points, "sweep", "point", quiet=args.quiet)
     try:
         w = csv.writer(out)
         w.writerow([name for name, _ in axes] + cols + list(_RULE_TEXT))
@@ -139,22 +151,27 @@ def _sweep(args: argparse.Namespace) -> int:
             rows.append(list(combo) + row)
             w.writerow(list(combo) + ["" if x is None else repr(float(x)) for x in row]
                        + [str(x).lower() for x in rules])
+            bar.update(1)
             where = ", ".join(f"{n}={v:g}" for (n, _), v in zip(axes, combo, strict=True))
             if r["trip_s"] is not None and r["release_s"] is None:
-                print(f"reflexsim: warning: {where}: the reflex fired but the fingers never "
-                      "cleared the object", file=sys.stderr)
+                tqdm.write(f"reflexsim: warning: {where}: the reflex fired but the fingers never "
+                           "cleared the object", file=sys.stderr)
             for rule, hit in zip(_RULE_TEXT, rules, strict=True):
                 if hit:
-                    print(f"reflexsim: warning: {where}: {_RULE_TEXT[rule]}", file=sys.stderr)
+                    tqdm.write(f"reflexsim: warning: {where}: {_RULE_TEXT[rule]}",
+                               file=sys.stderr)
     finally:
+        bar.close()
         if out is not sys.stdout:
             out.close()
+    if args.csv:
+        print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
-        _plot_sweep(axes, rows, args.plot)
+        print(f"wrote {_plot_sweep(axes, rows, args.plot)}", file=sys.stderr)
     return 0
 
 
-def _plot_sweep(axes, rows, directory) -> None:
+def _plot_sweep(axes, rows, directory):
     """Trip temperature and release latency against the first axis, one line per
     combination of the others; written to ``DIR/sweep.png``."""
     from pathlib import Path
@@ -187,6 +204,7 @@ def _plot_sweep(axes, rows, directory) -> None:
         ax_t.legend(fontsize=7)
     fig.savefig(out_dir / "sweep.png", dpi=110)
     plt.close(fig)
+    return out_dir / "sweep.png"
 
 
 def register(sub) -> None:
@@ -214,6 +232,7 @@ def register(sub) -> None:
     m.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
     m.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
                    help=SET_HELP)
+    add_quiet_option(m)
     m.add_argument("--spec", metavar="FILE", help="tolerances and yield spec (TOML)")
     m.add_argument("--n", type=int, default=10_000, help="number of variants (default 10000)")
     m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -234,6 +253,7 @@ def register(sub) -> None:
     w.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
     w.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
                    help=SET_HELP)
+    add_quiet_option(w)
     w.add_argument("--csv", metavar="FILE", help="output CSV (default: stdout)")
     w.add_argument("--plot", metavar="DIR",
                    help="write DIR/sweep.png: trip temperature and release latency against "

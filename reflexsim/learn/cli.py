@@ -60,12 +60,20 @@ def evaluate_heatmap(run: LearningRun, detector: ThinDetector, seed: int, k: int
     return scene, heat, score_heatmap(heat, scene), cutout
 
 
+def _png(path):
+    """``path`` with ``.png`` added when it has no suffix (what matplotlib writes)."""
+    from pathlib import Path
+
+    p = Path(path)
+    return p if p.suffix else p.with_suffix(".png")
+
+
 def _cmd_learn(args: argparse.Namespace) -> int:
     run, _ = train(args.seed, args.configs, progress=not args.no_progress)
     if args.plot:
         from .plots import plot_learning
 
-        plot_learning(run, args.plot)
+        print(f"wrote {_png(plot_learning(run, _png(args.plot)))}", file=sys.stderr)
     if args.json:
         print(json.dumps(run.to_json(), indent=1))
     else:
@@ -97,7 +105,7 @@ def _cmd_heatmap(args: argparse.Namespace) -> int:
         for k in (1, 2):  # Fig. 9b: more scenes with unseen objects
             s2, h2, sc2, _ = evaluate_heatmap(run, detector, args.seed, k)
             items.append((s2, h2, f"unseen scene {k + 1} (IoU {sc2['iou']:.2f})"))
-        plot_heatmaps(items, args.out)
+        print(f"wrote {plot_heatmaps(items, _png(args.out))}", file=sys.stderr)
     doc = {"grid": [[round(float(v), 6) for v in row] for row in heat.grid], **score}
     if args.json:
         print(json.dumps(doc))
@@ -117,7 +125,7 @@ def register(subparsers) -> None:
     p.add_argument("--seed", type=int, default=0, help="seed of everything random (0)")
     p.add_argument("--json", action="store_true", help="print the run as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="write Figs. 7 and 8 to FILE.png")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", "--quiet", action="store_true", help="no progress bar")
     p.set_defaults(handler=_cmd_learn)
 
     h = subparsers.add_parser(
@@ -129,5 +137,5 @@ def register(subparsers) -> None:
     h.add_argument("--json", action="store_true", help="print grid, iou, on_mean, off_mean")
     h.add_argument("--configs", type=_positive, default=30,
                    help="stove configurations to train on first (30)")
-    h.add_argument("--no-progress", action="store_true", help="no progress bar")
+    h.add_argument("--no-progress", "--quiet", action="store_true", help="no progress bar")
     h.set_defaults(handler=_cmd_heatmap)

@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from ..params import SET_HELP
+from ..progress import add_quiet_option
 
 __all__ = ["register", "format_table", "plot_overlays"]
 
@@ -22,6 +23,7 @@ def register(subparsers) -> None:
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
     p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
                    help=SET_HELP)
+    add_quiet_option(p)
     p.set_defaults(handler=_handle)
 
 
@@ -73,14 +75,25 @@ def plot_overlays(result, folder: str | Path) -> list[Path]:
 def _handle(args) -> int:
     from ..cli import UserError
     from ..params import BoardParams, apply_sets, load_toml
-    from .crosscheck import run_crosscheck
+    from ..progress import progress
+    from .crosscheck import PART_CHECKS, CrosscheckResult, run_crosscheck
     from .runner import SpiceError
 
     board = apply_sets(load_toml(args.params) if args.params else BoardParams(), args.set)
+    checks: list = []
+    overlays: list = []
+    names = [*PART_CHECKS, "board"]
     try:
-        result = run_crosscheck(board)
+        with progress(len(names), "crosscheck", "block", quiet=args.quiet) as bar:
+            for name in names:  # one block at a time, for the progress bar
+                bar.set_postfix_str(name)
+                part = run_crosscheck(board, blocks=(name,))
+                checks += part.checks
+                overlays += part.overlays
+                bar.update(1)
     except SpiceError as exc:
         raise UserError(str(exc)) from None
+    result = CrosscheckResult(tuple(checks), tuple(overlays))
     if args.plot:
         for p in plot_overlays(result, args.plot):
             print(f"wrote {p}", file=sys.stderr)

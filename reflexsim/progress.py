@@ -1,0 +1,34 @@
+"""Progress of long work on standard error: a tqdm bar with rate and ETA, never on standard
+output (so ``--json`` output stays clean), silenced by ``--quiet``."""
+
+from __future__ import annotations
+
+import sys
+from typing import Any
+
+from tqdm import tqdm
+
+__all__ = ["progress", "add_quiet_option"]
+
+
+def progress(total: int | None, desc: str, unit: str = "it", *, quiet: bool = False,
+             file: Any = None) -> tqdm:
+    """A progress bar on ``file`` (standard error) with elapsed time and ETA.
+
+    Parameters
+    ----------
+    total : int or None
+        Steps expected (``None``: a counter without ETA).
+    desc, unit : str
+        Label and step unit.
+    quiet : bool
+        Show nothing.
+    """
+    return tqdm(total=total, desc=desc, unit=unit, file=file or sys.stderr, disable=quiet,
+                leave=False, dynamic_ncols=True)
+
+
+def add_quiet_option(p) -> None:
+    """``--quiet``: no progress bar (results and errors still print)."""
+    p.add_argument("--quiet", "-q", action="store_true",
+                   help="no progress bar on stderr")
