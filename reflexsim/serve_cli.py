@@ -16,7 +16,7 @@ def _board(args: argparse.Namespace) -> BoardParams:
 
 
 def _serve(args: argparse.Namespace) -> int:
-    from .mcu.build import build_firmware
+    from .mcu.cli import elf_for
     from .mcu.serve import EmulatedNano, PtyPort, Scenario, TcpPort, serve
 
     board = _board(args)
@@ -30,7 +30,7 @@ def _serve(args: argparse.Namespace) -> int:
         raise UserError(f"--contact-delay must be >= 0 s, got {scenario.contact_delay_s}")
     if args.speed <= 0:
         raise UserError(f"--speed must be > 0 (times real time), got {args.speed}")
-    elf = build_firmware(board).elf
+    elf = elf_for(args, board)
     nano = EmulatedNano(board, elf, scenario)
     if args.place_now:
         nano.place()
@@ -68,6 +68,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--params", metavar="FILE", help="board TOML")
     p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
                    help=SET_HELP)
+    from .mcu.cli import add_firmware_options
+
+    add_firmware_options(p)
     p.add_argument("--object-temp", type=float, metavar="DEGC",
                    help="object temperature (default scenario.object_temp_c)")
     p.add_argument("--ambient", type=float, metavar="DEGC",

@@ -37,7 +37,7 @@ from ..device import ProtocolError, parse_event_body, unframe
 from ..engine import Simulator
 from ..events import EventLog
 from ..params import BoardParams
-from .cosim import PIN_MAP, FirmwareBrain
+from .cosim import FirmwareBrain
 from .simavr import pin_id
 
 __all__ = ["Scenario", "EmulatedNano", "PtyPort", "TcpPort", "serve", "CONTROL_HELP",
@@ -123,7 +123,7 @@ class EmulatedNano:
             temp = float(old.value("temp")[0])
             if temp < sim.board.t_trip_c - TRIP_GUARD_K:
                 sim.reanchor("temp", np.array([temp]))
-            for pin, name in PIN_MAP.items():
+            for pin, name in self.brain.pin_map.items():
                 sim.set_pin(name, self._pin_now(pin))
         self.sessions += 1
         return sim
