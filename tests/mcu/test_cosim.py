@@ -109,6 +109,18 @@ def test_race_vcd(fw_cache, tmp_path, monkeypatch):
     for name in ("reflex_cmd2", "brain_cmd2", "reflex_override", "brain_reset_n"):
         assert f" {name} $end" in text
     assert out["engine"] == "cosim"
+    from reflexsim.mcu.vcd import read_vcd
+
+    vcd = read_vcd(tmp_path / "race.vcd")
+    assert "$var real 64 " in text and " reflex_v_div $end" in text
+    # After setup() (its pinMode/digitalWrite at start-up, under 1 ms), the board's bridge
+    # commands follow the MCU pins edge for edge, at the pins' cycle stamps.
+    setup_ps = 10**9
+    for run in ("reflex", "brain"):
+        for pin in ("cmd1", "cmd2", "reset_n"):
+            mcu = [c for c in vcd[f"reflexsim.{run}_mcu_{pin}"] if c[0] > setup_ps]
+            board = [c for c in vcd[f"reflexsim.{run}_{pin}"] if c[0] > setup_ps]
+            assert mcu == board and (pin != "cmd2" or len(mcu) > 10), (run, pin)
 
 
 #: Issue 4: the behavioural brain must detect and drive within 1 ms of the real firmware.
