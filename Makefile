@@ -22,6 +22,7 @@ $(STAMP): pyproject.toml
 
 demo: setup
 	$(BIN)/reflexsim race --plot race.png --json
+	@echo "reflexsim is installed in $(VENV)/: run 'source $(VENV)/bin/activate' to put it on PATH" >&2
 
 test: setup
 	$(BIN)/ruff check .

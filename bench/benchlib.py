@@ -18,7 +18,12 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from reflexsim.device import Device, DeviceError
+try:
+    from reflexsim.device import Device, DeviceError
+except ModuleNotFoundError as _exc:  # run by a Python that does not have reflexsim installed
+    sys.exit(f"{Path(sys.argv[0]).name}: cannot import {_exc.name!r}; run the bench scripts "
+             "with the project's virtualenv: `make setup`, then `source .venv/bin/activate` "
+             "(or call .venv/bin/python bench/...), or `pip install` reflexsim")
 
 __all__ = ["base_parser", "CsvLog", "summarize", "wait_ready", "run_main", "plot_columns",
            "fmt"]

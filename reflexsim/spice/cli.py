@@ -23,6 +23,9 @@ def register(subparsers) -> None:
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
     p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
                    help=SET_HELP)
+    p.add_argument("--block", action="append", metavar="NAME",
+                   help="only this block (repeatable): comparator, timer555, fet_inverter, "
+                        "divider, hbridge, motor or board (the whole board netlist)")
     add_quiet_option(p)
     p.set_defaults(handler=_handle)
 
@@ -83,6 +86,10 @@ def _handle(args) -> int:
     checks: list = []
     overlays: list = []
     names = [*PART_CHECKS, "board"]
+    unknown = sorted(set(args.block or ()) - set(names))
+    if unknown:
+        raise UserError(f"--block {unknown[0]}: unknown block; allowed: {', '.join(names)}")
+    names = [n for n in names if not args.block or n in args.block]
     try:
         with progress(len(names), "crosscheck", "block", quiet=args.quiet) as bar:
             for name in names:  # one block at a time, for the progress bar
