@@ -492,12 +492,15 @@ def parse_assignment(item: str) -> tuple[str, str]:
 
 
 def apply_sets(board: BoardParams, items: Iterable[str] | None) -> BoardParams:
-    """``board`` with every ``"part.field=value"`` of ``items`` applied in order, validated
-    like a TOML value (engineering notation allowed)."""
+    """``board`` with every ``"part.field=value"`` of ``items`` applied, validated like a TOML
+    table (engineering notation allowed). All items are applied together (a later item for the
+    same field wins), so rules across fields see the final values: swapping two pins works."""
+    data: dict[str, dict[str, str]] = {}
     for item in items or ():
         dotted, text = parse_assignment(item)
-        board = with_value(board, dotted, text)
-    return board
+        section, _, name = dotted.partition(".")
+        data.setdefault(section, {})[name] = text
+    return from_dict(data, base=board) if data else board
 
 
 def iter_fields(board: BoardParams):

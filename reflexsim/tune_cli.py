@@ -91,19 +91,21 @@ def _parse_axis(text: str) -> tuple[str, list[float]]:
     import numpy as np
 
     from .cli import UserError
-    from .params import field_spec
+    from .params import field_spec, parse_quantity
 
     name, eq, rng = text.partition("=")
     parts = rng.split(":")
     if not eq or len(parts) != 3:
         raise UserError(f"sweep axis {text!r}: expected FIELD=START:STOP:N, "
                         "e.g. comparator.pot_ratio=0.5:0.8:7")
-    field_spec(name)  # unknown field: ParameterError naming it
+    spec = field_spec(name)  # unknown field: ParameterError naming it
+    # START and STOP as in --set (engineering notation: 47k:220k:5).
+    start = parse_quantity(parts[0], spec.unit, f"{name} (sweep START)")
+    stop = parse_quantity(parts[1], spec.unit, f"{name} (sweep STOP)")
     try:
-        start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
+        n = int(parts[2])
     except ValueError:
-        raise UserError(f"sweep axis {text!r}: START and STOP must be numbers, N an integer") \
-            from None
+        raise UserError(f"sweep axis {text!r}: N must be an integer") from None
     if n < 1:
         raise UserError(f"sweep axis {text!r}: N must be at least 1")
     # 12 significant digits: 0.7, not 0.7000000000000001, in the CSV and the parameters.

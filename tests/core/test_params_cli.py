@@ -194,3 +194,42 @@ def test_version(capsys):
         main(["--version"])
     assert exc.value.code == 0
     assert capsys.readouterr().out.strip() == f"reflexsim {version('reflexsim')}"
+
+
+_PINS = ("cmd1_pin", "cmd2_pin", "reset_n_pin", "q_sense_pin")
+
+
+@given(st.permutations([f"D{k}" for k in range(2, 14)] + [f"A{k}" for k in range(6)]),
+       st.integers(0, 7))
+def test_pin_map_reaches_the_config_header(pins, adc):
+    from reflexsim.mcu.fwconfig import render_config_header
+
+    chosen = dict(zip(_PINS, pins[:4], strict=False))
+    sets = [f"mcu.{k}={v}" for k, v in chosen.items()] + [f"mcu.thermistor_adc={adc}"]
+    if f"A{adc}" in chosen.values():
+        with pytest.raises(ParameterError, match="already used"):
+            apply_sets(BoardParams(), sets)
+        return
+    board = apply_sets(BoardParams(), sets)
+    assert board.mcu.output_pins() == {chosen["cmd1_pin"]: "cmd1", chosen["cmd2_pin"]: "cmd2",
+                                       chosen["reset_n_pin"]: "reset_n"}
+    header = render_config_header(board)
+    for key, macro in zip(_PINS, ("CMD1", "CMD2", "RESET_N", "Q_SENSE"), strict=True):
+        pin = chosen[key]
+        arduino = pin[1:] if pin.startswith("D") else pin  # digital number or analog macro
+        assert f"#define RG_PIN_{macro} {arduino}  //" in header
+    assert f"#define RG_PIN_THERMISTOR A{adc}  //" in header
+
+
+def test_progress_on_stderr_only_and_quiet(capsys, tmp_path):
+    assert main(["montecarlo", "--n", "3000", "--seed", "1", "--json"]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out)["n"] == 3000  # stdout is the JSON alone
+    assert "montecarlo:" in cap.err and "/3000 [" in cap.err and "variant/s" in cap.err
+    assert main(["montecarlo", "--n", "3000", "--seed", "1", "--json", "--quiet"]) == 0
+    assert "montecarlo:" not in capsys.readouterr().err
+    csv_path = tmp_path / "sweep.csv"
+    assert main(["sweep", "timer555.r_timing_ohm=47k:220k:2", "--csv", str(csv_path)]) == 0
+    err = capsys.readouterr().err
+    assert "sweep:" in err and "/2 [" in err and f"wrote {csv_path}" in err
+    assert csv_path.read_text().splitlines()[1].startswith("47000.0,")

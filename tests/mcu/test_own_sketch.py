@@ -140,3 +140,23 @@ def test_pin_map_decides_the_wiring(own_elf, fw_cache):
     res, brain = simulate_cosim(p, elf=own_elf, record=False)
     assert brain.first_open_cmd_s is None and not res.events.has("brain.detect")
     assert all(e.data.get("state") != "forward" for e in res.events.of_kind("bridge.state"))
+
+
+def test_firmware_build_of_a_prebuilt_elf(own_elf, fw_cache, monkeypatch, capsys, tmp_path):
+    monkeypatch.setenv("REFLEXSIM_CACHE", str(fw_cache))
+    assert main(["firmware", "build", "--elf", str(own_elf), "--json", "--output-dir",
+                 str(tmp_path / "out")]) == 0
+    cap = capsys.readouterr()
+    out = json.loads(cap.out)
+    # objcopy of the same ELF: the HEX the sketch build wrote beside it, byte for byte.
+    assert Path(out["hex"]).read_bytes() == own_elf.with_suffix(".hex").read_bytes()
+    assert Path(out["hex"]).parent == tmp_path / "out"
+    assert f"wrote {tmp_path / 'out' / 'open_when_hot.hex'}" in cap.err
+    not_elf = tmp_path / "x.elf"
+    not_elf.write_bytes(b"\x7fELF" + bytes(60))
+    for bad, needle in ((not_elf, "not an AVR ELF"), (tmp_path / "missing.elf", "not found")):
+        assert main(["race", "--engine", "cosim", "--elf", str(bad)]) == 2
+        err = capsys.readouterr().err
+        assert needle in err and err.count("\n") == 1
+    assert main(["race", "--sketch", str(EXAMPLE)]) == 2
+    assert "need --engine cosim" in capsys.readouterr().err
