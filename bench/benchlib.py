@@ -204,6 +204,7 @@ def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Seq
     print_summary(summary, unit_ms=[c for c in summary_cols if c.endswith("_s")])
     if args.summary:
         Path(args.summary).write_text(json.dumps(summary, indent=2), encoding="utf-8")
+        print(f"summary: {args.summary}")
     if not args.no_plot and log.rows:
         png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
         plot(png, log.rows)

@@ -39,8 +39,11 @@ def _serve(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise UserError(f"cannot open the {'pty' if args.pty else 'TCP port'}: {exc}") from None
     control = None if args.no_control else sys.stdin
-    return serve(nano, port, fast=args.fast, speed=args.speed, duration_s=args.duration,
+    code = serve(nano, port, fast=args.fast, speed=args.speed, duration_s=args.duration,
                  control=control, events_path=args.events)
+    if args.events:
+        print(f"wrote {args.events}", file=sys.stderr)
+    return code
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
