@@ -52,7 +52,10 @@ def elf_for(args: argparse.Namespace, board: BoardParams) -> Path:
 def _build(args: argparse.Namespace) -> int:
     from .build import NANO_FLASH_BYTES, NANO_RAM_BYTES, avrdude_command
 
-    res = firmware_for(args, _board(args))
+    board = _board(args)
+    if board is None and args.sketch:
+        board = BoardParams()  # another sketch gets the generated header of the defaults
+    res = firmware_for(args, board)
     elf, hex_path = res.elf, res.hex
     if args.output_dir:
         out = Path(args.output_dir)
