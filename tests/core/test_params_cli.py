@@ -233,3 +233,32 @@ def test_progress_on_stderr_only_and_quiet(capsys, tmp_path):
     err = capsys.readouterr().err
     assert "sweep:" in err and "/2 [" in err and f"wrote {csv_path}" in err
     assert csv_path.read_text().splitlines()[1].startswith("47000.0,")
+
+
+@given(st.text(max_size=24), st.sampled_from(["ohm", "F", "V", "s", "1", "degC", "m", ""]))
+def test_parse_quantity_gives_a_finite_number_or_one_clear_error(text, unit):
+    try:
+        value = parse_quantity(text, unit, "x.y")
+    except ParameterError as exc:
+        assert str(exc).startswith("x.y = ") and "\n" not in exc.message
+    else:
+        assert math.isfinite(value)
+
+
+@given(st.text(max_size=40))
+def test_set_items_never_raise_anything_but_parameter_errors(item):
+    try:
+        apply_sets(BoardParams(), [item])
+    except ParameterError:
+        pass
+
+
+def test_race_names_every_file_it_wrote(tmp_path, capsys):
+    fig = tmp_path / "fig"  # no suffix: matplotlib adds .png, and the message says so
+    assert main(["race", "--plot", str(fig), "--trace", str(tmp_path / "t"), "--events",
+                 str(tmp_path / "e")]) == 0
+    wrote = [ln.removeprefix("wrote ") for ln in capsys.readouterr().err.splitlines()
+             if ln.startswith("wrote ")]
+    expect = [f"{fig}.png"] + [str(tmp_path / f"{p}.{run}.{ext}") for p, ext in
+                               (("t", "csv"), ("e", "jsonl")) for run in ("reflex", "brain")]
+    assert wrote == expect and all(Path(w).is_file() for w in wrote)
