@@ -8,6 +8,8 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from reflexsim.blocks.thermistor import divider_temperature_c
 from reflexsim.cli import main
@@ -96,9 +98,9 @@ def test_firmware_build_writes_hex_and_avrdude_line(fw_cache, monkeypatch, capsy
     assert f"flash:w:{hex_path}:i" in out["avrdude"]
 
 
-def test_sketch_opens_on_the_first_sample_above_its_code(own_elf, board):
+def _check_opens_on_first_sample_above_code(elf: Path, board: BoardParams) -> None:
     p = replace(board, hbridge=replace(board.hbridge, override_enabled=False))
-    res, brain = simulate_cosim(p, elf=own_elf, record=False)
+    res, brain = simulate_cosim(p, elf=elf, record=False)
     v = p.supply.logic_v
     # code > 700 first at V = 701 · V_ref / 1024 (datasheet code = floor(V · 1024 / V_ref)).
     t_star = float(divider_temperature_c((THRESHOLD_CODE + 1) * v / 1024, v,
@@ -116,6 +118,20 @@ def test_sketch_opens_on_the_first_sample_above_its_code(own_elf, board):
                  if e.t_s >= t_open and e.data.get("state") == "forward")
     assert drive.t_s - t_open <= BRIDGE_DELAY_MAX_S
     assert res.events.first("release.clear", after_s=t_open) is not None
+
+
+def test_sketch_opens_on_the_first_sample_above_its_code(own_elf, board):
+    _check_opens_on_first_sample_above_code(own_elf, board)
+
+
+# Away from the defaults: other objects and rooms heat the bead at other rates, so the
+# crossing falls at another phase of the sketch's loop; the code's timing must hold at each.
+# (Three co-simulations of ~1 s each; derandomized so the suite is deterministic.)
+@settings(max_examples=3, deadline=None, derandomize=True)
+@given(object_c=st.floats(60.0, 150.0), ambient_c=st.floats(10.0, 35.0))
+def test_sketch_timing_over_scenarios(own_elf, board, object_c, ambient_c):
+    sc = replace(board.scenario, object_temp_c=object_c, ambient_c=ambient_c)
+    _check_opens_on_first_sample_above_code(own_elf, replace(board, scenario=sc))
 
 
 def test_race_of_the_own_sketch_on_the_cli(fw_cache, monkeypatch, capsys):
