@@ -145,6 +145,11 @@ def test_race_of_the_own_sketch_on_the_cli(fw_cache, monkeypatch, capsys):
     # Both paths drive the bridge fully forward (no PWM) from the same brake hold, so the
     # fingers move identically: the motion speed-up is 1 to the engine's event precision.
     assert out["speedup_motion"] == pytest.approx(1.0, abs=1e-6)
+    # The same firmware handed over as an ELF races identically (the emulation is exact).
+    elf = build_firmware(load_toml(PIN_TOML), cache=fw_cache, sketch_dir=EXAMPLE).elf
+    assert main(["race", "--engine", "cosim", "--elf", str(elf), "--params", str(PIN_TOML),
+                 "--json"]) == 0
+    assert json.loads(capsys.readouterr().out) == out
 
 
 def test_pin_map_decides_the_wiring(own_elf, fw_cache):
