@@ -87,25 +87,32 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 
 def _cmd_heatmap(args: argparse.Namespace) -> int:
     run, detector = train(args.seed, args.configs, progress=not args.no_progress)
+    picks = sorted({run.snapshots[0][0], run.snapshots[len(run.snapshots) // 2][0]}) \
+        if run.snapshots else []
+    n_maps = 1 + (len(picks) + 2 if args.out else 0)  # thought experiments, ~2 s each
+    bar = tqdm(total=n_maps, desc="heatmaps", unit="map", file=sys.stderr,
+               disable=args.no_progress, leave=False)
     scene, heat, score, cutout = evaluate_heatmap(run, detector, args.seed)
+    bar.update(1)
     if args.out:
         from .plots import plot_heatmaps
 
         items = []
         final_state = detector.state()
-        picks = sorted({run.snapshots[0][0], run.snapshots[len(run.snapshots) // 2][0]}) \
-            if run.snapshots else []
         states = dict(run.snapshots)
         for n in picks:  # Fig. 9a: the same scene through earlier networks
             detector.load_state(states[n])
             h = thought_experiment(detector, scene.image, cutout)
             items.append((scene, h, f"after training {n}"))
+            bar.update(1)
         detector.load_state(final_state)
         items.append((scene, heat, f"final (IoU {score['iou']:.2f})"))
         for k in (1, 2):  # Fig. 9b: more scenes with unseen objects
             s2, h2, sc2, _ = evaluate_heatmap(run, detector, args.seed, k)
             items.append((s2, h2, f"unseen scene {k + 1} (IoU {sc2['iou']:.2f})"))
+            bar.update(1)
         print(f"wrote {plot_heatmaps(items, _png(args.out))}", file=sys.stderr)
+    bar.close()
     doc = {"grid": [[round(float(v), 6) for v in row] for row in heat.grid], **score}
     if args.json:
         print(json.dumps(doc))
