@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .params import BoardParams, ParameterError, field_spec, with_value
+from .params import BoardParams, ParameterError, field_spec, parse_quantity, with_value
 from .race import run_race
 from .vector import reflex_batch
 
@@ -66,11 +66,14 @@ def parse_axis(text: str) -> Axis:
         raise ParameterError("sweep axis", text, "expected FIELD=START:STOP:N, e.g. "
                                                  "comparator.pot_ratio=0.5:0.8:7")
     spec = field_spec(name)  # unknown field: ParameterError naming it
+    unit = spec.unit if spec is not None else ""
+    # START and STOP as in --set (engineering notation: 47k:220k:5).
+    start = parse_quantity(parts[0], unit, f"{name} (sweep START)")
+    stop = parse_quantity(parts[1], unit, f"{name} (sweep STOP)")
     try:
-        start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
+        n = int(parts[2])
     except ValueError:
-        raise ParameterError("sweep axis", text, "START and STOP must be numbers, N a whole "
-                                                 "number") from None
+        raise ParameterError("sweep axis", text, "N must be a whole number") from None
     if not (math.isfinite(start) and math.isfinite(stop)):
         raise ParameterError("sweep axis", text, "START and STOP must be finite")
     if not 1 <= n <= 100_000:

@@ -6,13 +6,15 @@ import argparse
 import json
 import sys
 
-from .params import BoardParams, load_toml
+from .params import SET_HELP, BoardParams, apply_sets, load_toml
+from .progress import add_quiet_option
 
 __all__ = ["register"]
 
 
 def _board(args: argparse.Namespace) -> BoardParams:
-    return load_toml(args.params) if getattr(args, "params", None) else BoardParams()
+    base = load_toml(args.params) if getattr(args, "params", None) else BoardParams()
+    return apply_sets(base, getattr(args, "set", None))
 
 
 def _fmt(x, spec: str) -> str:
@@ -42,14 +44,20 @@ def _tune(args: argparse.Namespace) -> int:
 
 def _montecarlo(args: argparse.Namespace) -> int:
     from .montecarlo import load_spec, plot_histograms, run_montecarlo, write_csv
+    from .progress import progress
 
     spec = load_spec(args.spec) if args.spec else None
-    res = run_montecarlo(_board(args), args.n, seed=args.seed, spec=spec, jobs=args.jobs)
+    board = _board(args)
+    with progress(args.n, "montecarlo", "variant", quiet=args.quiet) as bar:
+        res = run_montecarlo(board, args.n, seed=args.seed, spec=spec, jobs=args.jobs,
+                             on_chunk=bar.update)
     summary = res.summary()
     if args.csv:
         write_csv(res, args.csv)
+        print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
-        plot_histograms(res, args.plot)
+        for path in plot_histograms(res, args.plot):
+            print(f"wrote {path}", file=sys.stderr)
     from .sweep import RULES
 
     for rule, count in summary["design_rules"].items():
@@ -74,12 +82,16 @@ def _montecarlo(args: argparse.Namespace) -> int:
 def _sweep(args: argparse.Namespace) -> int:
     import csv
 
+    from tqdm import tqdm
+
+    from .progress import progress
     from .sweep import COLUMNS, RULES, build_grid, parse_axis, plot_sweep, sweep_rows
 
     axes = [parse_axis(a) for a in args.axes]
     grid = build_grid(_board(args), axes)
     out = open(args.csv, "w", newline="", encoding="utf-8") if args.csv else sys.stdout
     done: list[tuple[tuple[float, ...], dict]] = []
+    bar = progress(len(grid), "sweep", "point", quiet=args.quiet)
     try:
         w = csv.writer(out)
         w.writerow([a.name for a in axes] + list(COLUMNS))
@@ -92,20 +104,23 @@ def _sweep(args: argparse.Namespace) -> int:
                              else repr(float(v)) if isinstance(v, float) else str(v))
             w.writerow([repr(float(x)) for x in combo] + cells)
             out.flush()
+            bar.update(1)
             where = ", ".join(f"{a.name}={v:g}" for a, v in zip(axes, combo, strict=True))
             if row["note"]:
-                print(f"reflexsim: note: {where}: {row['note']}", file=sys.stderr)
+                tqdm.write(f"reflexsim: note: {where}: {row['note']}", file=sys.stderr)
             for rule, text in RULES.items():
                 if row[rule]:
-                    print(f"reflexsim: warning: {where}: {text}", file=sys.stderr)
+                    tqdm.write(f"reflexsim: warning: {where}: {text}", file=sys.stderr)
     finally:
+        bar.close()
         if out is not sys.stdout:
             out.close()
+    if args.csv:
+        print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
         from pathlib import Path
 
-        path = plot_sweep(axes, done, Path(args.plot) / "sweep.png")
-        print(f"plot written to {path}", file=sys.stderr)
+        print(f"wrote {plot_sweep(axes, done, Path(args.plot) / 'sweep.png')}", file=sys.stderr)
     return 0
 
 
@@ -116,6 +131,8 @@ def register(sub) -> None:
                                    "temperature (or the inverse), confirmed on a simulated "
                                    "slow heating ramp.")
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--trip-temp", type=float, metavar="C", help="wanted trip temperature (°C)")
     g.add_argument("--pot-ratio", type=float, metavar="R",
@@ -130,6 +147,9 @@ def register(sub) -> None:
                                    "tolerances, with the yield against a spec; same seed, "
                                    "same numbers.")
     m.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    m.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
+    add_quiet_option(m)
     m.add_argument("--spec", metavar="FILE", help="tolerances and yield spec (TOML)")
     m.add_argument("--n", type=int, default=10_000, help="number of variants (default 10000)")
     m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
@@ -148,6 +168,9 @@ def register(sub) -> None:
     w.add_argument("axes", nargs="+", metavar="FIELD=START:STOP:N",
                    help="e.g. comparator.pot_ratio=0.5:0.8:7")
     w.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    w.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
+    add_quiet_option(w)
     w.add_argument("--csv", metavar="FILE", help="output CSV (default: stdout)")
     w.add_argument("--plot", metavar="DIR",
                    help="write DIR/sweep.png: trip temperature and release latency against "
