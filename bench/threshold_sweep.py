@@ -50,8 +50,10 @@ def one_trial(dev: Device, timeout_s: float) -> dict:
             break  # brain done; a reflex that has not fired by now will not
         elif e.kind == "monostable.reset_release" and reflex is not None:
             break  # reflex done: it released the object before the brain's threshold
-    reflex_temp = None
-    if reflex is not None:
+    # The temperature the firmware had averaged when Q rose: carried by the reflex event
+    # itself, else the last telemetry sample at or before it.
+    reflex_temp = None if reflex is None else reflex.data.get("temp_fw_c")
+    if reflex is not None and reflex_temp is None:
         before = None
         while True:
             t = dev.telemetry(0.0)

@@ -27,9 +27,9 @@ def run(quick: bool = False) -> dict:
         p = replace(board, scenario=replace(board.scenario, duration_s=d))
         for label, q in (("hot", p), ("cold", replace(p, scenario=replace(
                 p.scenario, object_temp_c=p.scenario.ambient_c)))):
-            res = simulate(q, record=False)
+            res = simulate(q, record=False, until="duration")
             growth[f"{label}_{d:g}s"] = {
-                "wall_s": best_of(lambda q=q: simulate(q, record=False), reps),
+                "wall_s": best_of(lambda q=q: simulate(q, record=False, until="duration"), reps),
                 "events": len(res.events),
             }
     out["cost_growth"] = growth

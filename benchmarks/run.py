@@ -32,12 +32,28 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--json", action="store_true", help="print one JSON object")
     ap.add_argument("--quick", action="store_true", help="fewer repetitions (smoke run)")
+    ap.add_argument("--out", metavar="FILE",
+                    help="also write the JSON, with the command, date and machine, to FILE "
+                         "(docs/benchmarks.json is the run the README quotes)")
     ap.add_argument("only", nargs="*", help="benchmark names (default: all)")
     args = ap.parse_args(argv)
     results = {}
     for name, mod in _modules(args.only):
         print(f"running {name} ...", file=sys.stderr)
         results[name] = mod.run(quick=args.quick)
+    if args.out:
+        import datetime
+        import os
+        import platform
+
+        record = {"command": "python benchmarks/run.py " + " ".join(argv or sys.argv[1:]),
+                  "date": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                      timespec="seconds"),
+                  "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
+                             f"Python {platform.python_version()}",
+                  "quick": args.quick, "results": results}
+        Path(args.out).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+        print(f"wrote {args.out}", file=sys.stderr)
     if args.json:
         print(json.dumps(results, indent=2))
     else:

@@ -58,7 +58,7 @@ from scipy.special import log_ndtr
 from .blocks.thermistor import KELVIN, T25_K
 from .params import BoardParams, ParameterError, read_toml, section_from_dict
 from .validation import check_fields, choice, param
-from .vector import reflex_batch
+from .vector import NAN_REASONS, reflex_batch
 
 __all__ = ["MonteCarloSpec", "MonteCarloResult", "load_spec", "sample_chunk",
            "run_montecarlo", "write_csv", "plot_histograms", "CHUNK", "METRICS"]
@@ -68,13 +68,15 @@ __all__ = ["MonteCarloSpec", "MonteCarloResult", "load_spec", "sample_chunk",
 CHUNK = 2048
 LN3 = math.log(3.0)
 #: Summarised metrics (units: °C, s, 1, s, s, A, K).
-METRICS = ("trip_temp_c", "pulse_width_s", "false_trip_prob", "t_release_s",
+METRICS = ("trip_temp_c", "pulse_width_s", "override_s", "false_trip_prob", "t_release_s",
            "release_latency_s", "i_peak_overdrive_a", "winding_rise_k")
 #: Reflex-path columns kept per variant from :func:`reflexsim.vector.reflex_batch`.
 _VECTOR_COLUMNS = ("t_release_s", "release_latency_s", "i_peak_overdrive_a", "winding_rise_k",
-                   "rule_pulse_short", "rule_current", "rule_heating")
-#: Design rules counted in the summary (and failing the yield where marked True).
-_RULES = {"rule_pulse_short": False, "rule_current": True, "rule_heating": True}
+                   "override_s", "rule_pulse_short", "rule_current", "rule_heating",
+                   "nan_reason")
+#: Design rules counted in the summary (and failing the yield where marked True). An
+#: override that ends before the release is a reflex that does not release: it fails.
+_RULES = {"rule_pulse_short": True, "rule_current": True, "rule_heating": True}
 
 
 @dataclass(frozen=True, slots=True)
@@ -106,7 +108,9 @@ class MonteCarloSpec:
     trip_spec_k: float = param(2.0, "K", 0.0, 100.0, lo_open=True,
                                doc="yield: trip within ± this of the nominal trip temperature")
     pulse_spec_rel: float = param(0.2, "1", 0.0, 1.0, lo_open=True,
-                                  doc="yield: 555 pulse within ± this fraction of nominal")
+                                  doc="yield: real override length (the 555 pulse as the "
+                                      "trigger stretches it and the firmware's RESET ends it) "
+                                      "within ± this fraction of nominal")
     release_spec_rel: float = param(0.2, "1", 0.0, 10.0, lo_open=True,
                                     doc="yield: release latency (contact to release) at most "
                                         "(1 + this) × nominal")
@@ -191,7 +195,8 @@ def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
         "trip_temp_c": trip, "pulse_width_s": LN3 * rt * ct,
         "false_trip_prob": p_any, "false_trip": u < p_any,
     }
-    out.update({k: vec[k] for k in _VECTOR_COLUMNS})
+    out.update({k: vec[k] for k in _VECTOR_COLUMNS if k != "override_s"})
+    out["override_s"] = vec["overdrive_s"]
     return out
 
 
@@ -220,9 +225,9 @@ class MonteCarloResult:
                        pot_tol=0.0, r_timing_tol=0.0, c_timing_tol=0.0, motor_k_tol=0.0,
                        motor_r_tol=0.0)
         c = sample_chunk(self.board, zero, 1, 0)
-        return {k: float(c[k][0]) for k in ("trip_temp_c", "pulse_width_s", "t_release_s",
-                                            "release_latency_s", "i_peak_overdrive_a",
-                                            "winding_rise_k")}
+        return {k: float(c[k][0]) for k in ("trip_temp_c", "pulse_width_s", "override_s",
+                                            "t_release_s", "release_latency_s",
+                                            "i_peak_overdrive_a", "winding_rise_k")}
 
     def passing(self) -> np.ndarray:
         """Per-variant yield verdict against the spec (NaN metrics fail)."""
@@ -230,7 +235,7 @@ class MonteCarloResult:
         c = self.columns
         with np.errstate(invalid="ignore"):
             trip_ok = np.abs(c["trip_temp_c"] - nom["trip_temp_c"]) <= self.spec.trip_spec_k
-            pulse_ok = (np.abs(c["pulse_width_s"] / nom["pulse_width_s"] - 1.0)
+            pulse_ok = (np.abs(c["override_s"] / nom["override_s"] - 1.0)
                         <= self.spec.pulse_spec_rel)
             release_ok = (c["release_latency_s"]
                           <= (1.0 + self.spec.release_spec_rel) * nom["release_latency_s"])
@@ -256,6 +261,10 @@ class MonteCarloResult:
                 "never_trips": int(np.count_nonzero(~np.isfinite(self.columns["trip_temp_c"]))),
                 "never_releases": int(np.count_nonzero(
                     ~np.isfinite(self.columns["t_release_s"]))),
+                "no_release_reasons": {
+                    NAN_REASONS[int(code)]: int(count) for code, count in zip(*np.unique(
+                        self.columns["nan_reason"], return_counts=True), strict=True)
+                    if code},
                 "design_rules": {k: int(np.count_nonzero(self.columns[k])) for k in _RULES},
                 "false_trips": ft, "false_trip_rate": ft / self.n,
                 "yield": float(np.mean(self.passing())),
@@ -323,13 +332,15 @@ def write_csv(result: MonteCarloResult, path: str | Path) -> None:
         w = csv.writer(fh)
         w.writerow(["variant", *names])
         for i in range(result.n):
-            w.writerow([i, *(repr(bool(c[i])) if c.dtype == bool else repr(float(c[i]))
-                             for c in cols)])
+            w.writerow([i, *(repr(bool(c[i])) if c.dtype == bool
+                             else NAN_REASONS[int(c[i])] if k == "nan_reason"
+                             else repr(float(c[i])) for k, c in zip(names, cols, strict=True))])
 
 
 #: Histogram panels: column, axis label, scale to the plotted unit.
 _HISTS = (("trip_temp_c", "trip temperature (°C)", 1.0),
-          ("pulse_width_s", "555 pulse width (ms)", 1e3),
+          ("pulse_width_s", "555 designed pulse width ln3·RC (ms)", 1e3),
+          ("override_s", "real override length, forward to its end (ms)", 1e3),
           ("release_latency_s", "release latency, contact to release (ms)", 1e3),
           ("i_peak_overdrive_a", "overdrive peak current (A)", 1.0),
           ("winding_rise_k", "winding temperature rise over the overdrive (K)", 1.0))
@@ -349,8 +360,9 @@ def plot_histograms(result: MonteCarloResult, directory: str | Path) -> list[Pat
     sp = result.spec
     limits = {
         "trip_temp_c": (nom["trip_temp_c"] - sp.trip_spec_k, nom["trip_temp_c"] + sp.trip_spec_k),
-        "pulse_width_s": (nom["pulse_width_s"] * (1 - sp.pulse_spec_rel),
-                          nom["pulse_width_s"] * (1 + sp.pulse_spec_rel)),
+        "pulse_width_s": (None,),
+        "override_s": (nom["override_s"] * (1 - sp.pulse_spec_rel),
+                       nom["override_s"] * (1 + sp.pulse_spec_rel)),
         "release_latency_s": (None, nom["release_latency_s"] * (1 + sp.release_spec_rel)),
         "i_peak_overdrive_a": (None, result.board.motor.current_limit_a),
         "winding_rise_k": (None, result.board.motor.winding_rise_limit_k),
@@ -358,8 +370,16 @@ def plot_histograms(result: MonteCarloResult, directory: str | Path) -> list[Pat
     paths = []
     for key, label, scale in _HISTS:
         x = result.columns[key]
+        missing = int(np.count_nonzero(~np.isfinite(x)))
         x = x[np.isfinite(x)] * scale
         fig, ax = plt.subplots(figsize=(6.0, 3.6), constrained_layout=True)
+        if missing:
+            why = ", ".join(f"{NAN_REASONS[int(c)].split(':')[0]} {int(k)}" for c, k in zip(
+                *np.unique(result.columns["nan_reason"][~np.isfinite(result.columns[key])],
+                           return_counts=True), strict=True) if c) or "see the CSV"
+            ax.text(0.99, 0.97, f"{missing} variants without a value ({why})",
+                    transform=ax.transAxes, ha="right", va="top", fontsize=8,
+                    color="#d73027")
         if x.size:
             ax.hist(x, bins=min(80, max(10, int(math.sqrt(x.size)))), color="#4575b4")
         ax.axvline(nom[key] * scale, color="k", lw=1.2, label="nominal")

@@ -28,7 +28,7 @@ from .events import EventLog
 from .params import BoardParams, to_flat_dict
 
 __all__ = ["PathTimes", "RaceResult", "Outcome", "run_race", "run_path", "path_times",
-           "race_summary", "race_warnings", "STOP_KINDS", "DISPLAY_TAIL"]
+           "race_summary", "race_warnings", "display_end_s", "STOP_KINDS", "DISPLAY_TAIL"]
 
 #: What became of a path: released, never tripped, tripped but never released, or the cap came
 #: first.
@@ -154,6 +154,10 @@ def path_times(result: SimResult, path: str, *, gap_end_m: float | None = None) 
     elif drive is None and trip is None and not events.has("brain.detect"):
         if result.stopped_by == "settled":
             outcome, reason = "no_trip", _settle_reason(p, path)
+        elif contact is None:
+            outcome = "capped"
+            reason = (f"stopped at the {t_end:.6g} s cap before the contact at "
+                      f"{p.scenario.contact_s:.6g} s")
         else:
             outcome = "capped"
             reason = (f"stopped at the {t_end:.6g} s cap before anything tripped "
@@ -254,6 +258,13 @@ def run_path(p: BoardParams, path: str, *, record: bool = False
     return sim, brain, res
 
 
+def display_end_s(p: BoardParams, t_decided_s: float) -> float:
+    """Where recorded runs end (s): :data:`DISPLAY_TAIL` past the later decision, at least
+    50 ms past it, within the ``duration_s`` cap."""
+    return min(p.scenario.duration_s, max(t_decided_s * (1.0 + DISPLAY_TAIL),
+                                          t_decided_s + 0.05))
+
+
 def _gap_now(sim: Simulator) -> float:
     return float(sim.board.gap_m(sim.value("motor")[2]))
 
@@ -276,8 +287,7 @@ def run_race(p: BoardParams | None = None, *, record: bool = True) -> RaceResult
              for path, (sim, _, res) in runs.items()}
     results = {path: res for path, (_, _, res) in runs.items()}
     if record:
-        t_dec = max(res.t_end_s for res in results.values())
-        t_show = min(p.scenario.duration_s, max(t_dec * (1.0 + DISPLAY_TAIL), t_dec + 0.05))
+        t_show = display_end_s(p, max(res.t_end_s for res in results.values()))
         for path, (sim, brain, res) in runs.items():
             if res.t_end_s < t_show:
                 more = run(sim, brain, t_show, start=False)

@@ -36,7 +36,7 @@ from typing import Any
 
 from ..engine import SimResult, Simulator, run
 from ..params import BoardParams, McuParams
-from ..race import STOP_KINDS, path_times, race_summary, race_warnings
+from ..race import STOP_KINDS, display_end_s, path_times, race_summary, race_warnings
 from .build import build_firmware
 from .simavr import Mcu, PinChange, simavr_millivolts
 
@@ -248,6 +248,12 @@ def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None, record: boo
     gets a ``brain.detect`` event (``from_pins=True``) at its first opening command on the
     bridge pins (``cmd1`` high, ``cmd2`` low), so the race measures any sketch.
     """
+    _, brain, result = _cosim_run(p, elf, record, until, stop_kinds)
+    return result, brain
+
+
+def _cosim_run(p: BoardParams, elf: str | Path | None, record: bool, until: str,
+               stop_kinds: tuple[str, ...]) -> tuple[Simulator, FirmwareBrain, SimResult]:
     if until not in ("settled", "duration"):
         raise ValueError(f"until must be 'settled' or 'duration', not {until!r}")
     elf = elf or build_firmware(p).elf
@@ -261,14 +267,16 @@ def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None, record: boo
         t = brain.first_open_cmd_s
         result.events.emit(t, "firmware", "brain.detect", from_pins=True,
                            temp_bead_c=brain._bead_temp_at(t))
-    return result, brain
+    return sim, brain, result
 
 
-def _pin_signals(brain: FirmwareBrain) -> dict[str, list]:
+def _pin_signals(brain: FirmwareBrain, t_end_s: float) -> dict[str, list]:
+    """The MCU's pin changes up to ``t_end_s`` (s), where the board's run stopped (the MCU
+    may have run a little past it)."""
     names = {pin: name for pin, name in brain.pin_map.items()} | {brain.q_pin: "q_sense"}
     sig: dict[str, list] = {f"mcu_{n}": [] for n in names.values()}
     for c in brain.pin_log:
-        if c.pin in names:
+        if c.pin in names and c.cycle / brain.f <= t_end_s:
             sig[f"mcu_{names[c.pin]}"].append((c.cycle / brain.f, c.level))
     return sig
 
@@ -300,13 +308,23 @@ def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None
     record = record or vcd_path is not None
     with_reflex = replace(p, hbridge=replace(p.hbridge, override_enabled=True))
     brain_only = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
-    r1, b1 = simulate_cosim(with_reflex, elf=elf, record=record, stop_kinds=STOP_KINDS)
-    r2, b2 = simulate_cosim(brain_only, elf=elf, record=record, stop_kinds=STOP_KINDS)
+    runs = {path: _cosim_run(q, elf, record, "settled", STOP_KINDS)
+            for path, q in (("reflex", with_reflex), ("brain", brain_only))}
+    times = {path: path_times(res, path, gap_end_m=brain.gap_end_m)
+             for path, (_, brain, res) in runs.items()}
+    results = {path: res for path, (_, _, res) in runs.items()}
+    t_show = max(res.t_end_s for res in results.values())
+    if record:  # as the behavioural race: both runs on to a common end past the decisions
+        t_show = display_end_s(p, t_show)
+        for path, (sim, brain, res) in runs.items():
+            if res.t_end_s < t_show:
+                more = run(sim, brain, t_show, start=False)
+                results[path] = replace(more, stopped_by=res.stopped_by, t_end_s=res.t_end_s)
     if vcd_path is not None:
         from .vcd import write_race_vcd
 
-        write_race_vcd(vcd_path, {"reflex": r1, "brain": r2}, max(r1.t_end_s, r2.t_end_s),
-                       pins={"reflex": _pin_signals(b1), "brain": _pin_signals(b2)})
-    reflex = path_times(r1, "reflex", gap_end_m=b1.gap_end_m)
-    return race_summary(reflex, path_times(r2, "brain", gap_end_m=b2.gap_end_m), p, "cosim",
-                        race_warnings(reflex, r1.events))
+        write_race_vcd(vcd_path, results, t_show,
+                       pins={path: _pin_signals(brain, t_show)
+                             for path, (_, brain, _) in runs.items()})
+    return race_summary(times["reflex"], times["brain"], p, "cosim",
+                        race_warnings(times["reflex"], results["reflex"].events))

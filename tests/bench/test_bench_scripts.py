@@ -49,8 +49,10 @@ def test_measure_release(served_pty, tmp_path):
     for row in rows:
         reflex, opened = float(row["reflex_s"]), float(row["open_s"])
         # The analog path beats the firmware: it trips at 39.6 degC, the firmware at 40.
-        assert row["release_path"] == "reflex" and 0 < reflex < opened
-        assert float(row["release_s"]) == reflex
+        assert row["drive_path"] == "reflex" and 0 < reflex < opened
+        assert float(row["drive_s"]) == reflex
+        # Every trial starts with the bead back near ambient (25 degC, the default margin 1 K).
+        assert abs(float(row["start_temp_c"]) - BoardParams().scenario.ambient_c) < 1.0 + 0.2
         assert float(row["detect_temp_c"]) >= BoardParams().brain.threshold_c - DETECT_ATOL_C
     summary = json.loads((tmp_path / "s.json").read_text())
     assert summary["n_rows"] == 2 and summary["brain_lag_s"]["median"] > 0

@@ -31,6 +31,6 @@ def test_serve_own_sketch_folder_on_moved_pins(tmp_path):
         served.stop()
     # The firmware sensed Q on D3 (reflex_s), decided and commanded over D4/D6 (open_s), and
     # its RESET on D8 reached the 555 (rearm_s, the board's monostable.reset_release).
-    assert row["release_path"] == "reflex"
+    assert row["drive_path"] == "reflex"
     reflex, opened, rearm = float(row["reflex_s"]), float(row["open_s"]), float(row["rearm_s"])
     assert reflex < opened < rearm

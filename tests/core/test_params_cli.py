@@ -71,7 +71,10 @@ def test_set_equals_toml_over_the_valid_space(field, frac, prefix):
         return
     got = apply_sets(BoardParams(), [f"{name}={value!r}"])
     assert got == expect
-    # The same number with an SI prefix: equal to one rounding.
+    # The same number with an SI prefix: equal to one rounding. (A suffix that is the
+    # field's own unit is the unit: "1.0m" for a length is 1 m, not 1 mm; see parse_quantity.)
+    if prefix == spec.unit:
+        return
     scaled = apply_sets(BoardParams(), [f"{name}={value / _PREFIXES[prefix]!r}{prefix}"])
     assert getattr(getattr(scaled, section), key) == pytest.approx(value, rel=PREFIX_RTOL,
                                                                    abs=1e-300)

@@ -100,7 +100,7 @@ def test_firmware_build_writes_hex_and_avrdude_line(fw_cache, monkeypatch, capsy
 
 def _check_opens_on_first_sample_above_code(elf: Path, board: BoardParams) -> None:
     p = replace(board, hbridge=replace(board.hbridge, override_enabled=False))
-    res, brain = simulate_cosim(p, elf=elf, record=False)
+    res, brain = simulate_cosim(p, elf=elf, record=False, stop_kinds=("release.clear",))
     v = p.supply.logic_v
     # code > 700 first at V = 701 · V_ref / 1024 (datasheet code = floor(V · 1024 / V_ref)).
     t_star = float(divider_temperature_c((THRESHOLD_CODE + 1) * v / 1024, v,

@@ -1,0 +1,125 @@
+#!/usr/bin/env python3
+"""Check or rewrite the README's figures from the commands that print them.
+
+A figure in README.md is marked ``<!--f:SOURCE.KEY|FORMAT-->value<!--/f-->`` (the markers do
+not show on a rendered page). ``SOURCE`` names what produces it:
+
+- ``race``: ``reflexsim race --json`` on defaults (deterministic: recomputed on every check);
+- ``cosim``: ``reflexsim race --engine cosim --json`` on defaults (deterministic: the real
+  firmware in simavr; recomputed);
+- ``bench``: the recorded benchmark run in ``docs/benchmarks.json``
+  (``python benchmarks/run.py --json --out docs/benchmarks.json``, i.e. ``make benchmarks``);
+  wall times and speed ratios are measured, so a check compares the README with that record,
+  and rewriting takes the record as it is.
+
+``KEY`` is a dotted path into the source's JSON (plus the derived keys below), ``FORMAT`` a
+Python format spec. ``--check`` exits 1 listing every figure that differs; ``--write``
+rewrites them in place.
+
+    python docs/readme_figures.py --check
+    python docs/readme_figures.py --write
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+from pathlib import Path
+from typing import Any
+
+ROOT = Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+BENCH_JSON = ROOT / "docs" / "benchmarks.json"
+MARK = re.compile(r"<!--f:(?P<key>[\w.]+)\|(?P<fmt>[^>]*?)-->(?P<val>.*?)<!--/f-->", re.S)
+
+
+def _race() -> dict[str, Any]:
+    from reflexsim.params import BoardParams
+    from reflexsim.race import run_race
+
+    d = run_race(BoardParams(), record=False).to_dict()
+    r, b = d["reflex"], d["brain"]
+    d["derived"] = {
+        "reflex_drive_after_trip_us": (r["drive_s"] - r["trip_s"]) * 1e6,
+        "reflex_motion_ms": (r["release_s"] - r["drive_s"]) * 1e3,
+        "brain_decide_after_reflex_trip_ms": (b["trip_s"] - r["trip_s"]) * 1e3,
+        "brain_motion_ms": (b["release_s"] - b["drive_s"]) * 1e3,
+    }
+    return d
+
+
+def _cosim() -> dict[str, Any]:
+    from reflexsim.mcu.cosim import run_race_cosim
+    from reflexsim.params import BoardParams
+    from reflexsim.race import run_race
+
+    d = run_race_cosim(BoardParams())
+    model = run_race(BoardParams(), record=False).to_dict()["brain"]
+    fw = d["brain"]
+    d["derived"] = {"model_vs_firmware_ms": 1e3 * max(abs(model["trip_s"] - fw["trip_s"]),
+                                                      abs(model["drive_s"] - fw["drive_s"]))}
+    return d
+
+
+def _bench() -> dict[str, Any]:
+    if not BENCH_JSON.exists():
+        raise SystemExit(f"{BENCH_JSON} is missing: run make benchmarks")
+    return json.loads(BENCH_JSON.read_text(encoding="utf-8"))["results"]
+
+
+SOURCES = {"race": _race, "cosim": _cosim, "bench": _bench}
+
+
+def _lookup(data: Any, path: list[str], key: str) -> Any:
+    for part in path:
+        if isinstance(data, list | tuple):
+            data = data[int(part)]
+        elif isinstance(data, dict) and part in data:
+            data = data[part]
+        else:
+            raise KeyError(f"README figure {key!r}: no {part!r} in what the source gives")
+    return data
+
+
+def figures(text: str) -> list[tuple[re.Match, str]]:
+    """Every marked figure with the value its source gives now, formatted."""
+    cache: dict[str, Any] = {}
+    out = []
+    for m in MARK.finditer(text):
+        source, *path = m["key"].split(".")
+        if source not in SOURCES:
+            raise KeyError(f"README figure {m['key']!r}: unknown source {source!r} "
+                           f"(one of {', '.join(SOURCES)})")
+        if source not in cache:
+            cache[source] = SOURCES[source]()
+        value = _lookup(cache[source], path, m["key"])
+        out.append((m, format(value, m["fmt"])))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    g = ap.add_mutually_exclusive_group(required=True)
+    g.add_argument("--check", action="store_true", help="exit 1 if a figure is stale")
+    g.add_argument("--write", action="store_true", help="rewrite the figures in place")
+    args = ap.parse_args(argv)
+    text = README.read_text(encoding="utf-8")
+    figs = figures(text)
+    stale = [(m, v) for m, v in figs if m["val"] != v]
+    if args.write:
+        for m, v in reversed(stale):
+            text = text[:m.start("val")] + v + text[m.end("val"):]
+        README.write_text(text, encoding="utf-8")
+        print(f"{len(figs)} figures checked, {len(stale)} rewritten in {README}")
+        return 0
+    for m, v in stale:
+        line = text.count("\n", 0, m.start()) + 1
+        print(f"README.md:{line}: {m['key']} is {m['val']!r}, the command gives {v!r}")
+    print(f"{len(figs)} figures checked, {len(stale)} stale")
+    return 1 if stale else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
