@@ -1,6 +1,7 @@
 """Co-simulation speed against free-running simavr on the same ELF, measured in one run.
 
-All runs simulate the brain-only race run (``p.scenario.duration_s``): the firmware sees the
+All runs simulate the brain-only race run over ``WINDOW_S`` (the whole window, not stopped at
+the release, so that every run simulates the same time): the firmware sees the
 object heat up, detects, opens with PWM on D6 (~800 edges), logs over the UART, senses the
 reflex and resets the 555, so it is as busy as in the co-simulation.
 
@@ -60,15 +61,21 @@ def _wall(fn) -> tuple[float, float, object]:
     out = fn()
     return time.perf_counter() - t0, time.thread_time() - c0, out
 
+#: Simulated window of every run (s): the default race's brain run opens at 0.76 s and its
+#: PWM ends 0.4 s later.
+WINDOW_S = 1.5
+
 
 def run(quick: bool) -> dict:
     """Wall times (s), real-time factors, the co-sim/free speed ratio and the coupling's
     share."""
     p = BoardParams()
-    p = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
+    p = replace(p, hbridge=replace(p.hbridge, override_enabled=False),
+                scenario=replace(p.scenario, duration_s=WINDOW_S))
     t_sim = p.scenario.duration_s
     elf = build_firmware(p).elf
-    _, brain = simulate_cosim(p, elf=elf, record=False)  # warm-up, and the stimulus to replay
+    # Warm-up, and the stimulus to replay.
+    _, brain = simulate_cosim(p, elf=elf, record=False, until="duration")
     edges = [(c.cycle / brain.f, PIN_MAP[c.pin], c.level) for c in brain.pin_log
              if c.pin in PIN_MAP and not c.external]
     repeats = 1 if quick else 5
@@ -78,7 +85,8 @@ def run(quick: bool) -> dict:
         *t, m = _wall(lambda: replay_free_running(elf, brain, t_sim, p.supply.logic_v))
         free.append(t)
         faithful &= m.pin_changes == brain.pin_log and m.replay_left == 0
-        cosim.append(_wall(lambda: simulate_cosim(p, elf=elf, record=False))[:2])
+        cosim.append(_wall(lambda: simulate_cosim(p, elf=elf, record=False,
+                                                  until="duration"))[:2])
         board.append(_wall(lambda: run_engine(Simulator(p, record=False), _EdgeReplay(edges),
                                               t_sim))[:2])
         idle.append(_wall(lambda: Mcu(elf, vcc_v=p.supply.logic_v).run_until(t_sim))[:2])

@@ -47,7 +47,7 @@ def main(argv: list[str] | None = None) -> int:
         import platform
 
         record = {"command": "python benchmarks/run.py " + " ".join(argv or sys.argv[1:]),
-                  "date": datetime.datetime.now(datetime.timezone.utc).isoformat(
+                  "date": datetime.datetime.now(datetime.UTC).isoformat(
                       timespec="seconds"),
                   "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
                              f"Python {platform.python_version()}",
