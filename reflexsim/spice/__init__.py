@@ -1,7 +1,12 @@
-"""ngspice side of reflexsim: netlist templates, the runner and the crosscheck.
+"""ngspice side of reflexsim: netlist templates, the runner, solver verification, validation.
 
-The netlists in ``netlists/`` are the reference the behavioural blocks are judged by; they
-are filled from the same :class:`~reflexsim.params.BoardParams` (see :mod:`.template`).
+- :mod:`.verification`: the behavioural engine against ngspice on the same equations
+  (``netlists/*.cir`` with ``netlists/lib/``): proves the solver, not the models;
+- :mod:`.validate`: every part model against references it was not written from (device-level
+  netlists in ``netlists/device/``, published tables in ``netlists/data/``, and the user's own
+  vendor models through :mod:`.vendor`).
+
+Netlists are filled from :class:`~reflexsim.params.BoardParams` (see :mod:`.template`).
 """
 
 from .runner import (

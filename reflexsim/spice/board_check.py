@@ -1,4 +1,4 @@
-"""Whole-board crosscheck: :func:`reflexsim.engine.simulate` against ``reflex_board.cir``."""
+"""Whole-board solver verification: :func:`reflexsim.engine.simulate` against ``reflex_board.cir``."""
 
 from __future__ import annotations
 
@@ -50,7 +50,7 @@ def spice_board_times(board: BoardParams, tr) -> dict[str, float]:
 def board_checks(board: BoardParams):
     """Reflex-only race (the brain holds the grip): event times and waveforms."""
     from ..engine import simulate
-    from .crosscheck import Check, Overlay
+    from .verification import Check, Overlay
 
     res = simulate(board, brain=False)
     beh = board_event_times(res.events)

@@ -1,4 +1,9 @@
-"""``reflexsim crosscheck``: behavioural models against the ngspice netlists."""
+"""``reflexsim verify`` (solver verification, alias ``crosscheck``) and ``reflexsim validate``.
+
+``verify`` runs the behavioural equations transcribed into ngspice B-sources against the exact
+engine: it proves the solver. ``validate`` compares every part model with references it was
+not derived from (device-level netlists, published tables, the user's vendor models).
+"""
 
 from __future__ import annotations
 
@@ -6,38 +11,71 @@ import json
 import sys
 from pathlib import Path
 
-__all__ = ["register", "format_table", "plot_overlays"]
+__all__ = ["register", "format_table", "plot_overlays", "format_validation_table"]
 
 
 def register(subparsers) -> None:
-    """Add the ``crosscheck`` subcommand."""
+    """Add the ``verify`` (alias ``crosscheck``) and ``validate`` subcommands."""
     p = subparsers.add_parser(
-        "crosscheck", help="compare the behavioural models with the ngspice netlists",
-        description="Run every part netlist and the whole board in ngspice and compare them "
-                    "with the behavioural models on named metrics.")
+        "verify", aliases=["crosscheck"],
+        help="solver verification: the behavioural engine against ngspice on the same equations",
+        description="Run the B-source transcriptions of the behavioural models (every part and "
+                    "the whole board) in ngspice and compare them with the exact engine on "
+                    "named metrics. This verifies the solver; it does not validate a model "
+                    "(see `reflexsim validate`).")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", metavar="DIR", help="write waveform overlays (PNG) per part")
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
-    p.set_defaults(handler=_handle)
+    p.set_defaults(handler=_handle_verify)
+
+    v = subparsers.add_parser(
+        "validate", help="validate every part model against independent references",
+        description="Compare each behavioural part model with references it was not written "
+                    "from: device-level netlists (transistor-level NE555 and LM393, a level-3 "
+                    "2N7000, discrete H-bridges), the NTC's published R-T table and the motor's "
+                    "published figures; optionally with your own vendor models.")
+    v.add_argument("--json", action="store_true", help="print the result as JSON")
+    v.add_argument("--plot-dir", metavar="DIR", help="write overlays (PNG) per part")
+    v.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    v.add_argument("--model", metavar="PART=FILE[:NAME]", action="append", default=[],
+                   help="a vendor model to validate against (repeatable); PART is ne555, "
+                        "lm393 or 2n7000; NAME picks one subcircuit/model of a library file")
+    v.set_defaults(handler=_handle_validate)
 
 
-def format_table(result) -> str:
-    """Fixed-width text table of the checks."""
-    rows = [("block", "metric", "behavioural", "spice", "error", "tol", "unit", "")]
-    for c in result.checks:
-        rows.append((c.block, c.metric, f"{c.behavioural:.6g}", f"{c.spice:.6g}",
-                     f"{c.error:.2e}", f"{c.tolerance:.1e}", c.unit,
-                     "ok" if c.passed else "FAIL"))
-    widths = [max(len(r[i]) for r in rows) for i in range(len(rows[0]))]
+def _table(header: tuple[str, ...], rows: list[tuple[str, ...]], n_pass: int) -> str:
+    rows = [header, *rows]
+    widths = [max(len(r[i]) for r in rows) for i in range(len(header))]
     lines = ["  ".join(v.ljust(w) for v, w in zip(r, widths, strict=True)).rstrip()
              for r in rows]
-    n_fail = sum(not c.passed for c in result.checks)
-    lines.append(f"{len(result.checks) - n_fail}/{len(result.checks)} checks pass")
+    lines.append(f"{n_pass}/{len(rows) - 1} checks pass")
     return "\n".join(lines)
 
 
-def plot_overlays(result, folder: str | Path) -> list[Path]:
-    """One PNG per block: behavioural (solid) and ngspice (dashed) waveforms."""
+def format_table(result) -> str:
+    """Fixed-width text table of the solver-verification checks."""
+    rows = [(c.block, c.metric, f"{c.behavioural:.6g}", f"{c.spice:.6g}", f"{c.error:.2e}",
+             f"{c.tolerance:.1e}", c.unit, "ok" if c.passed else "FAIL") for c in result.checks]
+    head = "solver verification: behavioural engine vs ngspice on the same equations\n"
+    return head + _table(("block", "metric", "behavioural", "ngspice (same eqs)", "error",
+                          "tol", "unit", ""), rows, sum(c.passed for c in result.checks))
+
+
+def format_validation_table(result) -> str:
+    """Fixed-width text table of the validation checks (errors in their own unit)."""
+    rows = []
+    for c in result.checks:
+        scale, unit = (100.0, "%") if c.unit == "%" else (1.0, c.unit)
+        rows.append((c.part, c.metric, c.reference, f"{c.behavioural:.5g}", f"{c.value_ref:.5g}",
+                     f"{c.error * scale:.3g} {unit}", f"{c.tolerance * scale:.3g} {unit}",
+                     "ok" if c.passed else "FAIL", c.why))
+    return _table(("part", "metric", "reference", "behavioural", "reference value", "error",
+                   "tolerance", "pass", "tolerance because"), rows,
+                  sum(c.passed for c in result.checks))
+
+
+def plot_overlays(result, folder: str | Path, prefix: str = "verify") -> list[Path]:
+    """One PNG per block: behavioural (solid) and reference (dashed) waveforms."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -49,32 +87,38 @@ def plot_overlays(result, folder: str | Path) -> list[Path]:
     for o in result.overlays:
         by_block.setdefault(o.block, []).append(o)
     paths = []
+    other = "ngspice (same equations)" if prefix == "verify" else "reference"
     for block, items in by_block.items():
         fig, axes = plt.subplots(len(items), 1, figsize=(8, 2.8 * len(items)), squeeze=False)
         for ax, o in zip(axes[:, 0], items, strict=True):
             ax.plot(o.t_behavioural, o.behavioural, label="behavioural", lw=1.6)
-            ax.plot(o.t_spice, o.spice, "--", label="ngspice", lw=1.2)
+            ax.plot(o.t_spice, o.spice, "--", label=other, lw=1.2)
             ax.set_ylabel(f"{o.signal} [{o.unit}]")
-            ax.set_xlabel("t [s]")
+            ax.set_xlabel(getattr(o, "x_label", "t [s]"))
             ax.legend(loc="best")
-        fig.suptitle(f"crosscheck: {block}")
+        fig.suptitle(f"{'solver verification' if prefix == 'verify' else 'validation'}: {block}")
         fig.tight_layout()
-        path = folder / f"crosscheck_{block}.png"
+        path = folder / f"{prefix}_{block}.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
         paths.append(path)
     return paths
 
 
-def _handle(args) -> int:
-    from ..cli import UserError
+def _board(args):
     from ..params import BoardParams, load_toml
-    from .crosscheck import run_crosscheck
-    from .runner import SpiceError
 
-    board = load_toml(args.params) if args.params else BoardParams()
+    return load_toml(args.params) if args.params else BoardParams()
+
+
+def _handle_verify(args) -> int:
+    from ..cli import UserError
+    from .runner import SpiceError
+    from .verification import run_verification
+
+    board = _board(args)
     try:
-        result = run_crosscheck(board)
+        result = run_verification(board)
     except SpiceError as exc:
         raise UserError(str(exc)) from None
     if args.plot:
@@ -84,4 +128,26 @@ def _handle(args) -> int:
         print(json.dumps(result.to_dict(), indent=2))
     else:
         print(format_table(result))
+    return 0 if result.all_pass else 1
+
+
+def _handle_validate(args) -> int:
+    from ..cli import UserError
+    from .runner import SpiceError
+    from .validate import run_validation
+    from .vendor import VendorModelError, parse_model_option
+
+    board = _board(args)
+    try:
+        models = [parse_model_option(m) for m in args.model]
+        result = run_validation(board, vendor_models=models)
+    except (SpiceError, VendorModelError) as exc:
+        raise UserError(str(exc)) from None
+    if args.plot_dir:
+        for p in plot_overlays(result, args.plot_dir, prefix="validate"):
+            print(f"wrote {p}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        print(format_validation_table(result))
     return 0 if result.all_pass else 1

@@ -1,4 +1,4 @@
-"""Waveform metrics shared by the crosscheck and the benchmarks (pure numpy)."""
+"""Waveform metrics shared by solver verification, validation and the benchmarks (pure numpy)."""
 
 from __future__ import annotations
 

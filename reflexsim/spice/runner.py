@@ -4,7 +4,7 @@ Two ways in, one set of errors:
 
 - :func:`run_shared`: PySpice's binding of the ngspice shared library, in this process (no
   file round trip). ngspice 39 grows by ~13 MiB per transient in one process, so this is for
-  a handful of runs (the crosscheck);
+  a handful of runs (solver verification);
 - :func:`run_cli` / :func:`run_batch`: the ``ngspice -b`` program in a subprocess per run,
   the raw file read back (batches, sweeps: memory is returned when each process exits).
 

@@ -20,7 +20,7 @@ from ..params import BoardParams
 from ..validation import ParameterError, spec_of
 
 __all__ = ["NETLIST_DIR", "netlist_path", "netlist_params", "board_values", "format_number",
-           "render", "PARAM_NAME"]
+           "render", "inline_includes", "PARAM_NAME"]
 
 #: Folder of the shipped netlists (``netlists/`` at the project root).
 NETLIST_DIR = Path(__file__).resolve().parents[2] / "netlists"
@@ -100,7 +100,9 @@ def render(netlist: str | Path, board: BoardParams | None = None,
     Returns
     -------
     str
-        The netlist text, ``.include`` paths made absolute.
+        The netlist text, every ``.include`` replaced by the included file's text, so the
+        result names no path at all (a checkout folder with a space, a quote or a newline
+        followed by ``.control`` in its name cannot reach ngspice).
 
     Raises
     ------
@@ -125,8 +127,31 @@ def render(netlist: str | Path, board: BoardParams | None = None,
         name = m.group(1)
         return f".param {name} = {values[name]}" if name in values else m.group(0)
 
-    def sub_include(m: re.Match[str]) -> str:
-        inc = Path(m.group(2))
-        return m.group(1) + str(inc if inc.is_absolute() else (path.parent / inc).resolve())
+    return inline_includes(_PARAM_LINE.sub(sub_param, text), path.parent)
 
-    return _INCLUDE_LINE.sub(sub_include, _PARAM_LINE.sub(sub_param, text))
+
+def inline_includes(text: str, folder: Path, _depth: int = 0) -> str:
+    """``text`` with each ``.include REL`` line replaced by the file's text (recursively).
+
+    Only relative paths below ``folder`` are allowed; the file's own includes resolve
+    against its folder.
+
+    Raises
+    ------
+    ParameterError
+        An absolute or escaping include path, a missing file, or nesting deeper than 8.
+    """
+    if _depth > 8:
+        raise ParameterError("netlist", str(folder), "includes nested deeper than 8 levels")
+    root = folder.resolve()
+
+    def sub_include(m: re.Match[str]) -> str:
+        rel = Path(m.group(2).strip("\"'"))
+        target = (root / rel).resolve()
+        if rel.is_absolute() or root not in (target, *target.parents) or not target.is_file():
+            raise ParameterError("netlist include", str(rel),
+                                 f"must be an existing file below {root.name}/ given relatively")
+        body = inline_includes(target.read_text(encoding="utf-8"), target.parent, _depth + 1)
+        return f"* begin {rel.as_posix()}\n{body.rstrip()}\n* end {rel.as_posix()}"
+
+    return _INCLUDE_LINE.sub(sub_include, text)

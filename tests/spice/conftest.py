@@ -1,4 +1,4 @@
-"""Fixtures of the ngspice tests: one real crosscheck run shared by the module's tests."""
+"""Fixtures of the ngspice tests: one real solver-verification run shared by the module's tests."""
 
 from __future__ import annotations
 
@@ -8,8 +8,8 @@ from reflexsim.params import BoardParams
 
 
 @pytest.fixture(scope="session")
-def crosscheck_result():
-    """The full crosscheck (every part and the whole board) on default parameters."""
-    from reflexsim.spice.crosscheck import run_crosscheck
+def verification_result():
+    """The full solver verification (every part and the whole board) on default parameters."""
+    from reflexsim.spice.verification import run_verification
 
-    return run_crosscheck(BoardParams())
+    return run_verification(BoardParams())

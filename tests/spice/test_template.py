@@ -51,8 +51,10 @@ def test_board_values_reach_the_netlist():
     b = with_value(b, "hbridge.style", "l298")
     assert netlist_params(render("ne555", b))["timer555_r_timing_ohm"] == "47000.0"
     assert netlist_params(render("hbridge", b))["hbridge_style"] == "1.0"
-    # includes become absolute so the text runs from any working directory
-    assert "/netlists/lib/ne555.sub" in render("ne555", b)
+    # includes are inlined: the text names no path and runs from any working directory
+    text = render("ne555", b)
+    assert ".include" not in text.lower() and "* begin lib/ne555.sub" in text
+    assert "/netlists" not in text
 
 
 def test_unknown_netlist_is_a_parameter_error():

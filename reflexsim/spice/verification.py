@@ -1,4 +1,9 @@
-"""Crosscheck: the behavioural block functions and the ngspice netlists on the same stimulus.
+"""Solver verification: the behavioural engine against ngspice on the *same equations*.
+
+The netlists under ``netlists/lib/`` are the behavioural models transcribed into B-sources
+(state machines for the comparator and the bridge); running them in ngspice checks the exact
+engine's closed forms, root finding and event handling against an independent integrator. It
+does not validate a model against a real part: that is :mod:`reflexsim.spice.validate`.
 
 Every check is a named metric with a tolerance justified next to its constant. Times are
 compared as *delays after their cause* (a crossing, a trigger edge, the contact), so a 1 %
@@ -27,7 +32,13 @@ from ..params import BoardParams
 from . import run_netlist
 from .metrics import crossing_time, nrms_error, rel_error
 
-__all__ = ["Check", "Overlay", "CrosscheckResult", "run_crosscheck", "PART_CHECKS", "TOL"]
+__all__ = ["Check", "Overlay", "VerificationResult", "run_verification", "PART_CHECKS", "TOL",
+           "KIND", "DESCRIPTION"]
+
+#: What this comparison is (the JSON's ``kind``), and what it proves.
+KIND = "solver-verification"
+DESCRIPTION = ("the behavioural engine against ngspice on the same equations (B-source "
+               "transcriptions of the models): verifies the solver, does not validate a model")
 
 #: Tolerances (relative, dimensionless) and why they are as tight as they are.
 TOL = {
@@ -106,7 +117,7 @@ class Overlay:
 
 
 @dataclass(frozen=True, slots=True)
-class CrosscheckResult:
+class VerificationResult:
     """All checks and overlays."""
 
     checks: tuple[Check, ...]
@@ -117,7 +128,8 @@ class CrosscheckResult:
         return all(c.passed for c in self.checks)
 
     def to_dict(self) -> dict:
-        return {"checks": [c.to_dict() for c in self.checks], "all_pass": self.all_pass}
+        return {"kind": KIND, "description": DESCRIPTION,
+                "checks": [c.to_dict() for c in self.checks], "all_pass": self.all_pass}
 
 
 def _rel(block: str, metric: str, b: float, s: float, tol_key: str, unit: str) -> Check:
@@ -456,9 +468,9 @@ PART_CHECKS: dict[str, Callable[[BoardParams], tuple[list, list]]] = {
 }
 
 
-def run_crosscheck(board: BoardParams | None = None, *, board_level: bool = True,
-                   blocks: tuple[str, ...] | None = None) -> CrosscheckResult:
-    """Run the part crosschecks (and the whole board) on ``board`` (defaults)."""
+def run_verification(board: BoardParams | None = None, *, board_level: bool = True,
+                   blocks: tuple[str, ...] | None = None) -> VerificationResult:
+    """Solver verification of every part (and the whole board) on ``board`` (defaults)."""
     from .board_check import board_checks
 
     board = board or BoardParams()
@@ -474,4 +486,4 @@ def run_crosscheck(board: BoardParams | None = None, *, board_level: bool = True
         c, o = board_checks(board)
         checks += c
         overlays += o
-    return CrosscheckResult(tuple(checks), tuple(overlays))
+    return VerificationResult(tuple(checks), tuple(overlays))
