@@ -54,6 +54,7 @@ from typing import Any
 import numpy as np
 from scipy.special import log_ndtr
 
+from .blocks import timer555 as t555
 from .blocks.thermistor import KELVIN, T25_K
 from .params import BoardParams, ParameterError, read_toml, section_from_dict
 from .validation import check_fields, choice, param
@@ -187,7 +188,8 @@ def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
     out = {
         "r25_ohm": r25, "beta_k": beta, "r_fixed_ohm": rf, "offset_v": vos, "pot_ratio": pot,
         "r_timing_ohm": rt, "c_timing_f": ct, "motor_k_v_s_per_rad": mk, "motor_r_ohm": mr,
-        "trip_temp_c": trip, "pulse_width_s": LN3 * rt * ct,
+        "trip_temp_c": trip, "pulse_width_s": LN3 * rt * ct * t555.pulse_supply_factor(
+            board.timer555.supply_v, board.timer555),
         "false_trip_prob": p_any, "false_trip": u < p_any,
     }
     out.update({k: vec[k] for k in _VECTOR_COLUMNS})

@@ -394,11 +394,12 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     # Drain: level-1 turn-on for ten gate time constants (the engine's window), then the
     # affine small-V_DS limit at the settled gate.
     r_pu, c_d, v_fall = g("fet.pullup_ohm"), g("fet.load_c_f"), g("hbridge.v_in_fall_v")
-    r_ref = g("fet.rds_on_ref_ohm") * (g("fet.rds_on_ref_vgs_v") - vth)
+    r_s = g("fet.r_series_ohm")  # channel 1/beta behind the series resistance (fet_inverter)
+    r_ref = (g("fet.rds_on_ref_ohm") - r_s) * (g("fet.rds_on_ref_vgs_v") - vth)
     window = DRAIN_WINDOW_TAUS * tau_r
     fall, v_end = _drain_fall(v, v_oh, vth, tau_r, 1.0 / r_ref, r_pu, c_d, v_fall, window)
     with np.errstate(divide="ignore", invalid="ignore"):
-        g_fet = 1.0 / r_pu + np.where(v_oh > vth, (v_oh - vth) / r_ref, 0.0)
+        g_fet = 1.0 / r_pu + np.where(v_oh > vth, 1.0 / (r_s + r_ref / (v_oh - vth)), 0.0)
     tail = window + _first_order_cross(v_end, v / r_pu / g_fet, c_d / g_fet, v_fall)
     t_qbar = t_fet + np.where(np.isfinite(fall), fall, tail)
     t_fwd = t_qbar + g("hbridge.t_prop_s")
@@ -443,7 +444,8 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     t_release = np.where(t_release <= g("scenario.duration_s"), t_release, np.nan)
     t_stop = t_fwd + dt1 + t2_open
     # ---------------------------------------------------------------- stress over the overdrive
-    pulse = g("timer555.r_timing_ohm") * g("timer555.c_timing_f") * LN3
+    pulse = g("timer555.r_timing_ohm") * g("timer555.c_timing_f") * LN3 * (  # timer555 block
+        1.0 + g("timer555.pulse_supply_coeff_per_v") * (v555 - g("timer555.pulse_ref_supply_v")))
     pulse_end = t_fire + pulse
     t_od = pulse_end - t_fwd
     t_pk = run.peak_time(grid, didt_grid)

@@ -1,9 +1,14 @@
 """2N7000 NOT gate: the 555 output on the gate, a pull-up resistor on the drain, Q̄ at the drain.
 
-The FET is a level-1 (Shichman–Hodges) MOSFET with threshold V_GS(th) (onsemi 2N7000: 0.8 min,
-2.1 typ, 3.0 V max) and a transconductance set so that its small-V_DS on-resistance is
-``R(V_GS) = R_ref (V_ref - V_th) / (V_GS - V_th)``, 1.2 Ω typical at 10 V:
-``β = 1 / (R_ref (V_ref - V_th))``. A turn-on starts in saturation (``β/2 · V_ov²``, far less
+The FET is a level-1 (Shichman–Hodges) channel with threshold V_GS(th) (onsemi 2N7000: 0.8 min,
+2.1 typ, 3.0 V max) in series with a fixed resistance ``R_s`` (drain drift region, contacts
+and bond wires), so that its small-V_DS on-resistance is
+
+``R(V_GS) = R_s + (R_ref - R_s) (V_ref - V_th) / (V_GS - V_th)``,
+
+``β = 1 / ((R_ref - R_s)(V_ref - V_th))``. ``R_s`` and ``β`` are fitted to the datasheet's two
+typical on-resistances, 1.2 Ω at 10 V and 1.8 Ω at 4.5 V (onsemi 2N7000); a channel alone
+(``R_s = 0``) would give 4 Ω at 4.5 V. A turn-on starts in saturation (``β/2 · V_ov²``, far less
 current than the on-resistance suggests) and ends in the linear region. The drain node is a
 pull-up against the FET, loaded by a capacitance:
 
@@ -17,7 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..validation import check_fields, param
+from ..validation import ParameterError, check_fields, param
 
 __all__ = ["FetInverterParams", "beta_a_per_v2", "drain_current_a", "drain_dvdt",
            "rds_on_ohm", "drain_flow"]
@@ -32,29 +37,55 @@ class FetInverterParams:
                                   doc="on-resistance at rds_on_ref_vgs_v "
                                       "(2N7000: 1.2 Ω typ at 10 V)")
     rds_on_ref_vgs_v: float = param(10.0, "V", 3.0, 20.0, doc="gate voltage of rds_on_ref_ohm")
+    r_series_ohm: float = param(0.94, "ohm", 0.0, 100.0,
+                                doc="series (drift, contact) resistance: with rds_on_ref_ohm a "
+                                    "fit of the 2N7000's 1.2 Ω typ at 10 V and 1.8 Ω typ at "
+                                    "4.5 V (onsemi datasheet)")
     pullup_ohm: float = param(10e3, "ohm", 10.0, 10e6, doc="drain pull-up to the logic supply")
     load_c_f: float = param(100e-12, "F", 0.0, 1e-6, lo_open=True,
                             doc="drain node capacitance (C_oss ~ 25 pF + wiring + bridge input)")
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.r_series_ohm >= self.rds_on_ref_ohm:
+            raise ParameterError("r_series_ohm", self.r_series_ohm,
+                                 f"must be below rds_on_ref_ohm = {self.rds_on_ref_ohm:g} ohm")
+        if self.rds_on_ref_vgs_v <= self.vgs_th_v:
+            raise ParameterError("rds_on_ref_vgs_v", self.rds_on_ref_vgs_v,
+                                 f"must be above vgs_th_v = {self.vgs_th_v:g} V")
 
 
 def beta_a_per_v2(p: FetInverterParams) -> float:
-    """Level-1 transconductance parameter ``β = K_P·W/L`` (A/V²)."""
-    return 1.0 / (p.rds_on_ref_ohm * (p.rds_on_ref_vgs_v - p.vgs_th_v))
+    """Level-1 transconductance parameter ``β = K_P·W/L`` (A/V²) of the channel."""
+    return 1.0 / ((p.rds_on_ref_ohm - p.r_series_ohm) * (p.rds_on_ref_vgs_v - p.vgs_th_v))
+
+
+def _channel_current(vov, vds, beta: float, rs: float):
+    """Level-1 channel behind ``rs``: the current at terminal voltage ``vds`` (arrays).
+
+    In the linear region the channel sees ``u = V_ds - I R_s`` with
+    ``I = β(V_ov u - u²/2)``: the smaller root of ``β/2 u² - (β V_ov + 1/R_s) u + V_ds/R_s``.
+    """
+    i_sat = 0.5 * beta * vov * vov
+    if rs == 0.0:
+        return np.where(vds < vov, beta * (vov * vds - 0.5 * vds * vds), i_sat)
+    bb = beta * vov + 1.0 / rs
+    disc = np.maximum(bb * bb - 2.0 * beta * vds / rs, 0.0)
+    u = 2.0 * vds / rs / (bb + np.sqrt(disc))  # stable form of the smaller root
+    return np.where(vds - i_sat * rs < vov, (vds - u) / rs, i_sat)
 
 
 def drain_current_a(vgs_v, vds_v, p: FetInverterParams):
-    """Level-1 drain current (A): 0 below threshold, ``β(V_ov V_ds − V_ds²/2)`` in the
-    linear region, ``β/2 · V_ov²`` in saturation (no channel-length modulation)."""
-    beta = beta_a_per_v2(p)
+    """Drain current (A): 0 below threshold; the level-1 channel behind ``r_series_ohm``,
+    linear region ``β(V_ov u − u²/2)`` at the channel voltage ``u``, ``β/2 · V_ov²`` in
+    saturation (no channel-length modulation)."""
+    beta, rs = beta_a_per_v2(p), p.r_series_ohm
     if isinstance(vgs_v, float) and isinstance(vds_v, float):  # the ODE solver's hot path
         vov, vds = max(vgs_v - p.vgs_th_v, 0.0), max(vds_v, 0.0)
-        return beta * (vov * vds - 0.5 * vds * vds) if vds < vov else 0.5 * beta * vov * vov
+        return float(_channel_current(vov, vds, beta, rs))
     vov = np.maximum(np.asarray(vgs_v, dtype=float) - p.vgs_th_v, 0.0)
     vds = np.maximum(np.asarray(vds_v, dtype=float), 0.0)
-    return np.where(vds < vov, beta * (vov * vds - 0.5 * vds * vds), 0.5 * beta * vov * vov)
+    return _channel_current(vov, vds, beta, rs)
 
 
 def drain_dvdt(v, vgs_v, supply_v: float, p: FetInverterParams):
@@ -68,7 +99,7 @@ def rds_on_ohm(vgs_v: float, p: FetInverterParams) -> float:
     """On-resistance (Ω) at gate voltage ``vgs_v``; ``inf`` at or below threshold."""
     if vgs_v <= p.vgs_th_v:
         return math.inf
-    return p.rds_on_ref_ohm * (p.rds_on_ref_vgs_v - p.vgs_th_v) / (vgs_v - p.vgs_th_v)
+    return p.r_series_ohm + 1.0 / (beta_a_per_v2(p) * (vgs_v - p.vgs_th_v))
 
 
 def drain_flow(vgs_v: float, supply_v: float, p: FetInverterParams) -> tuple[float, float]:

@@ -7,8 +7,11 @@ current (25 nA typical; the PNP input stage sources it into the node), so
 
 .. math:: V = \\frac{V_s / R_{ntc} + I_b}{1/R_{ntc} + 1/R_f + 1/R_{adc}}
 
-Both resistance models are given: Beta (default, 10 kΩ at 25 °C, B = 3950 K, the common
-"3950" part) and Steinhart–Hart. Every function here is vectorised over temperature/voltage.
+Both resistance models describe the named part, Vishay NTCLE100E3103 (10 kΩ at 25 °C,
+B25/85 = 3977 K): Beta (default; exact at 25 and 85 °C, within 0.1 K from 25 to 85 °C and
+0.8 K at 0 °C of the datasheet's curve) and Steinhart–Hart (a three-term fit to the
+datasheet's 0–100 °C table in ``netlists/data/ntcle100e3103_rt.csv``, within 0.01 K there).
+Every function here is vectorised over temperature/voltage.
 """
 
 from __future__ import annotations
@@ -42,14 +45,17 @@ class ThermistorParams:
     """NTC thermistor and its divider."""
 
     r25_ohm: float = param(10e3, "ohm", 0.0, 1e8, lo_open=True,
-                           doc="NTC resistance at 25 °C (10 kΩ 3950 part, e.g. NTCLE100E3103)")
-    beta_k: float = param(3950.0, "K", 500.0, 10000.0, doc="Beta constant B25/85 (3950 K part)")
+                           doc="NTC resistance at 25 °C (Vishay NTCLE100E3103: 10 kΩ)")
+    beta_k: float = param(3977.0, "K", 500.0, 10000.0,
+                          doc="Beta constant B25/85 (Vishay NTCLE100E3103: 3977 K)")
     model: NtcModel = choice("beta", ("beta", "steinhart-hart"),
                              doc="resistance model: Beta or Steinhart–Hart")
-    sh_a: float = param(1.009249522e-3, "1/K", -1.0, 1.0,
-                        doc="Steinhart–Hart A (typical fit of a 10 kΩ NTC, 0–100 °C)")
-    sh_b: float = param(2.378405444e-4, "1/K", 0.0, 1.0, lo_open=True, doc="Steinhart–Hart B")
-    sh_c: float = param(2.019202697e-7, "1/K", 0.0, 1e-3, doc="Steinhart–Hart C")
+    sh_a: float = param(1.139859e-3, "1/K", -1.0, 1.0,
+                        doc="Steinhart–Hart A: least-squares fit of 1/T on ln R over the "
+                            "NTCLE100E3103's 0–100 °C table (netlists/data)")
+    sh_b: float = param(2.321098e-4, "1/K", 0.0, 1.0, lo_open=True,
+                        doc="Steinhart–Hart B (same fit)")
+    sh_c: float = param(9.764908e-8, "1/K", 0.0, 1e-3, doc="Steinhart–Hart C (same fit)")
     r_fixed_ohm: float = param(10e3, "ohm", 0.0, 1e8, lo_open=True,
                                doc="fixed divider resistor from the node to ground")
     adc_input_ohm: float = param(100e6, "ohm", 1e3, 1e12,

@@ -13,8 +13,11 @@ Latch semantics (TI NE555 datasheet, function table):
   pulse stretches), and releasing RESET with TRIG low fires a new pulse;
 - THRESH above 2·VCC/3 (with TRIG high) resets the latch: output low, capacitor discharged.
 
-The pulse from a discharged capacitor is ``ln(3) · R · C ≈ 1.1 RC``. Output edges are first
-order with the datasheet's 100 ns rise and fall (10–90 %).
+The pulse from a discharged capacitor is ``ln(3) · R · C ≈ 1.1 RC`` at the reference supply
+(5 V) and changes with the supply by the datasheet's typical ``0.1 %/V`` ("supply voltage
+sensitivity of timing interval", monostable; its sign is not published): the THRESH level is
+placed where ``R C ln(VCC / (VCC − V_th)) = ln 3 · R C · (1 + s (VCC − V_ref))``. Output edges
+are first order with the datasheet's 100 ns rise and fall (10–90 %).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ __all__ = [
     "output_level_v",
     "output_tau_s",
     "pulse_width_s",
+    "pulse_supply_factor",
 ]
 
 LN9 = math.log(9.0)  # 10–90 % of a first-order edge is ln(9) time constants
@@ -55,6 +59,12 @@ class Timer555Params:
     t_fall_s: float = param(100e-9, "s", 0.0, 1e-3, lo_open=True,
                             doc="output fall time 10–90 % (NE555: 100 ns typ)")
     v_reset_th_v: float = param(0.7, "V", 0.3, 1.0, doc="RESET threshold (NE555: 0.3/0.7/1.0 V)")
+    pulse_supply_coeff_per_v: float = param(
+        1e-3, "1/V", -0.01, 0.01,
+        doc="relative change of the pulse width per volt of supply (NE555: 0.1 %/V typ, "
+            "0.5 %/V max; sign not published)")
+    pulse_ref_supply_v: float = param(5.0, "V", 4.5, 16.0,
+                                      doc="supply at which the pulse is exactly ln 3 · R C")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -65,9 +75,15 @@ def trigger_level_v(p: Timer555Params) -> float:
     return p.supply_v / 3.0
 
 
+def pulse_supply_factor(supply_v, p: Timer555Params):
+    """Pulse width at ``supply_v`` (V) over the one at the reference supply (1)."""
+    return 1.0 + p.pulse_supply_coeff_per_v * (supply_v - p.pulse_ref_supply_v)
+
+
 def threshold_level_v(p: Timer555Params) -> float:
-    """THRESH comparator level (V): 2·VCC/3."""
-    return 2.0 * p.supply_v / 3.0
+    """THRESH comparator level (V): 2·VCC/3 at the reference supply, moved with the supply so
+    that the pulse follows :func:`pulse_supply_factor`."""
+    return p.supply_v * (1.0 - 3.0 ** -pulse_supply_factor(p.supply_v, p))
 
 
 def latch(q: bool, trig_low: bool, thresh_high: bool, reset_low: bool) -> bool:
@@ -98,8 +114,11 @@ def output_tau_s(rising: bool, p: Timer555Params) -> float:
 
 
 def pulse_width_s(p: Timer555Params, v_start_v: float = 0.0) -> float:
-    """Monostable pulse (s) from a capacitor at ``v_start_v``: ``R C ln((VCC - v0)/(VCC/3))``.
+    """Monostable pulse (s) from a capacitor at ``v_start_v``:
+    ``R C ln((VCC - v0)/(VCC - V_th))``.
 
-    With ``v_start_v = 0`` this is the datasheet's ``ln(3) R C ≈ 1.1 R C``.
+    With ``v_start_v = 0`` at the reference supply this is the datasheet's
+    ``ln(3) R C ≈ 1.1 R C``.
     """
-    return p.r_timing_ohm * p.c_timing_f * math.log((p.supply_v - v_start_v) / (p.supply_v / 3.0))
+    return p.r_timing_ohm * p.c_timing_f * math.log((p.supply_v - v_start_v)
+                                                    / (p.supply_v - threshold_level_v(p)))

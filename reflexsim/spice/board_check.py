@@ -1,4 +1,5 @@
-"""Whole-board solver verification: :func:`reflexsim.engine.simulate` against ``reflex_board.cir``."""
+"""Whole-board solver verification: :func:`reflexsim.engine.simulate` against
+``reflex_board.cir``."""
 
 from __future__ import annotations
 

@@ -1,5 +1,6 @@
 """Solver verification for real: every part netlist (the same equations in B-sources) and the
-whole board against the behavioural engine, on defaults (one run shared through the ``verification_result`` fixture)."""
+whole board against the behavioural engine, on defaults (one run shared through the
+``verification_result`` fixture)."""
 
 from __future__ import annotations
 
