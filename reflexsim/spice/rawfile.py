@@ -25,10 +25,11 @@ def unit_of(vector_name: str, kind: str = "") -> str:
     return "V"
 
 
-def read_raw(path: str | Path) -> list[tuple[str, Trace]]:
+def read_raw(path: str | Path, sweep: bool = False) -> list[tuple[str, Trace]]:
     """Every plot in a raw file as ``(plotname, Trace)``; signals keep ngspice's names.
 
-    Only real plots with ``time`` as the scale are supported (transient analyses).
+    Only real plots are supported: transients (``time`` as the scale), or with ``sweep`` any
+    increasing scale (a ``.dc`` sweep), which then stands in the Trace's time axis.
     """
     blob = Path(path).read_bytes()
     plots: list[tuple[str, Trace]] = []
@@ -75,10 +76,11 @@ def read_raw(path: str | Path) -> list[tuple[str, Trace]]:
             data = np.array(rows, dtype=float).reshape(npts, nvar)
             while pos < len(blob) and blob[pos:pos + 1] in (b"\n", b"\r"):
                 pos += 1
-        if variables[0][0].lower() != "time":
+        if variables[0][0].lower() != "time" and not sweep:
             raise RawFileError(f"{path}: plot {header.get('plotname')!r} is not a transient")
         names = tuple(v[0] for v in variables[1:])
         units = tuple(unit_of(n, k) for n, k in variables[1:])
-        t = np.maximum.accumulate(np.abs(data[:, 0]))  # ngspice may store -0.0 / tiny reversals
+        t = (data[:, 0].copy() if sweep  # ngspice may store -0.0 / tiny reversals in time
+             else np.maximum.accumulate(np.abs(data[:, 0])))
         plots.append((header.get("plotname", ""), Trace(t, names, units, data[:, 1:].T.copy())))
     return plots

@@ -203,8 +203,12 @@ def _ngspice_exe() -> str:
     return exe
 
 
-def run_cli(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_S) -> Trace:
-    """Run a rendered netlist with ``ngspice -b`` in a subprocess and read its raw file."""
+def run_cli(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_S,
+            sweep: bool = False) -> Trace:
+    """Run a rendered netlist with ``ngspice -b`` in a subprocess and read its raw file.
+
+    ``sweep=True`` accepts a ``.dc`` sweep as the last plot (its scale becomes ``t_s``).
+    """
     exe = _ngspice_exe()
     with tempfile.TemporaryDirectory(prefix="reflexsim-spice-") as tmp:
         cir = Path(tmp) / "run.cir"
@@ -221,7 +225,7 @@ def run_cli(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_
         if proc.returncode != 0 or not raw.exists():
             raise SpiceError(netlist, f"ngspice -b exited with {proc.returncode}: "
                                       + " | ".join(proc.stderr.splitlines()[-3:]))
-        plots = read_raw(raw)
+        plots = read_raw(raw, sweep=sweep)
     _, trace = plots[-1]
     return Trace(trace.t_s, tuple(_clean_name(n) for n in trace.names), trace.units,
                  trace.data)

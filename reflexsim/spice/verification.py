@@ -59,9 +59,9 @@ TOL = {
     # Turn-off: the pull-up charges the drain C in both (same RC once the FET is off);
     # measured ~2e-6 with the testbench's 0.25 ns max step.
     "fet.turn_off": 1e-4,
-    # Turn-on: both are level-1 with the same beta and threshold under the same gate edge
-    # (behavioural: reflexsim.blocks.fet_inverter.drain_current_a); the netlist's 0.25 ns max
-    # step on a ~66 ns delay leaves ~2e-5 (measured).
+    # Turn-on: both are a level-1 channel behind the same series resistance under the same
+    # gate edge (behavioural: reflexsim.blocks.fet_inverter.drain_current_a); the netlist's
+    # 0.25 ns max step on the ~54 ns delay leaves ~6e-5 (measured).
     "fet.turn_on": 1e-4,
     # Divider: identical closed forms (Beta or Steinhart-Hart) and an RC analog of the lag;
     # the solver's reltol (1e-3 on a 1 s exponential) is what remains (measured ~1e-5).
@@ -267,12 +267,17 @@ def _fet(board: BoardParams):
     def rhs(t, y):
         return [float(fetb.drain_dvdt(y[0], vgs(t), vdd, p))]
 
-    sol = solve_ivp(rhs, (0.0, 12e-6), [vdd], method="LSODA", rtol=1e-9, atol=1e-9,
-                    max_step=1e-9, dense_output=False)
+    def half(t, y):
+        return y[0] - vdd / 2
+
+    # the 50 % crossings are root-found on the integrator's interpolant (events), not read
+    # off the 1 ns output grid: the turn-on edge is a few ns steep
+    sol = solve_ivp(rhs, (0.0, 12e-6), [vdd], method="LSODA", rtol=1e-10, atol=1e-10,
+                    max_step=1e-9, events=half)
     tb, yb = sol.t, sol.y[0]
     tg_on, tg_off = t_on, t_off  # delays from the gate drive's step (both start there)
-    b_fall = crossing_time(tb, yb, vdd / 2, False) - tg_on
-    b_rise = crossing_time(tb, yb, vdd / 2, True) - tg_off
+    b_fall = float(sol.t_events[0][0]) - tg_on
+    b_rise = float(sol.t_events[0][1]) - tg_off
     s_fall = crossing_time(tr.t_s, tr["qbar"], vdd / 2, False) - tg_on
     s_rise = crossing_time(tr.t_s, tr["qbar"], vdd / 2, True) - tg_off
     checks = [
