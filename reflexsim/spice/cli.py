@@ -63,12 +63,9 @@ def format_table(result) -> str:
 
 def format_validation_table(result) -> str:
     """Fixed-width text table of the validation checks (errors in their own unit)."""
-    rows = []
-    for c in result.checks:
-        scale, unit = (100.0, "%") if c.unit == "%" else (1.0, c.unit)
-        rows.append((c.part, c.metric, c.reference, f"{c.behavioural:.5g}", f"{c.value_ref:.5g}",
-                     f"{c.error * scale:.3g} {unit}", f"{c.tolerance * scale:.3g} {unit}",
-                     "ok" if c.passed else "FAIL", c.why))
+    rows = [(c.part, c.metric, c.reference, f"{c.behavioural:.5g}", f"{c.value_ref:.5g}",
+             f"{c.error:+.3g} {c.unit}", f"{c.tolerance:.3g} {c.unit}",
+             "ok" if c.passed else "FAIL", c.why) for c in result.checks]
     return _table(("part", "metric", "reference", "behavioural", "reference value", "error",
                    "tolerance", "pass", "tolerance because"), rows,
                   sum(c.passed for c in result.checks))

@@ -33,7 +33,7 @@ from ..trace import Trace
 from .rawfile import read_raw, unit_of
 
 __all__ = ["SpiceError", "SpiceNotFoundError", "SpiceConvergenceError", "classify_stderr",
-           "run_shared", "run_cli", "run_batch", "INSTALL_HINT"]
+           "run_shared", "run_cli", "run_batch", "INSTALL_HINT", "COMPAT_MODES"]
 
 INSTALL_HINT = ("install ngspice and its shared library: `sudo apt-get install ngspice "
                 "libngspice0-dev` (Debian/Ubuntu; or `make system-packages`)")
@@ -203,17 +203,29 @@ def _ngspice_exe() -> str:
     return exe
 
 
+#: ngspice compatibility modes reflexsim may ask for (``set ngbehavior=...``).
+COMPAT_MODES = ("ps", "psa", "lt", "lta", "hs", "hsa", "spa", "kia", "ki")
+
+
 def run_cli(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_S,
-            sweep: bool = False) -> Trace:
+            sweep: bool = False, compat: str | None = None) -> Trace:
     """Run a rendered netlist with ``ngspice -b`` in a subprocess and read its raw file.
 
+    ngspice runs in a private temporary folder (nothing of the caller's paths reaches it).
     ``sweep=True`` accepts a ``.dc`` sweep as the last plot (its scale becomes ``t_s``).
+    ``compat`` sets ngspice's compatibility mode (one of :data:`COMPAT_MODES`, e.g. ``"psa"``
+    for PSpice model files) through a ``.spiceinit`` in that folder.
     """
+    if compat is not None and compat not in COMPAT_MODES:
+        raise ValueError(f"compat must be one of {', '.join(COMPAT_MODES)}, not {compat!r}")
     exe = _ngspice_exe()
     with tempfile.TemporaryDirectory(prefix="reflexsim-spice-") as tmp:
         cir = Path(tmp) / "run.cir"
         raw = Path(tmp) / "run.raw"
         cir.write_text(text, encoding="utf-8")
+        if compat is not None:
+            (Path(tmp) / ".spiceinit").write_text(f"set ngbehavior={compat}\n",
+                                                  encoding="utf-8")
         env = dict(os.environ, SPICE_ASCIIRAWFILE="0")
         try:
             proc = subprocess.run([exe, "-b", "-r", str(raw), str(cir)], capture_output=True,

@@ -1,0 +1,158 @@
+"""Testbenches that measure a reference device model in ngspice, whatever its origin.
+
+A :class:`ReferenceModel` is model text plus the name to instantiate: the project's own
+device-level netlists (``netlists/device/``) or a user's vendor model
+(:mod:`reflexsim.spice.vendor`). Every testbench here builds its netlist from numbers
+(:func:`~reflexsim.spice.template.format_number`) and that model text only, and runs it in a
+private temporary folder (:func:`~reflexsim.spice.runner.run_cli`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from ..trace import Trace
+from .metrics import crossing_time
+from .runner import SpiceError, run_cli
+from .template import NETLIST_DIR, format_number
+
+__all__ = ["ReferenceModel", "shipped_reference", "ne555_pulse", "lm393_delay", "fet_rds_on",
+           "fet_vgs_sweep", "SHIPPED"]
+
+Part = Literal["ne555", "lm393", "2n7000"]
+
+
+@dataclass(frozen=True, slots=True)
+class ReferenceModel:
+    """Model text and how to instantiate it.
+
+    Attributes
+    ----------
+    part : {"ne555", "lm393", "2n7000"}
+    name : str
+        Subcircuit or ``.model`` name.
+    kind : {"subckt", "model"}
+        ``model`` only for the 2N7000 (a MOSFET card).
+    text : str
+        Netlist text defining ``name`` (checked: no control blocks, no includes).
+    label : str
+        How the reference is named in reports.
+    compat : str or None
+        ngspice compatibility mode (``ngbehavior``), e.g. ``"psa"`` for PSpice files.
+    vendor : bool
+        A user's vendor model (vendor tolerances apply), not a project reference.
+    """
+
+    part: Part
+    name: str
+    kind: Literal["subckt", "model"]
+    text: str
+    label: str
+    compat: str | None = None
+    vendor: bool = False
+
+
+#: The project's device-level references: file below netlists/device, name, kind.
+SHIPPED: dict[str, tuple[str, str, str]] = {
+    "ne555": ("ne555_bjt.sub", "NE555BJT", "subckt"),
+    "lm393": ("lm393_bjt.sub", "LM393BJT", "subckt"),
+    "2n7000": ("2n7000_l3.lib", "M2N7000", "model"),
+}
+
+
+def shipped_reference(part: Part) -> ReferenceModel:
+    """The project's device-level reference for ``part``."""
+    fname, name, kind = SHIPPED[part]
+    text = (NETLIST_DIR / "device" / fname).read_text(encoding="utf-8")
+    return ReferenceModel(part, name, kind, text, f"netlists/device/{fname}")  # type: ignore
+
+
+def _n(name: str, v: float) -> str:
+    return format_number(name, v)
+
+
+def _run(model: ReferenceModel, body: str, what: str, sweep: bool = False) -> Trace:
+    text = f"reflexsim validate: {what}\n{model.text}\n{body}\n.end\n"
+    try:
+        return run_cli(text, f"{model.label} ({what})", sweep=sweep, compat=model.compat)
+    except SpiceError:
+        raise
+    except ValueError as exc:  # a raw file ngspice left unreadable
+        raise SpiceError(model.label, str(exc)) from None
+
+
+def ne555_pulse(model: ReferenceModel, supply_v: float, r_ohm: float, c_f: float,
+                max_step_s: float | None = None) -> tuple[float, Trace]:
+    """Monostable pulse (s, output 50 % to 50 %) of an NE555 model after a 1 ms trigger.
+
+    Returns the width and the trace (``out``, ``cap``).
+    """
+    width = 1.0986 * r_ohm * c_f
+    stop = 10e-3 + 1.5 * width
+    step = max_step_s or width / 5000.0  # 50 us at the board's 0.24 s pulse
+    v = _n("supply_v", supply_v)
+    body = f"""VCC vcc 0 {v}
+Vtrig trig 0 PWL(0 {v} 10m {v} 10.01m 0 11m 0 11.01m {v})
+Vrst reset 0 {v}
+XU 0 trig out reset ctrl cap cap vcc {model.name}
+Rt vcc cap {_n("r_ohm", r_ohm)}
+Ct cap 0 {_n("c_f", c_f)}
+Rl out 0 10k
+.tran 1u {_n("stop", stop)} 0 {_n("step", step)}
+.save v(out) v(cap)"""
+    tr = _run(model, body, f"555 pulse at {supply_v:g} V")
+    half = supply_v / 2
+    t_on = crossing_time(tr.t_s, tr["out"], half, True, after_s=9e-3)
+    t_off = crossing_time(tr.t_s, tr["out"], half, False, after_s=t_on)
+    return t_off - t_on, tr
+
+
+def lm393_delay(model: ReferenceModel, overdrive_v: float, *, pullup_ohm: float = 5.1e3,
+                load_c_f: float = 15e-12, supply_v: float = 5.0,
+                predrive_v: float = 0.1) -> tuple[float, Trace]:
+    """Response time (s) of an LM393 model: inn steps from ``predrive_v`` below the reference
+    (2.5 V on inp) to ``overdrive_v`` above it; to the output's falling 50 % point."""
+    t_step, ref = 2e-6, 2.5
+    v0, v1 = ref - predrive_v, ref + overdrive_v
+    body = f"""VCC vcc 0 {_n("supply_v", supply_v)}
+VREF inp 0 {ref}
+VIN inn 0 PWL(0 {_n("v0", v0)} {t_step} {_n("v0", v0)} {t_step + 1e-9} {_n("v1", v1)})
+XC inp inn vcc 0 out {model.name}
+RL vcc out {_n("pullup_ohm", pullup_ohm)}
+CL out 0 {_n("load_c_f", load_c_f)}
+.tran 1n 12u 0 2n
+.save v(out)"""
+    tr = _run(model, body, f"LM393 delay at {overdrive_v * 1e3:g} mV overdrive")
+    t = crossing_time(tr.t_s, tr["out"], supply_v / 2, False, after_s=t_step)
+    return t - t_step - 0.5e-9, tr
+
+
+def _fet_instance(model: ReferenceModel) -> str:
+    if model.kind == "model":
+        return f"M1 d g 0 0 {model.name}"
+    return f"X1 d g 0 {model.name}"
+
+
+def fet_rds_on(model: ReferenceModel, vgs_v: float, id_a: float) -> float:
+    """On-resistance (Ω) ``V_DS / I_D`` of a 2N7000 model forced to ``id_a`` at ``vgs_v``."""
+    body = f"""ID 0 d {_n("id_a", id_a)}
+VG g 0 {_n("vgs_v", vgs_v)}
+{_fet_instance(model)}
+.dc VG {_n("vgs_v", vgs_v)} {_n("vgs_v", vgs_v)} 1
+.save v(d)"""
+    tr = _run(model, body, f"R_DS(on) at V_GS {vgs_v:g} V", sweep=True)
+    return float(tr["d"][0]) / id_a
+
+
+def fet_vgs_sweep(model: ReferenceModel, id_a: float, vgs_v: np.ndarray) -> np.ndarray:
+    """On-resistance (Ω) over a gate sweep at a forced drain current (for overlays)."""
+    body = f"""ID 0 d {_n("id_a", id_a)}
+VG g 0 {_n("vgs_v", float(vgs_v[0]))}
+{_fet_instance(model)}
+.dc VG {_n("v", float(vgs_v[0]))} {_n("v", float(vgs_v[-1]))} {_n("v", float(vgs_v[1] - vgs_v[0]))}
+.save v(d)"""
+    tr = _run(model, body, "R_DS(on) sweep", sweep=True)
+    return np.interp(vgs_v, tr.t_s, tr["d"]) / id_a

@@ -1,0 +1,343 @@
+"""Validation: every part model against references it was not written from.
+
+References (none of them is derived from the behavioural blocks):
+
+- device-level netlists (``netlists/device/``): a transistor-level NE555 and LM393, and a
+  level-3 2N7000 card fitted to the datasheet's curves; or the user's own vendor models
+  (:mod:`.vendor`) for the same parts;
+- published data tables (``netlists/data/``): the NTCLE100E3103's R–T curve and the Pololu
+  #5215 motor's 12 V figures.
+
+Each check reports the error in its own unit (``%`` for relative errors, ``K`` for
+temperatures) against a tolerance justified in one line (:data:`TOL`).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+from scipy.optimize import brentq
+
+from ..blocks import comparator as cmpb
+from ..blocks import fet_inverter as fetb
+from ..blocks import motor as motb
+from ..blocks import thermistor as ntcb
+from ..blocks import timer555 as t555
+from ..params import BoardParams
+from . import devices
+from .devices import ReferenceModel, shipped_reference
+from .template import NETLIST_DIR
+
+__all__ = ["ValidationCheck", "ValidationOverlay", "ValidationResult", "run_validation", "TOL",
+           "VENDOR_TOL", "read_ntc_table", "read_motor_table", "KG_CM_N_M"]
+
+KG_CM_N_M = 0.0980665  # one kg·cm in N·m
+
+#: Tolerance per check: (value in the error's unit, unit, one-line physical justification).
+TOL: dict[str, tuple[float, str, str]] = {
+    "ne555.pulse": (3.0, "%", "NE555 timing error: 1 % typ, 3 % max initial accuracy "
+                              "(datasheet), so a model within 3 % is inside the part's spread"),
+    "lm393.delay": (30.0, "%", "the datasheet gives typical response times only, no limits; "
+                               "30 % separates a wrong law from curve-reading spread"),
+    "fet.rds_on": (25.0, "%", "R_DS(on) spreads from 1.2 typ to 5 ohm max at 10 V; 25 % keeps "
+                              "the inverter's drain edges within their timing budget"),
+    "ntc.table": (0.3, "K", "below the 0.5 K that the NTCLE100E3's tightest R25 class "
+                            "(+-2 %) already allows at 40 C"),
+    "ntc.beta_wide": (1.0, "K", "the Beta form is exact only at its 25/85 C anchors; 1 K bounds "
+                                "its curvature error over 0-100 C (Steinhart-Hart: 0.3 K)"),
+    "motor.figure": (10.0, "%", "Pololu publishes typical figures without spread; 10 % is "
+                                "within the unit-to-unit spread of small brushed motors"),
+}
+
+#: Vendor models: the same quantities, but the vendor's model has its own fit and corner.
+VENDOR_TOL: dict[str, tuple[float, str, str]] = {
+    "ne555.pulse": (3.0, "%", "NE555 initial accuracy 3 % max: a vendor model must agree "
+                              "within the part's own spread"),
+    "lm393.delay": (30.0, "%", "vendor macro-models fit the typical response curves only; "
+                               "their delay law differs by tens of percent between vendors"),
+    "fet.rds_on": (25.0, "%", "vendor 2N7000 cards differ in R_DS(on) at low drive; 25 % is "
+                              "inside the datasheet's typ-to-max spread"),
+}
+
+
+@dataclass(frozen=True, slots=True)
+class ValidationCheck:
+    """One validated metric: the behavioural value against an independent reference.
+
+    ``error`` and ``tolerance`` are in ``unit`` (``%`` for relative errors).
+    """
+
+    part: str
+    metric: str
+    reference: str
+    behavioural: float
+    value_ref: float
+    error: float
+    tolerance: float
+    unit: str
+    why: str
+
+    @property
+    def passed(self) -> bool:
+        return math.isfinite(self.error) and abs(self.error) <= self.tolerance
+
+    def to_dict(self) -> dict:
+        return {"part": self.part, "metric": self.metric, "reference": self.reference,
+                "behavioural": self.behavioural, "value_ref": self.value_ref,
+                "error": self.error, "tolerance": self.tolerance, "unit": self.unit,
+                "pass": self.passed}
+
+
+@dataclass(frozen=True, slots=True)
+class ValidationOverlay:
+    """A behavioural curve and its reference, for plots (``x`` need not be time)."""
+
+    block: str
+    signal: str
+    unit: str
+    t_behavioural: np.ndarray
+    behavioural: np.ndarray
+    t_spice: np.ndarray
+    spice: np.ndarray
+    x_label: str = "t [s]"
+
+
+@dataclass(frozen=True, slots=True)
+class ValidationResult:
+    """All validation checks and overlays."""
+
+    checks: tuple[ValidationCheck, ...]
+    overlays: tuple[ValidationOverlay, ...]
+
+    @property
+    def all_pass(self) -> bool:
+        return all(c.passed for c in self.checks)
+
+    def to_dict(self) -> dict:
+        return {"checks": [c.to_dict() for c in self.checks], "all_pass": self.all_pass}
+
+
+def _rel(part: str, metric: str, ref: str, b: float, r: float, key: str,
+         tol: dict) -> ValidationCheck:
+    value, unit, why = tol[key]
+    err = 100.0 * (b - r) / abs(r) if r != 0 and math.isfinite(r) else math.inf
+    return ValidationCheck(part, metric, ref, float(b), float(r), float(err), value, unit, why)
+
+
+# --------------------------------------------------------------------------- data tables
+
+def _rows(name: str) -> list[dict[str, str]]:
+    path = NETLIST_DIR / "data" / name
+    lines = [ln for ln in path.read_text(encoding="utf-8").splitlines()
+             if ln.strip() and not ln.startswith("#")]
+    return list(csv.DictReader(lines))
+
+
+def read_ntc_table() -> tuple[np.ndarray, np.ndarray]:
+    """The NTCLE100E3103's published R–T table: temperatures (°C) and resistances (Ω)."""
+    rows = _rows("ntcle100e3103_rt.csv")
+    return (np.array([float(r["temp_c"]) for r in rows]),
+            np.array([float(r["r_ohm"]) for r in rows]))
+
+
+def read_motor_table() -> dict[str, tuple[float, str, str]]:
+    """The Pololu #5215's published figures: quantity → (value, unit, source)."""
+    return {r["quantity"]: (float(r["value"]), r["unit"], r["source"])
+            for r in _rows("pololu_5215.csv")}
+
+
+def _ntc(board: BoardParams):
+    t_tab, r_tab = read_ntc_table()
+    ref = "Vishay NTCLE100E3103 R-T table (netlists/data)"
+    # table temperature at any resistance: cubic spline of 1/T on ln R (monotonic table)
+    spline = CubicSpline(np.log(r_tab[::-1]), 1.0 / (t_tab[::-1] + ntcb.KELVIN))
+
+    def t_table(r):
+        return 1.0 / spline(np.log(r)) - ntcb.KELVIN
+
+    checks, overlays = [], []
+    vs, ib = board.supply.logic_v, board.comparator.bias_current_a
+    v_trip = cmpb.trip_threshold_v(vs, board.comparator)
+    for model in ("beta", "steinhart-hart"):
+        p = replace(board.thermistor, model=model)
+        t_model = ntcb.ntc_temperature_c(r_tab, p)
+        err = t_model - t_tab
+        default = " (default)" if model == board.thermistor.model else ""
+        if model == "beta":
+            i = int(np.argmax(np.abs(err)))
+            checks.append(_abs("ntc", f"Beta{default}: worst temperature error 0-100 C "
+                                      f"(at {t_tab[i]:g} C)", ref, t_model[i], t_tab[i],
+                               "ntc.beta_wide"))
+        else:
+            i = int(np.argmax(np.abs(err)))
+            checks.append(_abs("ntc", f"Steinhart-Hart{default}: worst temperature error "
+                                      f"0-100 C (at {t_tab[i]:g} C)", ref, t_model[i],
+                               t_tab[i], "ntc.table"))
+        # the board's trip temperature: the divider is exact; only the R-T law differs
+        t_trip = float(ntcb.divider_temperature_c(v_trip, vs, ib, p))
+        g_ntc = (v_trip * (1 / p.r_fixed_ohm + 1 / p.adc_input_ohm) - ib) / (vs - v_trip)
+        checks.append(_abs("ntc", f"{model}{default}: board trip temperature", ref, t_trip,
+                           float(t_table(1.0 / g_ntc)), "ntc.table"))
+        if model == board.thermistor.model:
+            tt = np.linspace(0.0, 100.0, 201)
+            overlays.append(ValidationOverlay("ntc", f"R_ntc ({model})", "ohm", tt,
+                                              ntcb.ntc_resistance_ohm(tt, p), t_tab, r_tab,
+                                              "T [degC]"))
+    return checks, overlays
+
+
+def _abs(part: str, metric: str, ref: str, b: float, r: float, key: str) -> ValidationCheck:
+    value, unit, why = TOL[key]
+    return ValidationCheck(part, metric, ref, float(b), float(r), float(b - r), value, unit, why)
+
+
+def _motor(board: BoardParams):
+    p = board.motor
+    fig = read_motor_table()
+    ref = "Pololu #5215 published 12 V figures (netlists/data)"
+    v = fig["supply"][0]
+    omega, i_nl = motb.steady_state(v, 0.0, p.tau_coulomb_n_m, p)
+    rpm = omega / p.gear_ratio * 60.0 / (2.0 * math.pi)
+    i_stall = v / p.r_ohm
+    torque = (p.k_v_s_per_rad * i_stall - p.tau_coulomb_n_m) * p.gear_ratio * p.gear_efficiency
+    checks = [
+        _rel("motor", "no-load speed at 12 V (rpm)", ref, rpm, fig["no_load_speed"][0],
+             "motor.figure", TOL),
+        _rel("motor", "no-load current at 12 V (A)", ref, i_nl, fig["no_load_current"][0],
+             "motor.figure", TOL),
+        _rel("motor", "stall current at 12 V (A)", ref, i_stall, fig["stall_current"][0],
+             "motor.figure", TOL),
+        _rel("motor", "stall torque at 12 V (kg*cm)", ref, torque / KG_CM_N_M,
+             fig["stall_torque"][0], "motor.figure", TOL),
+    ]
+    # speed-torque line of the model against the two published end points
+    tq = np.linspace(0.0, torque, 50)
+    spd = rpm * (1.0 - tq / torque)
+    overlays = [ValidationOverlay("motor", "output speed at 12 V", "rpm", tq / KG_CM_N_M, spd,
+                                  np.array([0.0, fig["stall_torque"][0]]),
+                                  np.array([fig["no_load_speed"][0], 0.0]), "torque [kg*cm]")]
+    return checks, overlays
+
+
+# --------------------------------------------------------------------------- devices
+
+def _ne555(board: BoardParams, model: ReferenceModel, tol: dict):
+    p = board.timer555
+    checks, overlays = [], []
+    for vcc in (5.0, 9.0):
+        pv = replace(p, supply_v=vcc)
+        width_ref, tr = devices.ne555_pulse(model, vcc, p.r_timing_ohm, p.c_timing_f)
+        v_start = vcc * p.r_discharge_ohm / (p.r_timing_ohm + p.r_discharge_ohm)
+        width_b = t555.pulse_width_s(pv, v_start)
+        checks.append(_rel("ne555", f"monostable pulse at VCC {vcc:g} V (s)", model.label,
+                           width_b, width_ref, "ne555.pulse", tol))
+        if vcc == 5.0:
+            a, b = t555.capacitor_flow(False, pv)
+            tb = np.linspace(0.0, width_b, 300)
+            vb = -b / a + (v_start + b / a) * np.exp(a * tb)
+            t_on = 10.01e-3  # the testbench's trigger edge
+            overlays.append(ValidationOverlay("ne555", "v_cap (5 V)", "V", tb + t_on, vb,
+                                              tr.t_s, tr["cap"]))
+    return checks, overlays
+
+
+def _lm393(board: BoardParams, model: ReferenceModel, tol: dict):
+    # the datasheet's response-time conditions: 5.1 kOhm pull-up to 5 V, 15 pF
+    p = replace(board.comparator, pullup_ohm=5.1e3, load_c_f=15e-12)
+    vs = 5.0
+    a_on, b_on = cmpb.output_flow(True, vs, p)
+    v_lo, tau_f = -b_on / a_on, -1.0 / a_on
+    fall50 = tau_f * math.log((vs - v_lo) / (vs / 2 - v_lo))
+    checks, overlays = [], []
+    for od in (5e-3, 20e-3, 100e-3):
+        d_ref, tr = devices.lm393_delay(model, od)
+        d_b = cmpb.response_delay_s(od, 0.0, p) + fall50
+        fit = " [datasheet point both fit]" if od == 5e-3 and not model.vendor else ""
+        checks.append(_rel("lm393", f"response time, 100 mV step, {od * 1e3:g} mV overdrive "
+                                    f"(s){fit}", model.label, d_b, d_ref, "lm393.delay", tol))
+        if od == 20e-3:
+            tb = np.linspace(0.0, 3e-6, 400)
+            t_move = cmpb.response_delay_s(od, 0.0, p)
+            vb = np.where(tb < t_move, vs, v_lo + (vs - v_lo) * np.exp(-(tb - t_move) / tau_f))
+            overlays.append(ValidationOverlay("lm393", "output (20 mV overdrive)", "V",
+                                              tb + 2e-6, vb, tr.t_s, tr["out"]))
+    return checks, overlays
+
+
+#: Datasheet R_DS(on) test points (onsemi 2N7000): (V_GS, I_D); 5 V at the 4.5 V current.
+FET_POINTS = ((4.5, 0.075), (5.0, 0.075), (10.0, 0.5))
+
+
+def _fet_rds_behavioural(vgs: float, i_d: float, p: fetb.FetInverterParams) -> float:
+    """V_DS / I_D of the behavioural FET at a forced drain current (inf if it saturates)."""
+    hi = 50.0
+    if fetb.drain_current_a(vgs, hi, p) < i_d:
+        return math.inf
+    vds = brentq(lambda v: fetb.drain_current_a(vgs, v, p) - i_d, 0.0, hi, xtol=1e-12)
+    return vds / i_d
+
+
+def _fet(board: BoardParams, model: ReferenceModel, tol: dict):
+    p = board.fet
+    checks = []
+    for vgs, i_d in FET_POINTS:
+        r_ref = devices.fet_rds_on(model, vgs, i_d)
+        fit = " [datasheet point both fit]" if vgs != 5.0 and not model.vendor else ""
+        checks.append(_rel("2n7000", f"R_DS(on) at V_GS {vgs:g} V, I_D {i_d * 1e3:g} mA "
+                                     f"(ohm){fit}",
+                           model.label, _fet_rds_behavioural(vgs, i_d, p), r_ref, "fet.rds_on",
+                           tol))
+    vg = np.linspace(3.5, 10.0, 66)
+    r_ref = devices.fet_vgs_sweep(model, 0.075, vg)
+    r_b = np.array([_fet_rds_behavioural(float(v), 0.075, p) for v in vg])
+    overlays = [ValidationOverlay("2n7000", "R_DS(on) at 75 mA", "ohm", vg, r_b, vg, r_ref,
+                                  "V_GS [V]")]
+    return checks, overlays
+
+
+_DEVICE_CHECKS = {"ne555": _ne555, "lm393": _lm393, "2n7000": _fet}
+
+
+def run_validation(board: BoardParams | None = None, *,
+                   vendor_models: Sequence[ReferenceModel] = (),
+                   parts: Sequence[str] | None = None,
+                   shipped: bool = True) -> ValidationResult:
+    """Validate the behavioural part models of ``board`` (defaults).
+
+    Parameters
+    ----------
+    vendor_models : sequence of ReferenceModel
+        The user's vendor models (:func:`reflexsim.spice.vendor.load_vendor_model`); each is
+        checked with :data:`VENDOR_TOL`, in addition to the project's references.
+    parts : sequence of str, optional
+        Restrict to these parts (``ntc``, ``motor``, ``ne555``, ``lm393``, ``2n7000``).
+    shipped : bool
+        Include the project's own device-level references.
+    """
+    board = board or BoardParams()
+    checks: list[ValidationCheck] = []
+    overlays: list[ValidationOverlay] = []
+
+    def want(part: str) -> bool:
+        return parts is None or part in parts
+
+    for name, fn in (("ntc", _ntc), ("motor", _motor)):
+        if want(name):
+            c, o = fn(board)
+            checks += c
+            overlays += o
+    for part, fn in _DEVICE_CHECKS.items():
+        if shipped and want(part):
+            c, o = fn(board, shipped_reference(part), TOL)  # type: ignore[arg-type]
+            checks += c
+            overlays += o
+    for model in vendor_models:
+        c, o = _DEVICE_CHECKS[model.part](board, model, VENDOR_TOL)
+        checks += c
+        overlays += [replace(ov, block=f"{ov.block}_vendor_{model.name.lower()}") for ov in o]
+    return ValidationResult(tuple(checks), tuple(overlays))
