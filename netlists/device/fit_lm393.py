@@ -2,9 +2,10 @@
 
 Targets (TI SLCS005 / onsemi LM393/D, V_CC = 5 V, 5.1 kOhm pull-up to 5 V, 25 °C): 1.3 us for
 a 100 mV input step with 5 mV overdrive, and 0.3 us "for larger overdrive signals" (taken at a
-1 V overdrive, 100 mV predrive). Free: the bias reference resistor ``rref`` (all stage currents) and the
-gain stage's Miller capacitance ``ccomp``. The 20 and 100 mV overdrives are then predictions of the
-transistor-level circuit. The lateral PNP transit time is fixed at 10 ns (f_T ~ 16 MHz). Response time is read at the output's 50 % point (2.5 V), after the
+1 V overdrive, 100 mV predrive). Free: the bias reference resistor ``rref`` (all stage
+currents) and the gain stage's Miller capacitance ``ccomp``. The 20 and 100 mV overdrives are
+then predictions of the transistor-level circuit. The lateral PNP transit time is fixed at
+10 ns (f_T ~ 16 MHz). Response time is read at the output's 50 % point (2.5 V), after the
 input step. Runs real ngspice. Run: python netlists/device/fit_lm393.py
 """
 

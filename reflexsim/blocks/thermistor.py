@@ -9,8 +9,9 @@ current (25 nA typical; the PNP input stage sources it into the node), so
 
 Both resistance models describe the named part, Vishay NTCLE100E3103 (10 kΩ at 25 °C,
 B25/85 = 3977 K): Beta (default; exact at 25 and 85 °C, 0.3 K off the datasheet's curve at
-55 °C, 0.24 K at the board's 40 °C trip and 0.8 K at 0 °C) and Steinhart–Hart (a three-term fit to the
-datasheet's 0–100 °C table in ``netlists/data/ntcle100e3103_rt.csv``, within 0.01 K there).
+55 °C, 0.24 K at the board's 40 °C trip and 0.8 K at 0 °C) and Steinhart–Hart (a three-term
+fit to the datasheet's 0–100 °C table in ``netlists/data/ntcle100e3103_rt.csv``, within
+0.01 K there).
 Every function here is vectorised over temperature/voltage.
 """
 
