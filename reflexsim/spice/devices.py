@@ -9,6 +9,7 @@ private temporary folder (:func:`~reflexsim.spice.runner.run_cli`).
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from typing import Literal
 
@@ -34,8 +35,8 @@ class ReferenceModel:
     part : {"ne555", "lm393", "2n7000"}
     name : str
         Subcircuit or ``.model`` name.
-    kind : {"subckt", "model"}
-        ``model`` only for the 2N7000 (a MOSFET card).
+    kind : {"subckt", "model", "vdmos"}
+        ``model``/``vdmos`` only for the 2N7000 (a MOSFET card, four or three terminals).
     text : str
         Netlist text defining ``name`` (checked: no control blocks, no includes).
     label : str
@@ -48,11 +49,12 @@ class ReferenceModel:
 
     part: Part
     name: str
-    kind: Literal["subckt", "model"]
+    kind: Literal["subckt", "model", "vdmos"]
     text: str
     label: str
     compat: str | None = None
     vendor: bool = False
+    source: str = ""
 
 
 #: The project's device-level references: file below netlists/device, name, kind.
@@ -78,10 +80,37 @@ def _run(model: ReferenceModel, body: str, what: str, sweep: bool = False) -> Tr
     text = f"reflexsim validate: {what}\n{model.text}\n{body}\n.end\n"
     try:
         return run_cli(text, f"{model.label} ({what})", sweep=sweep, compat=model.compat)
-    except SpiceError:
+    except SpiceError as exc:
+        if model.vendor:
+            raise SpiceError(model.label, _locate(model, str(exc))) from None
         raise
     except ValueError as exc:  # a raw file ngspice left unreadable
         raise SpiceError(model.label, str(exc)) from None
+
+
+#: Words of ngspice's messages and of reflexsim's testbenches that name no vendor line.
+_STOP = frozenset("error unknown subckt such function model parameter line the for not found "
+                  "out inp inn vcc gnd trig reset ctrl thresh dis cannot can undefined "
+                  "netlist fatal exit too few many nodes warning".split())
+
+
+def _norm(line: str) -> str:
+    return " ".join(line.lower().split())
+
+
+def _locate(model: ReferenceModel, message: str) -> str:
+    """ngspice's complaint with the vendor file's line it is about, where it can be found."""
+    tail = message.split(": ", 1)[-1]
+    lines = model.text.splitlines()
+    words = {w for w in re.findall(r"[a-z_][a-z0-9_]*", tail.lower())
+             if len(w) > 2 and w not in _STOP}
+    for n, line in enumerate(lines, start=1):
+        norm = _norm(line)
+        if norm and not norm.startswith("*") and (
+                norm in _norm(tail) or words & set(re.findall(r"[a-z_][a-z0-9_]*", norm))):
+            return (f"{model.source}:{n}: ngspice cannot run {line.strip()[:60]!r} ({tail}); "
+                    "rewrite it in SPICE3/PSpice syntax ngspice accepts")
+    return f"{model.source}: {tail}; check the model for syntax ngspice lacks"
 
 
 def ne555_pulse(model: ReferenceModel, supply_v: float, r_ohm: float, c_f: float,
@@ -133,6 +162,8 @@ CL out 0 {_n("load_c_f", load_c_f)}
 def _fet_instance(model: ReferenceModel) -> str:
     if model.kind == "model":
         return f"M1 d g 0 0 {model.name}"
+    if model.kind == "vdmos":
+        return f"M1 d g 0 {model.name}"
     return f"X1 d g 0 {model.name}"
 
 
