@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 from typing import Any
 
+from .blocks.motor import design_rules
 from .engine import SimResult, simulate
 from .events import EventLog
 from .params import BoardParams, to_flat_dict
@@ -88,8 +89,14 @@ class RaceResult:
         return self.to_dict()["speedup_total"]
 
     def to_dict(self) -> dict[str, Any]:
-        """The race JSON: both paths, the speed-ups and every parameter used."""
-        return race_summary(self.reflex, self.brain, self.params, self.engine)
+        """The race JSON: both paths, the speed-ups, the reflex run's motor design rules
+        (:func:`reflexsim.blocks.motor.design_rules`; ``None`` without a recorded trace) and
+        every parameter used."""
+        d = race_summary(self.reflex, self.brain, self.params, self.engine)
+        tr, mp = self.reflex_run.trace, self.params.motor
+        d["design_rules"] = None if tr.t_s.size == 0 else [r.to_dict() for r in design_rules(
+            tr.t_s, tr["i_motor"], tr["omega_out"] * mp.gear_ratio, mp)]
+        return d
 
 
 def race_summary(reflex: PathTimes, brain: PathTimes, params: BoardParams,

@@ -53,8 +53,13 @@ def _race(args: argparse.Namespace) -> int:
             raise UserError("--vcd needs --engine cosim (the digital pins of the real firmware)")
         from .race import run_race
 
-        race = run_race(board, record=bool(args.plot or args.trace))
+        race = run_race(board, record=True)  # the trace also feeds the motor design rules
         summary = race.to_dict()
+        for rule in summary["design_rules"] or ():
+            if rule["exceeded"]:
+                print(f"reflexsim: warning: {rule['rule']} {rule['value']:.3g} {rule['unit']} "
+                      f"exceeds {rule['limit']:.3g} {rule['unit']} ({rule['note']})",
+                      file=sys.stderr)
     if args.plot and race is not None:
         from .plot import plot_race
 

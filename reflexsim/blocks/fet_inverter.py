@@ -64,15 +64,14 @@ def _channel_current(vov, vds, beta: float, rs: float):
     """Level-1 channel behind ``rs``: the current at terminal voltage ``vds`` (arrays).
 
     In the linear region the channel sees ``u = V_ds - I R_s`` with
-    ``I = β(V_ov u - u²/2)``: the smaller root of ``β/2 u² - (β V_ov + 1/R_s) u + V_ds/R_s``.
+    ``I = β(V_ov u - u²/2)``: the smaller root of ``(β R_s/2) u² - (β R_s V_ov + 1) u + V_ds``,
+    in the form that stays exact as ``R_s → 0`` (``u → V_ds``).
     """
     i_sat = 0.5 * beta * vov * vov
-    if rs == 0.0:
-        return np.where(vds < vov, beta * (vov * vds - 0.5 * vds * vds), i_sat)
-    bb = beta * vov + 1.0 / rs
-    disc = np.maximum(bb * bb - 2.0 * beta * vds / rs, 0.0)
-    u = 2.0 * vds / rs / (bb + np.sqrt(disc))  # stable form of the smaller root
-    return np.where(vds - i_sat * rs < vov, (vds - u) / rs, i_sat)
+    bb = beta * rs * vov + 1.0
+    disc = np.maximum(bb * bb - 2.0 * beta * rs * vds, 0.0)
+    u = np.minimum(2.0 * vds / (bb + np.sqrt(disc)), vov)
+    return np.where(vds - i_sat * rs < vov, beta * (vov * u - 0.5 * u * u), i_sat)
 
 
 def drain_current_a(vgs_v, vds_v, p: FetInverterParams):

@@ -185,9 +185,9 @@ def design_rules(t_s, i_a, omega_motor_rad_s, p: MotorParams) -> tuple[RuleResul
 
     - peak winding current against ``current_limit_a`` and the published 12 V stall current;
     - adiabatic winding heating ``∫ i² R dt / C_w`` (I²t) against ``winding_rise_limit_k``;
-    - torque through the gearbox, ``n η (k i − b ω − τ_c sign ω − J dω/dt)``, against the
-      published instantaneous limit ``gearbox_torque_limit_n_m`` (stalled against an end stop
-      the whole motor torque goes through it).
+    - torque through the gearbox, quasi-static ``n η (k |i| − b |ω| − τ_c)`` (rotor inertia
+      neglected), against the published instantaneous limit ``gearbox_torque_limit_n_m``
+      (stalled against an end stop the whole motor torque goes through it).
 
     Parameters
     ----------
@@ -205,10 +205,11 @@ def design_rules(t_s, i_a, omega_motor_rad_s, p: MotorParams) -> tuple[RuleResul
     heat = float(np.sum(0.5 * (i[1:] ** 2 + i[:-1] ** 2) * np.diff(t))) * p.r_ohm if i.size > 1 \
         else 0.0
     rise = heat / p.winding_heat_capacity_j_per_k
-    accel = np.gradient(w, t) if t.size > 2 else np.zeros_like(w)
-    shaft = (p.k_v_s_per_rad * i - p.b_n_m_s * w - p.tau_coulomb_n_m * np.sign(w)
-             - p.j_kg_m2 * accel)
-    torque = float(np.max(np.abs(shaft))) * p.gear_ratio * p.gear_efficiency if t.size else 0.0
+    # quasi-static: the rotor's own inertia is neglected (conservative while it accelerates;
+    # exact when the output is held against an end stop, the case the limit is about)
+    shaft = np.maximum(p.k_v_s_per_rad * np.abs(i) - p.b_n_m_s * np.abs(w) - p.tau_coulomb_n_m,
+                       0.0)
+    torque = float(np.max(shaft)) * p.gear_ratio * p.gear_efficiency if i.size else 0.0
     return (
         RuleResult("peak current", i_peak, p.current_limit_a, "A",
                    i_peak > p.current_limit_a, "design limit of the overdrive"),
