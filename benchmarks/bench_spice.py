@@ -1,8 +1,15 @@
-"""Behavioural engine against ngspice: the whole-board race, and a 200-point 555 sweep.
+"""Behavioural engine against ngspice at equal accuracy: the whole-board race, a 555 sweep.
 
-Both comparisons are measured in one run on this machine: the behavioural side and the
-ngspice side on the same scenario / the same (R, C) points, reporting the speed ratio and the
-agreement of the results.
+How the comparison is made (one run on this machine):
+
+- race: ngspice runs ``netlists/reflex_board.cir`` at a sequence of maximum steps, coarse to
+  fine; the first (loosest) step whose release time is within ``ACCURACY`` (1e-4 relative)
+  of the behavioural one is the reference. Its speed is ngspice's own "Total analysis time"
+  (process start-up and raw-file reading excluded; the wall time with them is reported too)
+  against the behavioural race's wall time (mean over repetitions, in-process);
+- 555 sweep: 200 (R, C) points, the vectorised engine (:func:`reflexsim.vector.reflex_batch`,
+  the whole reflex path of every variant in one call) against ngspice's analysis times of the
+  200 testbenches (summed), with the widths' worst relative disagreement.
 """
 
 from __future__ import annotations
@@ -12,24 +19,19 @@ import time
 
 import numpy as np
 
-from reflexsim.blocks.timer555 import trigger_level_v
 from reflexsim.params import BoardParams, with_value
-from reflexsim.spice import render, run_batch, run_cli
+from reflexsim.spice import render
 from reflexsim.spice.board_check import spice_board_times
+from reflexsim.spice.metrics import crossing_time
+from reflexsim.spice.runner import run_cli_timed
 
 SWEEP_POINTS = 200
 SEED = 20240601  # the (R, C) points are drawn log-uniformly with this seed
+ACCURACY = 1e-4  # release-time agreement the ngspice reference must reach
+MAX_STEPS_S = (5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5)  # coarse to fine
 
 
-def _race(quick: bool) -> dict:
-    from reflexsim.engine import simulate
-
-    board = BoardParams()
-    reps = 3 if quick else 20
-    t0 = time.perf_counter()
-    for _ in range(reps):
-        res = simulate(board, brain=True)
-    t_beh = (time.perf_counter() - t0) / reps
+def _brain_actions(board: BoardParams, res) -> dict:
     ev = {}
     for e in res.events:
         ev.setdefault(e.kind, e)
@@ -42,60 +44,91 @@ def _race(quick: bool) -> dict:
         over["brain_drive_duty"] = float(ev["brain.release_cmd"].data["duty"])
     if over["tb_reset_high_s"] <= over["tb_reset_low_s"]:
         over["tb_reset_high_s"] = over["tb_reset_low_s"] + 1.0
-    text = render("reflex_board", board, over)
+    return over, ev["release.clear"].t_s - board.scenario.contact_s
+
+
+def _race(quick: bool) -> dict:
+    from reflexsim.engine import simulate
+
+    board = BoardParams()
+    reps = 3 if quick else 20
     t0 = time.perf_counter()
-    tr = run_cli(text, "reflex_board.cir")
-    t_spice = time.perf_counter() - t0
-    rel_b = ev["release.clear"].t_s - board.scenario.contact_s
-    rel_s = spice_board_times(board, tr)["release"] - board.scenario.contact_s
-    return {
-        "race_behavioural_s": t_beh,
-        "race_ngspice_s": t_spice,
-        "race_speed_ratio": t_spice / t_beh,
-        "race_release_behavioural_s": rel_b,
-        "race_release_ngspice_s": rel_s,
-        "race_release_rel_error": abs(rel_s - rel_b) / rel_b,
-    }
+    for _ in range(reps):
+        res = simulate(board, brain=True)
+    t_beh = (time.perf_counter() - t0) / reps
+    over, rel_b = _brain_actions(board, res)
+    tried = []
+    chosen = None
+    for step in (MAX_STEPS_S[-2:-1] if quick else MAX_STEPS_S):
+        tr, analysis, wall = run_cli_timed(render("reflex_board", board,
+                                                  {**over, "tb_max_step": step}),
+                                           "reflex_board.cir")
+        rel_s = spice_board_times(board, tr)["release"] - board.scenario.contact_s
+        err = abs(rel_s - rel_b) / rel_b
+        tried.append({"max_step_s": step, "release_rel_error": err, "analysis_s": analysis,
+                      "wall_s": wall})
+        if err <= ACCURACY:
+            chosen = tried[-1]
+            break
+    out = {"race_behavioural_s": t_beh, "race_release_behavioural_s": rel_b,
+           "race_ngspice_steps_tried": tried}
+    if chosen is None:
+        out["race_ngspice_reached_accuracy"] = False
+        return out
+    out.update({
+        "race_ngspice_reached_accuracy": True,
+        "race_ngspice_max_step_s": chosen["max_step_s"],
+        "race_ngspice_analysis_s": chosen["analysis_s"],
+        "race_ngspice_wall_s": chosen["wall_s"],
+        "race_release_rel_error": chosen["release_rel_error"],
+        "race_speed_ratio_analysis": chosen["analysis_s"] / t_beh,
+        "race_speed_ratio_wall": chosen["wall_s"] / t_beh,
+    })
+    return out
 
 
 def _sweep(quick: bool) -> dict:
+    from reflexsim.vector import reflex_batch
+
     n = 20 if quick else SWEEP_POINTS
     rng = np.random.default_rng(SEED)
     r = 10 ** rng.uniform(3.0, 6.0, n)       # 1 kΩ – 1 MΩ
     c = 10 ** rng.uniform(-9.0, -5.0, n)     # 1 nF – 10 µF
     base = BoardParams()
-    p = base.timer555
-    vcc = p.supply_v
+    vcc = base.timer555.supply_v
+    reps = 3
     t0 = time.perf_counter()
-    v0 = vcc * p.r_discharge_ohm / (r + p.r_discharge_ohm)
-    width_b = r * c * np.log((vcc - v0) / trigger_level_v(p))  # vectorised closed form
-    t_beh = time.perf_counter() - t0
-    texts = []
-    for ri, ci, wi in zip(r, c, width_b, strict=True):
+    for _ in range(reps):
+        out = reflex_batch(base, {"timer555.r_timing_ohm": r, "timer555.c_timing_f": c}, n=n)
+    t_beh = (time.perf_counter() - t0) / reps
+    width_b = np.asarray(out["pulse_width_s"], dtype=float)
+    analysis = wall = 0.0
+    width_s = np.empty(n)
+    for k, (ri, ci, wi) in enumerate(zip(r, c, width_b, strict=True)):
         b = with_value(with_value(base, "timer555.r_timing_ohm", float(ri)),
                        "timer555.c_timing_f", float(ci))
         stop = 1.5 * wi
-        texts.append(render("ne555", b, {
+        text = render("ne555", b, {
             "tb_trig_on": 0.01 * wi, "tb_trig_off": 0.02 * wi, "tb_trig2_on": 10 * stop,
             "tb_trig2_off": 11 * stop, "tb_rst_on": 20 * stop, "tb_rst_off": 21 * stop,
-            "tb_stop": stop, "tb_max_step": wi / 200, "tb_edge": min(10e-9, 1e-3 * wi)}))
-    t0 = time.perf_counter()
-    traces = run_batch(texts, "ne555.cir")
-    t_spice = time.perf_counter() - t0
-    from reflexsim.spice.metrics import crossing_time
-
-    width_s = np.array([crossing_time(tr.t_s, tr["out"], vcc / 2, False)
-                        - crossing_time(tr.t_s, tr["out"], vcc / 2, True) for tr in traces])
+            "tb_stop": stop, "tb_max_step": wi / 200, "tb_edge": min(10e-9, 1e-3 * wi)})
+        tr, a, w = run_cli_timed(text, "ne555.cir")
+        analysis += a
+        wall += w
+        width_s[k] = (crossing_time(tr.t_s, tr["out"], vcc / 2, False)
+                      - crossing_time(tr.t_s, tr["out"], vcc / 2, True))
     err = np.abs(width_s - width_b) / width_b
     return {
         "sweep_points": n,
-        "sweep_behavioural_s": t_beh,
-        "sweep_ngspice_s": t_spice,
-        "sweep_speed_ratio": t_spice / max(t_beh, 1e-9),
-        "sweep_max_rel_error": float(np.nanmax(err)) if np.all(np.isfinite(err)) else math.inf,
+        "sweep_vector_s": t_beh,
+        "sweep_ngspice_analysis_s": analysis,
+        "sweep_ngspice_wall_s": wall,
+        "sweep_speed_ratio_analysis": analysis / max(t_beh, 1e-9),
+        "sweep_speed_ratio_wall": wall / max(t_beh, 1e-9),
+        "sweep_max_rel_error": float(np.max(err)) if np.all(np.isfinite(err)) else math.inf,
     }
 
 
 def run(quick: bool) -> dict:
-    """Both measurements (``quick``: fewer repetitions and sweep points)."""
+    """Both measurements (``quick``: fewer repetitions, one ngspice step, 20 sweep points)."""
     return {**_race(quick), **_sweep(quick)}

@@ -33,7 +33,8 @@ from ..trace import Trace
 from .rawfile import read_raw, unit_of
 
 __all__ = ["SpiceError", "SpiceNotFoundError", "SpiceConvergenceError", "classify_stderr",
-           "run_shared", "run_cli", "run_batch", "INSTALL_HINT", "COMPAT_MODES"]
+           "run_shared", "run_cli", "run_cli_timed", "run_batch", "INSTALL_HINT",
+           "COMPAT_MODES"]
 
 INSTALL_HINT = ("install ngspice and its shared library: `sudo apt-get install ngspice "
                 "libngspice0-dev` (Debian/Ubuntu; or `make system-packages`)")
@@ -216,6 +217,27 @@ def run_cli(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_
     ``compat`` sets ngspice's compatibility mode (one of :data:`COMPAT_MODES`, e.g. ``"psa"``
     for PSpice model files) through a ``.spiceinit`` in that folder.
     """
+    return _run_cli(text, netlist, timeout_s, sweep, compat)[0]
+
+
+_ANALYSIS_TIME = re.compile(r"Total analysis time \(seconds\)\s*=\s*([0-9.eE+-]+)")
+
+
+def run_cli_timed(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_S,
+                  ) -> tuple[Trace, float, float]:
+    """:func:`run_cli` that also returns ngspice's own analysis time (s, as it reports it,
+    process start-up and file reading excluded) and the wall time of the whole call (s)."""
+    import time
+
+    t0 = time.perf_counter()
+    trace, lines = _run_cli(text, netlist, timeout_s, False, None)
+    wall = time.perf_counter() - t0
+    m = next((_ANALYSIS_TIME.search(x) for x in lines if _ANALYSIS_TIME.search(x)), None)
+    return trace, (float(m.group(1)) if m else float("nan")), wall
+
+
+def _run_cli(text: str, netlist: str, timeout_s: float, sweep: bool,
+             compat: str | None) -> tuple[Trace, list[str]]:
     if compat is not None and compat not in COMPAT_MODES:
         raise ValueError(f"compat must be one of {', '.join(COMPAT_MODES)}, not {compat!r}")
     exe = _ngspice_exe()
@@ -240,7 +262,7 @@ def run_cli(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_
         plots = read_raw(raw, sweep=sweep)
     _, trace = plots[-1]
     return Trace(trace.t_s, tuple(_clean_name(n) for n in trace.names), trace.units,
-                 trace.data)
+                 trace.data), lines
 
 
 def run_batch(texts: Sequence[str], netlist: str = "netlist", workers: int | None = None,
