@@ -21,7 +21,7 @@ from .runner import SpiceError, run_cli
 from .template import NETLIST_DIR, format_number
 
 __all__ = ["ReferenceModel", "shipped_reference", "ne555_pulse", "lm393_delay", "fet_rds_on",
-           "fet_vgs_sweep", "SHIPPED"]
+           "fet_vgs_sweep", "SHIPPED", "hbridge_run", "HBRIDGE_SUBCKT"]
 
 Part = Literal["ne555", "lm393", "2n7000"]
 
@@ -187,3 +187,37 @@ VG g 0 {_n("vgs_v", float(vgs_v[0]))}
 .save v(d)"""
     tr = _run(model, body, "R_DS(on) sweep", sweep=True)
     return np.interp(vgs_v, tr.t_s, tr["d"]) / id_a
+
+
+#: Subcircuit per bridge style in netlists/device/hbridge_discrete.sub.
+HBRIDGE_SUBCKT = {"mosfet": "HBMOS", "l298": "HBL298"}
+
+
+def hbridge_run(style: str, supply_v: float, r_load_ohm: float, l_load_h: float,
+                ) -> tuple[float, float, float, Trace]:
+    """Discrete-transistor bridge driving an R-L load forward, then coasting.
+
+    Returns the settled load current (A), the bridge's total drop ``V_s − V_load`` (V), the
+    time (s) from the coast command to the load current reaching zero, and the trace.
+    """
+    text = (NETLIST_DIR / "device" / "hbridge_discrete.sub").read_text(encoding="utf-8")
+    model = ReferenceModel("2n7000", HBRIDGE_SUBCKT[style], "subckt", text,
+                           "netlists/device/hbridge_discrete.sub")  # type: ignore[arg-type]
+    tau = l_load_h / r_load_ohm
+    t_on, t_off = 1e-3, 1e-3 + 50 * tau
+    stop = t_off + 10 * tau
+    body = f"""VS vs 0 {_n("supply_v", supply_v)}
+VIN1 in1 0 PWL(0 0 {t_on} 0 {t_on + 1e-6} 5 {t_off} 5 {t_off + 1e-6} 0)
+VIN2 in2 0 0
+XB in1 in2 vs out1 out2 0 {model.name}
+RL out1 m {_n("r_load_ohm", r_load_ohm)}
+LL m s {_n("l_load_h", l_load_h)}
+VSENSE s out2 0
+.tran {_n("step", tau / 100)} {_n("stop", stop)} 0 {_n("step", tau / 50)}
+.save v(out1) v(out2) i(vsense)"""
+    tr = _run(model, body, f"{style} bridge into {r_load_ohm:g} ohm")
+    k = int(np.searchsorted(tr.t_s, t_off - tau))
+    i_on = float(tr["i(vsense)"][k])
+    drop = supply_v - float(tr["out1"][k] - tr["out2"][k])
+    t_zero = crossing_time(tr.t_s, tr["i(vsense)"], 1e-3 * i_on, False, after_s=t_off)
+    return i_on, drop, t_zero - (t_off + 0.5e-6), tr

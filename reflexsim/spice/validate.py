@@ -5,6 +5,8 @@ References (none of them is derived from the behavioural blocks):
 - device-level netlists (``netlists/device/``): a transistor-level NE555 and LM393, and a
   level-3 2N7000 card fitted to the datasheet's curves; or the user's own vendor models
   (:mod:`.vendor`) for the same parts;
+- the H-bridge of each style in discrete transistors (``netlists/device/hbridge_discrete.sub``)
+  with the datasheets' on-resistances and saturation drops;
 - published data tables (``netlists/data/``): the NTCLE100E3103's R–T curve and the Pololu
   #5215 motor's 12 V figures.
 
@@ -25,6 +27,7 @@ from scipy.optimize import brentq
 
 from ..blocks import comparator as cmpb
 from ..blocks import fet_inverter as fetb
+from ..blocks import hbridge as hbb
 from ..blocks import motor as motb
 from ..blocks import thermistor as ntcb
 from ..blocks import timer555 as t555
@@ -50,6 +53,14 @@ TOL: dict[str, tuple[float, str, str]] = {
                             "(+-2 %) already allows at 40 C"),
     "ntc.beta_wide": (1.0, "K", "the Beta form is exact only at its 25/85 C anchors; 1 K bounds "
                                 "its curvature error over 0-100 C (Steinhart-Hart: 0.3 K)"),
+    "hbridge.current": (5.0, "%", "a 0.7 V drop error (half the L298's 1.8-3.2 V spread at "
+                                  "1 A) is 2.5 % of the 28 V across the winding"),
+    "hbridge.drop_l298": (0.7, "V", "L298 total drop at 1 A spans 1.8-3.2 V (min-max): 0.7 V "
+                                    "is half that spread"),
+    "hbridge.drop_mosfet": (25.0, "%", "DRV8871 R_DS(on) rises ~40 % from 25 to 125 C; 25 % "
+                                       "is the 25 C figure's headroom"),
+    "hbridge.coast": (5.0, "%", "the free-wheel diodes' V_F (0.7-1.2 V) moves the 31.6 V clamp "
+                                "by 2 %; 5 % bounds it"),
     "motor.figure": (10.0, "%", "Pololu publishes typical figures without spread; 10 % is "
                                 "within the unit-to-unit spread of small brushed motors"),
 }
@@ -300,6 +311,50 @@ def _fet(board: BoardParams, model: ReferenceModel, tol: dict):
     return checks, overlays
 
 
+def _hbridge(board: BoardParams):
+    checks, overlays = [], []
+    mp, vs = board.motor, board.supply.motor_v
+    ref = "netlists/device/hbridge_discrete.sub"
+    for style in ("mosfet", "l298"):
+        hp = replace(board.hbridge, style=style)
+        v_src, r_src = hbb.drive_source("forward", vs, hp)
+        i_b = v_src / (mp.r_ohm + r_src)
+        i_ref, _, t_coast_ref, tr = devices.hbridge_run(style, vs, mp.r_ohm, mp.l_h)
+        checks.append(_rel("hbridge", f"{style}: override current into the winding (A)", ref,
+                           i_b, i_ref, "hbridge.current", TOL))
+        # coast: after the bridge's propagation delay the current returns through two diodes
+        # against the supply until it is zero
+        v_cl = vs + 2.0 * hp.v_diode_v
+        t_coast_b = hp.t_prop_s + mp.l_h / mp.r_ohm * math.log(1.0 + mp.r_ohm * i_b / v_cl)
+        checks.append(_rel("hbridge", f"{style}: coast command to zero current (s)", ref,
+                           t_coast_b, t_coast_ref, "hbridge.coast", TOL))
+        # the bridge's drop at about 1 A (the datasheets' test current): 30 V into 27.5 ohm
+        i1, drop1, _, _ = devices.hbridge_run(style, vs, 27.5, mp.l_h)
+        if style == "l298":
+            value, unit, why = TOL["hbridge.drop_l298"]
+            drop_b = hp.v_sat_v + hp.r_sat_ohm * i1
+            checks.append(ValidationCheck("hbridge", f"l298: total drop at {i1:.3g} A (V)", ref,
+                                          drop_b, drop1, drop_b - drop1, value, unit, why))
+        else:
+            checks.append(_rel("hbridge", f"mosfet: total drop at {i1:.3g} A (V)", ref,
+                               hp.r_on_ohm * i1, drop1, "hbridge.drop_mosfet", TOL))
+        if style == "l298":
+            overlays.append(ValidationOverlay("hbridge", "load current (l298)", "A", tr.t_s,
+                                              _rl_current(tr.t_s, i_b, mp, v_cl), tr.t_s,
+                                              tr["i(vsense)"]))
+    return checks, overlays
+
+
+def _rl_current(t: np.ndarray, i_on: float, mp, v_clamp: float) -> np.ndarray:
+    """Behavioural load current of :func:`devices.hbridge_run`'s drive-then-coast sequence."""
+    tau = mp.l_h / mp.r_ohm
+    t_on, t_off = 1e-3, 1e-3 + 50 * tau
+    i = np.where(t < t_on, 0.0, i_on * -np.expm1(-(t - t_on) / tau))
+    after = t >= t_off
+    i_c = -v_clamp / mp.r_ohm + (i_on + v_clamp / mp.r_ohm) * np.exp(-(t - t_off) / tau)
+    return np.where(after, np.maximum(i_c, 0.0), i)
+
+
 _DEVICE_CHECKS = {"ne555": _ne555, "lm393": _lm393, "2n7000": _fet}
 
 
@@ -315,7 +370,8 @@ def run_validation(board: BoardParams | None = None, *,
         The user's vendor models (:func:`reflexsim.spice.vendor.load_vendor_model`); each is
         checked with :data:`VENDOR_TOL`, in addition to the project's references.
     parts : sequence of str, optional
-        Restrict to these parts (``ntc``, ``motor``, ``ne555``, ``lm393``, ``2n7000``).
+        Restrict to these parts (``ntc``, ``motor``, ``hbridge``, ``ne555``, ``lm393``,
+        ``2n7000``).
     shipped : bool
         Include the project's own device-level references.
     """
@@ -326,7 +382,7 @@ def run_validation(board: BoardParams | None = None, *,
     def want(part: str) -> bool:
         return parts is None or part in parts
 
-    for name, fn in (("ntc", _ntc), ("motor", _motor)):
+    for name, fn in (("ntc", _ntc), ("motor", _motor), ("hbridge", _hbridge)):
         if want(name):
             c, o = fn(board)
             checks += c

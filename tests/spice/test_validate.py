@@ -1,5 +1,6 @@
 """Validation for real: the behavioural models against the transistor-level NE555 and LM393,
-the level-3 2N7000, the NTC's published table and the motor's published figures."""
+the level-3 2N7000, the discrete H-bridges, the NTC's published table and the motor's
+published figures."""
 
 from __future__ import annotations
 
@@ -38,6 +39,8 @@ def test_the_goal_points_are_all_checked(validation_result):
     for vgs in (4.5, 5, 10):
         assert any(p == "2n7000" and f"V_GS {vgs:g} V" in m for p, m in metrics)
     assert sum(p == "motor" for p, _ in metrics) == 4
+    for style in ("mosfet", "l298"):  # each bridge style in discrete transistors
+        assert sum(p == "hbridge" and m.startswith(style) for p, m in metrics) == 3
     for c in validation_result.checks:
         if c.part in GOALS:
             assert (c.tolerance, c.unit) == GOALS[c.part]
@@ -51,7 +54,8 @@ def test_errors_are_in_their_own_unit(validation_result):
             assert c.error == pytest.approx(100.0 * (c.behavioural - c.value_ref)
                                             / abs(c.value_ref), rel=1e-12)
         else:
-            assert c.unit == "K" and c.error == pytest.approx(c.behavioural - c.value_ref)
+            assert c.unit in ("K", "V")
+            assert c.error == pytest.approx(c.behavioural - c.value_ref)
         assert c.why and c.reference
 
 
@@ -69,7 +73,8 @@ def test_table_and_overlays(validation_result, tmp_path):
     assert f"{n}/{n} checks pass" in table and "tolerance because" in table
     paths = spice_cli.plot_overlays(validation_result, tmp_path, prefix="validate")
     names = {p.name for p in paths}
-    assert names >= {f"validate_{b}.png" for b in ("ntc", "motor", "ne555", "lm393", "2n7000")}
+    assert names >= {f"validate_{b}.png" for b in ("ntc", "motor", "ne555", "lm393", "2n7000",
+                                                   "hbridge")}
     assert all(p.stat().st_size > 1000 for p in paths)
 
 
@@ -99,7 +104,7 @@ def test_data_tables_carry_their_sources():
 
 def test_every_tolerance_is_justified():
     for key, (value, unit, why) in TOL.items():
-        assert value > 0 and unit in ("%", "K") and len(why) > 30, key
+        assert value > 0 and unit in ("%", "K", "V") and len(why) > 30, key
 
 
 def test_cli_validate_json(capsys):
