@@ -39,8 +39,9 @@ __all__ = [
 class ComparatorParams:
     """Comparator, its reference potentiometer and its output network."""
 
-    pot_ratio: float = param(0.65, "1", 0.0, 1.0, lo_open=True, hi_open=True,
-                             doc="reference potentiometer wiper position (V_ref = ratio·V_logic)")
+    pot_ratio: float = param(0.651, "1", 0.0, 1.0, lo_open=True, hi_open=True,
+                             doc="reference potentiometer wiper position (V_ref = ratio·V_logic); "
+                                 "0.651 trips at 39.6 °C with the NTCLE100E3103 (reflexsim tune)")
     offset_v: float = param(1e-3, "V", -50e-3, 50e-3,
                             doc="input offset (LM393: 1 mV typ, 5 mV max)")
     hysteresis_v: float = param(0.02, "V", 0.0, 1.0,

@@ -1,6 +1,7 @@
 """The user's vendor models: files written in vendor style (PSpice dialect, several models per
 file, TC=, TEMP expressions, a .model NMOS card, a three-pin subcircuit), never the project's
-own netlists; and the one-line errors for what ngspice cannot run."""
+own netlists, an LTspice-style VDMOS card too); and the one-line errors for what ngspice
+cannot run."""
 
 from __future__ import annotations
 
@@ -22,6 +23,7 @@ VENDOR = [
     ("lm393", "acme_lm393.lib", True),
     ("2n7000", "acme_2n7000.mod", False),
     ("2n7000", "acme_2n7000_sub.lib:ACME2N7000S", True),
+    ("2n7000", "acme_2n7000_vdmos.lib", False),  # LTspice-style VDMOS, three terminals
 ]
 
 
