@@ -5,7 +5,7 @@
 #include <avr/pgmspace.h>
 #include <stdint.h>
 
-#define RG_CONFIG_ID 0x69CFu
+#define RG_CONFIG_ID 0x4AF9u
 #define RG_SAMPLE_PERIOD_US 1000UL  // brain.sample_period_s
 #define RG_AVERAGING 4  // brain.averaging
 #define RG_THRESHOLD_CX100 4000  // brain.threshold_c
@@ -13,21 +13,21 @@
 #define RG_PWM_VALUE 153  // brain.drive_duty = 0.4 (forward 0.3984)
 #define RG_OPEN_TIME_MS 400  // brain.open_time_s
 #define RG_RESET_DELAY_US 100000UL  // brain.reset_delay_s
-#define RG_REARM_CX100 3820  // comparator release temperature - brain.reset_margin_c
+#define RG_REARM_CX100 3821  // comparator release temperature - brain.reset_margin_c
 // comparator trips at 39.64 degC (V_ref 5 V = AVCC)
 #define RG_TABLE_STEP 16
 #define RG_TABLE_SHIFT 10  // log2(step) + 6 fraction bits
 #define RG_TABLE_LEN 65
 // temperature (0.01 degC) at the bin centre of ADC codes 0, 16, ..., 1024
 static const int16_t RG_TEMP_TABLE[RG_TABLE_LEN] PROGMEM = {
-   -5500,  -4566,  -3617,  -3008,  -2548,  -2172,  -1850,  -1567,
-   -1311,  -1077,   -860,   -657,   -466,   -283,   -109,     59,
-     222,    379,    533,    683,    830,    974,   1117,   1258,
-    1397,   1536,   1674,   1812,   1949,   2087,   2225,   2364,
-    2504,   2646,   2789,   2934,   3081,   3231,   3384,   3540,
-    3701,   3866,   4035,   4211,   4393,   4582,   4779,   4986,
-    5203,   5433,   5677,   5939,   6220,   6525,   6860,   7231,
-    7647,   8123,   8680,   9349,  10190,  11316,  12999,  15000,
+   -5500,  -4529,  -3584,  -2978,  -2520,  -2145,  -1825,  -1543,
+   -1289,  -1056,   -840,   -638,   -447,   -266,    -92,     75,
+     236,    393,    545,    694,    840,    984,   1126,   1266,
+    1405,   1542,   1679,   1816,   1953,   2090,   2227,   2365,
+    2504,   2645,   2787,   2931,   3077,   3226,   3378,   3533,
+    3692,   3856,   4024,   4198,   4379,   4566,   4762,   4967,
+    5183,   5411,   5653,   5913,   6191,   6494,   6826,   7193,
+    7606,   8078,   8629,   9292,  10125,  11238,  12903,  15000,
    15000,
 };
 
