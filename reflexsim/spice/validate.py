@@ -275,8 +275,9 @@ def _lm393(board: BoardParams, model: ReferenceModel, tol: dict):
             tb = np.linspace(0.0, 3e-6, 400)
             t_move = cmpb.response_delay_s(od, 0.0, p)
             vb = np.where(tb < t_move, vs, v_lo + (vs - v_lo) * np.exp(-(tb - t_move) / tau_f))
+            win = (tr.t_s >= 1.5e-6) & (tr.t_s <= 5e-6)  # around the input step at 2 us
             overlays.append(ValidationOverlay("lm393", "output (20 mV overdrive)", "V",
-                                              tb + 2e-6, vb, tr.t_s, tr["out"]))
+                                              tb + 2e-6, vb, tr.t_s[win], tr["out"][win]))
     return checks, overlays
 
 

@@ -98,6 +98,11 @@ def test_data_tables_carry_their_sources():
     t, r = read_ntc_table()
     assert t[0] == 0.0 and t[-1] == 100.0 and r[list(t).index(25.0)] == 10000.0
     assert all(b < a for a, b in zip(r, r[1:], strict=False))
+    # the curve computation against the datasheet's printed anchors: 32.56 kOhm at 0 C and
+    # B25/85 = 3977 K (both within the 4-digit printing)
+    assert r[0] == pytest.approx(32.56e3, rel=1e-3)
+    r85 = r[list(t).index(85.0)]
+    assert math.log(1e4 / r85) / (1 / 298.15 - 1 / 358.15) == pytest.approx(3977.0, rel=2e-4)
     fig = read_motor_table()
     assert fig["no_load_speed"][0] == 450.0 and "Pololu" in fig["stall_torque"][2]
 
@@ -112,3 +117,16 @@ def test_cli_validate_json(capsys):
     out = json.loads(capsys.readouterr().out)
     assert rc == 0 and out["all_pass"] and len(out["checks"]) >= 16
     assert all(math.isfinite(c["error"]) for c in out["checks"])
+
+
+def test_committed_device_cards_still_meet_their_fit_targets():
+    """The fitted figures in netlists/device are what their fit scripts print (regenerate with
+    netlists/device/fit_lm393.py and fit_2n7000.py if a card is edited)."""
+    from reflexsim.spice import devices
+
+    lm = devices.shipped_reference("lm393")
+    assert devices.lm393_delay(lm, 5e-3)[0] == pytest.approx(1.3e-6, rel=0.01)
+    assert devices.lm393_delay(lm, 1.0)[0] == pytest.approx(0.3e-6, rel=0.01)
+    fet = devices.shipped_reference("2n7000")
+    assert devices.fet_rds_on(fet, 10.0, 0.5) == pytest.approx(1.2, rel=1e-3)
+    assert devices.fet_rds_on(fet, 4.5, 0.075) == pytest.approx(1.8, rel=1e-3)
