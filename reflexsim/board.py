@@ -208,7 +208,7 @@ class ReflexBoard:
         if cached is not None and cached[0] == gate:
             base, t_base = cached[1], cached[2]
             moved = base.shifted(sim.t_s - t_base)
-            if abs(moved.x0 - v0) <= 1e-9 * max(1.0, abs(v0)):
+            if moved.starts_at(v0):
                 return moved
         g = sim.anchor_flow("vq")
         a, bb = float(g.a[0, 0]), float(g.b[0])

@@ -455,9 +455,10 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
     while sim.t_s < t_end_s:
         if stops and any(sim.events.has(k) for k in stops):
             return sim.finish("event")
-        t_int = sim.next_internal_event_s(t_end_s)
         if settle and sim.queue_empty():
+            # Search no further than the settling window: nothing there means nothing ever.
             quiet_to = sim.t_s + sim.settle_time_s()
+            t_int = sim.next_internal_event_s(min(quiet_to, t_end_s))
             if t_int > quiet_to and quiet_to < t_end_s:
                 t_ctl = controller.next_action_s(sim, quiet_to) if controller else math.inf
                 if t_ctl == math.inf:
@@ -466,6 +467,8 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
                 sim.advance_to(max(t_ctl, sim.t_s))
                 controller.act(sim)
                 continue
+        else:
+            t_int = sim.next_internal_event_s(t_end_s)
         t_ctl = controller.next_action_s(sim, min(t_int, t_end_s)) if controller else math.inf
         if t_ctl <= min(t_int, t_end_s):
             sim.advance_to(max(t_ctl, sim.t_s))

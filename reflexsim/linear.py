@@ -45,7 +45,7 @@ class AffineFlow:
     """
 
     __slots__ = ("a", "b", "n", "lam", "_v", "_vinv", "_beta", "_zero", "_use_expm",
-                 "_scales", "_nz", "_zf", "_bl", "_r")
+                 "_complex", "_scales", "_nz", "_zf", "_bl", "_r")
 
     def __init__(self, a, b) -> None:
         self.a = np.atleast_2d(np.asarray(a, dtype=float))
@@ -56,13 +56,19 @@ class AffineFlow:
         if not (np.all(np.isfinite(self.a)) and np.all(np.isfinite(self.b))):
             raise FloatingPointError("non-finite entries in an affine flow")
         self._use_expm = False
+        # Complex eigenvalues (an underdamped motor): the same modal form in complex
+        # arithmetic, real part taken; only a defective (ill-conditioned) A needs expm.
+        self._complex = False
         if self.n == 1:
             lam, v = self.a[0].copy(), np.ones((1, 1))
         else:
             lam_c, v_c = np.linalg.eig(self.a)
-            if np.any(lam_c.imag != 0) or np.linalg.cond(v_c) > MAX_EIGEN_CONDITION:
+            if np.linalg.cond(v_c) > MAX_EIGEN_CONDITION:
                 self._use_expm = True
                 lam, v = lam_c.real, np.eye(self.n)
+            elif np.any(lam_c.imag != 0):
+                self._complex = True
+                lam, v = lam_c, v_c
             else:
                 lam, v = lam_c.real, v_c.real
         self.lam = lam
@@ -75,7 +81,10 @@ class AffineFlow:
         self._bl = np.where(self._zero, 0.0, self._beta / np.where(self._zero, 1.0, lam))
         self._r = self._beta * self._zf
         rates = np.abs(lam[~self._zero])
-        self._scales = (1.0 / rates.max(), 1.0 / rates.min()) if rates.size else (1.0, 1.0)
+        decay = np.abs(np.real(lam[~self._zero]))
+        self._scales = ((1.0 / rates.max(), 1.0 / decay.min()) if rates.size and decay.min() > 0
+                        else (1.0 / rates.max(), 1.0 / rates.min()) if rates.size
+                        else (1.0, 1.0))
 
     @property
     def slowest_tau_s(self) -> float:
@@ -92,7 +101,7 @@ class AffineFlow:
     def at1(self, x0: np.ndarray, tau: float) -> np.ndarray:
         """State (shape (n,)) ``tau`` s after starting from ``x0``: :meth:`at` for one time,
         without the array machinery (the engine asks this at every event)."""
-        if self._use_expm:
+        if self._use_expm or self._complex:
             return self.at(x0, [tau])[0]
         if self.n == 1:
             z0 = float(x0[0])
@@ -130,7 +139,7 @@ class AffineFlow:
             z = u[0] * np.exp(self.lam[0] * tau) + o[0] + r[0] * tau
             return z[:, None]
         z = u * np.exp(np.multiply.outer(tau, self.lam)) + o + np.multiply.outer(tau, r)
-        return z @ self._v.T
+        return (z @ self._v.T).real if self._complex else z @ self._v.T
 
     # ------------------------------------------------------------------ crossings
     def first_crossing(self, x0, thresholds: Sequence[tuple[Sequence[float], float, int]],
@@ -195,7 +204,7 @@ class AffineFlow:
                 exact_b: bool) -> float:
         if exact_b:
             return float(t_b)
-        if self._use_expm:
+        if self._use_expm or self._complex:
             def g(t: float) -> float:
                 return float(self.at(x0, [t])[0] @ c - level)
         else:

@@ -23,6 +23,9 @@ __all__ = ["WindowedFlow"]
 #: Relative and absolute (V) tolerances of the window's integration: 0.1 µV on a 5 V swing
 #: moves the drain's threshold crossings by well under a picosecond.
 RTOL, ATOL_V = 1e-7, 1e-7
+#: A windowed flow serves a start value within this (relative, at least 1 V absolute scale)
+#: of the one it was integrated from: far below the integrator's own tolerance (RTOL).
+START_RTOL = 1e-9
 #: Grid points over the window used to bracket crossings before refining on the dense output.
 WINDOW_POINTS = 400
 
@@ -63,6 +66,10 @@ class WindowedFlow:
         long the flow takes to settle, in the units of :attr:`AffineFlow.slowest_tau_s`."""
         return self.window_s + self.tail.slowest_tau_s
 
+    def starts_at(self, x0: float) -> bool:
+        """Whether the flow was built for start value ``x0`` (within :data:`START_RTOL`)."""
+        return abs(x0 - self.x0) <= START_RTOL * max(1.0, abs(self.x0))
+
     def shifted(self, offset_s: float) -> WindowedFlow:
         """The same trajectory restarted ``offset_s`` (s) later, without integrating again
         (a re-anchor inside the window, e.g. at a threshold on this very node)."""
@@ -77,7 +84,7 @@ class WindowedFlow:
 
     def at(self, x0, tau) -> np.ndarray:
         """Values at times ``tau`` (s) after the start, shape (m, 1)."""
-        if abs(float(np.asarray(x0).ravel()[0]) - self.x0) > 1e-12 * max(1.0, abs(self.x0)):
+        if not self.starts_at(float(np.asarray(x0).ravel()[0])):
             raise ValueError("a windowed flow is evaluated from the start it was built for")
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
         out = np.empty(tau.size)

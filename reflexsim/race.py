@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
+from .blocks.motor import design_rules
 from .board import ReflexBoard
 from .brain import BehaviouralBrain, firmware_trip_temp_c
 from .engine import SimResult, Simulator, run
@@ -204,9 +205,15 @@ class RaceResult:
         return self.to_dict()["speedup_total"]
 
     def to_dict(self) -> dict[str, Any]:
-        """The race JSON: both paths, the speed-ups and every parameter used."""
-        return race_summary(self.reflex, self.brain, self.params, self.engine,
-                            list(self.warnings))
+        """The race JSON: both paths, the speed-ups, the warnings, the reflex run's motor
+        design rules (:func:`reflexsim.blocks.motor.design_rules`; ``None`` without a recorded
+        trace) and every parameter used."""
+        d = race_summary(self.reflex, self.brain, self.params, self.engine,
+                         list(self.warnings))
+        tr, mp = self.reflex_run.trace, self.params.motor
+        d["design_rules"] = None if tr.t_s.size == 0 else [r.to_dict() for r in design_rules(
+            tr.t_s, tr["i_motor"], tr["omega_out"] * mp.gear_ratio, mp)]
+        return d
 
 
 def race_warnings(reflex: PathTimes, reflex_events: EventLog) -> list[str]:

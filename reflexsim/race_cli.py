@@ -70,8 +70,13 @@ def _race(args: argparse.Namespace) -> int:
                             "simavr)")
         from .race import run_race
 
-        race = run_race(board, record=bool(args.plot or args.trace or args.vcd))
+        race = run_race(board, record=True)  # the trace also feeds the motor design rules
         summary = race.to_dict()
+        for rule in summary["design_rules"] or ():
+            if rule["exceeded"]:
+                print(f"reflexsim: warning: {rule['rule']} {rule['value']:.3g} {rule['unit']} "
+                      f"exceeds {rule['limit']:.3g} {rule['unit']} ({rule['note']})",
+                      file=sys.stderr)
     if args.plot and race is not None:
         from pathlib import Path
 
@@ -92,7 +97,8 @@ def _race(args: argparse.Namespace) -> int:
         from .mcu.vcd import write_race_vcd
 
         write_race_vcd(args.vcd, {"reflex": race.reflex_run, "brain": race.brain_run},
-                       board.scenario.duration_s)
+                       max(float(race.reflex_run.trace.t_s[-1]),
+                           float(race.brain_run.trace.t_s[-1])))
         _wrote(args.vcd)
     if args.json:
         print(json.dumps(summary, indent=2))

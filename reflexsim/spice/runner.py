@@ -4,7 +4,7 @@ Two ways in, one set of errors:
 
 - :func:`run_shared`: PySpice's binding of the ngspice shared library, in this process (no
   file round trip). ngspice 39 grows by ~13 MiB per transient in one process, so this is for
-  a handful of runs (the crosscheck);
+  a handful of runs (solver verification);
 - :func:`run_cli` / :func:`run_batch`: the ``ngspice -b`` program in a subprocess per run,
   the raw file read back (batches, sweeps: memory is returned when each process exits).
 
@@ -33,7 +33,8 @@ from ..trace import Trace
 from .rawfile import read_raw, unit_of
 
 __all__ = ["SpiceError", "SpiceNotFoundError", "SpiceConvergenceError", "classify_stderr",
-           "run_shared", "run_cli", "run_batch", "INSTALL_HINT"]
+           "run_shared", "run_cli", "run_cli_timed", "run_batch", "INSTALL_HINT",
+           "COMPAT_MODES"]
 
 INSTALL_HINT = ("install ngspice and its shared library: `sudo apt-get install ngspice "
                 "libngspice0-dev` (Debian/Ubuntu; or `make system-packages`)")
@@ -203,13 +204,50 @@ def _ngspice_exe() -> str:
     return exe
 
 
-def run_cli(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_S) -> Trace:
-    """Run a rendered netlist with ``ngspice -b`` in a subprocess and read its raw file."""
+#: ngspice compatibility modes reflexsim may ask for (``set ngbehavior=...``).
+COMPAT_MODES = ("ps", "psa", "lt", "lta", "hs", "hsa", "spa", "kia", "ki")
+
+
+def run_cli(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_S,
+            sweep: bool = False, compat: str | None = None) -> Trace:
+    """Run a rendered netlist with ``ngspice -b`` in a subprocess and read its raw file.
+
+    ngspice runs in a private temporary folder (nothing of the caller's paths reaches it).
+    ``sweep=True`` accepts a ``.dc`` sweep as the last plot (its scale becomes ``t_s``).
+    ``compat`` sets ngspice's compatibility mode (one of :data:`COMPAT_MODES`, e.g. ``"psa"``
+    for PSpice model files) through a ``.spiceinit`` in that folder.
+    """
+    return _run_cli(text, netlist, timeout_s, sweep, compat)[0]
+
+
+_ANALYSIS_TIME = re.compile(r"Total analysis time \(seconds\)\s*=\s*([0-9.eE+-]+)")
+
+
+def run_cli_timed(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_S,
+                  ) -> tuple[Trace, float, float]:
+    """:func:`run_cli` that also returns ngspice's own analysis time (s, as it reports it,
+    process start-up and file reading excluded) and the wall time of the whole call (s)."""
+    import time
+
+    t0 = time.perf_counter()
+    trace, lines = _run_cli(text, netlist, timeout_s, False, None)
+    wall = time.perf_counter() - t0
+    m = next((_ANALYSIS_TIME.search(x) for x in lines if _ANALYSIS_TIME.search(x)), None)
+    return trace, (float(m.group(1)) if m else float("nan")), wall
+
+
+def _run_cli(text: str, netlist: str, timeout_s: float, sweep: bool,
+             compat: str | None) -> tuple[Trace, list[str]]:
+    if compat is not None and compat not in COMPAT_MODES:
+        raise ValueError(f"compat must be one of {', '.join(COMPAT_MODES)}, not {compat!r}")
     exe = _ngspice_exe()
     with tempfile.TemporaryDirectory(prefix="reflexsim-spice-") as tmp:
         cir = Path(tmp) / "run.cir"
         raw = Path(tmp) / "run.raw"
         cir.write_text(text, encoding="utf-8")
+        if compat is not None:
+            (Path(tmp) / ".spiceinit").write_text(f"set ngbehavior={compat}\n",
+                                                  encoding="utf-8")
         env = dict(os.environ, SPICE_ASCIIRAWFILE="0")
         try:
             proc = subprocess.run([exe, "-b", "-r", str(raw), str(cir)], capture_output=True,
@@ -221,10 +259,10 @@ def run_cli(text: str, netlist: str = "netlist", timeout_s: float = CLI_TIMEOUT_
         if proc.returncode != 0 or not raw.exists():
             raise SpiceError(netlist, f"ngspice -b exited with {proc.returncode}: "
                                       + " | ".join(proc.stderr.splitlines()[-3:]))
-        plots = read_raw(raw)
+        plots = read_raw(raw, sweep=sweep)
     _, trace = plots[-1]
     return Trace(trace.t_s, tuple(_clean_name(n) for n in trace.names), trace.units,
-                 trace.data)
+                 trace.data), lines
 
 
 def run_batch(texts: Sequence[str], netlist: str = "netlist", workers: int | None = None,

@@ -128,10 +128,20 @@ def test_an_object_hotter_than_both_thresholds_releases_on_both_paths(board, mar
     board = with_value(board, "scenario.object_temp_c", hot)
     assume(ReflexBoard(board).bead_target_c(True) > max(_thresholds_c(board)))
     d = run_race(board, record=False).to_dict()
-    assert d["reflex"]["outcome"] == "released", d["reflex"]["reason"]
-    assert d["brain"]["outcome"] == "released", d["brain"]["reason"]
-    assert d["speedup_motion"] is not None and d["speedup_total"] is not None
-    assert d["speedup_motion"] >= 1.0 - 1e-9 or d["warnings"]
+    b = board.brain
+    for path in ("reflex", "brain"):
+        x = d[path]
+        if x["outcome"] == "no_release":
+            # The one physical exception: the firmware's opening (drive_duty of the supply
+            # for open_time_s) is too weak or too short to open the fingers past the release
+            # gap, and the override (reflex run) was cut by the firmware's RESET first.
+            assert f"brain drive {b.open_time_s * 1e3:.1f} ms" in x["reason"], x["reason"]
+            assert "short of the" in x["reason"]
+        else:
+            assert x["outcome"] == "released", x["reason"]
+    if d["reflex"]["outcome"] == d["brain"]["outcome"] == "released":
+        assert d["speedup_motion"] is not None and d["speedup_total"] is not None
+        assert d["speedup_motion"] >= 1.0 - 1e-9 or d["warnings"]
 
 
 # ------------------------------------------------------------------ continuity

@@ -1,4 +1,9 @@
-"""Crosscheck: the behavioural block functions and the ngspice netlists on the same stimulus.
+"""Solver verification: the behavioural engine against ngspice on the *same equations*.
+
+The netlists under ``netlists/lib/`` are the behavioural models transcribed into B-sources
+(state machines for the comparator and the bridge); running them in ngspice checks the exact
+engine's closed forms, root finding and event handling against an independent integrator. It
+does not validate a model against a real part: that is :mod:`reflexsim.spice.validate`.
 
 Every check is a named metric with a tolerance justified next to its constant. Times are
 compared as *delays after their cause* (a crossing, a trigger edge, the contact), so a 1 %
@@ -27,7 +32,13 @@ from ..params import BoardParams, with_value
 from . import run_netlist
 from .metrics import crossing_time, nrms_error, rel_error
 
-__all__ = ["Check", "Overlay", "CrosscheckResult", "run_crosscheck", "PART_CHECKS", "TOL"]
+__all__ = ["Check", "Overlay", "VerificationResult", "run_verification", "PART_CHECKS", "TOL",
+           "KIND", "DESCRIPTION"]
+
+#: What this comparison is (the JSON's ``kind``), and what it proves.
+KIND = "solver-verification"
+DESCRIPTION = ("the behavioural engine against ngspice on the same equations (B-source "
+               "transcriptions of the models): verifies the solver, does not validate a model")
 
 #: Tolerances (relative, dimensionless) and why they are as tight as they are.
 TOL = {
@@ -48,9 +59,9 @@ TOL = {
     # Turn-off: the pull-up charges the drain C in both (same RC once the FET is off);
     # measured ~2e-6 with the testbench's 0.25 ns max step.
     "fet.turn_off": 1e-4,
-    # Turn-on: both are level-1 with the same beta and threshold under the same gate edge
-    # (behavioural: reflexsim.blocks.fet_inverter.drain_current_a); the netlist's 0.25 ns max
-    # step on a ~66 ns delay leaves ~2e-5 (measured).
+    # Turn-on: both are a level-1 channel behind the same series resistance under the same
+    # gate edge (behavioural: reflexsim.blocks.fet_inverter.drain_current_a); the netlist's
+    # 0.25 ns max step on the ~54 ns delay leaves ~6e-5 (measured).
     "fet.turn_on": 1e-4,
     # Divider: identical closed forms (Beta or Steinhart-Hart) and an RC analog of the lag;
     # the solver's reltol (1e-3 on a 1 s exponential) is what remains (measured ~1e-5).
@@ -106,7 +117,7 @@ class Overlay:
 
 
 @dataclass(frozen=True, slots=True)
-class CrosscheckResult:
+class VerificationResult:
     """All checks and overlays."""
 
     checks: tuple[Check, ...]
@@ -117,7 +128,8 @@ class CrosscheckResult:
         return all(c.passed for c in self.checks)
 
     def to_dict(self) -> dict:
-        return {"checks": [c.to_dict() for c in self.checks], "all_pass": self.all_pass}
+        return {"kind": KIND, "description": DESCRIPTION,
+                "checks": [c.to_dict() for c in self.checks], "all_pass": self.all_pass}
 
 
 def _rel(block: str, metric: str, b: float, s: float, tol_key: str, unit: str) -> Check:
@@ -255,12 +267,17 @@ def _fet(board: BoardParams):
     def rhs(t, y):
         return [float(fetb.drain_dvdt(y[0], vgs(t), vdd, p))]
 
-    sol = solve_ivp(rhs, (0.0, 12e-6), [vdd], method="LSODA", rtol=1e-9, atol=1e-9,
-                    max_step=1e-9, dense_output=False)
+    def half(t, y):
+        return y[0] - vdd / 2
+
+    # the 50 % crossings are root-found on the integrator's interpolant (events), not read
+    # off the 1 ns output grid: the turn-on edge is a few ns steep
+    sol = solve_ivp(rhs, (0.0, 12e-6), [vdd], method="LSODA", rtol=1e-10, atol=1e-10,
+                    max_step=1e-9, events=half)
     tb, yb = sol.t, sol.y[0]
     tg_on, tg_off = t_on, t_off  # delays from the gate drive's step (both start there)
-    b_fall = crossing_time(tb, yb, vdd / 2, False) - tg_on
-    b_rise = crossing_time(tb, yb, vdd / 2, True) - tg_off
+    b_fall = float(sol.t_events[0][0]) - tg_on
+    b_rise = float(sol.t_events[0][1]) - tg_off
     s_fall = crossing_time(tr.t_s, tr["qbar"], vdd / 2, False) - tg_on
     s_rise = crossing_time(tr.t_s, tr["qbar"], vdd / 2, True) - tg_off
     checks = [
@@ -460,9 +477,9 @@ PART_CHECKS: dict[str, Callable[[BoardParams], tuple[list, list]]] = {
 VERIFY_WINDOW_S = 1.5
 
 
-def run_crosscheck(board: BoardParams | None = None, *, board_level: bool = True,
-                   blocks: tuple[str, ...] | None = None) -> CrosscheckResult:
-    """Run the part crosschecks (and the whole board) on ``board`` (defaults)."""
+def run_verification(board: BoardParams | None = None, *, board_level: bool = True,
+                     blocks: tuple[str, ...] | None = None) -> VerificationResult:
+    """Solver verification of every part (and the whole board) on ``board`` (defaults)."""
     from .board_check import board_checks
 
     board = board or BoardParams()
@@ -482,4 +499,4 @@ def run_crosscheck(board: BoardParams | None = None, *, board_level: bool = True
         c, o = board_checks(board)
         checks += c
         overlays += o
-    return CrosscheckResult(tuple(checks), tuple(overlays))
+    return VerificationResult(tuple(checks), tuple(overlays))

@@ -14,8 +14,8 @@ def test_block_selection_and_progress(capsys, tmp_path):
     out = json.loads(cap.out)  # stdout is the JSON alone
     assert out["all_pass"]
     assert {c["block"] for c in out["checks"]} == {"comparator", "timer555"}
-    assert "crosscheck:" in cap.err and "/2 [" in cap.err
-    assert f"wrote {tmp_path / 'crosscheck_timer555.png'}" in cap.err
+    assert "verify:" in cap.err and "/2 [" in cap.err
+    assert f"wrote {tmp_path / 'verify_timer555.png'}" in cap.err
     assert main(["crosscheck", "--block", "comparator", "--quiet"]) == 0
     cap = capsys.readouterr()
     assert "crosscheck:" not in cap.err and "checks pass" in cap.out
