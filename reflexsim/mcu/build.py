@@ -203,6 +203,24 @@ def size_report(elf: Path, tc: Toolchain | None = None) -> tuple[int, int]:
     return flash, ram
 
 
+def _publish(staged: Path, out_dir: Path) -> None:
+    """Move the finished build ``staged`` to ``out_dir`` so a reader never sees it half there.
+
+    A first build is one directory rename (atomic). If ``out_dir`` exists (``force``, or a
+    concurrent build of the same inputs won the race) the directory stays and each file is
+    swapped in with :func:`os.replace`, the ELF before ``build.json`` (the cache's "complete"
+    mark), so a reader sees the old or the new file, never a missing one.
+    """
+    try:
+        os.rename(staged, out_dir)
+        return
+    except OSError:
+        if not out_dir.is_dir():
+            raise
+    for name in sorted(os.listdir(staged), key=lambda n: n == "build.json"):
+        os.replace(staged / name, out_dir / name)
+
+
 def build_firmware(board: BoardParams | None = None, *, cache: Path | None = None,
                    sketch_dir: Path = FIRMWARE_DIR, force: bool = False) -> BuildResult:
     """Build (or fetch from the cache) the sketch's ELF.
@@ -270,7 +288,5 @@ def build_firmware(board: BoardParams | None = None, *, cache: Path | None = Non
         (staged / "build.json").write_text(json.dumps(
             {"flash_bytes": flash, "ram_bytes": ram, "warnings": list(warnings),
              "toolchain": tc.version}, indent=1))
-        if out_dir.exists():
-            shutil.rmtree(out_dir)
-        os.replace(staged, out_dir)
+        _publish(staged, out_dir)
     return BuildResult(elf, digest, flash, ram, warnings, cached=False)
