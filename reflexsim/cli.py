@@ -30,9 +30,17 @@ class UserError(Exception):
     """An error the user can fix; printed as one line, exit code 2."""
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (no usage block); subcommand parsers inherit it."""
+
+    def error(self, message: str):  # type: ignore[override]
+        print(f"{self.prog}: error: {message} (see --help)", file=sys.stderr)
+        sys.exit(2)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every available subcommand."""
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="reflexsim",
         description="Simulate a robot gripper's reflex arc and race it against its firmware.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -54,6 +62,14 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("reflexsim: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # `reflexsim race --json | head`: the reader left; say nothing more (Python docs'
+        # recipe: point stdout at devnull so the interpreter's final flush cannot fail).
+        import os
+
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -55,9 +55,23 @@ __all__ = [
     "to_flat_dict",
     "with_value",
     "field_spec",
+    "FIRMWARE_LIMITS",
+    "TOML_MAX_BYTES",
 ]
 
 ABS_ZERO_C = -273.15
+
+
+#: Ranges of the sketch's settings, from its own types and checks (``reflex_gripper.h``:
+#: ``RG_*_MIN``/``RG_*_MAX``, enforced there by ``static_assert`` and by ``SET``). A test
+#: reads the header and checks these numbers against it.
+FIRMWARE_LIMITS: dict[str, tuple[int, int]] = {
+    "threshold_cx100": (-4000, 15000),   # int16_t, 0.01 degC
+    "hysteresis_cx100": (0, 5000),       # int16_t, 0.01 K
+    "open_ms": (1, 60000),               # uint16_t, ms
+    "averaging": (1, 64),                # uint16_t sum of 10-bit codes: 64 * 1023 <= 65535
+}
+_FW = FIRMWARE_LIMITS
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,8 +95,10 @@ class ScenarioParams:
                              doc="ambient air temperature")
     object_temp_c: float = param(60.0, "degC", ABS_ZERO_C, 500.0, lo_open=True,
                                  doc="temperature of the held object")
-    contact_s: float = param(0.2, "s", 0.0, 1e4, doc="when the finger starts touching the object")
-    duration_s: float = param(1.5, "s", 0.0, 1e5, lo_open=True, doc="simulated time")
+    # 1e7 s (116 days): the emulated Nano (``reflexsim serve``) places objects at absolute
+    # device times for as long as it runs.
+    contact_s: float = param(0.2, "s", 0.0, 1e7, doc="when the finger starts touching the object")
+    duration_s: float = param(1.5, "s", 0.0, 1e7, lo_open=True, doc="simulated time")
     object_width_m: float = param(0.04, "m", 0.0, 1.0, lo_open=True,
                                   doc="width of the held object (gap when gripped)")
     release_clearance_m: float = param(0.012, "m", 0.0, 1.0, lo_open=True,
@@ -106,16 +122,20 @@ class BrainParams:
                                 doc="analogRead duration (13 ADC clocks at 125 kHz)")
     processing_s: float = param(40e-6, "s", 0.0, 1e-1,
                                 doc="fixed-point conversion and decision after the conversion")
-    averaging: int = param(4, "samples", 1, 64, integer=True,
+    averaging: int = param(4, "samples", *_FW["averaging"], integer=True,
                            doc="moving average length over ADC samples")
-    threshold_c: float = param(40.0, "degC", -40.0, 150.0, doc="firmware 'hot' threshold")
-    hysteresis_c: float = param(2.0, "K", 0.0, 50.0, doc="firmware threshold hysteresis")
+    threshold_c: float = param(40.0, "degC", _FW["threshold_cx100"][0] / 100,
+                               _FW["threshold_cx100"][1] / 100, doc="firmware 'hot' threshold")
+    hysteresis_c: float = param(2.0, "K", _FW["hysteresis_cx100"][0] / 100,
+                                _FW["hysteresis_cx100"][1] / 100,
+                                doc="firmware threshold hysteresis")
     drive_duty: float = param(0.4, "1", 0.0, 1.0, lo_open=True,
                               doc="forward fraction of each PWM period (0.4 of 30 V ≈ 12 V)")
     pwm_hz: float = param(976.5625, "Hz", 1.0, 100e3,
                           doc="PWM frequency (Timer0 fast PWM on D5/D6: 16 MHz/64/256)")
-    open_time_s: float = param(0.4, "s", 0.0, 100.0, lo_open=True,
-                               doc="how long the brain drives the gripper open")
+    open_time_s: float = param(0.4, "s", _FW["open_ms"][0] / 1e3, _FW["open_ms"][1] / 1e3,
+                               doc="how long the brain drives the gripper open (the sketch "
+                                   "keeps it as open_ms, 1..60000 ms in a uint16_t)")
     reset_delay_s: float = param(0.1, "s", 0.0, 100.0,
                                  doc="after sensing Q, wait this long before resetting the 555")
     input_rise_v: float = param(2.6, "V", 1.5, 3.0,
@@ -129,6 +149,16 @@ class BrainParams:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        work = self.sh_delay_s + self.conversion_s + self.processing_s
+        if work >= self.sample_period_s:
+            raise ParameterError("sample_period_s", self.sample_period_s,
+                                 f"must be longer than one sample's work, sh_delay_s + "
+                                 f"conversion_s + processing_s = {work:g} s (the loop would "
+                                 "fall behind)")
+        if self.input_fall_v > self.input_rise_v:
+            raise ParameterError("input_fall_v", self.input_fall_v,
+                                 f"V must not exceed input_rise_v = {self.input_rise_v:g} V "
+                                 "(a Schmitt input falls at the lower level)")
 
 
 @dataclass(frozen=True, slots=True)
@@ -207,7 +237,11 @@ def _coerce(section: str, name: str, value: Any, cls: type) -> Any:
     spec = spec_of(f)
     if spec is not None and spec.kind == "float" and isinstance(value, int) \
             and not isinstance(value, bool):
-        return float(value)
+        try:
+            return float(value)
+        except OverflowError:
+            raise ParameterError(f"{section}.{name}", f"<{len(str(abs(value)))}-digit integer>",
+                                 f"outside the allowed range {spec.range_text()}") from None
     return value
 
 
@@ -250,12 +284,49 @@ def read_toml(path: str | Path, what: str = "params") -> dict[str, Any]:
     """The tables of a TOML file; a missing or malformed file is a :class:`ParameterError`
     naming ``what``."""
     path = Path(path)
+    text = _read_text_file(path, what)
     try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ParameterError(what, str(path), "file not found") from None
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ParameterError(what, str(path), f"not valid TOML: {exc}") from None
+    except RecursionError:  # thousands of nested arrays
+        raise ParameterError(what, str(path), "not valid TOML: nested too deeply") from None
+
+
+#: Largest parameter file read (bytes): every board parameter fits in a few KiB.
+TOML_MAX_BYTES = 1 << 20
+
+
+def _read_text_file(path: Path, what: str) -> str:
+    """The UTF-8 text of a regular file; folders, FIFOs and devices are refused by a stat
+    before any open (opening a FIFO would wait for a writer forever)."""
+    import os
+    import stat
+
+    try:
+        st = os.stat(path)
+    except FileNotFoundError:
+        raise ParameterError(what, str(path), "file not found") from None
+    except OSError as exc:
+        raise ParameterError(what, str(path), f"cannot read: {exc.strerror or exc}") from None
+    if stat.S_ISDIR(st.st_mode):
+        raise ParameterError(what, str(path), "is a directory, expected a TOML file")
+    if not stat.S_ISREG(st.st_mode):
+        raise ParameterError(what, str(path), "not a regular file (a FIFO, socket or device)")
+    if st.st_size > TOML_MAX_BYTES:
+        raise ParameterError(what, str(path), f"{st.st_size} bytes; a parameter file is at most "
+                                              f"{TOML_MAX_BYTES} bytes")
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # never wait (raced into a FIFO)
+        with os.fdopen(fd, "rb") as fh:
+            data = fh.read(TOML_MAX_BYTES + 1)
+    except OSError as exc:
+        raise ParameterError(what, str(path), f"cannot read: {exc.strerror or exc}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ParameterError(what, str(path), f"not UTF-8 text (byte {exc.start}); TOML files "
+                                              "are UTF-8") from None
 
 
 def load_toml(path: str | Path) -> BoardParams:

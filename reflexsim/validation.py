@@ -92,7 +92,12 @@ class FieldSpec:
             raise ParameterError(name, value, f"must be a number in {self.unit}")
         if self.kind == "int" and not isinstance(value, int):
             raise ParameterError(name, value, f"must be a whole number in {self.range_text()}")
-        if not math.isfinite(value):
+        try:
+            finite = math.isfinite(value)
+        except OverflowError:  # an int with hundreds of digits: beyond any float range
+            raise ParameterError(name, f"<{len(str(abs(value)))}-digit integer>",
+                                 f"outside the allowed range {self.range_text()}") from None
+        if not finite:
             raise ParameterError(name, value, f"must be finite, in {self.range_text()}")
         below = value <= self.lo if self.lo_open else value < self.lo
         above = value >= self.hi if self.hi_open else value > self.hi

@@ -25,7 +25,7 @@
 #define DRIVE_CLOSE 3  // reverse (01) for close_ms after GRIP, then hold
 
 // Serial protocol (PROTOCOL.md): bounded input line, telemetry limits, error codes.
-#define RX_LINE_MAX 64           // bytes of one host line, checksum included
+#define RX_LINE_MAX 64           // bytes of one host line, checksum included (CR LF not)
 #define TX_T_LINE_MAX 48         // longest telemetry line: sent only if this much TX room
 #define STREAM_MAX_HZ 1000
 #define RG_CLOSE_MS_DEFAULT 300  // GRIP: drive closed this long, then hold (brake)
@@ -35,6 +35,20 @@
 #define ERR_USAGE 4
 #define ERR_RANGE 5
 #define ERR_BUSY 6
+#define ERR_BYTE 7               // a byte outside printable ASCII (NUL, control, >= 0x7F)
+
+// Ranges of the settings (PROTOCOL.md "Keys"); each fits the type that holds it (checked by
+// static_assert in the sketch). reflexsim.params.FIRMWARE_LIMITS mirrors these numbers.
+#define RG_THRESHOLD_MIN_CX100 (-4000)  // int16_t
+#define RG_THRESHOLD_MAX_CX100 15000
+#define RG_HYSTERESIS_MIN_CX100 0       // int16_t
+#define RG_HYSTERESIS_MAX_CX100 5000
+#define RG_OPEN_MS_MIN 1                // uint16_t
+#define RG_OPEN_MS_MAX 60000
+#define RG_CLOSE_MS_MIN 0               // uint16_t
+#define RG_CLOSE_MS_MAX 60000
+#define RG_AVERAGING_MIN 1              // uint16_t sum of 10-bit codes
+#define RG_AVERAGING_MAX 64
 
 // Persistent settings (EEPROM address 0). config_id ties a record to the board figures the
 // firmware was built from; checksum must stay the last byte.

@@ -36,6 +36,29 @@
 #include "reflex_config.h"
 #include "reflex_gripper.h"
 
+// The generated figures must fit the firmware's types: refuse to build instead of truncating.
+static_assert(RG_THRESHOLD_MIN_CX100 >= INT16_MIN && RG_THRESHOLD_MAX_CX100 <= INT16_MAX,
+              "threshold range exceeds int16_t");
+static_assert(RG_HYSTERESIS_MAX_CX100 <= INT16_MAX, "hysteresis range exceeds int16_t");
+static_assert(RG_OPEN_MS_MAX <= UINT16_MAX && RG_CLOSE_MS_MAX <= UINT16_MAX,
+              "open/close range exceeds uint16_t");
+static_assert(RG_AVERAGING_MAX * 1023UL <= UINT16_MAX && RG_AVERAGING_MAX <= 255,
+              "averaging sum exceeds uint16_t");
+static_assert(RG_THRESHOLD_CX100 >= RG_THRESHOLD_MIN_CX100 &&
+              RG_THRESHOLD_CX100 <= RG_THRESHOLD_MAX_CX100, "brain.threshold_c out of range");
+static_assert(RG_HYSTERESIS_CX100 >= RG_HYSTERESIS_MIN_CX100 &&
+              RG_HYSTERESIS_CX100 <= RG_HYSTERESIS_MAX_CX100, "brain.hysteresis_c out of range");
+static_assert(RG_OPEN_TIME_MS >= RG_OPEN_MS_MIN && RG_OPEN_TIME_MS <= RG_OPEN_MS_MAX,
+              "brain.open_time_s out of range");
+static_assert(RG_AVERAGING >= RG_AVERAGING_MIN && RG_AVERAGING <= RG_AVERAGING_MAX,
+              "brain.averaging out of range");
+static_assert(RG_PWM_VALUE >= 0 && RG_PWM_VALUE <= 255, "PWM value exceeds uint8_t");
+static_assert(RG_REARM_CX100 >= INT16_MIN && RG_REARM_CX100 <= INT16_MAX,
+              "rearm temperature exceeds int16_t");
+static_assert(RG_SAMPLE_PERIOD_US >= 1 && RG_SAMPLE_PERIOD_US < 0x80000000UL,
+              "sample period must fit the int32_t schedule arithmetic");
+static_assert(RG_RESET_DELAY_US < 0xFFFFFFFFUL, "reset delay exceeds the micros() range");
+
 // ---------------------------------------------------------------- settings (EEPROM)
 static Settings settings;
 static bool settings_from_eeprom = false;
@@ -114,9 +137,10 @@ static volatile uint32_t q_edge_us;
 static bool reflex_active = false;   // reflex seen, 555 not yet handed back
 static bool reset_low = false;       // 555 RESET currently pulled low
 static uint32_t reflex_us;
-static char rx_line[RX_LINE_MAX];
+static char rx_line[RX_LINE_MAX + 1];  // + the terminating NUL
 static uint8_t rx_len = 0;
 static bool rx_overflow = false;
+static bool rx_bad_byte = false;        // NUL, control or non-ASCII byte seen in this line
 static uint16_t stream_hz = 0;
 static uint32_t stream_period_us = 0, next_stream_us;
 static uint16_t stream_seq = 0;
@@ -337,11 +361,23 @@ static long key_value(uint8_t k) {
 // Returns false if the value is out of range for the key.
 static bool key_set(uint8_t k, long v) {
   switch (k) {
-    case 0: if (v < -4000 || v > 15000) return false; settings.threshold_cx100 = (int16_t)v; break;
-    case 1: if (v < 0 || v > 5000) return false; settings.hysteresis_cx100 = (int16_t)v; break;
+    case 0:
+      if (v < RG_THRESHOLD_MIN_CX100 || v > RG_THRESHOLD_MAX_CX100) return false;
+      settings.threshold_cx100 = (int16_t)v;
+      break;
+    case 1:
+      if (v < RG_HYSTERESIS_MIN_CX100 || v > RG_HYSTERESIS_MAX_CX100) return false;
+      settings.hysteresis_cx100 = (int16_t)v;
+      break;
     case 2: if (v < 0 || v > 255) return false; settings.pwm_value = (uint8_t)v; break;
-    case 3: if (v < 1 || v > 60000) return false; settings.open_ms = (uint16_t)v; break;
-    case 4: if (v < 0 || v > 60000) return false; close_ms = (uint16_t)v; return true;
+    case 3:
+      if (v < RG_OPEN_MS_MIN || v > RG_OPEN_MS_MAX) return false;
+      settings.open_ms = (uint16_t)v;
+      break;
+    case 4:
+      if (v < RG_CLOSE_MS_MIN || v > RG_CLOSE_MS_MAX) return false;
+      close_ms = (uint16_t)v;
+      return true;
     case 5: if (v < 0 || v > 1) return false; auto_release = v != 0; return true;
     default: return false;
   }
@@ -385,6 +421,14 @@ static void handle_command(char *line) {
   char *a2 = strtok(NULL, " ");
   char *extra = strtok(NULL, " ");
   long v = 0;
+  // Commands without arguments refuse any (PROTOCOL.md: extra arguments are a usage error).
+  if (a1 != NULL && (strcasecmp_P(cmd, PSTR("PING")) == 0 || strcasecmp_P(cmd, PSTR("VERSION")) == 0
+                     || strcasecmp_P(cmd, PSTR("STATUS")) == 0
+                     || strcasecmp_P(cmd, PSTR("CONFIG")) == 0
+                     || strcasecmp_P(cmd, PSTR("GRIP")) == 0 || strcasecmp_P(cmd, PSTR("OPEN")) == 0
+                     || strcasecmp_P(cmd, PSTR("STOP")) == 0
+                     || strcasecmp_P(cmd, PSTR("RESET_REFLEX")) == 0))
+    return reply_err(ERR_USAGE, F("no arguments allowed"));
   if (strcasecmp_P(cmd, PSTR("PING")) == 0) {
     reply_ok(F("PING"));
   } else if (strcasecmp_P(cmd, PSTR("VERSION")) == 0) {
@@ -481,15 +525,19 @@ static void handle_line() {
 
 static void poll_serial() {
   while (Serial.available() > 0) {
-    char c = (char)Serial.read();
+    uint8_t c = (uint8_t)Serial.read();
     if (c == '\r') continue;
     if (c == '\n') {
+      // Checked in this order (PROTOCOL.md): length, bytes, checksum, then the command.
       if (rx_overflow) reply_err(ERR_TOO_LONG, F("line too long"));
+      else if (rx_bad_byte) reply_err(ERR_BYTE, F("non-printable byte"));
       else handle_line();
       rx_len = 0;
       rx_overflow = false;
-    } else if (rx_len < RX_LINE_MAX - 1) {
-      rx_line[rx_len++] = c;
+      rx_bad_byte = false;
+    } else if (rx_len < RX_LINE_MAX) {
+      if (c < 0x20 || c > 0x7E) rx_bad_byte = true;  // a NUL would hide the rest of the line
+      rx_line[rx_len++] = (char)c;
     } else {
       rx_overflow = true;
     }

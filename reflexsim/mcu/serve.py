@@ -36,12 +36,13 @@ import numpy as np
 from ..device import ProtocolError, parse_event_body, unframe
 from ..engine import Simulator
 from ..events import EventLog
-from ..params import BoardParams
+from ..params import BoardParams, field_spec
+from ..validation import ParameterError
 from .cosim import PIN_MAP, FirmwareBrain
 from .simavr import pin_id
 
 __all__ = ["Scenario", "EmulatedNano", "PtyPort", "TcpPort", "serve", "CONTROL_HELP",
-           "SLICE_S"]
+           "SLICE_S", "SCENARIO_FIELDS", "check_scenario_value", "READ_MAX_BYTES"]
 
 #: Simulated time (s) advanced between two looks at the serial port: 2 ms is about 23
 #: bytes at 115200 Bd, well inside the UART's 64-byte FIFO.
@@ -49,6 +50,22 @@ SLICE_S = 2e-3
 #: Bead temperatures this close below the comparator's trip level are not carried into a
 #: new session (the new board could not see the crossing); it starts at ambient instead.
 TRIP_GUARD_K = 0.05
+#: Host bytes taken from the port per slice at most: a blast is read (and, beyond the UART
+#: queue, dropped) quickly instead of waiting in the kernel.
+READ_MAX_BYTES = 1 << 16
+
+#: Scenario fields of :class:`Scenario` and the :class:`~reflexsim.params.ScenarioParams`
+#: field whose declared unit and range they obey.
+SCENARIO_FIELDS = {"object_temp_c": "scenario.object_temp_c",
+                   "ambient_c": "scenario.ambient_c",
+                   "contact_delay_s": "scenario.contact_s"}
+
+
+def check_scenario_value(name: str, value: float) -> float:
+    """``value`` if it is a valid ``name`` (a :data:`SCENARIO_FIELDS` key), else
+    :class:`~reflexsim.validation.ParameterError` naming it, its unit and range."""
+    field_spec(SCENARIO_FIELDS[name]).check(name, value)
+    return float(value)
 
 CONTROL_HELP = """control lines (stdin of `reflexsim serve`), one per line:
   object <degC>          temperature of the next object placed
@@ -69,6 +86,10 @@ class Scenario:
     ambient_c: float
     contact_delay_s: float
     grip_places: bool = True
+
+    def __post_init__(self) -> None:
+        for name in SCENARIO_FIELDS:
+            check_scenario_value(name, getattr(self, name))
 
 
 class EmulatedNano:
@@ -94,6 +115,8 @@ class EmulatedNano:
         self.brain.start(self.sim)
         self._out: list[bytes] = []
         self.board_events: list = []
+        #: Messages about things the emulator refused while running (for the control output).
+        self.errors: list[str] = []
 
     # ---------------------------------------------------------------- sessions
     @property
@@ -140,9 +163,8 @@ class EmulatedNano:
 
     def place(self, delay_s: float | None = None) -> None:
         """Place an object now; thermal contact after ``delay_s`` (s)."""
-        d = self.scenario.contact_delay_s if delay_s is None else delay_s
-        if not (d >= 0.0 and math.isfinite(d)):
-            raise ValueError(f"contact delay must be >= 0 s, got {d!r}")
+        d = self.scenario.contact_delay_s if delay_s is None else \
+            check_scenario_value("contact_delay_s", delay_s)
         self.sim = self._new_session(self.sim.t_s + d)
 
     def remove(self) -> None:
@@ -151,9 +173,15 @@ class EmulatedNano:
 
     # ---------------------------------------------------------------- I/O and time
     def feed(self, data: bytes) -> None:
-        """Host bytes into the MCU's UART now."""
+        """Host bytes into the MCU's UART now; what the UART queue cannot hold is dropped and
+        counted (:attr:`uart_dropped`)."""
         if data:
             self.brain.mcu.uart_send(data)
+
+    @property
+    def uart_dropped(self) -> int:
+        """Host bytes dropped so far because the UART queue was full."""
+        return self.brain.mcu.uart_dropped
 
     def take_output(self) -> bytes:
         """Complete lines the firmware has written since the last call (CR LF each)."""
@@ -190,7 +218,10 @@ class EmulatedNano:
             else:
                 sim.advance_to(min(t_int, t_end_s))
             if self._collect_lines():
-                self.place()
+                try:
+                    self.place()
+                except ParameterError as exc:  # the session goes on with the old board
+                    self.errors.append(f"error: object not placed: {exc}")
 
     def all_events(self) -> EventLog:
         """Board and firmware events of every session so far."""
@@ -202,7 +233,7 @@ class EmulatedNano:
         return (f"status t_s={self.t_s:.6f} bead_c={self.bead_temp_c():.3f} "
                 f"object_c={sc.object_temp_c:g} ambient_c={sc.ambient_c:g} "
                 f"contact_delay_s={sc.contact_delay_s:g} grip_places={int(sc.grip_places)} "
-                f"sessions={self.sessions}")
+                f"sessions={self.sessions} uart_rx_dropped={self.uart_dropped}")
 
     def control(self, line: str) -> str:
         """Apply one control line (see :data:`CONTROL_HELP`); returns the reply."""
@@ -212,15 +243,12 @@ class EmulatedNano:
         cmd, args = p[0].lower(), p[1:]
         try:
             if cmd in ("object", "ambient", "contact_delay") and len(args) == 1:
-                v = float(args[0])
-                if not math.isfinite(v) or (cmd == "contact_delay" and v < 0):
-                    raise ValueError(f"{cmd} needs a finite number"
-                                     + (" >= 0 s" if cmd == "contact_delay" else " in degC"))
                 field = {"object": "object_temp_c", "ambient": "ambient_c",
                          "contact_delay": "contact_delay_s"}[cmd]
+                v = check_scenario_value(field, _number(cmd, args[0]))
                 self.scenario = replace(self.scenario, **{field: v})
             elif cmd == "place" and len(args) <= 1:
-                self.place(float(args[0]) if args else None)
+                self.place(_number("place", args[0]) if args else None)
             elif cmd == "remove" and not args:
                 self.remove()
             elif cmd == "grip_places" and len(args) == 1 and args[0] in ("on", "off"):
@@ -231,9 +259,16 @@ class EmulatedNano:
                 return CONTROL_HELP.replace("\n", " | ")
             else:
                 return f"error: unknown control line {line.strip()!r} (try: help)"
-        except ValueError as exc:
+        except ValueError as exc:  # ParameterError included: the session goes on
             return f"error: {exc}"
         return f"ok {line.strip()}"
+
+
+def _number(what: str, text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"{what}: {text[:40]!r} is not a number") from None
 
 
 class PtyPort:
@@ -251,10 +286,18 @@ class PtyPort:
         return self.master
 
     def read(self) -> bytes:
-        try:
-            return os.read(self.master, 4096)
-        except (BlockingIOError, OSError):
-            return b""
+        chunks: list[bytes] = []
+        n = 0
+        while n < READ_MAX_BYTES:
+            try:
+                c = os.read(self.master, 4096)
+            except (BlockingIOError, OSError):
+                break
+            if not c:
+                break
+            chunks.append(c)
+            n += len(c)
+        return b"".join(chunks)
 
     def write(self, data: bytes) -> None:
         try:
@@ -281,6 +324,7 @@ class TcpPort:
         self.url = f"socket://{self.host}:{self.port}"
         self._conn: socket.socket | None = None
         self.dropped = 0
+        self.refused = 0
 
     def fileno(self) -> int:
         return (self._conn or self._lsock).fileno()
@@ -293,8 +337,9 @@ class TcpPort:
                 self._conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
             except BlockingIOError:
                 return b""
+        self._refuse_others()
         try:
-            data = self._conn.recv(4096)
+            data = self._conn.recv(READ_MAX_BYTES)
         except BlockingIOError:
             return b""
         except OSError:
@@ -303,6 +348,16 @@ class TcpPort:
             self._conn.close()
             self._conn = None
         return data
+
+    def _refuse_others(self) -> None:
+        """A serial port has one user: a second client is closed at once (its pyserial
+        sees the port go away) instead of waiting unanswered."""
+        try:
+            extra, _ = self._lsock.accept()
+        except (BlockingIOError, OSError):
+            return
+        extra.close()
+        self.refused += 1
 
     def write(self, data: bytes) -> None:
         if self._conn is None:
@@ -328,7 +383,8 @@ def serve(nano: EmulatedNano, port: PtyPort | TcpPort, *, fast: bool = False,
     The first line on ``out`` is the port's URL (pty path or ``socket://host:port``);
     control lines are read from ``control`` (see :data:`CONTROL_HELP`), replies go to ``out``.
     With ``events_path``, the board's and the firmware's events of every session are written
-    there as JSON Lines on exit. Returns the exit code (0).
+    there as JSON Lines on exit. Returns the exit code (0, or 2 if the events could not be
+    written).
     """
     stop = {"flag": False}
 
@@ -380,13 +436,23 @@ def serve(nano: EmulatedNano, port: PtyPort | TcpPort, *, fast: bool = False,
                 data = nano.take_output()
                 if data:
                     port.write(data)
+                for msg in nano.errors:
+                    print(msg, file=out, flush=True)
+                nano.errors.clear()
     finally:
         for s, h in old.items():
             signal.signal(s, h)
         sel.close()
         port.close()
+    code = 0
     if events_path is not None:
-        nano.all_events().to_jsonl(events_path)
+        try:
+            nano.all_events().to_jsonl(events_path)
+        except OSError as exc:  # checked writable at start; it may still vanish
+            print(f"reflexsim: error: --events {events_path}: {exc.strerror or exc}",
+                  file=sys.stderr, flush=True)
+            code = 2
     print(f"stopped at t_s={nano.t_s:.6f} sessions={nano.sessions} "
-          f"bytes_dropped={port.dropped}", file=sys.stderr, flush=True)
-    return 0
+          f"bytes_dropped={port.dropped} uart_rx_dropped={nano.uart_dropped}",
+          file=sys.stderr, flush=True)
+    return code

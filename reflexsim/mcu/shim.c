@@ -33,7 +33,8 @@
 #define RS_PIN_CAP 8192
 #define RS_ADC_CAP 256
 #define RS_TX_CAP 16384
-#define RS_RXQ_CAP 65536
+#define RS_RXQ_CAP 65536       /* storage; the usable depth is rx_limit (rs_uart_set_limit) */
+#define RS_RXQ_DEFAULT 1024    /* host bytes waiting for the wire: ~0.1 s at 115200 Bd */
 #define RS_LOG_CAP 4096
 
 typedef struct rs_pin_event { uint64_t cycle; uint8_t port; uint8_t pin; uint8_t level; uint8_t external; } rs_pin_event;
@@ -55,6 +56,8 @@ struct rs_sim {
 	uint8_t rxq[RS_RXQ_CAP]; unsigned rx_head, rx_tail;
 	int xon;
 	uint64_t rx_fed, xoff_count;
+	unsigned rx_limit;         /* bytes the host queue holds; beyond it bytes are dropped */
+	uint64_t rx_dropped;       /* host bytes dropped because the queue was full */
 	avr_irq_t *uart_in;
 	avr_irq_t *adc_base;
 	unsigned lost;
@@ -200,6 +203,7 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 	uint32_t flags = 0;    /* no poll usleep, no stdio echo */
 	avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
 
+	s->rx_limit = RS_RXQ_DEFAULT;
 	s->sample_delay = 192;     /* 1.5 ADC clocks at Arduino's prescaler of 128 */
 	memset(s->level, -1, sizeof(s->level));
 	for (int p = 0; p < RS_NPORTS; p++)
@@ -398,19 +402,34 @@ unsigned rs_take_tx(rs_sim *s, rs_tx_byte *out, unsigned max)
 	return take_front(out, s->tx, &s->n_tx, sizeof(*out), max);
 }
 
-/* Queue host->MCU bytes; they enter the UART FIFO only while it signals XON. */
-int rs_uart_send(rs_sim *s, const uint8_t *buf, unsigned n)
+/*
+ * Queue host->MCU bytes; they enter the UART FIFO only while it signals XON. The queue stands
+ * for the USB-serial adapter's buffer: what does not fit is dropped and counted, as a real
+ * adapter loses bytes the Nano cannot take, instead of failing. Returns the bytes accepted.
+ */
+unsigned rs_uart_send(rs_sim *s, const uint8_t *buf, unsigned n)
 {
 	unsigned used = (s->rx_head + RS_RXQ_CAP - s->rx_tail) % RS_RXQ_CAP;
-	if (n > RS_RXQ_CAP - 1 - used) return -1;
-	for (unsigned i = 0; i < n; i++) {
+	unsigned room = s->rx_limit > used ? s->rx_limit - used : 0;
+	unsigned take = n < room ? n : room;
+	for (unsigned i = 0; i < take; i++) {
 		s->rxq[s->rx_head] = buf[i];
 		s->rx_head = (s->rx_head + 1) % RS_RXQ_CAP;
 	}
+	s->rx_dropped += n - take;
 	rs_uart_pump(s);
-	return 0;
+	return take;
 }
 
+/* Depth of the host queue in bytes (1 .. RS_RXQ_CAP - 1); returns the depth in force. */
+unsigned rs_uart_set_limit(rs_sim *s, unsigned n)
+{
+	if (n >= 1 && n < RS_RXQ_CAP)
+		s->rx_limit = n;
+	return s->rx_limit;
+}
+
+uint64_t rs_uart_dropped(rs_sim *s) { return s->rx_dropped; }
 unsigned rs_uart_pending(rs_sim *s) { return (s->rx_head + RS_RXQ_CAP - s->rx_tail) % RS_RXQ_CAP; }
 uint64_t rs_uart_fed(rs_sim *s) { return s->rx_fed; }
 uint64_t rs_uart_xoffs(rs_sim *s) { return s->xoff_count; }

@@ -362,11 +362,22 @@ class Mcu:
         """A data-space byte (register, I/O or SRAM) at ``addr``."""
         return int(self._lib.rs_read_data(self._sim, addr))
 
-    def uart_send(self, data: bytes) -> None:
-        """Queue bytes for the firmware's UART0 RX (delivered under XON/XOFF)."""
-        buf = self._ffi.from_buffer(data)
-        if self._lib.rs_uart_send(self._sim, buf, len(data)) != 0:
-            raise ShimError("UART host queue full (64 KiB)")
+    def uart_send(self, data: bytes) -> int:
+        """Queue bytes for the firmware's UART0 RX (delivered under XON/XOFF); returns how
+        many were accepted. Bytes beyond the host queue's depth are dropped and counted in
+        :attr:`uart_dropped`, as an adapter loses what the Nano cannot take."""
+        if not data:
+            return 0
+        return int(self._lib.rs_uart_send(self._sim, self._ffi.from_buffer(data), len(data)))
+
+    def uart_set_depth(self, n: int) -> int:
+        """Depth (bytes, 1..65535) of the queue of host bytes waiting for the wire."""
+        return int(self._lib.rs_uart_set_limit(self._sim, int(n)))
+
+    @property
+    def uart_dropped(self) -> int:
+        """Host bytes dropped because the queue was full."""
+        return int(self._lib.rs_uart_dropped(self._sim))
 
     @property
     def uart_pending(self) -> int:
