@@ -35,6 +35,8 @@ PORT_MAX = 65535
 
 
 def _range_text(lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -> str:
+    if lo == -math.inf and hi == math.inf:
+        return f"any finite number ({unit})" if unit else "any finite number"
     left, right = "(" if lo_open else "[", ")" if hi_open else "]"
     return f"{left}{lo:g}, {hi:g}{right} {unit}".rstrip()
 
@@ -71,7 +73,8 @@ def number(unit: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open: b
         above = v >= hi if hi_open else v > hi
         if below or above:
             shown = f"{v:g}" if isinstance(v, float) or abs(v) < 10**15 else f"{float(v):g}"
-            raise argparse.ArgumentTypeError(f"{shown} {unit} is outside the allowed range {rng}")
+            raise argparse.ArgumentTypeError(
+                f"{shown}{' ' + unit if unit else ''} is outside the allowed range {rng}")
         return v
 
     parse.__name__ = "integer" if integer else "number"

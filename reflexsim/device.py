@@ -33,6 +33,7 @@ __all__ = [
     "event_kind",
     "ProtocolError",
     "DeviceError",
+    "MalformedLineError",
     "CommandError",
     "Reply",
     "Telemetry",
@@ -70,6 +71,25 @@ class ProtocolError(ValueError):
 
 class DeviceError(UserError):
     """The device did not answer, went away, or the port could not be opened."""
+
+
+class MalformedLineError(DeviceError):
+    """A line from the device that does not parse (bad checksum or malformed fields), raised
+    by the call that would have consumed it; the connection stays usable."""
+
+    def __init__(self, line: str, why: str) -> None:
+        self.line = line
+        self.why = why
+        super().__init__(f"malformed line from the device ({why}): {line[:80]!r}")
+
+
+class _Bad:
+    """Queue marker for a line that did not parse."""
+
+    __slots__ = ("error",)
+
+    def __init__(self, error: MalformedLineError) -> None:
+        self.error = error
 
 
 class CommandError(DeviceError):
@@ -119,14 +139,30 @@ def unframe(line: str) -> str:
     return body
 
 
+def _is_int(v: str) -> bool:
+    """A decimal integer as the firmware prints it (ASCII digits, optional minus)."""
+    d = v[1:] if v.startswith("-") else v
+    return d.isascii() and d.isdigit() and len(d) <= 20
+
+
 def _value(v: str) -> Any:
-    return int(v) if v.lstrip("-").isdigit() else v
+    return int(v) if _is_int(v) else v
+
+
+def _check_reply(body: str) -> None:
+    """A reply is ``OK <COMMAND> ...`` or ``ERR <code> <text>``."""
+    p = body.split()
+    if len(p) < 2:
+        raise ProtocolError("reply without a command")
+    if p[0] == "ERR" and not (p[1].isascii() and p[1].isdigit() and len(p[1]) <= 3):
+        raise ProtocolError("ERR without a numeric code")
 
 
 def parse_event_body(body: str) -> tuple[int, str, dict[str, Any]]:
     """``(micros, kind, data)`` of an unframed ``EV <micros> <kind> [k=v ...]`` line."""
     parts = body.split()
-    if len(parts) < 3 or parts[0] != "EV" or not parts[1].isdigit():
+    if len(parts) < 3 or parts[0] != "EV" or not _is_int(parts[1]) or parts[1][0] == "-" \
+            or int(parts[1]) >= MICROS_WRAP:
         raise ProtocolError(f"not an event line: {body[:80]!r}")
     data: dict[str, Any] = {}
     for kv in parts[3:]:
@@ -245,6 +281,7 @@ class DeviceStats:
     """Counters of a :class:`Device` session."""
 
     lines: int = 0
+    #: Lines that did not parse (bad checksum, malformed fields, noise without a newline).
     bad_lines: int = 0
     telemetry_dropped_device: int = 0
     telemetry_dropped_host: int = 0
@@ -298,9 +335,15 @@ class Device:
         """
         import serial
 
+        # A serial port has one user: a second Device on the same tty would steal replies.
+        # pyserial's exclusive flag takes an flock on tty paths (URLs ignore it).
+        exclusive = {} if "://" in url else {"exclusive": True}
         try:
-            port = serial.serial_for_url(url, baudrate=baudrate, timeout=0.05)
+            port = serial.serial_for_url(url, baudrate=baudrate, timeout=0.05, **exclusive)
         except (serial.SerialException, OSError, ValueError) as exc:
+            if "lock" in str(exc).lower():
+                raise DeviceError(f"serial port {url!r} is in use by another program or "
+                                  "Device (only one may open it)") from None
             raise DeviceError(f"cannot open serial port {url!r}: {exc}") from None
         try:
             port.reset_input_buffer()
@@ -311,6 +354,7 @@ class Device:
         while True:
             try:
                 dev.command("PING", timeout_s=0.5)
+                dev._forget_bad_events()  # boot noise from before the first answer
                 return dev
             except CommandError:
                 continue  # a half line from before we opened: ask again
@@ -364,7 +408,33 @@ class Device:
                 buf = b""
             now = time.monotonic()
             for raw in lines:
-                self._dispatch(raw.decode("latin-1").rstrip("\r"), now)
+                try:
+                    self._dispatch(raw.decode("latin-1").rstrip("\r"), now)
+                except Exception as exc:  # noqa: BLE001 - the reader must outlive any line
+                    self._bad(raw.decode("latin-1"), f"unexpected {type(exc).__name__}",
+                              self._events)
+
+    def _bad(self, line: str, why: str, stream: Any) -> None:
+        """Count a line that did not parse and hand it to the stream it belongs to."""
+        self.stats.bad_lines += 1
+        err = MalformedLineError(line, why)
+        if stream is self._telemetry:
+            with self._tcond:
+                self._telemetry.append(_Bad(err))
+                self._tcond.notify_all()
+        else:
+            stream.put(_Bad(err))
+
+    def _stream_of(self, text: str) -> Any:
+        """Where a bad line with this start is surfaced: replies (``OK``/``ERR``),
+        telemetry (``T``), else events (``EV`` and unrecognisable noise, the unsolicited
+        stream)."""
+        head = text.split(" ", 1)[0]
+        if head in ("OK", "ERR"):
+            return self._replies
+        if head == "T":
+            return self._telemetry
+        return self._events
 
     def _dispatch(self, line: str, now: float) -> None:
         if not line:
@@ -372,19 +442,23 @@ class Device:
         self.stats.lines += 1
         try:
             body = unframe(line)
-        except ProtocolError:
-            self.stats.bad_lines += 1
+        except ProtocolError as exc:
+            self._bad(line, str(exc).split(":", 1)[0], self._stream_of(line))
             return
         head = body.split(" ", 1)[0]
         try:
             if head in ("OK", "ERR"):
+                _check_reply(body)
                 self._replies.put(body)
             elif head == "EV":
                 micros, fw_kind, data = parse_event_body(body)
+                temp = data.pop("temp_cx100", None)
+                if temp is not None:
+                    if not isinstance(temp, int):
+                        raise ProtocolError(f"temp_cx100={temp!r} is not an integer")
+                    data["temp_fw_c"] = temp / 100.0
                 t_us = self._clock(micros)
                 data["micros"] = micros
-                if "temp_cx100" in data:
-                    data["temp_fw_c"] = data.pop("temp_cx100") / 100.0
                 data["t_host_s"] = now
                 self._events.put(Event(t_us * 1e-6, "device", event_kind(fw_kind, data), data))
             elif head == "T":
@@ -392,13 +466,26 @@ class Device:
             else:
                 self.stats.info.append(body)
                 del self.stats.info[:-50]
-        except (ProtocolError, ValueError):
-            self.stats.bad_lines += 1
+        except (ProtocolError, ValueError, TypeError, OverflowError) as exc:
+            self._bad(line, str(exc)[:60], self._stream_of(body))
+
+    def _forget_bad_events(self) -> None:
+        """Drop queued malformed-event markers (still counted in ``stats.bad_lines``)."""
+        keep = []
+        while True:
+            try:
+                e = self._events.get_nowait()
+            except queue.Empty:
+                break
+            if not isinstance(e, _Bad):
+                keep.append(e)
+        for e in keep:
+            self._events.put(e)
 
     def _telemetry_line(self, body: str, now: float) -> None:
         p = body.split()
-        if len(p) != 7 or not all(x.lstrip("-").isdigit() for x in p[1:]):
-            raise ProtocolError(f"not a telemetry line: {body[:80]!r}")
+        if len(p) != 7 or not all(_is_int(x) for x in p[1:]):
+            raise ProtocolError("not a telemetry line")
         seq, micros, adc, q, temp, drive = (int(x) for x in p[1:])
         self.stats.telemetry_dropped_device += self.seq(seq)
         t = Telemetry(seq, self._clock(micros) * 1e-6, adc, q, temp / 100.0, drive, now)
@@ -457,16 +544,27 @@ class Device:
                                       f"{timeout_s:g} s") from None
                 if body is _CLOSED:
                     self._check()
+                if isinstance(body, _Bad):
+                    raise body.error
                 p = body.split()
                 if p[0] == "ERR":
-                    code = int(p[1]) if len(p) > 1 and p[1].isdigit() else -1
-                    raise CommandError(text, code, " ".join(p[2:]))
+                    raise CommandError(text, int(p[1]), " ".join(p[2:]))
                 if len(p) > 1 and p[1] == name:
                     return Reply(name, tuple(p[2:]))
 
     def get(self, key: str, **kw: Any) -> int:
-        """``GET key`` → its integer value."""
+        """``GET key`` → its integer value.
+
+        Raises
+        ------
+        MalformedLineError
+            The reply is not ``OK GET <key> <integer>``.
+        """
         r = self.command(f"GET {key}", **kw)
+        if len(r.fields) != 2 or r.fields[0].lower() != key.lower() or not _is_int(r.fields[1]):
+            self.stats.bad_lines += 1
+            raise MalformedLineError(" ".join(("OK GET", *r.fields)),
+                                     f"expected OK GET {key} <integer>")
         return int(r.fields[1])
 
     def set(self, key: str, value: int, **kw: Any) -> None:
@@ -475,9 +573,19 @@ class Device:
 
     def status(self, **kw: Any) -> dict[str, Any]:
         """``STATUS`` fields (``t`` also converted to unwrapped seconds as ``t_s``)."""
-        v = self.command("STATUS", **kw).values()
+        r = self.command("STATUS", **kw)
+        v = r.values()
+        bad = [k for k, x in v.items() if not isinstance(x, int)]
+        if bad or len(v) != len(r.fields):
+            self.stats.bad_lines += 1
+            raise MalformedLineError(" ".join(("OK STATUS", *r.fields)),
+                                     "expected key=<integer> fields")
         if "t" in v:
-            v["t_s"] = self._clock(int(v["t"])) * 1e-6
+            if not 0 <= v["t"] < MICROS_WRAP:
+                self.stats.bad_lines += 1
+                raise MalformedLineError(" ".join(("OK STATUS", *r.fields)),
+                                         "t is not a 32-bit micros() value")
+            v["t_s"] = self._clock(v["t"]) * 1e-6
         return v
 
     def next_event(self, timeout_s: float | None = None) -> Event | None:
@@ -489,6 +597,8 @@ class Device:
             return None
         if e is _CLOSED:
             self._check()
+        if isinstance(e, _Bad):
+            raise e.error
         return e
 
     def events(self, timeout_s: float | None = None) -> Iterator[Event]:
@@ -526,7 +636,10 @@ class Device:
                 if left is not None and left <= 0:
                     return None
                 self._tcond.wait(left)
-            return self._telemetry.popleft()
+            t = self._telemetry.popleft()
+        if isinstance(t, _Bad):
+            raise t.error
+        return t
 
     def clear_telemetry(self) -> None:
         """Forget unread telemetry."""

@@ -6,7 +6,9 @@ import argparse
 import sys
 
 from .cli import UserError
+from .cli_checks import PORT_MAX, number
 from .params import BoardParams, load_toml, with_value
+from .validation import ParameterError
 
 __all__ = ["register"]
 
@@ -28,20 +30,34 @@ def _board(args: argparse.Namespace) -> BoardParams:
 
 
 def _serve(args: argparse.Namespace) -> int:
+    from .cli_checks import check_writable
     from .mcu.build import build_firmware
-    from .mcu.serve import EmulatedNano, PtyPort, Scenario, TcpPort, serve
+    from .mcu.serve import (
+        EmulatedNano,
+        PtyPort,
+        Scenario,
+        TcpPort,
+        check_scenario_value,
+        serve,
+    )
 
     board = _board(args)
     sc = board.scenario
-    scenario = Scenario(
-        object_temp_c=sc.object_temp_c if args.object_temp is None else args.object_temp,
-        ambient_c=sc.ambient_c if args.ambient is None else args.ambient,
-        contact_delay_s=sc.contact_s if args.contact_delay is None else args.contact_delay,
-        grip_places=not args.no_grip_places)
-    if scenario.contact_delay_s < 0:
-        raise UserError(f"--contact-delay must be >= 0 s, got {scenario.contact_delay_s}")
-    if args.speed <= 0:
-        raise UserError(f"--speed must be > 0 (times real time), got {args.speed}")
+    flags = {"object_temp_c": "--object-temp", "ambient_c": "--ambient",
+             "contact_delay_s": "--contact-delay"}
+    values = {"object_temp_c": sc.object_temp_c if args.object_temp is None
+              else args.object_temp,
+              "ambient_c": sc.ambient_c if args.ambient is None else args.ambient,
+              "contact_delay_s": sc.contact_s if args.contact_delay is None
+              else args.contact_delay}
+    for name, v in values.items():  # the same rules as the control lines, named by flag
+        try:
+            check_scenario_value(name, v)
+        except ParameterError as exc:
+            raise UserError(f"{flags[name]}: {exc.message}") from None
+    scenario = Scenario(**values, grip_places=not args.no_grip_places)
+    if args.events:
+        check_writable(args.events, "--events")
     elf = build_firmware(board).elf
     nano = EmulatedNano(board, elf, scenario)
     if args.place_now:
@@ -68,23 +84,24 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         epilog=CONTROL_HELP, formatter_class=argparse.RawDescriptionHelpFormatter)
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--pty", action="store_true", help="expose the UART as a pseudo-terminal")
-    g.add_argument("--tcp", type=int, metavar="PORT",
+    g.add_argument("--tcp", type=number("", 0, PORT_MAX, integer=True), metavar="PORT",
                    help="expose the UART on a TCP port (0: any free port)")
     p.add_argument("--host", default="127.0.0.1", help="TCP address to listen on")
     p.add_argument("--fast", action="store_true",
                    help="run as fast as possible instead of pacing to the wall clock")
-    p.add_argument("--speed", type=float, default=1.0,
+    p.add_argument("--speed", type=number("x real time", 0.0, 1e6, lo_open=True), default=1.0,
                    help="pace to this multiple of real time (default 1)")
-    p.add_argument("--duration", type=float, default=float("inf"), metavar="S",
+    p.add_argument("--duration", type=number("s", 0.0, 1e7, lo_open=True, allow_inf=True),
+                   default=float("inf"), metavar="S",
                    help="stop after S simulated seconds (default: run until signalled)")
     p.add_argument("--params", metavar="FILE", help="board TOML")
     p.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
                    help="override one board parameter (repeatable), e.g. thermal.tau_air_s=0.5")
-    p.add_argument("--object-temp", type=float, metavar="DEGC",
+    p.add_argument("--object-temp", type=number("degC"), metavar="DEGC",
                    help="object temperature (default scenario.object_temp_c)")
-    p.add_argument("--ambient", type=float, metavar="DEGC",
+    p.add_argument("--ambient", type=number("degC"), metavar="DEGC",
                    help="ambient temperature (default scenario.ambient_c)")
-    p.add_argument("--contact-delay", type=float, metavar="S",
+    p.add_argument("--contact-delay", type=number("s"), metavar="S",
                    help="GRIP to thermal contact (default scenario.contact_s)")
     p.add_argument("--no-grip-places", action="store_true",
                    help="GRIP does not place the object (use the 'place' control line)")
