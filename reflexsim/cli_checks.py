@@ -38,7 +38,12 @@ def _range_text(lo: float, hi: float, lo_open: bool, hi_open: bool, unit: str) -
     if lo == -math.inf and hi == math.inf:
         return f"any finite number ({unit})" if unit else "any finite number"
     left, right = "(" if lo_open else "[", ")" if hi_open else "]"
-    return f"{left}{lo:g}, {hi:g}{right} {unit}".rstrip()
+    return f"{left}{_fmt(lo)}, {_fmt(hi)}{right} {unit}".rstrip()
+
+
+def _fmt(x: float) -> str:
+    """Integers in full (a seed's 2**64 - 1), other numbers short."""
+    return str(x) if isinstance(x, int) else f"{x:g}"
 
 
 def number(unit: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open: bool = False,

@@ -38,8 +38,23 @@ def load_board(args: argparse.Namespace) -> BoardParams:
     return from_dict({"scenario": over}, base=base) if over else base
 
 
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Every output path writable before the race runs."""
+    from .cli_checks import check_writable
+
+    if args.plot:
+        check_writable(args.plot, "--plot")
+    for flag, prefix, exts in (("--trace", args.trace, ("reflex.csv", "brain.csv")),
+                               ("--events", args.events, ("reflex.jsonl", "brain.jsonl"))):
+        for ext in exts if prefix else ():
+            check_writable(f"{prefix}.{ext}", flag)
+    if args.vcd:
+        check_writable(args.vcd, "--vcd")
+
+
 def _race(args: argparse.Namespace) -> int:
     board = load_board(args)
+    _check_outputs(args)
     if args.engine == "cosim":
         from .mcu.cosim import run_race_cosim
 

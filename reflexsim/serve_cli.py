@@ -97,11 +97,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--params", metavar="FILE", help="board TOML")
     p.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
                    help="override one board parameter (repeatable), e.g. thermal.tau_air_s=0.5")
-    p.add_argument("--object-temp", type=number("degC"), metavar="DEGC",
+    p.add_argument("--object-temp", type=float, metavar="DEGC",
                    help="object temperature (default scenario.object_temp_c)")
-    p.add_argument("--ambient", type=number("degC"), metavar="DEGC",
+    p.add_argument("--ambient", type=float, metavar="DEGC",
                    help="ambient temperature (default scenario.ambient_c)")
-    p.add_argument("--contact-delay", type=number("s"), metavar="S",
+    p.add_argument("--contact-delay", type=float, metavar="S",
                    help="GRIP to thermal contact (default scenario.contact_s)")
     p.add_argument("--no-grip-places", action="store_true",
                    help="GRIP does not place the object (use the 'place' control line)")

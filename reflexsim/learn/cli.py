@@ -8,6 +8,7 @@ import sys
 
 from tqdm import tqdm
 
+from ..cli_checks import SEED_MAX, check_writable, number
 from ..validation import ParameterError
 from .classifier import ThinDetector
 from .heatmap import first_cutout, score_heatmap, thought_experiment
@@ -18,6 +19,10 @@ __all__ = ["register", "train", "evaluate_heatmap", "test_scene", "UNSEEN_SPEC"]
 
 #: Scenes of the generalisation test (Fig. 9b): unseen objects, a few blocks, some clutter.
 UNSEEN_SPEC = SceneSpec(unseen=3, blocks_min=1, blocks_max=2, distractors_max=2)
+
+
+#: Seeds: any non-negative integer numpy accepts (printable in JSON).
+_SEED = number("", 0, SEED_MAX, integer=True)
 
 
 def _positive(text: str) -> int:
@@ -61,6 +66,8 @@ def evaluate_heatmap(run: LearningRun, detector: ThinDetector, seed: int, k: int
 
 
 def _cmd_learn(args: argparse.Namespace) -> int:
+    if args.plot:
+        check_writable(args.plot, "--plot")
     run, _ = train(args.seed, args.configs, progress=not args.no_progress)
     if args.plot:
         from .plots import plot_learning
@@ -78,6 +85,8 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 
 
 def _cmd_heatmap(args: argparse.Namespace) -> int:
+    if args.out:
+        check_writable(args.out, "--out")
     run, detector = train(args.seed, args.configs, progress=not args.no_progress)
     scene, heat, score, cutout = evaluate_heatmap(run, detector, args.seed)
     if args.out:
@@ -114,7 +123,7 @@ def register(subparsers) -> None:
         description="Run the epsilon-greedy iterative learning process over random stove "
                     "configurations; pain labels come from the reflex board simulation.")
     p.add_argument("--configs", type=_positive, default=30, help="stove configurations (30)")
-    p.add_argument("--seed", type=int, default=0, help="seed of everything random (0)")
+    p.add_argument("--seed", type=_SEED, default=0, help="seed of everything random (0)")
     p.add_argument("--json", action="store_true", help="print the run as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="write Figs. 7 and 8 to FILE.png")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -124,7 +133,7 @@ def register(subparsers) -> None:
         "heatmap", help="thought-experiment heatmap of the learned belief (Fig. 9)",
         description="Train as `reflexsim learn` does, then paste a block cutout over a 15x15 "
                     "grid of a scene with unseen objects and map the detector's belief.")
-    h.add_argument("--seed", type=int, default=0, help="seed of the run and the scene (0)")
+    h.add_argument("--seed", type=_SEED, default=0, help="seed of the run and the scene (0)")
     h.add_argument("--out", metavar="FILE.png", help="write the heatmap overlays (Fig. 9)")
     h.add_argument("--json", action="store_true", help="print grid, iou, on_mean, off_mean")
     h.add_argument("--configs", type=_positive, default=30,

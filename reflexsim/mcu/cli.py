@@ -48,6 +48,9 @@ def _config(args: argparse.Namespace) -> int:
             raise UserError(f"{target} is out of date; run `reflexsim firmware config --write`")
         print(f"{target} is up to date")
     elif args.write:
+        from ..cli_checks import check_writable
+
+        check_writable(target, "--output")
         target.write_text(text, encoding="utf-8")
         print(target)
     else:

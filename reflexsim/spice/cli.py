@@ -68,11 +68,14 @@ def plot_overlays(result, folder: str | Path) -> list[Path]:
 
 def _handle(args) -> int:
     from ..cli import UserError
+    from ..cli_checks import check_writable_dir
     from ..params import BoardParams, load_toml
     from .crosscheck import run_crosscheck
     from .runner import SpiceError
 
     board = load_toml(args.params) if args.params else BoardParams()
+    if args.plot:
+        check_writable_dir(args.plot, "--plot")
     try:
         result = run_crosscheck(board)
     except SpiceError as exc:
