@@ -34,8 +34,14 @@ class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage block); subcommand parsers inherit it."""
 
     def error(self, message: str):  # type: ignore[override]
-        print(f"{self.prog}: error: {message} (see --help)", file=sys.stderr)
+        print(f"{self.prog}: error: {_one_line(message)} (see --help)", file=sys.stderr)
         sys.exit(2)
+
+
+def _one_line(text: str) -> str:
+    """``text`` with line breaks and other unprintable characters shown as escapes (a path
+    or an argument may hold them)."""
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -53,11 +59,15 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``reflexsim`` console script."""
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    for a in argv:  # argparse turns `--opt=--` into an empty list instead of refusing it
+        if a.startswith("--") and a.endswith("=--"):
+            parser.error(f"argument {a[:-3]}: expected a value, got '--'")
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args) or 0)
     except (ParameterError, UserError) as exc:
-        print(f"reflexsim: error: {exc}", file=sys.stderr)
+        print(f"reflexsim: error: {_one_line(str(exc))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("reflexsim: interrupted", file=sys.stderr)

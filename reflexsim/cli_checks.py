@@ -77,7 +77,8 @@ def number(unit: str, lo: float = -math.inf, hi: float = math.inf, *, lo_open: b
         below = v <= lo if lo_open else v < lo
         above = v >= hi if hi_open else v > hi
         if below or above:
-            shown = f"{v:g}" if isinstance(v, float) or abs(v) < 10**15 else f"{float(v):g}"
+            shown = (f"{v:g}" if isinstance(v, float) else str(v) if abs(v) < 10**20
+                     else f"<{len(str(abs(v)))}-digit integer>")
             raise argparse.ArgumentTypeError(
                 f"{shown}{' ' + unit if unit else ''} is outside the allowed range {rng}")
         return v

@@ -29,7 +29,7 @@ from .blocks.gripper import GripperParams
 from .blocks.hbridge import SUPPLY_RANGE_V, HBridgeParams
 from .blocks.motor import MotorParams
 from .blocks.thermal import ThermalParams
-from .blocks.thermistor import ThermistorParams
+from .blocks.thermistor import ThermistorParams, divider_voltage_v
 from .blocks.timer555 import Timer555Params, output_level_v
 from .validation import ParameterError, check_fields, param, spec_of
 
@@ -204,6 +204,14 @@ class BoardParams:
             raise ParameterError("timer555.v_oh_drop_v", self.timer555.v_oh_drop_v,
                                  f"leaves Q high at {q_high:g} V, not above the {need:g} V the "
                                  "bridge input and the FET gate need")
+        amb = self.scenario.ambient_c
+        v_amb = float(divider_voltage_v(amb, self.supply.logic_v, self.comparator.bias_current_a,
+                                        self.thermistor))
+        if not v_amb < v_trip:
+            raise ParameterError("scenario.ambient_c", amb,
+                                 f"degC puts the divider at {v_amb:.4g} V, at or above the "
+                                 f"comparator's {v_trip:.4g} V trip level: the reflex would "
+                                 "fire at rest; lower the ambient or raise comparator.pot_ratio")
         g, s = self.gripper, self.scenario
         if not g.gap_min_m <= s.object_width_m <= g.gap_max_m - s.release_clearance_m:
             raise ParameterError("scenario.object_width_m", s.object_width_m,

@@ -38,6 +38,7 @@ def _serve(args: argparse.Namespace) -> int:
         Scenario,
         TcpPort,
         check_scenario_value,
+        scenario_board,
         serve,
     )
 
@@ -56,6 +57,7 @@ def _serve(args: argparse.Namespace) -> int:
         except ParameterError as exc:
             raise UserError(f"{flags[name]}: {exc.message}") from None
     scenario = Scenario(**values, grip_places=not args.no_grip_places)
+    scenario_board(board, scenario)  # cross-part rules (an ambient above the trip level)
     if args.events:
         check_writable(args.events, "--events")
     elf = build_firmware(board).elf

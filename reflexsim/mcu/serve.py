@@ -42,7 +42,8 @@ from .cosim import PIN_MAP, FirmwareBrain
 from .simavr import pin_id
 
 __all__ = ["Scenario", "EmulatedNano", "PtyPort", "TcpPort", "serve", "CONTROL_HELP",
-           "SLICE_S", "SCENARIO_FIELDS", "check_scenario_value", "READ_MAX_BYTES"]
+           "SLICE_S", "SCENARIO_FIELDS", "check_scenario_value", "scenario_board",
+           "READ_MAX_BYTES"]
 
 #: Simulated time (s) advanced between two looks at the serial port: 2 ms is about 23
 #: bytes at 115200 Bd, well inside the UART's 64-byte FIFO.
@@ -59,6 +60,18 @@ READ_MAX_BYTES = 1 << 16
 SCENARIO_FIELDS = {"object_temp_c": "scenario.object_temp_c",
                    "ambient_c": "scenario.ambient_c",
                    "contact_delay_s": "scenario.contact_s"}
+
+
+def scenario_board(board: BoardParams, sc: Scenario, *, contact_at_s: float | None = 0.0,
+                   now_s: float = 0.0) -> BoardParams:
+    """``board`` running scenario ``sc`` (object placed, contact at ``contact_at_s``; ``None``:
+    no object), validated with every cross-part rule (e.g. an ambient that would trip the
+    comparator at rest is a :class:`~reflexsim.validation.ParameterError`)."""
+    obj = sc.ambient_c if contact_at_s is None else sc.object_temp_c
+    scen = replace(board.scenario, ambient_c=sc.ambient_c, object_temp_c=obj,
+                   contact_s=0.0 if contact_at_s is None else contact_at_s,
+                   duration_s=max(board.scenario.duration_s, now_s + 1.0))
+    return replace(board, scenario=scen)
 
 
 def check_scenario_value(name: str, value: float) -> float:
@@ -132,12 +145,8 @@ class EmulatedNano:
         """A new board at the current time; ``None``: no object (ambient-temperature)."""
         old = getattr(self, "sim", None)
         now = old.t_s if old is not None else 0.0
-        sc = self.scenario
-        obj = sc.ambient_c if contact_at_s is None else sc.object_temp_c
-        scen = replace(self.board.scenario, ambient_c=sc.ambient_c, object_temp_c=obj,
-                       contact_s=0.0 if contact_at_s is None else contact_at_s,
-                       duration_s=max(self.board.scenario.duration_s, now + 1.0))
-        sim = Simulator(replace(self.board, scenario=scen), record=False)
+        sim = Simulator(scenario_board(self.board, self.scenario, contact_at_s=contact_at_s,
+                                       now_s=now), record=False)
         sim.search_horizon_s = now + 1.0
         if now > 0.0:
             sim.advance_to(now)
@@ -246,7 +255,9 @@ class EmulatedNano:
                 field = {"object": "object_temp_c", "ambient": "ambient_c",
                          "contact_delay": "contact_delay_s"}[cmd]
                 v = check_scenario_value(field, _number(cmd, args[0]))
-                self.scenario = replace(self.scenario, **{field: v})
+                new = replace(self.scenario, **{field: v})
+                scenario_board(self.board, new)  # cross-part rules, before it is taken
+                self.scenario = new
             elif cmd == "place" and len(args) <= 1:
                 self.place(_number("place", args[0]) if args else None)
             elif cmd == "remove" and not args:

@@ -70,8 +70,9 @@ def test_blast_of_1mb_then_ping(firmware):
 
 
 @pytest.mark.parametrize("line", [
-    "ambient 600", "object 1e6", "object nan", "contact_delay 2e7", "contact_delay -1",
-    "contact_delay inf", "place -0.5", "place 1e9", "object", "ambient 25 26", "object 0x10",
+    "ambient 600", "ambient 45", "object 1e6", "object nan", "contact_delay 2e7",
+    "contact_delay -1", "contact_delay inf", "place -0.5", "place 1e9", "object",
+    "ambient 25 26", "object 0x10",
 ], ids=lambda s: s.replace(" ", "_"))
 def test_bad_control_line_refused(served_pty, line):
     before = served_pty.control("status").split(" t_s=")[1].split(" ", 1)[1]
