@@ -9,7 +9,10 @@ checksum and sorts it: replies (``OK``/``ERR``) answer :meth:`Device.command`, e
 :class:`Telemetry` with gaps in its sequence numbers counted as drops.
 
 The framing helpers (:func:`checksum`, :func:`frame`, :func:`unframe`,
-:func:`parse_event_body`) are shared with the co-simulation and the emulated device.
+:func:`parse_event_body`) live in :mod:`reflexsim.protocol` (re-exported here), shared with
+the co-simulation and the emulated device. A line that does not parse never stops the reader
+thread: it is counted (``stats.bad_lines``) and raised as :class:`MalformedLineError` by the
+call that would have consumed it.
 """
 
 from __future__ import annotations
@@ -24,6 +27,22 @@ from typing import Any
 
 from .cli import UserError
 from .events import Event
+from .protocol import (
+    DEVICE_KINDS,
+    MICROS_WRAP,
+    SEQ_WRAP,
+    MicrosUnwrapper,
+    ProtocolError,
+    SeqTracker,
+    check_reply,
+    checksum,
+    event_kind,
+    field_value,
+    frame,
+    is_int,
+    parse_event_body,
+    unframe,
+)
 
 __all__ = [
     "checksum",
@@ -47,26 +66,6 @@ __all__ = [
 ]
 
 BAUDRATE = 115200
-#: ``micros()`` is an unsigned 32-bit count of µs.
-MICROS_WRAP = 1 << 32
-#: Telemetry sequence numbers are unsigned 16-bit.
-SEQ_WRAP = 1 << 16
-
-#: Firmware event kinds (``EV <micros> <kind>``) → :data:`reflexsim.events.KINDS`; the rest
-#: become ``brain.log`` with ``data["event"]`` = the firmware's kind.
-DEVICE_KINDS = {
-    "detect": "brain.detect",
-    "clear": "brain.clear",
-    "open": "brain.release_cmd",
-    "stop": "brain.stop_cmd",
-    "reflex": "brain.reflex_sensed",
-    "reset": "monostable.reset",
-    "rearm": "monostable.reset_release",
-}
-
-
-class ProtocolError(ValueError):
-    """A line that breaks the protocol (bad checksum, malformed fields)."""
 
 
 class DeviceError(UserError):
@@ -101,87 +100,6 @@ class CommandError(DeviceError):
         super().__init__(f"{command.split()[0] if command else '?'}: ERR {code} {text}")
 
 
-def checksum(text: str | bytes) -> int:
-    """XOR of all bytes of ``text`` (NMEA 0183 convention), 0..255."""
-    data = text.encode("latin-1") if isinstance(text, str) else text
-    s = 0
-    for b in data:
-        s ^= b
-    return s
-
-
-def frame(text: str) -> bytes:
-    """``text`` as one protocol line: ``text*HH`` CR LF (ASCII)."""
-    if "*" in text or "\n" in text or "\r" in text:
-        raise ValueError(f"a protocol line cannot contain '*', CR or LF: {text!r}")
-    return f"{text}*{checksum(text):02X}\r\n".encode("ascii")
-
-
-def unframe(line: str) -> str:
-    """The text before ``*HH`` of a received line (CR LF already stripped or not).
-
-    Raises
-    ------
-    ProtocolError
-        If the checksum is missing or wrong.
-    """
-    line = line.rstrip("\r\n")
-    star = line.rfind("*")
-    if star < 0 or len(line) - star != 3:
-        raise ProtocolError(f"no *HH checksum: {line[:80]!r}")
-    body, hh = line[:star], line[star + 1:]
-    try:
-        want = int(hh, 16)
-    except ValueError:
-        raise ProtocolError(f"checksum {hh!r} is not hex: {line[:80]!r}") from None
-    if checksum(body) != want:
-        raise ProtocolError(f"checksum {hh} != {checksum(body):02X}: {line[:80]!r}")
-    return body
-
-
-def _is_int(v: str) -> bool:
-    """A decimal integer as the firmware prints it (ASCII digits, optional minus)."""
-    d = v[1:] if v.startswith("-") else v
-    return d.isascii() and d.isdigit() and len(d) <= 20
-
-
-def _value(v: str) -> Any:
-    return int(v) if _is_int(v) else v
-
-
-def _check_reply(body: str) -> None:
-    """A reply is ``OK <COMMAND> ...`` or ``ERR <code> <text>``."""
-    p = body.split()
-    if len(p) < 2:
-        raise ProtocolError("reply without a command")
-    if p[0] == "ERR" and not (p[1].isascii() and p[1].isdigit() and len(p[1]) <= 3):
-        raise ProtocolError("ERR without a numeric code")
-
-
-def parse_event_body(body: str) -> tuple[int, str, dict[str, Any]]:
-    """``(micros, kind, data)`` of an unframed ``EV <micros> <kind> [k=v ...]`` line."""
-    parts = body.split()
-    if len(parts) < 3 or parts[0] != "EV" or not _is_int(parts[1]) or parts[1][0] == "-" \
-            or int(parts[1]) >= MICROS_WRAP:
-        raise ProtocolError(f"not an event line: {body[:80]!r}")
-    data: dict[str, Any] = {}
-    for kv in parts[3:]:
-        k, sep, v = kv.partition("=")
-        if not sep:
-            raise ProtocolError(f"event field {kv!r} is not key=value: {body[:80]!r}")
-        data[k] = _value(v)
-    return int(parts[1]), parts[2], data
-
-
-def event_kind(fw_kind: str, data: dict[str, Any]) -> str:
-    """Event kind for a firmware kind (unknown ones: ``brain.log``, noted in ``data``)."""
-    kind = DEVICE_KINDS.get(fw_kind)
-    if kind is None:
-        data["event"] = fw_kind
-        return "brain.log"
-    return kind
-
-
 @dataclass(frozen=True, slots=True)
 class Reply:
     """An ``OK <COMMAND> [fields...]`` reply."""
@@ -195,7 +113,7 @@ class Reply:
         for f in self.fields:
             k, sep, v = f.partition("=")
             if sep:
-                out[k] = _value(v)
+                out[k] = field_value(v)
         return out
 
 
@@ -228,49 +146,6 @@ class Telemetry:
     temp_c: float
     drive: int
     t_host_s: float
-
-
-class MicrosUnwrapper:
-    """Extends a wrapping 32-bit µs counter: each value is placed nearest the previous one,
-    so small steps back (an ISR time stamp printed after a later line) stay in place."""
-
-    __slots__ = ("_last",)
-
-    def __init__(self) -> None:
-        self._last: int | None = None
-
-    def __call__(self, raw: int) -> int:
-        raw %= MICROS_WRAP
-        if self._last is None:
-            self._last = raw
-            return raw
-        d = (raw - self._last) % MICROS_WRAP
-        if d >= MICROS_WRAP // 2:
-            d -= MICROS_WRAP
-        value = self._last + d
-        self._last = max(self._last, value)
-        return value
-
-
-class SeqTracker:
-    """Counts lost telemetry lines from gaps in 16-bit sequence numbers."""
-
-    __slots__ = ("_last", "received", "dropped")
-
-    def __init__(self) -> None:
-        self._last: int | None = None
-        self.received = 0
-        self.dropped = 0
-
-    def __call__(self, seq: int) -> int:
-        """Record ``seq``; returns how many lines were lost just before it."""
-        lost = 0
-        if self._last is not None:
-            lost = (seq - self._last - 1) % SEQ_WRAP
-        self._last = seq
-        self.received += 1
-        self.dropped += lost
-        return lost
 
 
 _CLOSED = object()
@@ -448,7 +323,7 @@ class Device:
         head = body.split(" ", 1)[0]
         try:
             if head in ("OK", "ERR"):
-                _check_reply(body)
+                check_reply(body)
                 self._replies.put(body)
             elif head == "EV":
                 micros, fw_kind, data = parse_event_body(body)
@@ -484,7 +359,7 @@ class Device:
 
     def _telemetry_line(self, body: str, now: float) -> None:
         p = body.split()
-        if len(p) != 7 or not all(_is_int(x) for x in p[1:]):
+        if len(p) != 7 or not all(is_int(x) for x in p[1:]):
             raise ProtocolError("not a telemetry line")
         seq, micros, adc, q, temp, drive = (int(x) for x in p[1:])
         self.stats.telemetry_dropped_device += self.seq(seq)
@@ -561,7 +436,7 @@ class Device:
             The reply is not ``OK GET <key> <integer>``.
         """
         r = self.command(f"GET {key}", **kw)
-        if len(r.fields) != 2 or r.fields[0].lower() != key.lower() or not _is_int(r.fields[1]):
+        if len(r.fields) != 2 or r.fields[0].lower() != key.lower() or not is_int(r.fields[1]):
             self.stats.bad_lines += 1
             raise MalformedLineError(" ".join(("OK GET", *r.fields)),
                                      f"expected OK GET {key} <integer>")
