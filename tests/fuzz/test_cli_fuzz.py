@@ -53,7 +53,7 @@ def test_out_of_range_and_non_numbers_refused(prefix, option, below, above):
         assert option in o.stderr or "scenario." in o.stderr or "trip" in o.stderr, o.stderr
 
 
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True, database=None)
 @given(i=st.integers(0, len(BOUNDED) - 1),
        value=st.one_of(st.floats(allow_nan=True, allow_infinity=True).map(repr),
                        st.integers().map(str), st.text(max_size=12)))
@@ -173,7 +173,8 @@ def test_closed_pipe_is_quiet():
     assert b"Traceback" not in err and proc.returncode in (0, 1), err
 
 
-@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(st.lists(st.text(st.characters(codec="utf-8", exclude_categories=["Cs"]),
                         max_size=20), max_size=4))
 def test_arbitrary_argument_lists(argv):

@@ -61,7 +61,7 @@ def _loop():
     return serial.serial_for_url("loop://", timeout=0.05)
 
 
-@settings(max_examples=300, deadline=None,
+@settings(max_examples=300, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(line=device_lines())
 def test_device_survives_any_line(looped, line):
@@ -201,7 +201,7 @@ def console():
     return c
 
 
-@settings(max_examples=150, deadline=None,
+@settings(max_examples=150, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(words=st.lists(_arg, max_size=4), cmd=_cmd_word, sep=st.sampled_from([" ", "  "]))
 def test_firmware_answers_every_line_as_its_tables_say(console, words, cmd, sep):

@@ -77,7 +77,7 @@ def documents(draw):
     return "".join(lines), known_ok
 
 
-@settings(max_examples=300, deadline=None,
+@settings(max_examples=300, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
 @given(doc=documents())
 def test_any_document_loads_or_is_one_clear_error(tmp_path_factory, doc):
@@ -106,7 +106,7 @@ def load_toml_roundtrip(board, tmp_path_factory):
     return load_toml(p)
 
 
-@settings(max_examples=200, deadline=None,
+@settings(max_examples=200, deadline=None, derandomize=True, database=None,
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(data=st.binary(max_size=300))
 def test_any_bytes_are_parameters_or_one_clear_error(tmp_path_factory, data):
