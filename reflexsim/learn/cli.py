@@ -8,7 +8,7 @@ import sys
 
 from tqdm import tqdm
 
-from ..cli_checks import SEED_MAX, check_writable, number
+from ..cli_checks import SEED_MAX, check_work, check_writable, number
 from ..validation import ParameterError
 from .classifier import ThinDetector
 from .heatmap import first_cutout, score_heatmap, thought_experiment
@@ -65,9 +65,38 @@ def evaluate_heatmap(run: LearningRun, detector: ThinDetector, seed: int, k: int
     return scene, heat, score_heatmap(heat, scene), cutout
 
 
+#: Runs from this many configurations on are timed first (a pilot of LEARN_PILOT).
+LEARN_ESTIMATE_FROM = 300
+LEARN_PILOT = 3
+#: Longest learning run started without confirmation (s).
+LEARN_MAX_SECONDS = 3600.0
+
+
+def _check_size(args: argparse.Namespace) -> None:
+    """Estimate a long run from a short pilot (per-configuration cost grows with the training
+    set, so the estimate is a lower bound) and refuse it beyond an hour unless confirmed."""
+    try:
+        LoopParams(configs=args.configs)  # its range first, before any pilot
+    except ParameterError as exc:
+        from ..cli import UserError
+
+        raise UserError(f"--configs: {exc.message}") from None
+    if args.configs < LEARN_ESTIMATE_FROM:
+        return
+    import time
+
+    t0 = time.perf_counter()
+    train(args.seed, LEARN_PILOT, progress=False)
+    secs = (time.perf_counter() - t0) * args.configs / LEARN_PILOT
+    what = f"{args.command} --configs {args.configs}"
+    check_work(what, secs, 0.0, max_seconds=LEARN_MAX_SECONDS, max_bytes=float("inf"))
+    print(f"reflexsim: {what}: estimated at least {secs:.3g} s", file=sys.stderr)
+
+
 def _cmd_learn(args: argparse.Namespace) -> int:
     if args.plot:
         check_writable(args.plot, "--plot")
+    _check_size(args)
     run, _ = train(args.seed, args.configs, progress=not args.no_progress)
     if args.plot:
         from .plots import plot_learning
@@ -87,6 +116,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 def _cmd_heatmap(args: argparse.Namespace) -> int:
     if args.out:
         check_writable(args.out, "--out")
+    _check_size(args)
     run, detector = train(args.seed, args.configs, progress=not args.no_progress)
     scene, heat, score, cutout = evaluate_heatmap(run, detector, args.seed)
     if args.out:
