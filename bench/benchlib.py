@@ -18,6 +18,8 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from reflexsim.cli import UserError
+from reflexsim.cli_checks import check_writable
 from reflexsim.device import Device, DeviceError
 
 __all__ = ["base_parser", "CsvLog", "summarize", "wait_ready", "run_main", "plot_columns",
@@ -26,6 +28,7 @@ __all__ = ["base_parser", "CsvLog", "summarize", "wait_ready", "run_main", "plot
 #: Exit codes: interrupted by Ctrl-C (the shell's 128 + SIGINT) and lost device.
 EXIT_INTERRUPTED = 130
 EXIT_DEVICE = 1
+EXIT_USAGE = 2
 
 
 def base_parser(description: str, default_out: str) -> argparse.ArgumentParser:
@@ -172,6 +175,19 @@ def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Seq
     ``saved`` is filled by ``body`` with the settings it changes (their values before); they
     are restored, and telemetry stopped, when ``body`` ends or is interrupted."""
     finish = None if saved is None else (lambda dev: _restore(dev, saved))
+    try:  # every output writable before the first trial (nothing lost at the end)
+        for flag, path in (("--out", args.out), ("--plot", args.plot),
+                           ("--summary", args.summary)):
+            if path:
+                try:
+                    Path(path).parent.mkdir(parents=True, exist_ok=True)
+                except OSError as exc:
+                    raise UserError(f"{flag} {path}: cannot create its folder: "
+                                    f"{exc.strerror or exc}") from None
+                check_writable(path, flag)
+    except UserError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
     log = CsvLog(args.out, columns)
     code = 0
     dev: Device | None = None

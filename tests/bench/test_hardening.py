@@ -4,13 +4,15 @@ client; every answer still checksummed."""
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 
 import pytest
 import serial
 
 from reflexsim.device import Device, DeviceError, frame, unframe
 
-from .conftest import start_serve
+from .conftest import BENCH, start_serve
 
 #: pyserial read timeout (s) for one line: the emulator runs at ~1x real time on a busy
 #: 2-core machine; a line is due within milliseconds of simulated time.
@@ -104,3 +106,15 @@ def test_second_device_on_one_pty_refused(served_pty):
         with pytest.raises(DeviceError, match="in use"):
             Device.open(served_pty.url)
         assert dev.command("PING").command == "PING"  # the first one is unharmed
+
+
+@pytest.mark.parametrize("flag", ["--out", "--summary", "--plot"])
+def test_bench_script_refuses_unwritable_output_before_any_trial(tmp_path, flag):
+    (tmp_path / "file").write_text("x")
+    args = {"--out": str(tmp_path / "ok.csv"), flag: str(tmp_path / "file" / "x")}
+    proc = subprocess.run([sys.executable, str(BENCH / "measure_release.py"), "--port",
+                           "/nonexistent-port", *[a for kv in args.items() for a in kv]],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2 and flag in proc.stderr and "Traceback" not in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "ok.csv").exists()  # refused before the CSV (and any trial)
