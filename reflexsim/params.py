@@ -57,6 +57,7 @@ __all__ = [
     "field_spec",
     "FIRMWARE_LIMITS",
     "TOML_MAX_BYTES",
+    "check_runnable",
 ]
 
 ABS_ZERO_C = -273.15
@@ -204,20 +205,31 @@ class BoardParams:
             raise ParameterError("timer555.v_oh_drop_v", self.timer555.v_oh_drop_v,
                                  f"leaves Q high at {q_high:g} V, not above the {need:g} V the "
                                  "bridge input and the FET gate need")
-        amb = self.scenario.ambient_c
-        v_amb = float(divider_voltage_v(amb, self.supply.logic_v, self.comparator.bias_current_a,
-                                        self.thermistor))
-        if not v_amb < v_trip:
-            raise ParameterError("scenario.ambient_c", amb,
-                                 f"degC puts the divider at {v_amb:.4g} V, at or above the "
-                                 f"comparator's {v_trip:.4g} V trip level: the reflex would "
-                                 "fire at rest; lower the ambient or raise comparator.pot_ratio")
         g, s = self.gripper, self.scenario
         if not g.gap_min_m <= s.object_width_m <= g.gap_max_m - s.release_clearance_m:
             raise ParameterError("scenario.object_width_m", s.object_width_m,
                                  f"must lie in [{g.gap_min_m:g}, "
                                  f"{g.gap_max_m - s.release_clearance_m:g}] m so the gripper "
                                  "can hold it and open past the release clearance")
+
+
+def check_runnable(board: BoardParams) -> BoardParams:
+    """``board`` if its scenario can be simulated, else a :class:`ParameterError`.
+
+    The ambient air must leave the divider below the comparator's trip level: a board that
+    trips at rest has no "before" to race from (the engine starts every run from rest). Not a
+    construction rule, because tuning and tolerance analysis look at such settings on purpose.
+    """
+    v_trip = trip_threshold_v(board.supply.logic_v, board.comparator)
+    amb = board.scenario.ambient_c
+    v_amb = float(divider_voltage_v(amb, board.supply.logic_v, board.comparator.bias_current_a,
+                                    board.thermistor))
+    if not v_amb < v_trip:
+        raise ParameterError("scenario.ambient_c", amb,
+                             f"degC puts the divider at {v_amb:.4g} V, at or above the "
+                             f"comparator's {v_trip:.4g} V trip level: the reflex would fire "
+                             "at rest; lower the ambient or raise comparator.pot_ratio")
+    return board
 
 
 _SECTIONS: dict[str, type] = {

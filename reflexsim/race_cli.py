@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from .params import BoardParams, from_dict, load_toml
+from .params import BoardParams, check_runnable, from_dict, load_toml
 
 __all__ = ["register", "scenario_overrides", "load_board"]
 
@@ -35,7 +35,7 @@ def load_board(args: argparse.Namespace) -> BoardParams:
     """Parameters from ``--params`` plus command-line scenario values."""
     base = load_toml(args.params) if getattr(args, "params", None) else BoardParams()
     over = scenario_overrides(args)
-    return from_dict({"scenario": over}, base=base) if over else base
+    return check_runnable(from_dict({"scenario": over}, base=base) if over else base)
 
 
 def _check_outputs(args: argparse.Namespace) -> None:

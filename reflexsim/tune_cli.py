@@ -205,7 +205,7 @@ def _sweep(args: argparse.Namespace) -> int:
     import csv
     import itertools
 
-    from .params import with_value
+    from .params import ParameterError, check_runnable, with_value
     from .race import run_race
     from .vector import reflex_batch
 
@@ -227,8 +227,11 @@ def _sweep(args: argparse.Namespace) -> int:
     if points > 1000:
         import time
 
+        first = base
+        for (name, vals) in axes:
+            first = with_value(first, name, vals[0])
         t0 = time.perf_counter()
-        run_race(base, record=False)
+        run_race(check_runnable(first), record=False)
         secs = (time.perf_counter() - t0) * points
         check_work(f"sweep of {points} points", secs, points * SWEEP_ROW_BYTES,
                    max_seconds=MC_MAX_SECONDS, max_bytes=_memory_limit_bytes())
@@ -245,6 +248,13 @@ def _sweep(args: argparse.Namespace) -> int:
             board = base
             for (name, _), v in zip(axes, combo, strict=True):
                 board = with_value(board, name, v)
+            where = ", ".join(f"{n}={v:g}" for (n, _), v in zip(axes, combo, strict=True))
+            try:
+                check_runnable(board)
+            except ParameterError as exc:  # this point trips at rest: say so, leave it empty
+                print(f"reflexsim: warning: {where}: {exc}; row left empty", file=sys.stderr)
+                w.writerow(list(combo) + [""] * (len(cols) + len(_RULE_TEXT)))
+                continue
             d = run_race(board, record=False).to_dict()
             r, b = d["reflex"], d["brain"]
             lat = (None if r["release_s"] is None or r["contact_s"] is None
@@ -259,7 +269,6 @@ def _sweep(args: argparse.Namespace) -> int:
             rows.append(list(combo) + row)
             w.writerow(list(combo) + ["" if x is None else repr(float(x)) for x in row]
                        + [str(x).lower() for x in rules])
-            where = ", ".join(f"{n}={v:g}" for (n, _), v in zip(axes, combo, strict=True))
             if r["trip_s"] is not None and r["release_s"] is None:
                 print(f"reflexsim: warning: {where}: the reflex fired but the fingers never "
                       "cleared the object", file=sys.stderr)

@@ -36,7 +36,7 @@ import numpy as np
 from ..device import ProtocolError, parse_event_body, unframe
 from ..engine import Simulator
 from ..events import EventLog
-from ..params import BoardParams, field_spec
+from ..params import BoardParams, check_runnable, field_spec
 from ..validation import ParameterError
 from .cosim import PIN_MAP, FirmwareBrain
 from .simavr import pin_id
@@ -71,7 +71,7 @@ def scenario_board(board: BoardParams, sc: Scenario, *, contact_at_s: float | No
     scen = replace(board.scenario, ambient_c=sc.ambient_c, object_temp_c=obj,
                    contact_s=0.0 if contact_at_s is None else contact_at_s,
                    duration_s=max(board.scenario.duration_s, now_s + 1.0))
-    return replace(board, scenario=scen)
+    return check_runnable(replace(board, scenario=scen))
 
 
 def check_scenario_value(name: str, value: float) -> float:

@@ -4,6 +4,7 @@ client; every answer still checksummed."""
 from __future__ import annotations
 
 import re
+import socket
 import subprocess
 import sys
 
@@ -118,3 +119,16 @@ def test_bench_script_refuses_unwritable_output_before_any_trial(tmp_path, flag)
     assert proc.returncode == 2 and flag in proc.stderr and "Traceback" not in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "ok.csv").exists()  # refused before the CSV (and any trial)
+
+
+def test_second_tcp_client_is_turned_away(served_tcp):
+    host, port = served_tcp.url.removeprefix("socket://").rsplit(":", 1)
+    with Device.open(served_tcp.url) as dev:
+        with socket.create_connection((host, int(port)), timeout=READ_TIMEOUT_S) as second:
+            try:
+                second.sendall(frame("PING"))
+                answer = second.recv(64)
+            except ConnectionResetError:  # closed with our PING unread: reset, not answered
+                answer = b""
+            assert answer == b""  # closed at once, never answered
+        assert dev.command("PING").command == "PING"  # the first one is unharmed

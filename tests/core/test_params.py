@@ -82,8 +82,7 @@ def test_unknown_keys_and_tables_are_errors(tmp_path):
 
 
 def test_toml_integers_are_accepted_for_float_fields():
-    # (4700 ohm would put the divider above the trip level at 25 degC: refused)
-    assert from_dict({"thermistor": {"r25_ohm": 12000}}).thermistor.r25_ohm == 12000.0
+    assert from_dict({"thermistor": {"r25_ohm": 4700}}).thermistor.r25_ohm == 4700.0
 
 
 @given(st.floats(min_value=0.01, max_value=0.99))
