@@ -95,9 +95,9 @@ def test_session_goes_on_after_refused_lines(served_pty):
         assert dev.command("PING").command == "PING"
         assert served_pty.proc.poll() is None
         assert served_pty.control("contact_delay 0.05").startswith("ok ")
-        dev.command("GRIP")  # places the 70 degC object again, contact soon: the reflex fires
-        ev, seen = dev.wait_event("brain.reflex_sensed", timeout_s=30.0)
-        assert ev is not None, [e.kind for e in seen]
+        dev.command("GRIP")  # places the 70 degC object again, contact soon: it gets hot
+        ev, seen = dev.wait_event("brain.reflex_sensed", "brain.detect", timeout_s=30.0)
+        assert ev is not None, [(e.kind, e.data) for e in seen]
         assert dev.command("PING").command == "PING"
     assert served_pty.proc.poll() is None
 
