@@ -99,3 +99,58 @@ def test_toml_parser_never_crashes_on_garbage(tmp_path_factory, text):
         load_toml(path)
     except ParameterError:
         pass  # the only acceptable failure: a one-line parameter error
+
+
+# ------------------------------------------------------------------ hardening (issue 14)
+@pytest.mark.parametrize("dotted,value,fragment", [
+    ("brain.open_time_s", 65.536, "[0.001, 60] s"),      # open_ms is a uint16_t, SET 1..60000
+    ("brain.open_time_s", 0.0004, "[0.001, 60] s"),      # rounds to 0 ms: not representable
+    ("brain.threshold_c", 150.01, "[-40, 150] degC"),
+    ("brain.averaging", 65, "[1, 64] samples"),          # 65 * 1023 overflows the uint16_t sum
+    ("brain.conversion_s", 2e-3, "sample_period_s"),     # one sample's work beyond its period
+    ("brain.input_fall_v", 2.9, "input_rise_v"),         # a Schmitt input falls lower
+    ("thermistor.r25_ohm", 10**400, "401-digit integer"),
+], ids=["open-65536ms", "open-0ms", "threshold", "averaging", "slow-loop", "fall>rise",
+        "400-digits"])
+def test_firmware_ranges_and_cross_field_rules(dotted, value, fragment):
+    with pytest.raises(ParameterError) as exc:
+        with_value(BoardParams(), dotted, value)
+    assert fragment in str(exc.value) and "\n" not in str(exc.value)
+
+
+@given(st.floats(1e-3, 60.0))
+def test_every_open_time_in_range_fits_the_firmware(open_s):
+    from reflexsim.params import FIRMWARE_LIMITS
+
+    b = with_value(BoardParams(), "brain.open_time_s", open_s)
+    lo, hi = FIRMWARE_LIMITS["open_ms"]
+    assert lo <= round(b.brain.open_time_s * 1e3) <= hi
+
+
+def test_ambient_above_trip_level_is_refused_for_runs_only():
+    from reflexsim.params import check_runnable
+
+    hot_room = with_value(BoardParams(), "scenario.ambient_c", 45.0)  # a valid board...
+    with pytest.raises(ParameterError, match="fire at rest"):
+        check_runnable(hot_room)                                       # ...but not a race
+    assert check_runnable(BoardParams()) == BoardParams()
+
+
+@pytest.mark.parametrize("kind", ["dir", "fifo", "latin1", "big"])
+def test_parameter_file_that_is_not_a_toml_file(tmp_path, kind):
+    import os
+
+    from reflexsim.params import TOML_MAX_BYTES
+
+    p = tmp_path / "x.toml"
+    if kind == "dir":
+        p.mkdir()
+    elif kind == "fifo":
+        os.mkfifo(p)                     # opening it would wait for a writer for ever
+    elif kind == "latin1":
+        p.write_bytes(b"# caf\xe9\n")
+    else:
+        p.write_bytes(b"#" * (TOML_MAX_BYTES + 1))
+    with pytest.raises(ParameterError) as exc:
+        load_toml(p)
+    assert str(p) in str(exc.value)
