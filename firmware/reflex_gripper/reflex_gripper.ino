@@ -141,6 +141,7 @@ static char rx_line[RX_LINE_MAX + 1];  // + the terminating NUL
 static uint8_t rx_len = 0;
 static bool rx_overflow = false;
 static bool rx_bad_byte = false;        // NUL, control or non-ASCII byte seen in this line
+static uint32_t rx_dropped = 0;         // bytes of overlong lines dropped (STATUS rx_drop)
 static uint16_t stream_hz = 0;
 static uint32_t stream_period_us = 0, next_stream_us;
 static uint16_t stream_seq = 0;
@@ -411,6 +412,7 @@ static void print_status() {
   event_kv(F("reset"), reset_low);
   event_kv(F("auto"), auto_release);
   event_kv(F("stream"), stream_hz);
+  event_kv(F("rx_drop"), (long)rx_dropped);
   out.end_line();
 }
 
@@ -540,6 +542,7 @@ static void poll_serial() {
       rx_line[rx_len++] = (char)c;
     } else {
       rx_overflow = true;
+      if (rx_dropped < 0x7FFFFFFFUL) rx_dropped++;  // saturates: printed as a long
     }
   }
 }

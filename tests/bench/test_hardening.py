@@ -63,6 +63,9 @@ def test_blast_of_1mb_then_ping(firmware):
                 if answers[-1] == "OK PING":
                     break
             assert answers[-1] == "OK PING", answers
+            port.write(frame("STATUS"))
+            status = _reply(port)
+            assert status is not None and int(re.search(r"rx_drop=(\d+)", status)[1]) > 0
             assert all(a is None or a == "OK PING" or a.startswith("ERR 2 ") for a in answers)
         assert served.proc.poll() is None  # still running
         dropped = _dropped(served)

@@ -154,3 +154,12 @@ def test_out_of_range_config_fails_the_build(tmp_path):
                           cfg.read_text()))
     with pytest.raises(BuildError, match="brain.open_time_s out of range"):
         build_firmware(None, sketch_dir=sketch, cache=tmp_path / "cache")
+
+
+def test_status_counts_dropped_bytes(console):
+    def drop() -> int:
+        return int(re.search(r"rx_drop=(\d+)", console.reply("STATUS"))[1])
+
+    before = drop()
+    assert console.send(b"x" * (LINE_MAX + 36) + b"\n")[-1].startswith("ERR 2 ")
+    assert drop() == before + 36  # what did not fit the 64-byte buffer
