@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 from reflexsim.cli import main
 
-__all__ = ["TALLY", "Outcome", "run_cli", "record", "HANG_S", "OUTCOMES"]
+__all__ = ["TALLY", "FAILURES", "Outcome", "run_cli", "record", "summary", "HANG_S", "OUTCOMES"]
 
 #: Longest a refused command may take (s): validation happens before any work, so a bad input
 #: is answered in well under a second even on a busy machine; more is counted as a hang.
