@@ -18,9 +18,14 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from reflexsim.cli import UserError
-from reflexsim.cli_checks import check_writable
-from reflexsim.device import Device, DeviceError
+try:
+    from reflexsim.cli import UserError
+    from reflexsim.cli_checks import check_writable
+    from reflexsim.device import Device, DeviceError
+except ModuleNotFoundError as _exc:  # run by a Python that does not have reflexsim installed
+    sys.exit(f"{Path(sys.argv[0]).name}: cannot import {_exc.name!r}; run the bench scripts "
+             "with the project's virtualenv: `make setup`, then `source .venv/bin/activate` "
+             "(or call .venv/bin/python bench/...), or `pip install` reflexsim")
 
 __all__ = ["base_parser", "CsvLog", "summarize", "wait_ready", "run_main", "plot_columns",
            "fmt"]
@@ -45,7 +50,7 @@ def base_parser(description: str, default_out: str) -> argparse.ArgumentParser:
                    help="longest wait for one step of a trial (s)")
     p.add_argument("--boot-timeout", type=float, default=5.0, metavar="S",
                    help="wait this long for the device to answer after opening (s)")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--no-progress", "--quiet", action="store_true", help="no progress bar")
     return p
 
 
@@ -215,6 +220,7 @@ def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Seq
     print_summary(summary, unit_ms=[c for c in summary_cols if c.endswith("_s")])
     if args.summary:
         Path(args.summary).write_text(json.dumps(summary, indent=2), encoding="utf-8")
+        print(f"summary: {args.summary}")
     if not args.no_plot and log.rows:
         png = Path(args.plot) if args.plot else Path(args.out).with_suffix(".png")
         plot(png, log.rows)

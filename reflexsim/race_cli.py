@@ -6,18 +6,21 @@ import argparse
 import json
 import sys
 
-from .params import BoardParams, check_runnable, from_dict, load_toml
+from .params import SET_HELP, BoardParams, apply_sets, check_runnable, from_dict, load_toml
 
 __all__ = ["register", "scenario_overrides", "load_board"]
 
 
 def _add_common(p: argparse.ArgumentParser) -> None:
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
     p.add_argument("--object-temp", type=float, metavar="C",
                    help="temperature of the held object (°C; default 60)")
     p.add_argument("--ambient", type=float, metavar="C", help="ambient temperature (°C)")
     p.add_argument("--contact", type=float, metavar="S", help="when contact starts (s)")
-    p.add_argument("--duration", type=float, metavar="S", help="simulated time (s)")
+    p.add_argument("--duration", type=float, metavar="S",
+                   help="cap on simulated time (s); runs stop at their outcome before it")
 
 
 def scenario_overrides(args: argparse.Namespace) -> dict:
@@ -32,8 +35,9 @@ def scenario_overrides(args: argparse.Namespace) -> dict:
 
 
 def load_board(args: argparse.Namespace) -> BoardParams:
-    """Parameters from ``--params`` plus command-line scenario values."""
+    """Parameters from ``--params``, then ``--set`` items, then command-line scenario values."""
     base = load_toml(args.params) if getattr(args, "params", None) else BoardParams()
+    base = apply_sets(base, getattr(args, "set", None))
     over = scenario_overrides(args)
     return check_runnable(from_dict({"scenario": over}, base=base) if over else base)
 
@@ -43,7 +47,10 @@ def _check_outputs(args: argparse.Namespace) -> None:
     from .cli_checks import check_writable
 
     if args.plot:
-        check_writable(args.plot, "--plot")
+        from pathlib import Path
+
+        out = Path(args.plot)
+        check_writable(out if out.suffix else out.with_suffix(".png"), "--plot")
     for flag, prefix, exts in (("--trace", args.trace, ("reflex.csv", "brain.csv")),
                                ("--events", args.events, ("reflex.jsonl", "brain.jsonl"))):
         for ext in exts if prefix else ():
@@ -52,46 +59,79 @@ def _check_outputs(args: argparse.Namespace) -> None:
         check_writable(args.vcd, "--vcd")
 
 
+def _wrote(path) -> None:
+    print(f"wrote {path}", file=sys.stderr)
+
+
 def _race(args: argparse.Namespace) -> int:
     board = load_board(args)
     _check_outputs(args)
     if args.engine == "cosim":
+        from .mcu.cli import elf_for
         from .mcu.cosim import run_race_cosim
 
-        result = run_race_cosim(board, vcd_path=args.vcd)
+        if args.plot or args.trace or args.events:
+            from .cli import UserError
+
+            raise UserError("--plot, --trace and --events need the behavioural engine; "
+                            "with --engine cosim use --vcd FILE")
+        result = run_race_cosim(board, vcd_path=args.vcd, elf=elf_for(args, board))
+        if args.vcd:
+            _wrote(args.vcd)
         summary = result
         race = None
     else:
-        if args.vcd:
+        if args.sketch or args.elf:
             from .cli import UserError
 
-            raise UserError("--vcd needs --engine cosim (the digital pins of the real firmware)")
+            raise UserError("--sketch and --elf need --engine cosim (the firmware runs in "
+                            "simavr)")
         from .race import run_race
 
-        race = run_race(board, record=bool(args.plot or args.trace))
+        race = run_race(board, record=bool(args.plot or args.trace or args.vcd))
         summary = race.to_dict()
     if args.plot and race is not None:
+        from pathlib import Path
+
         from .plot import plot_race
 
-        plot_race(race, args.plot)
-        print(f"plot written to {args.plot}", file=sys.stderr)
+        out = Path(args.plot)
+        out = out if out.suffix else out.with_suffix(".png")  # matplotlib would add it
+        _wrote(plot_race(race, out))
     if args.trace and race is not None:
-        race.reflex_run.trace.to_csv(f"{args.trace}.reflex.csv")
-        race.brain_run.trace.to_csv(f"{args.trace}.brain.csv")
+        for run, res in (("reflex", race.reflex_run), ("brain", race.brain_run)):
+            res.trace.to_csv(f"{args.trace}.{run}.csv")
+            _wrote(f"{args.trace}.{run}.csv")
     if args.events and race is not None:
-        race.reflex_run.events.to_jsonl(f"{args.events}.reflex.jsonl")
-        race.brain_run.events.to_jsonl(f"{args.events}.brain.jsonl")
+        for run, res in (("reflex", race.reflex_run), ("brain", race.brain_run)):
+            res.events.to_jsonl(f"{args.events}.{run}.jsonl")
+            _wrote(f"{args.events}.{run}.jsonl")
+    if args.vcd and race is not None:
+        from .mcu.vcd import write_race_vcd
+
+        write_race_vcd(args.vcd, {"reflex": race.reflex_run, "brain": race.brain_run},
+                       board.scenario.duration_s)
+        _wrote(args.vcd)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
         for path in ("reflex", "brain"):
             d = summary[path]
-            fmt = {k: ("—" if v is None else f"{v:.6f}") for k, v in d.items()}
-            print(f"{path:7s} trip {fmt['trip_s']} s  drive {fmt['drive_s']} s  "
-                  f"release {fmt['release_s']} s  (trip at {fmt['trip_temp_c']} °C)")
+            if d["outcome"] != "released" and d["trip_s"] is None:
+                print(f"{path:7s} {d['outcome']}: {d['reason']}")
+                continue
+            fmt = {k: ("—" if v is None else f"{v:.6f}") for k, v in d.items()
+                   if k not in ("outcome", "reason", "first_actor")}
+            line = (f"{path:7s} trip {fmt['trip_s']} s  drive {fmt['drive_s']} s  "
+                    f"release {fmt['release_s']} s  (trip at {fmt['trip_temp_c']} °C")
+            line += f", {d['first_actor']} first)" if d["first_actor"] else ")"
+            print(line if d["outcome"] == "released" else f"{line}\n        {d['outcome']}: "
+                  f"{d['reason']}")
         sm, st = summary["speedup_motion"], summary["speedup_total"]
-        print(f"speed-up: motion {sm:.3f}×, total {st:.3f}×" if sm and st
-              else "speed-up: n/a (a path did not release)")
+        print(f"speed-up: motion {sm:.3f}×, total {st:.3f}×" if sm is not None and st is not None
+              else "speed-up: n/a (defined when both paths release)")
+        for w in summary.get("warnings", []):
+            print(f"reflexsim: warning: {w}", file=sys.stderr)
     return 0
 
 
@@ -107,5 +147,10 @@ def register(sub) -> None:
     p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 4 into this file")
     p.add_argument("--trace", metavar="PREFIX", help="write both traces as PREFIX.*.csv")
     p.add_argument("--events", metavar="PREFIX", help="write both event streams as JSON Lines")
-    p.add_argument("--vcd", metavar="FILE", help="with --engine cosim: digital pins as VCD")
+    p.add_argument("--vcd", metavar="FILE",
+                   help="write both runs as VCD: board logic levels and (cosim) MCU pins as "
+                        "wires, v_div, v_cap, i_motor, ... as real variables")
+    from .mcu.cli import add_firmware_options
+
+    add_firmware_options(p)
     p.set_defaults(handler=_race)

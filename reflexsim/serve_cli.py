@@ -7,31 +7,19 @@ import sys
 
 from .cli import UserError
 from .cli_checks import PORT_MAX, number
-from .params import BoardParams, load_toml, with_value
+from .params import SET_HELP, BoardParams, apply_sets, load_toml
 from .validation import ParameterError
 
 __all__ = ["register"]
 
 
 def _board(args: argparse.Namespace) -> BoardParams:
-    b = load_toml(args.params) if args.params else BoardParams()
-    for item in args.set or []:
-        key, sep, value = item.partition("=")
-        if not sep:
-            raise UserError(f"--set wants SECTION.FIELD=VALUE, got {item!r}")
-        try:
-            v: object = float(value)
-        except ValueError:
-            v = value
-        if isinstance(v, float) and v.is_integer() and "." not in value and "e" not in value:
-            v = int(v)
-        b = with_value(b, key.strip(), v)
-    return b
+    return apply_sets(load_toml(args.params) if args.params else BoardParams(), args.set)
 
 
 def _serve(args: argparse.Namespace) -> int:
     from .cli_checks import check_writable
-    from .mcu.build import build_firmware
+    from .mcu.cli import elf_for
     from .mcu.serve import (
         EmulatedNano,
         PtyPort,
@@ -60,7 +48,7 @@ def _serve(args: argparse.Namespace) -> int:
     scenario_board(board, scenario)  # cross-part rules (an ambient above the trip level)
     if args.events:
         check_writable(args.events, "--events")
-    elf = build_firmware(board).elf
+    elf = elf_for(args, board)
     nano = EmulatedNano(board, elf, scenario)
     if args.place_now:
         nano.place()
@@ -69,8 +57,11 @@ def _serve(args: argparse.Namespace) -> int:
     except OSError as exc:
         raise UserError(f"cannot open the {'pty' if args.pty else 'TCP port'}: {exc}") from None
     control = None if args.no_control else sys.stdin
-    return serve(nano, port, fast=args.fast, speed=args.speed, duration_s=args.duration,
+    code = serve(nano, port, fast=args.fast, speed=args.speed, duration_s=args.duration,
                  control=control, events_path=args.events)
+    if args.events:
+        print(f"wrote {args.events}", file=sys.stderr)
+    return code
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -97,8 +88,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    default=float("inf"), metavar="S",
                    help="stop after S simulated seconds (default: run until signalled)")
     p.add_argument("--params", metavar="FILE", help="board TOML")
-    p.add_argument("--set", action="append", metavar="SECTION.FIELD=VALUE",
-                   help="override one board parameter (repeatable), e.g. thermal.tau_air_s=0.5")
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
+    from .mcu.cli import add_firmware_options
+
+    add_firmware_options(p)
     p.add_argument("--object-temp", type=float, metavar="DEGC",
                    help="object temperature (default scenario.object_temp_c)")
     p.add_argument("--ambient", type=float, metavar="DEGC",

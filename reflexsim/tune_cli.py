@@ -9,7 +9,8 @@ import os
 import sys
 
 from .cli_checks import SEED_MAX, check_work, check_writable, check_writable_dir, number
-from .params import BoardParams, field_spec, load_toml
+from .params import SET_HELP, BoardParams, apply_sets, field_spec, load_toml
+from .progress import add_quiet_option
 
 __all__ = ["register", "check_tune_target", "estimate_montecarlo", "MC_MAX_SECONDS",
            "SWEEP_MAX_POINTS"]
@@ -21,14 +22,17 @@ MC_MAX_SECONDS = 3600.0
 MC_PILOT = 512
 #: Estimates are made (pilot run, printed) from this many variants on.
 MC_ESTIMATE_FROM = 200_000
-#: Grid points a sweep accepts at most (each one a race and a CSV row).
+#: Grid points a sweep accepts at most (each one a board built first, a race and a CSV row).
 SWEEP_MAX_POINTS = 1_000_000
-#: Memory one sweep row keeps for the plot (bytes): ~20 Python floats in a list, 32 B each.
-SWEEP_ROW_BYTES = 1024
+#: Memory one sweep grid point keeps (bytes): its BoardParams (~60 fields) and its row.
+SWEEP_ROW_BYTES = 8192
+#: Sweeps from this many points on are timed first (one race) and the estimate printed.
+SWEEP_ESTIMATE_FROM = 1000
 
 
 def _board(args: argparse.Namespace) -> BoardParams:
-    return load_toml(args.params) if getattr(args, "params", None) else BoardParams()
+    base = load_toml(args.params) if getattr(args, "params", None) else BoardParams()
+    return apply_sets(base, getattr(args, "set", None))
 
 
 def _fmt(x, spec: str) -> str:
@@ -119,6 +123,7 @@ def _memory_limit_bytes() -> float:
 
 def _montecarlo(args: argparse.Namespace) -> int:
     from .montecarlo import load_spec, plot_histograms, run_montecarlo, write_csv
+    from .progress import progress
 
     spec = load_spec(args.spec) if args.spec else None
     board = _board(args)
@@ -128,21 +133,26 @@ def _montecarlo(args: argparse.Namespace) -> int:
         check_writable_dir(args.plot, "--plot")
     if args.n >= MC_ESTIMATE_FROM:
         secs, nbytes = estimate_montecarlo(board, args.n, spec)
-        jobs = args.jobs or os.cpu_count() or 1
-        secs /= max(1, jobs)
+        secs /= max(1, args.jobs or os.cpu_count() or 1)
         check_work(f"montecarlo --n {args.n}", secs, nbytes, max_seconds=MC_MAX_SECONDS,
                    max_bytes=_memory_limit_bytes())
         print(f"reflexsim: montecarlo --n {args.n}: estimated {secs:.3g} s and "
               f"{nbytes / 2**20:.4g} MiB", file=sys.stderr)
-    res = run_montecarlo(board, args.n, seed=args.seed, spec=spec, jobs=args.jobs)
+    with progress(args.n, "montecarlo", "variant", quiet=args.quiet) as bar:
+        res = run_montecarlo(board, args.n, seed=args.seed, spec=spec, jobs=args.jobs,
+                             on_chunk=bar.update)
     summary = res.summary()
     if args.csv:
         write_csv(res, args.csv)
+        print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
-        plot_histograms(res, args.plot)
+        for path in plot_histograms(res, args.plot):
+            print(f"wrote {path}", file=sys.stderr)
+    from .sweep import RULES
+
     for rule, count in summary["design_rules"].items():
         if count:
-            print(f"reflexsim: warning: {count} of {res.n} variants: {_RULE_TEXT[rule]}",
+            print(f"reflexsim: warning: {count} of {res.n} variants: {RULES[rule]}",
                   file=sys.stderr)
     if args.json:
         json.dump(summary, sys.stdout, indent=2)
@@ -159,163 +169,94 @@ def _montecarlo(args: argparse.Namespace) -> int:
     return 0
 
 
-#: What each design rule of :mod:`reflexsim.vector` means, for warnings.
-_RULE_TEXT = {
-    "rule_pulse_short": "the 555 pulse ends before the fingers clear the object",
-    "rule_current": "the overdrive's peak motor current exceeds motor.current_limit_a",
-    "rule_heating": "the overdrive heats the winding beyond motor.winding_rise_limit_k",
-}
-
-
-def _parse_axis(text: str) -> tuple[str, list[float]]:
-    """``FIELD=START:STOP:N`` to the field name and its N values (linear, inclusive)."""
-    import numpy as np
-
-    from .cli import UserError
-    from .params import field_spec
-
-    name, eq, rng = text.partition("=")
-    parts = rng.split(":")
-    if not eq or len(parts) != 3:
-        raise UserError(f"sweep axis {text!r}: expected FIELD=START:STOP:N, "
-                        "e.g. comparator.pot_ratio=0.5:0.8:7")
-    spec = field_spec(name)  # unknown field: ParameterError naming it
-    try:
-        start, stop, n = float(parts[0]), float(parts[1]), int(parts[2])
-    except ValueError:
-        raise UserError(f"sweep axis {text!r}: START and STOP must be numbers, N an integer") \
-            from None
-    if not (math.isfinite(start) and math.isfinite(stop)):
-        raise UserError(f"sweep axis {text!r}: START and STOP must be finite "
-                        f"({spec.range_text()})")
-    if not 1 <= n <= SWEEP_MAX_POINTS:
-        raise UserError(f"sweep axis {text!r}: N must be in [1, {SWEEP_MAX_POINTS}]")
-    values = np.linspace(start, stop, n)
-    if spec.kind == "int":  # brain.averaging=2:8:4 -> 2, 4, 6, 8
-        if not np.all(values == np.round(values)):
-            raise UserError(f"sweep axis {text!r}: {name} is a whole number; START:STOP:N "
-                            f"gives {', '.join(f'{v:g}' for v in values[:4])}...; choose N so "
-                            "the steps are whole")
-        return name, [int(v) for v in np.round(values)]
-    # 12 significant digits: 0.7, not 0.7000000000000001, in the CSV and the parameters.
-    return name, [float(f"{x:.12g}") for x in values]
-
-
 def _sweep(args: argparse.Namespace) -> int:
     import csv
-    import itertools
 
-    from .params import ParameterError, check_runnable, with_value
-    from .race import run_race
-    from .vector import reflex_batch
+    from tqdm import tqdm
 
-    axes = [_parse_axis(a) for a in args.axes]
+    from .progress import progress
+    from .sweep import COLUMNS, RULES, build_grid, parse_axis, plot_sweep, sweep_rows
+
+    axes = [parse_axis(a) for a in args.axes]
     base = _board(args)
-    points = math.prod(len(v) for _, v in axes)
-    for (name, vals) in axes:  # every value valid before the first race
-        for v in (vals[0], vals[-1]):
-            with_value(base, name, v)
     if args.csv:
         check_writable(args.csv, "--csv")
     if args.plot:
         check_writable_dir(args.plot, "--plot")
+    points = math.prod(len(a.values) for a in axes)
     if points > SWEEP_MAX_POINTS:
         from .cli import UserError
 
         raise UserError(f"sweep: {points} grid points, more than {SWEEP_MAX_POINTS}; make "
                         "the axes shorter")
-    if points > 1000:
-        import time
-
-        first = base
-        for (name, vals) in axes:
-            first = with_value(first, name, vals[0])
-        t0 = time.perf_counter()
-        run_race(check_runnable(first), record=False)
-        secs = (time.perf_counter() - t0) * points
-        check_work(f"sweep of {points} points", secs, points * SWEEP_ROW_BYTES,
-                   max_seconds=MC_MAX_SECONDS, max_bytes=_memory_limit_bytes())
-        print(f"reflexsim: sweep of {points} points: estimated {secs:.3g} s", file=sys.stderr)
+    if points >= SWEEP_ESTIMATE_FROM:
+        _estimate_sweep(base, axes, points)
+    grid = build_grid(base, axes)
     out = open(args.csv, "w", newline="", encoding="utf-8") if args.csv else sys.stdout
-    cols = ["reflex_trip_s", "reflex_trip_temp_c", "reflex_release_s", "brain_release_s",
-            "reflex_release_latency_s", "speedup_total", "pulse_width_s",
-            "i_peak_overdrive_a", "winding_rise_k"]
-    rows: list[list] = []
+    done: list[tuple[tuple[float, ...], dict]] = []
+    bar = progress(len(grid), "sweep", "point", quiet=args.quiet)
     try:
         w = csv.writer(out)
-        w.writerow([name for name, _ in axes] + cols + list(_RULE_TEXT))
-        for combo in itertools.product(*(vals for _, vals in axes)):
-            board = base
-            for (name, _), v in zip(axes, combo, strict=True):
-                board = with_value(board, name, v)
-            where = ", ".join(f"{n}={v:g}" for (n, _), v in zip(axes, combo, strict=True))
-            try:
-                check_runnable(board)
-            except ParameterError as exc:  # this point trips at rest: say so, leave it empty
-                print(f"reflexsim: warning: {where}: {exc}; row left empty", file=sys.stderr)
-                w.writerow(list(combo) + [""] * (len(cols) + len(_RULE_TEXT)))
-                continue
-            d = run_race(board, record=False).to_dict()
-            r, b = d["reflex"], d["brain"]
-            lat = (None if r["release_s"] is None or r["contact_s"] is None
-                   else r["release_s"] - r["contact_s"])
-            vec = (reflex_batch(board) if board.thermistor.model == "beta" else {})
-            stress = [float(vec[k][0]) if vec else None
-                      for k in ("pulse_width_s", "i_peak_overdrive_a", "winding_rise_k")]
-            stress = [None if x is None or not math.isfinite(x) else x for x in stress]
-            rules = [bool(vec[k][0]) if vec else False for k in _RULE_TEXT]
-            row = [r["trip_s"], r["trip_temp_c"], r["release_s"], b["release_s"], lat,
-                   d["speedup_total"], *stress]
-            rows.append(list(combo) + row)
-            w.writerow(list(combo) + ["" if x is None else repr(float(x)) for x in row]
-                       + [str(x).lower() for x in rules])
-            if r["trip_s"] is not None and r["release_s"] is None:
-                print(f"reflexsim: warning: {where}: the reflex fired but the fingers never "
-                      "cleared the object", file=sys.stderr)
-            for rule, hit in zip(_RULE_TEXT, rules, strict=True):
-                if hit:
-                    print(f"reflexsim: warning: {where}: {_RULE_TEXT[rule]}", file=sys.stderr)
+        w.writerow([a.name for a in axes] + list(COLUMNS))
+        for combo, row in _runnable_rows(grid, sweep_rows, COLUMNS, RULES):
+            done.append((combo, row))
+            cells = []
+            for col in COLUMNS:
+                v = row[col]
+                cells.append("" if v is None else str(v).lower() if isinstance(v, bool)
+                             else repr(float(v)) if isinstance(v, float) else str(v))
+            w.writerow([repr(float(x)) for x in combo] + cells)
+            out.flush()
+            bar.update(1)
+            where = ", ".join(f"{a.name}={v:g}" for a, v in zip(axes, combo, strict=True))
+            if row["note"]:
+                tqdm.write(f"reflexsim: note: {where}: {row['note']}", file=sys.stderr)
+            for rule, text in RULES.items():
+                if row[rule]:
+                    tqdm.write(f"reflexsim: warning: {where}: {text}", file=sys.stderr)
     finally:
+        bar.close()
         if out is not sys.stdout:
             out.close()
+    if args.csv:
+        print(f"wrote {args.csv}", file=sys.stderr)
     if args.plot:
-        _plot_sweep(axes, rows, args.plot)
+        from pathlib import Path
+
+        print(f"wrote {plot_sweep(axes, done, Path(args.plot) / 'sweep.png')}", file=sys.stderr)
     return 0
 
 
-def _plot_sweep(axes, rows, directory) -> None:
-    """Trip temperature and release latency against the first axis, one line per
-    combination of the others; written to ``DIR/sweep.png``."""
-    from pathlib import Path
+def _runnable_rows(grid, sweep_rows, columns, rules):
+    """:func:`reflexsim.sweep.sweep_rows`, with a point whose board trips at rest (ambient
+    above the trip level: no race to run) given an empty row and the reason as its note."""
+    from .params import ParameterError, check_runnable
 
-    import matplotlib
+    for combo, board in grid:
+        try:
+            check_runnable(board)
+        except ParameterError as exc:
+            row = dict.fromkeys(columns)
+            row.update(dict.fromkeys(rules, False), note=str(exc))
+            yield combo, row
+            continue
+        yield from sweep_rows([(combo, board)])
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
 
-    out_dir = Path(directory)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    na = len(axes)
-    groups: dict[tuple, list[list]] = {}
-    for row in rows:
-        groups.setdefault(tuple(row[1:na]), []).append(row)
-    fig, (ax_t, ax_l) = plt.subplots(2, 1, figsize=(6.4, 6.0), sharex=True,
-                                     constrained_layout=True)
-    for key, grp in groups.items():
-        label = ", ".join(f"{n}={v:g}" for (n, _), v in zip(axes[1:], key, strict=True))
-        x = [g[0] for g in grp]
-        trip = [math.nan if g[na + 1] is None else g[na + 1] for g in grp]
-        lat = [math.nan if g[na + 4] is None else g[na + 4] * 1e3 for g in grp]
-        ax_t.plot(x, trip, "o-", label=label or None)
-        ax_l.plot(x, lat, "o-", label=label or None)
-    ax_t.ticklabel_format(axis="y", useOffset=False)
-    ax_t.set_ylabel("reflex trip temperature (°C)")
-    ax_l.set_ylabel("reflex release latency (ms)")
-    ax_l.set_xlabel(axes[0][0])
-    if na > 1:
-        ax_t.legend(fontsize=7)
-    fig.savefig(out_dir / "sweep.png", dpi=110)
-    plt.close(fig)
+def _estimate_sweep(base: BoardParams, axes, points: int) -> None:
+    """Time one grid point's race and refuse (or confirm) the whole grid beyond the limits."""
+    import time
+
+    from .sweep import build_grid, sweep_rows
+
+    first = build_grid(base, [type(a)(a.name, a.values[:1]) for a in axes])
+    t0 = time.perf_counter()
+    for _ in sweep_rows(first):
+        pass
+    secs = (time.perf_counter() - t0) * points
+    check_work(f"sweep of {points} points", secs, points * SWEEP_ROW_BYTES,
+               max_seconds=MC_MAX_SECONDS, max_bytes=_memory_limit_bytes())
+    print(f"reflexsim: sweep of {points} points: estimated {secs:.3g} s", file=sys.stderr)
 
 
 def register(sub) -> None:
@@ -325,6 +266,8 @@ def register(sub) -> None:
                                    "temperature (or the inverse), confirmed on a simulated "
                                    "slow heating ramp.")
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--trip-temp", type=number("degC"), metavar="C",
                    help="wanted trip temperature (°C)")
@@ -341,6 +284,9 @@ def register(sub) -> None:
                                    "tolerances, with the yield against a spec; same seed, "
                                    "same numbers.")
     m.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    m.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
+    add_quiet_option(m)
     m.add_argument("--spec", metavar="FILE", help="tolerances and yield spec (TOML)")
     m.add_argument("--n", type=number("variants", 1, 10**12, integer=True), default=10_000,
                    help="number of variants (default 10000)")
@@ -362,6 +308,9 @@ def register(sub) -> None:
     w.add_argument("axes", nargs="+", metavar="FIELD=START:STOP:N",
                    help="e.g. comparator.pot_ratio=0.5:0.8:7")
     w.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    w.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
+    add_quiet_option(w)
     w.add_argument("--csv", metavar="FILE", help="output CSV (default: stdout)")
     w.add_argument("--plot", metavar="DIR",
                    help="write DIR/sweep.png: trip temperature and release latency against "

@@ -35,19 +35,19 @@ from pathlib import Path
 from typing import Any
 
 from ..engine import SimResult, Simulator, run
-from ..params import BoardParams
-from ..race import path_times, race_summary
+from ..params import BoardParams, McuParams
+from ..race import STOP_KINDS, display_end_s, path_times, race_summary, race_warnings
 from .build import build_firmware
 from .simavr import Mcu, PinChange, simavr_millivolts
-from .vcd import write_vcd
 
 __all__ = ["FirmwareBrain", "simulate_cosim", "run_race_cosim", "PIN_MAP", "FIRMWARE_KINDS",
            "recorded_stimulus", "replay_free_running"]
 
-#: MCU pin → board pin (outputs) — see the sketch's pin map.
-PIN_MAP = {"D5": "cmd1", "D6": "cmd2", "D7": "reset_n"}
-Q_SENSE_PIN = "D2"
-ADC_CHANNEL = 0
+#: MCU pin → board pin (outputs) of the project's sketch (the ``[mcu]`` defaults); a
+#: :class:`FirmwareBrain` uses its board's ``[mcu]`` table (:attr:`FirmwareBrain.pin_map`).
+PIN_MAP = McuParams().output_pins()
+Q_SENSE_PIN = McuParams().q_sense_pin
+ADC_CHANNEL = McuParams().thermistor_adc
 
 #: Firmware line kinds → event kinds.
 FIRMWARE_KINDS = {
@@ -67,13 +67,17 @@ class FirmwareBrain:
     elf : path
         Firmware built for this board (:func:`reflexsim.mcu.build.build_firmware`).
     p : BoardParams
-        Board parameters (logic rail = the MCU's VCC and AVCC).
+        Board parameters (logic rail = the MCU's VCC and AVCC; ``p.mcu`` the pin map).
     """
 
     def __init__(self, elf: str | Path, p: BoardParams) -> None:
         self.mcu = Mcu(elf, vcc_v=p.supply.logic_v)
-        self.mcu.watch(PIN_MAP, stop=True)
-        self.mcu.watch([Q_SENSE_PIN], stop=False)
+        #: MCU output pin → board input (``cmd1``, ``cmd2``, ``reset_n``), from ``p.mcu``.
+        self.pin_map = p.mcu.output_pins()
+        self.q_pin = p.mcu.q_sense_pin
+        self.adc_channel = p.mcu.thermistor_adc
+        self.mcu.watch(self.pin_map, stop=True)
+        self.mcu.watch([self.q_pin], stop=False)
         self.f = self.mcu.freq_hz
         self._pending: list[tuple[int, int, str, int]] = []  # (cycle, seq, kind, value)
         self._seq = 0
@@ -89,13 +93,18 @@ class FirmwareBrain:
         self.adc_log: list[tuple[int, int]] = []
         self._adc_seen = 0
         self.t_end_s = p.scenario.duration_s
+        #: Finger gap (m) when the run stopped (set by :func:`simulate_cosim`).
+        self.gap_end_m = math.nan
         self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
+        self._cmd: dict[str, bool] = {}
+        #: When the MCU first commanded the bridge open (``cmd1`` high, ``cmd2`` low), s.
+        self.first_open_cmd_s: float | None = None
 
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:
         """Drive D2 with the initial Q level."""
         self._q = bool(sim.q_level())
-        self.mcu.set_pin(Q_SENSE_PIN, self._q)
+        self.mcu.set_pin(self.q_pin, self._q)
 
     def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
         """Run the MCU up to ``t_limit_s`` or its next output edge.
@@ -109,7 +118,7 @@ class FirmwareBrain:
         q = bool(sim.q_level())
         if q != self._q:
             self._q = q
-            m.set_pin(Q_SENSE_PIN, q)
+            m.set_pin(self.q_pin, q)
         t_lim = min(t_limit_s, self.t_end_s)
         limit = m.cycles(t_lim)
         while True:
@@ -129,11 +138,15 @@ class FirmwareBrain:
                 self._raise_adc(sim.t_s, float(sim.value("temp")[0]), sim.divider_v())
             else:
                 sim.set_pin(kind, bool(value))
+                self._cmd[kind] = bool(value)
+                if (self.first_open_cmd_s is None and self._cmd.get("cmd1") is True
+                        and self._cmd.get("cmd2") is False):
+                    self.first_open_cmd_s = sim.t_s
 
     def _raise_adc(self, t_s: float, temp_c: float, v: float) -> None:
         mv = simavr_millivolts(v, self.mcu.vref_mv())
-        self.mcu.set_adc_raw_mv(ADC_CHANNEL, mv)
-        self.adc_log.append((ADC_CHANNEL, mv))
+        self.mcu.set_adc_raw_mv(self.adc_channel, mv)
+        self.adc_log.append((self.adc_channel, mv))
         self._temp_t.append(t_s)
         self._temp_c.append(temp_c)
 
@@ -146,15 +159,15 @@ class FirmwareBrain:
         m = self.mcu
         self.pin_log.extend(m.pin_changes)
         for c in m.pin_changes:
-            if c.pin in PIN_MAP and not c.external:
-                self._push(c.cycle, PIN_MAP[c.pin], c.level)
+            if c.pin in self.pin_map and not c.external:
+                self._push(c.cycle, self.pin_map[c.pin], c.level)
         m.pin_changes.clear()
         delay = m.adc_sample_delay_cycles
         self._samples.extend((a.cycle + delay, a.channel) for a in m.adc_starts)
         m.adc_starts.clear()
         while self._samples and self._samples[0][0] <= m.cycle:
             cycle, channel = self._samples.pop(0)
-            if channel != ADC_CHANNEL:
+            if channel != self.adc_channel:
                 self.adc_log.append((channel, 0))  # unconnected: simavr reads 0 V
             elif cycle / self.f < t_lim and not (self._pending and self._pending[0][0] <= cycle):
                 # Before the board's next own event and before any output edge not yet
@@ -214,54 +227,104 @@ def replay_free_running(elf: str | Path, brain: FirmwareBrain, t_end_s: float,
     from C: the reference for the co-simulation's speed. Returns the MCU, whose pin changes
     and UART output match the co-simulation's when the replay is faithful."""
     m = Mcu(elf, vcc_v=vcc_v)
-    m.watch(PIN_MAP, stop=False)
-    m.watch([Q_SENSE_PIN], stop=False)
+    m.watch(brain.pin_map, stop=False)
+    m.watch([brain.q_pin], stop=False)
     m.replay(*recorded_stimulus(brain))
     m.run_until(t_end_s)
     return m
 
 
-def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None,
-                   record: bool = True) -> tuple[SimResult, FirmwareBrain]:
-    """Simulate ``p`` over ``p.scenario.duration_s`` with the real firmware as the brain.
+def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None, record: bool = True,
+                   until: str = "settled", stop_kinds: tuple[str, ...] = ()
+                   ) -> tuple[SimResult, FirmwareBrain]:
+    """Simulate ``p`` with the real firmware as the brain, up to ``p.scenario.duration_s``.
+
+    ``until`` is as for :func:`reflexsim.engine.simulate` (``"settled"`` stops once nothing
+    can happen any more, ``"duration"`` runs the whole ``duration_s``); ``stop_kinds`` stops
+    right after the first event of one of those kinds.
 
     Returns the result (board and firmware events merged) and the controller (its MCU holds
-    the pin changes, its ``lines`` the UART text).
+    the pin changes, its ``lines`` the UART text). A sketch that reports no ``EV detect`` line
+    gets a ``brain.detect`` event (``from_pins=True``) at its first opening command on the
+    bridge pins (``cmd1`` high, ``cmd2`` low), so the race measures any sketch.
     """
-    elf = elf or build_firmware(p).elf
-    sim = Simulator(p, record=record)
-    brain = FirmwareBrain(elf, p)
-    result = run(sim, brain, p.scenario.duration_s)
+    _, brain, result = _cosim_run(p, elf, record, until, stop_kinds)
     return result, brain
 
 
-def _vcd_signals(prefix: str, brain: FirmwareBrain, res: SimResult) -> dict[str, list]:
-    names = {"D2": "q_sense", "D5": "cmd1", "D6": "cmd2", "D7": "reset_n"}
-    sig: dict[str, list] = {f"{prefix}_{n}": [] for n in names.values()}
+def _cosim_run(p: BoardParams, elf: str | Path | None, record: bool, until: str,
+               stop_kinds: tuple[str, ...]) -> tuple[Simulator, FirmwareBrain, SimResult]:
+    if until not in ("settled", "duration"):
+        raise ValueError(f"until must be 'settled' or 'duration', not {until!r}")
+    elf = elf or build_firmware(p).elf
+    sim = Simulator(p, record=record)
+    brain = FirmwareBrain(elf, p)
+    result = run(sim, brain, p.scenario.duration_s, stop_kinds=stop_kinds,
+                 settle=until == "settled")
+    brain.gap_end_m = float(sim.board.gap_m(sim.value("motor")[2]))
+    if not result.events.has("brain.detect") and brain.first_open_cmd_s is not None:
+        # A sketch that prints no "EV detect" line: its decision is its first opening command.
+        t = brain.first_open_cmd_s
+        result.events.emit(t, "firmware", "brain.detect", from_pins=True,
+                           temp_bead_c=brain._bead_temp_at(t))
+    return sim, brain, result
+
+
+def _pin_signals(brain: FirmwareBrain, t_end_s: float) -> dict[str, list]:
+    """The MCU's pin changes up to ``t_end_s`` (s), where the board's run stopped (the MCU
+    may have run a little past it)."""
+    names = {pin: name for pin, name in brain.pin_map.items()} | {brain.q_pin: "q_sense"}
+    sig: dict[str, list] = {f"mcu_{n}": [] for n in names.values()}
     for c in brain.pin_log:
-        if c.pin in names:
-            sig[f"{prefix}_{names[c.pin]}"].append((c.cycle / brain.f, c.level))
-    sig[f"{prefix}_override"] = [(e.t_s, 1 if e.kind == "override.on" else 0)
-                                 for e in res.events.of_kind("override.on", "override.off")]
+        if c.pin in names and c.cycle / brain.f <= t_end_s:
+            sig[f"mcu_{names[c.pin]}"].append((c.cycle / brain.f, c.level))
     return sig
 
 
 def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None = None,
-                   *, record: bool = False) -> dict:
+                   *, record: bool = False, elf: str | Path | None = None) -> dict:
     """The race of :func:`reflexsim.race.run_race` with the real firmware as the brain.
 
-    Returns the same JSON dict (``engine = "cosim"``). With ``vcd_path``, the MCU pins of both
-    runs (``reflex_*`` and ``brain_*``) and the override state are written as a VCD.
+    Parameters
+    ----------
+    board : BoardParams, optional
+        Parameters (``board.mcu`` is the firmware's pin map).
+    vcd_path : path, optional
+        Write a VCD: per run (``reflex_*``, ``brain_*``) the MCU pins as seen by the MCU
+        (``*_mcu_cmd1``, ``*_mcu_q_sense``, ...), the board's traced signals (digital levels
+        as wires, ``v_div``, ``v_cap``, ``i_motor``, ... as reals) and the override state.
+    record : bool
+        Record the traces (implied by ``vcd_path``).
+    elf : path, optional
+        Firmware to run (default: the project's sketch built for ``board``).
+
+    Returns
+    -------
+    dict
+        The race JSON (``engine = "cosim"``).
     """
     p = board or BoardParams()
-    elf = build_firmware(p).elf
+    elf = elf or build_firmware(p).elf
+    record = record or vcd_path is not None
     with_reflex = replace(p, hbridge=replace(p.hbridge, override_enabled=True))
     brain_only = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
-    r1, b1 = simulate_cosim(with_reflex, elf=elf, record=record)
-    r2, b2 = simulate_cosim(brain_only, elf=elf, record=record)
+    runs = {path: _cosim_run(q, elf, record, "settled", STOP_KINDS)
+            for path, q in (("reflex", with_reflex), ("brain", brain_only))}
+    times = {path: path_times(res, path, gap_end_m=brain.gap_end_m)
+             for path, (_, brain, res) in runs.items()}
+    results = {path: res for path, (_, _, res) in runs.items()}
+    t_show = max(res.t_end_s for res in results.values())
+    if record:  # as the behavioural race: both runs on to a common end past the decisions
+        t_show = display_end_s(p, t_show)
+        for path, (sim, brain, res) in runs.items():
+            if res.t_end_s < t_show:
+                more = run(sim, brain, t_show, start=False)
+                results[path] = replace(more, stopped_by=res.stopped_by, t_end_s=res.t_end_s)
     if vcd_path is not None:
-        sig = {**_vcd_signals("reflex", b1, r1), **_vcd_signals("brain", b2, r2)}
-        init = {k: 0 for k in sig}
-        write_vcd(vcd_path, sig, initial=init, end_s=p.scenario.duration_s)
-    return race_summary(path_times(r1.events, "reflex"), path_times(r2.events, "brain"), p,
-                        "cosim")
+        from .vcd import write_race_vcd
+
+        write_race_vcd(vcd_path, results, t_show,
+                       pins={path: _pin_signals(brain, t_show)
+                             for path, (_, brain, _) in runs.items()})
+    return race_summary(times["reflex"], times["brain"], p, "cosim",
+                        race_warnings(times["reflex"], results["reflex"].events))

@@ -6,6 +6,9 @@ import json
 import sys
 from pathlib import Path
 
+from ..params import SET_HELP
+from ..progress import add_quiet_option
+
 __all__ = ["register", "format_table", "plot_overlays"]
 
 
@@ -18,6 +21,12 @@ def register(subparsers) -> None:
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", metavar="DIR", help="write waveform overlays (PNG) per part")
     p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
+    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
+                   help=SET_HELP)
+    p.add_argument("--block", action="append", metavar="NAME",
+                   help="only this block (repeatable): comparator, timer555, fet_inverter, "
+                        "divider, hbridge, motor or board (the whole board netlist)")
+    add_quiet_option(p)
     p.set_defaults(handler=_handle)
 
 
@@ -69,17 +78,32 @@ def plot_overlays(result, folder: str | Path) -> list[Path]:
 def _handle(args) -> int:
     from ..cli import UserError
     from ..cli_checks import check_writable_dir
-    from ..params import BoardParams, load_toml
-    from .crosscheck import run_crosscheck
+    from ..params import BoardParams, apply_sets, load_toml
+    from ..progress import progress
+    from .crosscheck import PART_CHECKS, CrosscheckResult, run_crosscheck
     from .runner import SpiceError
 
-    board = load_toml(args.params) if args.params else BoardParams()
+    board = apply_sets(load_toml(args.params) if args.params else BoardParams(), args.set)
+    checks: list = []
+    overlays: list = []
+    names = [*PART_CHECKS, "board"]
+    unknown = sorted(set(args.block or ()) - set(names))
+    if unknown:
+        raise UserError(f"--block {unknown[0]}: unknown block; allowed: {', '.join(names)}")
+    names = [n for n in names if not args.block or n in args.block]
     if args.plot:
         check_writable_dir(args.plot, "--plot")
     try:
-        result = run_crosscheck(board)
+        with progress(len(names), "crosscheck", "block", quiet=args.quiet) as bar:
+            for name in names:  # one block at a time, for the progress bar
+                bar.set_postfix_str(name)
+                part = run_crosscheck(board, blocks=(name,))
+                checks += part.checks
+                overlays += part.overlays
+                bar.update(1)
     except SpiceError as exc:
         raise UserError(str(exc)) from None
+    result = CrosscheckResult(tuple(checks), tuple(overlays))
     if args.plot:
         for p in plot_overlays(result, args.plot):
             print(f"wrote {p}", file=sys.stderr)

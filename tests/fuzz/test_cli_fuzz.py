@@ -134,9 +134,10 @@ def test_unwritable_outputs_refused_before_work(tmp_path, cmd, kind):
     """File outputs: a missing folder, a path under a file, a folder. Folder outputs (made
     when missing): a path under a file, an existing file. Prefixes: the first two."""
     (tmp_path / "file").write_text("x")
+    (tmp_path / "dir.png").mkdir()  # a folder with a suffix: no ".png" is added to it
     bad = {"no_dir": tmp_path / "missing" / "out.x",
            "under_file": tmp_path / "file" / "out.x",
-           "is_dir": tmp_path, "is_file": tmp_path / "file"}[kind]
+           "is_dir": tmp_path / "dir.png", "is_file": tmp_path / "file"}[kind]
     valid = {"no_dir": _is_dir_option(cmd), "is_dir": _is_dir_option(cmd)
              or _is_prefix_option(cmd), "is_file": not _is_dir_option(cmd)}
     if valid.get(kind, False):
