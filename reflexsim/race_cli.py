@@ -6,7 +6,7 @@ import argparse
 import json
 import sys
 
-from .params import SET_HELP, BoardParams, apply_sets, from_dict, load_toml
+from .params import SET_HELP, BoardParams, apply_sets, check_runnable, from_dict, load_toml
 
 __all__ = ["register", "scenario_overrides", "load_board"]
 
@@ -39,7 +39,24 @@ def load_board(args: argparse.Namespace) -> BoardParams:
     base = load_toml(args.params) if getattr(args, "params", None) else BoardParams()
     base = apply_sets(base, getattr(args, "set", None))
     over = scenario_overrides(args)
-    return from_dict({"scenario": over}, base=base) if over else base
+    return check_runnable(from_dict({"scenario": over}, base=base) if over else base)
+
+
+def _check_outputs(args: argparse.Namespace) -> None:
+    """Every output path writable before the race runs."""
+    from .cli_checks import check_writable
+
+    if args.plot:
+        from pathlib import Path
+
+        out = Path(args.plot)
+        check_writable(out if out.suffix else out.with_suffix(".png"), "--plot")
+    for flag, prefix, exts in (("--trace", args.trace, ("reflex.csv", "brain.csv")),
+                               ("--events", args.events, ("reflex.jsonl", "brain.jsonl"))):
+        for ext in exts if prefix else ():
+            check_writable(f"{prefix}.{ext}", flag)
+    if args.vcd:
+        check_writable(args.vcd, "--vcd")
 
 
 def _wrote(path) -> None:
@@ -48,6 +65,7 @@ def _wrote(path) -> None:
 
 def _race(args: argparse.Namespace) -> int:
     board = load_board(args)
+    _check_outputs(args)
     if args.engine == "cosim":
         from .mcu.cli import elf_for
         from .mcu.cosim import run_race_cosim

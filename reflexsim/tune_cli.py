@@ -4,12 +4,30 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
 
-from .params import SET_HELP, BoardParams, apply_sets, load_toml
+from .cli_checks import SEED_MAX, check_work, check_writable, check_writable_dir, number
+from .params import SET_HELP, BoardParams, apply_sets, field_spec, load_toml
 from .progress import add_quiet_option
 
-__all__ = ["register"]
+__all__ = ["register", "check_tune_target", "estimate_montecarlo", "MC_MAX_SECONDS",
+           "SWEEP_MAX_POINTS"]
+
+#: Longest run a command starts without asking (s): beyond it, refused unless confirmed on
+#: a terminal.
+MC_MAX_SECONDS = 3600.0
+#: Variants timed by the pilot run behind a Monte Carlo estimate (one chunk's worth).
+MC_PILOT = 512
+#: Estimates are made (pilot run, printed) from this many variants on.
+MC_ESTIMATE_FROM = 200_000
+#: Grid points a sweep accepts at most (each one a board built first, a race and a CSV row).
+SWEEP_MAX_POINTS = 1_000_000
+#: Memory one sweep grid point keeps (bytes): its BoardParams (~60 fields) and its row.
+SWEEP_ROW_BYTES = 8192
+#: Sweeps from this many points on are timed first (one race) and the estimate printed.
+SWEEP_ESTIMATE_FROM = 1000
 
 
 def _board(args: argparse.Namespace) -> BoardParams:
@@ -27,8 +45,20 @@ def _tune(args: argparse.Namespace) -> int:
 
     if (args.trip_temp is None) == (args.pot_ratio is None):
         raise UserError("give exactly one of --trip-temp C and --pot-ratio R")
-    res = tune(_board(args), trip_temp_c=args.trip_temp, pot_ratio=args.pot_ratio,
+    board = _board(args)
+    if args.trip_temp is not None:
+        from .tune import trip_to_pot
+
+        trip_to_pot(args.trip_temp, board)  # the board's reach first: "trips between ..."
+        check_tune_target(board, args.trip_temp, "--trip-temp")
+    res = tune(board, trip_temp_c=args.trip_temp, pot_ratio=args.pot_ratio,
                simulate_ramp=not args.no_sim)
+    if args.pot_ratio is not None:
+        check_tune_target(board, res.trip_temp_c, f"--pot-ratio {args.pot_ratio:g}")
+    if res.adc_threshold is None:
+        raise UserError(f"trip temperature {res.trip_temp_c:.2f} °C: the firmware's ADC never "
+                        "reads it (the divider does not reach that code); the brain could "
+                        "not follow this threshold")
     if args.json:
         json.dump(res.to_dict(), sys.stdout, indent=2)
         sys.stdout.write("\n")
@@ -42,12 +72,72 @@ def _tune(args: argparse.Namespace) -> int:
     return 0
 
 
+def check_tune_target(board: BoardParams, trip_c: float, what: str) -> None:
+    """Refuse a trip temperature the board or the firmware cannot use, saying why.
+
+    The firmware's threshold (``brain.threshold_c``) must hold it, and it must lie above the
+    scenario's ambient air: a comparator set below ambient trips as soon as it is powered
+    and the 555 could never be handed back.
+
+    Raises
+    ------
+    UserError
+        Naming ``what``, the value (°C) and the allowed range.
+    """
+    from .cli import UserError
+
+    spec = field_spec("brain.threshold_c")
+    lo, hi = spec.lo, spec.hi
+    amb = board.scenario.ambient_c
+    if not lo <= trip_c <= hi:
+        raise UserError(f"{what}: {trip_c:g} °C is outside the firmware threshold's range "
+                        f"[{lo:g}, {hi:g}] °C (brain.threshold_c, an int16 in 0.01 °C)")
+    if trip_c <= amb:
+        raise UserError(f"{what}: {trip_c:g} °C is not above the ambient "
+                        f"{amb:g} °C (scenario.ambient_c): the reflex would fire at rest; "
+                        f"allowed ({amb:g}, {hi:g}] °C")
+
+
+def estimate_montecarlo(board: BoardParams, n: int, spec) -> tuple[float, float]:
+    """``(seconds, bytes)`` a Monte Carlo run of ``n`` variants needs, scaled from a pilot
+    run of :data:`MC_PILOT` variants on this machine (wall time in this process; peak memory
+    as twice the result columns: the chunks and their concatenation)."""
+    import time
+
+    from .montecarlo import run_montecarlo
+
+    t0 = time.perf_counter()
+    pilot = run_montecarlo(board, MC_PILOT, seed=0, spec=spec)
+    dt = time.perf_counter() - t0
+    per_variant = sum(c.nbytes for c in pilot.columns.values()) / MC_PILOT
+    return dt * n / MC_PILOT, 2.0 * per_variant * n
+
+
+def _memory_limit_bytes() -> float:
+    """Half the machine's physical memory."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2
+    except (ValueError, OSError):  # pragma: no cover - not POSIX
+        return 2.0**31
+
+
 def _montecarlo(args: argparse.Namespace) -> int:
     from .montecarlo import load_spec, plot_histograms, run_montecarlo, write_csv
     from .progress import progress
 
     spec = load_spec(args.spec) if args.spec else None
     board = _board(args)
+    if args.csv:
+        check_writable(args.csv, "--csv")
+    if args.plot:
+        check_writable_dir(args.plot, "--plot")
+    if args.n >= MC_ESTIMATE_FROM:
+        secs, nbytes = estimate_montecarlo(board, args.n, spec)
+        secs /= max(1, args.jobs or os.cpu_count() or 1)
+        check_work(f"montecarlo --n {args.n}", secs, nbytes, max_seconds=MC_MAX_SECONDS,
+                   max_bytes=_memory_limit_bytes())
+        print(f"reflexsim: montecarlo --n {args.n}: estimated {secs:.3g} s and "
+              f"{nbytes / 2**20:.4g} MiB", file=sys.stderr)
     with progress(args.n, "montecarlo", "variant", quiet=args.quiet) as bar:
         res = run_montecarlo(board, args.n, seed=args.seed, spec=spec, jobs=args.jobs,
                              on_chunk=bar.update)
@@ -88,14 +178,27 @@ def _sweep(args: argparse.Namespace) -> int:
     from .sweep import COLUMNS, RULES, build_grid, parse_axis, plot_sweep, sweep_rows
 
     axes = [parse_axis(a) for a in args.axes]
-    grid = build_grid(_board(args), axes)
+    base = _board(args)
+    if args.csv:
+        check_writable(args.csv, "--csv")
+    if args.plot:
+        check_writable_dir(args.plot, "--plot")
+    points = math.prod(len(a.values) for a in axes)
+    if points > SWEEP_MAX_POINTS:
+        from .cli import UserError
+
+        raise UserError(f"sweep: {points} grid points, more than {SWEEP_MAX_POINTS}; make "
+                        "the axes shorter")
+    if points >= SWEEP_ESTIMATE_FROM:
+        _estimate_sweep(base, axes, points)
+    grid = build_grid(base, axes)
     out = open(args.csv, "w", newline="", encoding="utf-8") if args.csv else sys.stdout
     done: list[tuple[tuple[float, ...], dict]] = []
     bar = progress(len(grid), "sweep", "point", quiet=args.quiet)
     try:
         w = csv.writer(out)
         w.writerow([a.name for a in axes] + list(COLUMNS))
-        for combo, row in sweep_rows(grid):
+        for combo, row in _runnable_rows(grid, sweep_rows, COLUMNS, RULES):
             done.append((combo, row))
             cells = []
             for col in COLUMNS:
@@ -124,6 +227,38 @@ def _sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _runnable_rows(grid, sweep_rows, columns, rules):
+    """:func:`reflexsim.sweep.sweep_rows`, with a point whose board trips at rest (ambient
+    above the trip level: no race to run) given an empty row and the reason as its note."""
+    from .params import ParameterError, check_runnable
+
+    for combo, board in grid:
+        try:
+            check_runnable(board)
+        except ParameterError as exc:
+            row = dict.fromkeys(columns)
+            row.update(dict.fromkeys(rules, False), note=str(exc))
+            yield combo, row
+            continue
+        yield from sweep_rows([(combo, board)])
+
+
+def _estimate_sweep(base: BoardParams, axes, points: int) -> None:
+    """Time one grid point's race and refuse (or confirm) the whole grid beyond the limits."""
+    import time
+
+    from .sweep import build_grid, sweep_rows
+
+    first = build_grid(base, [type(a)(a.name, a.values[:1]) for a in axes])
+    t0 = time.perf_counter()
+    for _ in sweep_rows(first):
+        pass
+    secs = (time.perf_counter() - t0) * points
+    check_work(f"sweep of {points} points", secs, points * SWEEP_ROW_BYTES,
+               max_seconds=MC_MAX_SECONDS, max_bytes=_memory_limit_bytes())
+    print(f"reflexsim: sweep of {points} points: estimated {secs:.3g} s", file=sys.stderr)
+
+
 def register(sub) -> None:
     """Add the ``tune``, ``montecarlo`` and ``sweep`` subcommands."""
     p = sub.add_parser("tune", help="potentiometer and firmware threshold for a trip temperature",
@@ -134,8 +269,10 @@ def register(sub) -> None:
     p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
                    help=SET_HELP)
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--trip-temp", type=float, metavar="C", help="wanted trip temperature (°C)")
-    g.add_argument("--pot-ratio", type=float, metavar="R",
+    g.add_argument("--trip-temp", type=number("degC"), metavar="C",
+                   help="wanted trip temperature (°C)")
+    g.add_argument("--pot-ratio", type=number("1", 0.0, 1.0, lo_open=True, hi_open=True),
+                   metavar="R",
                    help="wiper ratio (0..1) whose trip temperature is wanted")
     p.add_argument("--no-sim", action="store_true", help="skip the confirming simulation")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -151,9 +288,12 @@ def register(sub) -> None:
                    help=SET_HELP)
     add_quiet_option(m)
     m.add_argument("--spec", metavar="FILE", help="tolerances and yield spec (TOML)")
-    m.add_argument("--n", type=int, default=10_000, help="number of variants (default 10000)")
-    m.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    m.add_argument("--jobs", type=int, nargs="?", default=1, const=0, metavar="N",
+    m.add_argument("--n", type=number("variants", 1, 10**12, integer=True), default=10_000,
+                   help="number of variants (default 10000)")
+    m.add_argument("--seed", type=number("", 0, SEED_MAX, integer=True), default=0,
+                   help="random seed (default 0)")
+    m.add_argument("--jobs", type=number("processes", 0, 4096, integer=True), nargs="?",
+                   default=1, const=0, metavar="N",
                    help="worker processes (default 1; --jobs alone or 0: every core)")
     m.add_argument("--json", action="store_true", help="print the summary as JSON")
     m.add_argument("--csv", metavar="FILE", help="write every variant to CSV")

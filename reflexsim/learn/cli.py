@@ -8,6 +8,7 @@ import sys
 
 from tqdm import tqdm
 
+from ..cli_checks import SEED_MAX, check_work, check_writable, number
 from ..validation import ParameterError
 from .classifier import ThinDetector
 from .heatmap import first_cutout, score_heatmap, thought_experiment
@@ -18,6 +19,10 @@ __all__ = ["register", "train", "evaluate_heatmap", "test_scene", "UNSEEN_SPEC"]
 
 #: Scenes of the generalisation test (Fig. 9b): unseen objects, a few blocks, some clutter.
 UNSEEN_SPEC = SceneSpec(unseen=3, blocks_min=1, blocks_max=2, distractors_max=2)
+
+
+#: Seeds: any non-negative integer numpy accepts (printable in JSON).
+_SEED = number("", 0, SEED_MAX, integer=True)
 
 
 def _positive(text: str) -> int:
@@ -60,6 +65,34 @@ def evaluate_heatmap(run: LearningRun, detector: ThinDetector, seed: int, k: int
     return scene, heat, score_heatmap(heat, scene), cutout
 
 
+#: Runs from this many configurations on are timed first (a pilot of LEARN_PILOT).
+LEARN_ESTIMATE_FROM = 300
+LEARN_PILOT = 3
+#: Longest learning run started without confirmation (s).
+LEARN_MAX_SECONDS = 3600.0
+
+
+def _check_size(args: argparse.Namespace) -> None:
+    """Estimate a long run from a short pilot (per-configuration cost grows with the training
+    set, so the estimate is a lower bound) and refuse it beyond an hour unless confirmed."""
+    try:
+        LoopParams(configs=args.configs)  # its range first, before any pilot
+    except ParameterError as exc:
+        from ..cli import UserError
+
+        raise UserError(f"--configs: {exc.message}") from None
+    if args.configs < LEARN_ESTIMATE_FROM:
+        return
+    import time
+
+    t0 = time.perf_counter()
+    train(args.seed, LEARN_PILOT, progress=False)
+    secs = (time.perf_counter() - t0) * args.configs / LEARN_PILOT
+    what = f"{args.command} --configs {args.configs}"
+    check_work(what, secs, 0.0, max_seconds=LEARN_MAX_SECONDS, max_bytes=float("inf"))
+    print(f"reflexsim: {what}: estimated at least {secs:.3g} s", file=sys.stderr)
+
+
 def _png(path):
     """``path`` with ``.png`` added when it has no suffix (what matplotlib writes)."""
     from pathlib import Path
@@ -69,6 +102,9 @@ def _png(path):
 
 
 def _cmd_learn(args: argparse.Namespace) -> int:
+    if args.plot:
+        check_writable(_png(args.plot), "--plot")
+    _check_size(args)
     run, _ = train(args.seed, args.configs, progress=not args.no_progress)
     if args.plot:
         from .plots import plot_learning
@@ -86,6 +122,9 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 
 
 def _cmd_heatmap(args: argparse.Namespace) -> int:
+    if args.out:
+        check_writable(_png(args.out), "--out")
+    _check_size(args)
     run, detector = train(args.seed, args.configs, progress=not args.no_progress)
     picks = sorted({run.snapshots[0][0], run.snapshots[len(run.snapshots) // 2][0]}) \
         if run.snapshots else []
@@ -129,7 +168,7 @@ def register(subparsers) -> None:
         description="Run the epsilon-greedy iterative learning process over random stove "
                     "configurations; pain labels come from the reflex board simulation.")
     p.add_argument("--configs", type=_positive, default=30, help="stove configurations (30)")
-    p.add_argument("--seed", type=int, default=0, help="seed of everything random (0)")
+    p.add_argument("--seed", type=_SEED, default=0, help="seed of everything random (0)")
     p.add_argument("--json", action="store_true", help="print the run as JSON")
     p.add_argument("--plot", metavar="FILE.png", help="write Figs. 7 and 8 to FILE.png")
     p.add_argument("--no-progress", "--quiet", action="store_true", help="no progress bar")
@@ -139,7 +178,7 @@ def register(subparsers) -> None:
         "heatmap", help="thought-experiment heatmap of the learned belief (Fig. 9)",
         description="Train as `reflexsim learn` does, then paste a block cutout over a 15x15 "
                     "grid of a scene with unseen objects and map the detector's belief.")
-    h.add_argument("--seed", type=int, default=0, help="seed of the run and the scene (0)")
+    h.add_argument("--seed", type=_SEED, default=0, help="seed of the run and the scene (0)")
     h.add_argument("--out", metavar="FILE.png", help="write the heatmap overlays (Fig. 9)")
     h.add_argument("--json", action="store_true", help="print grid, iou, on_mean, off_mean")
     h.add_argument("--configs", type=_positive, default=30,

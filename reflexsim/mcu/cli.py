@@ -98,6 +98,9 @@ def _config(args: argparse.Namespace) -> int:
             raise UserError(f"{target} is out of date; run `reflexsim firmware config --write`")
         print(f"{target} is up to date")
     elif args.write or args.output:
+        from ..cli_checks import check_writable
+
+        check_writable(target, "--output")
         target.write_text(text, encoding="utf-8")
         print(f"wrote {target}", file=sys.stderr)
     else:

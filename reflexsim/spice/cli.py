@@ -122,6 +122,7 @@ def _board(args):
 
 def _handle_verify(args) -> int:
     from ..cli import UserError
+    from ..cli_checks import check_writable_dir
     from ..progress import progress
     from .runner import SpiceError
     from .verification import PART_CHECKS, VerificationResult, run_verification
@@ -132,6 +133,8 @@ def _handle_verify(args) -> int:
     if unknown:
         raise UserError(f"--block {unknown[0]}: unknown block; allowed: {', '.join(names)}")
     names = [n for n in names if not args.block or n in args.block]
+    if args.plot:
+        check_writable_dir(args.plot, "--plot")
     checks: list = []
     overlays: list = []
     try:
@@ -157,11 +160,14 @@ def _handle_verify(args) -> int:
 
 def _handle_validate(args) -> int:
     from ..cli import UserError
+    from ..cli_checks import check_writable_dir
     from .runner import SpiceError
     from .validate import run_validation
     from .vendor import VendorModelError, parse_model_option
 
     board = _board(args)
+    if args.plot_dir:
+        check_writable_dir(args.plot_dir, "--plot-dir")
     try:
         models = [parse_model_option(m) for m in args.model]
         result = run_validation(board, vendor_models=models)
