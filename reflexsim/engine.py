@@ -276,6 +276,11 @@ class Simulator:
         """Digital level the MCU's Q-sense input reads now."""
         return self.board.q_sense
 
+    def release_level(self) -> bool:
+        """Level of the gripper's release sensor now: high once the fingers have opened past
+        the object width plus the release clearance."""
+        return not self.board.object_present
+
     # ------------------------------------------------------------------ time
     def _next_crossing(self, horizon: float) -> tuple[float, str | None, Threshold | None]:
         best_t, best_name, best_thr = math.inf, None, None

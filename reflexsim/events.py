@@ -33,6 +33,7 @@ KINDS: dict[str, str] = {
     "brain.detect": "firmware decided the object is hot",
     "brain.clear": "firmware decided the object is no longer hot",
     "brain.reflex_sensed": "firmware saw Q high on its sense input",
+    "brain.release_sensed": "firmware saw its release sensor rise (the fingers cleared)",
     "brain.release_cmd": "firmware commanded the gripper open",
     "brain.stop_cmd": "firmware stopped driving the gripper",
     "brain.log": "a firmware log line with no typed meaning",

@@ -193,6 +193,11 @@ class McuParams:
                               doc="555 RESET output, active low (project sketch: D7)")
     q_sense_pin: str = choice("D2", NANO_DIGITAL_PINS,
                               doc="input sensing the 555 output Q (project sketch: D2, INT0)")
+    release_sense_pin: str = choice("D4", NANO_DIGITAL_PINS,
+                                    doc="input from the gripper's release sensor (a switch or "
+                                        "light gate at the release gap: high once the fingers "
+                                        "clear the object; project sketch: D4, reported as "
+                                        "EV release)")
     thermistor_adc: int = param(0, "channel", 0, 7, integer=True,
                                 doc="ADC channel of the thermistor divider (A0..A7; "
                                     "project sketch: A0)")
@@ -203,12 +208,13 @@ class McuParams:
     def __post_init__(self) -> None:
         check_fields(self)
         pins = {"cmd1_pin": self.cmd1_pin, "cmd2_pin": self.cmd2_pin,
-                "reset_n_pin": self.reset_n_pin, "q_sense_pin": self.q_sense_pin}
+                "reset_n_pin": self.reset_n_pin, "q_sense_pin": self.q_sense_pin,
+                "release_sense_pin": self.release_sense_pin}
         seen: dict[str, str] = {}
         for name, pin in pins.items():
             if pin in seen:
-                raise ParameterError(name, pin, f"is already used by {seen[pin]}; the four "
-                                                "pins must differ")
+                raise ParameterError(name, pin, f"is already used by {seen[pin]}; the "
+                                                f"{len(pins)} pins must differ")
             seen[pin] = name
         adc_pin = f"A{self.thermistor_adc}"
         if adc_pin in seen:

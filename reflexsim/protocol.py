@@ -40,6 +40,8 @@ DEVICE_KINDS = {
     "reflex": "brain.reflex_sensed",
     "reset": "monostable.reset",
     "rearm": "monostable.reset_release",
+    # The gripper's release sensor: on the bench, the release itself.
+    "release": "release.clear",
 }
 
 

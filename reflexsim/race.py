@@ -148,8 +148,13 @@ def path_times(result: SimResult, path: str, *, gap_end_m: float | None = None) 
     actor = None
     if drive is not None:
         actor = "reflex" if fired is not None and fired.t_s <= drive else "brain"
-    if release is not None:
+    if release is not None and contact is None:
         outcome: Outcome = "released"
+        reason = (f"released at {release.t_s:.6f} s, before the contact at "
+                  f"{p.scenario.contact_s:.6g} s: the bead was already past the trip point "
+                  f"at the {p.scenario.ambient_c:g} °C ambient")
+    elif release is not None:
+        outcome = "released"
         reason = (f"released at {release.t_s:.6f} s, {actor} first "
                   f"({(release.t_s - drive) * 1e3:.2f} ms after the first opening drive)")
     elif drive is None and trip is None and not events.has("brain.detect"):
@@ -237,7 +242,9 @@ def race_summary(reflex: PathTimes, brain: PathTimes, params: BoardParams, engin
     motion = total = None
     if reflex.outcome == "released" and brain.outcome == "released":
         motion = _ratio(brain.release_s - brain.drive_s, reflex.release_s - reflex.drive_s)
-        total = _ratio(brain.release_s - brain.contact_s, reflex.release_s - reflex.contact_s)
+        if reflex.contact_s is not None and brain.contact_s is not None:
+            total = _ratio(brain.release_s - brain.contact_s,
+                           reflex.release_s - reflex.contact_s)
     return {
         "engine": engine,
         "reflex": reflex.to_dict(),

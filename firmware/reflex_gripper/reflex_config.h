@@ -35,6 +35,7 @@ static const int16_t RG_TEMP_TABLE[RG_TABLE_LEN] PROGMEM = {
 #define RG_PIN_CMD2 6  // mcu.cmd2_pin = D6
 #define RG_PIN_RESET_N 7  // mcu.reset_n_pin = D7
 #define RG_PIN_Q_SENSE 2  // mcu.q_sense_pin = D2
+#define RG_PIN_RELEASE_SENSE 4  // mcu.release_sense_pin = D4
 #define RG_PIN_THERMISTOR A0  // mcu.thermistor_adc
 #define RG_UART_BAUD 115200UL  // mcu.uart_baud
 

@@ -14,6 +14,7 @@
 // Pin map (see the sketch header): the [mcu] table, generated into reflex_config.h.
 #define PIN_THERMISTOR RG_PIN_THERMISTOR  // A0 (ADC0): thermistor divider
 #define PIN_Q_SENSE RG_PIN_Q_SENSE        // D2 (INT0): 555 output Q
+#define PIN_RELEASE_SENSE RG_PIN_RELEASE_SENSE  // D4: release sensor (high: object clear)
 #define PIN_CMD1 RG_PIN_CMD1              // D5 (OC0B): H-bridge IN1 command
 #define PIN_CMD2 RG_PIN_CMD2              // D6 (OC0A): H-bridge IN2 command (PWM)
 #define PIN_RESET_N RG_PIN_RESET_N        // D7: 555 RESET, active low

@@ -6,9 +6,11 @@
  * it samples the thermistor, decides "hot" in software, opens the gripper at normal drive and
  * hands control back from the reflex by resetting its 555 once the comparator has released.
  *
- * Pin map (fixed, shared with reflexsim's co-simulation):
+ * Pin map (defaults; reflexsim's [mcu] table generates them into reflex_config.h):
  *   A0  (ADC0)  thermistor divider node (rises with temperature), AVCC = 5 V reference
  *   D2  (INT0)  Q-sense: the 555 monostable output (high while the reflex overrides)
+ *   D4          release sensor: high once the fingers have opened past the object (a switch
+ *               or light gate at the release gap, pulled down on the board; tie low if absent)
  *   D5  (OC0B)  H-bridge IN1 command "cmd1"
  *   D6  (OC0A)  H-bridge IN2 command "cmd2" (Timer0 fast PWM, 976.6 Hz)
  *   D7          555 RESET, active low ("reset_n")
@@ -135,6 +137,7 @@ static uint32_t open_started_us, close_started_us;
 static volatile bool q_edge = false;
 static volatile uint32_t q_edge_us;
 static bool reflex_active = false;   // reflex seen, 555 not yet handed back
+static bool released = false;        // release sensor level last seen
 static bool reset_low = false;       // 555 RESET currently pulled low
 static uint32_t reflex_us;
 static char rx_line[RX_LINE_MAX + 1];  // + the terminating NUL
@@ -557,6 +560,7 @@ void setup() {
   pinMode(PIN_CMD1, OUTPUT);
   pinMode(PIN_CMD2, OUTPUT);
   pinMode(PIN_Q_SENSE, INPUT);
+  pinMode(PIN_RELEASE_SENSE, INPUT);
   Serial.begin(RG_BAUD);
   settings_load();
   out.print(F("# reflex_gripper " RG_VERSION " board=nano config="));
@@ -584,11 +588,20 @@ void loop() {
     reflex_active = true;
     reflex_us = t;
     event_start(t, F("reflex"));
+    event_kv(F("temp_cx100"), temp_cx100);  // what the brain had averaged when Q rose
     out.end_line();
   } else if (q_edge) {
     q_edge = false;  // a re-fire while we still own the reset: already handled
   }
   now = micros();
+  bool rel = digitalRead(PIN_RELEASE_SENSE);
+  if (rel != released) {  // polled every pass of the loop: within one analogRead (~0.1 ms)
+    released = rel;
+    if (rel) {
+      event_start(now, F("release"));
+      out.end_line();
+    }
+  }
   if (reflex_active && !reset_low && (uint32_t)(now - reflex_us) >= RG_RESET_DELAY_US) {
     digitalWrite(PIN_RESET_N, LOW);
     reset_low = true;

@@ -56,6 +56,9 @@ FIRMWARE_KINDS = {
     "open": "brain.release_cmd",
     "stop": "brain.stop_cmd",
     "reflex": "brain.reflex_sensed",
+    # The board's own release.clear is exact; the firmware's report of its sensor is a
+    # separate kind so the two do not mix in the merged stream.
+    "release": "brain.release_sensed",
 }
 
 
@@ -75,13 +78,15 @@ class FirmwareBrain:
         #: MCU output pin → board input (``cmd1``, ``cmd2``, ``reset_n``), from ``p.mcu``.
         self.pin_map = p.mcu.output_pins()
         self.q_pin = p.mcu.q_sense_pin
+        self.release_pin = p.mcu.release_sense_pin
         self.adc_channel = p.mcu.thermistor_adc
         self.mcu.watch(self.pin_map, stop=True)
-        self.mcu.watch([self.q_pin], stop=False)
+        self.mcu.watch([self.q_pin, self.release_pin], stop=False)
         self.f = self.mcu.freq_hz
         self._pending: list[tuple[int, int, str, int]] = []  # (cycle, seq, kind, value)
         self._seq = 0
         self._q = False
+        self._released = False
         self._rx = ""
         self.lines: list[tuple[float, str]] = []
         #: Every MCU pin change seen (cycle stamps), for VCD export.
@@ -102,9 +107,11 @@ class FirmwareBrain:
 
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:
-        """Drive D2 with the initial Q level."""
+        """Drive the Q-sense and release-sensor inputs with their initial levels."""
         self._q = bool(sim.q_level())
         self.mcu.set_pin(self.q_pin, self._q)
+        self._released = bool(sim.release_level())
+        self.mcu.set_pin(self.release_pin, self._released)
 
     def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
         """Run the MCU up to ``t_limit_s`` or its next output edge.
@@ -119,6 +126,10 @@ class FirmwareBrain:
         if q != self._q:
             self._q = q
             m.set_pin(self.q_pin, q)
+        released = bool(sim.release_level())
+        if released != self._released:
+            self._released = released
+            m.set_pin(self.release_pin, released)
         t_lim = min(t_limit_s, self.t_end_s)
         limit = m.cycles(t_lim)
         while True:
@@ -228,7 +239,7 @@ def replay_free_running(elf: str | Path, brain: FirmwareBrain, t_end_s: float,
     and UART output match the co-simulation's when the replay is faithful."""
     m = Mcu(elf, vcc_v=vcc_v)
     m.watch(brain.pin_map, stop=False)
-    m.watch([brain.q_pin], stop=False)
+    m.watch([brain.q_pin, brain.release_pin], stop=False)
     m.replay(*recorded_stimulus(brain))
     m.run_until(t_end_s)
     return m

@@ -159,6 +159,8 @@ def pin_map_defines(board: BoardParams) -> list[str]:
         f"{m.reset_n_pin}",
         f"#define RG_PIN_Q_SENSE {arduino_pin(m.q_sense_pin)}  // mcu.q_sense_pin = "
         f"{m.q_sense_pin}",
+        f"#define RG_PIN_RELEASE_SENSE {arduino_pin(m.release_sense_pin)}  "
+        f"// mcu.release_sense_pin = {m.release_sense_pin}",
         f"#define RG_PIN_THERMISTOR A{m.thermistor_adc}  // mcu.thermistor_adc",
         f"#define RG_UART_BAUD {m.uart_baud}UL  // mcu.uart_baud",
     ]

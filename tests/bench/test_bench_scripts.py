@@ -13,6 +13,7 @@ import pytest
 from reflexsim.device import Device
 from reflexsim.mcu.fwconfig import comparator_trip_temperature_c
 from reflexsim.params import BoardParams
+from reflexsim.race import run_race
 
 from .conftest import BENCH, REPO, START_TIMEOUT_S, start_serve
 
@@ -27,6 +28,14 @@ DETECT_ATOL_C = 0.01
 #: comparator's trip temperature: samples 5 ms apart at 200 Hz while the bead heats at
 #: ~20 K/s (0.1 K), the 4-sample average's lag (0.03 K) and one ADC code (0.12 K).
 REFLEX_READ_ATOL_C = 0.3
+
+
+#: The reflex run's travel from the override to the release on defaults (s).
+_RACE = run_race(BoardParams(), record=False).reflex
+REFLEX_MOTION_S = _RACE.release_s - _RACE.override_s
+#: The sketch polls its release sensor once per pass of loop(), which an analogRead (104 µs)
+#: can hold up; Q-sense is stamped in its interrupt: 0.3 ms covers both with margin.
+RELEASE_POLL_ATOL_S = 3e-4
 
 
 def _run(script: str, *args: str, timeout: float = START_TIMEOUT_S) -> subprocess.CompletedProcess:
@@ -51,6 +60,10 @@ def test_measure_release(served_pty, tmp_path):
         # The analog path beats the firmware: it trips at 39.6 degC, the firmware at 40.
         assert row["drive_path"] == "reflex" and 0 < reflex < opened
         assert float(row["drive_s"]) == reflex
+        # The release sensor's event: the fingers' travel after the override takes the
+        # bridge, as the behavioural race has it, give or take the sketch's polling.
+        motion = float(row["release_s"]) - reflex
+        assert motion == pytest.approx(REFLEX_MOTION_S, abs=RELEASE_POLL_ATOL_S)
         # Every trial starts with the bead back near ambient (25 degC, the default margin 1 K).
         assert abs(float(row["start_temp_c"]) - BoardParams().scenario.ambient_c) < 1.0 + 0.2
         assert float(row["detect_temp_c"]) >= BoardParams().brain.threshold_c - DETECT_ATOL_C

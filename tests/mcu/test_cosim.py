@@ -137,3 +137,27 @@ def test_behavioural_brain_is_calibrated_against_the_firmware(race):
         assert model["brain"][key] == pytest.approx(race["brain"][key], abs=CALIBRATION_ATOL_S)
     # The reflex path is the same analog board in both engines.
     assert model["reflex"] == race["reflex"]
+
+
+#: The sketch polls its release sensor once per pass of loop(), which an analogRead (104 µs)
+#: and a UART line can hold up: 0.3 ms.
+RELEASE_POLL_MAX_S = 3e-4
+#: micros() counts in 4 µs steps (Timer0 at 16 MHz / 64); two stamps are compared.
+MICROS_RESOLUTION_S = 8e-6
+
+
+def test_firmware_reports_the_release_sensor(fw_cache, monkeypatch):
+    """The emulated board raises the release-sensor input when the fingers clear the object;
+    the sketch's ``EV release`` (``brain.release_sensed``) follows within its polling time."""
+    monkeypatch.setenv("REFLEXSIM_CACHE", str(fw_cache))
+    p = replace(BoardParams(), scenario=replace(BoardParams().scenario, duration_s=1.0))
+    res, _ = simulate_cosim(p, elf=build_firmware(p, cache=fw_cache).elf, record=False,
+                            until="duration")
+    clear = res.events.first("release.clear")
+    sensed = res.events.first("brain.release_sensed")
+    assert clear is not None and sensed is not None
+    # The sketch's micros() starts in init(), after the C start-up: its clock trails the
+    # board's by a constant, seen on the Q-sense edge it stamps in its interrupt.
+    offset = res.events.first("brain.reflex_sensed").t_s - res.events.first("override.on").t_s
+    assert -MICROS_RESOLUTION_S <= sensed.t_s - clear.t_s - offset \
+        <= RELEASE_POLL_MAX_S + MICROS_RESOLUTION_S
