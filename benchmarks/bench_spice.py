@@ -6,7 +6,9 @@ How the comparison is made (one run on this machine):
   fine; the first (loosest) step whose release time is within ``ACCURACY`` (1e-4 relative)
   of the behavioural one is the reference. Its speed is ngspice's own "Total analysis time"
   (process start-up and raw-file reading excluded; the wall time with them is reported too)
-  against the behavioural race's wall time (mean over repetitions, in-process);
+  against the wall time of the behavioural reflex run (mean over repetitions, in-process).
+  Both stop once the release is decided: the engine at its ``release.clear`` event, ngspice
+  at ``tb_stop_s``, ``STOP_MARGIN`` past the behavioural release;
 - 555 sweep: 200 (R, C) points, the vectorised engine (:func:`reflexsim.vector.reflex_batch`,
   the whole reflex path of every variant in one call) against ngspice's analysis times of the
   200 testbenches (summed), with the widths' worst relative disagreement.
@@ -47,16 +49,22 @@ def _brain_actions(board: BoardParams, res) -> dict:
     return over, ev["release.clear"].t_s - board.scenario.contact_s
 
 
+#: ngspice integrates this far past the behavioural release (relative): both sides then stop
+#: once the release time is decided, as the race does.
+STOP_MARGIN = 2e-3
+
+
 def _race(quick: bool) -> dict:
-    from reflexsim.engine import simulate
+    from reflexsim.race import run_path
 
     board = BoardParams()
     reps = 3 if quick else 20
     t0 = time.perf_counter()
     for _ in range(reps):
-        res = simulate(board, brain=True)
+        _, _, res = run_path(board, "reflex")  # the reflex run, up to its release
     t_beh = (time.perf_counter() - t0) / reps
     over, rel_b = _brain_actions(board, res)
+    over["tb_stop_s"] = (rel_b + board.scenario.contact_s) * (1.0 + STOP_MARGIN)
     tried = []
     chosen = None
     for step in (MAX_STEPS_S[-2:-1] if quick else MAX_STEPS_S):

@@ -46,13 +46,17 @@ def main(argv: list[str] | None = None) -> int:
         import os
         import platform
 
-        record = {"command": "python benchmarks/run.py " + " ".join(argv or sys.argv[1:]),
-                  "date": datetime.datetime.now(datetime.UTC).isoformat(
-                      timespec="seconds"),
-                  "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
-                             f"Python {platform.python_version()}",
-                  "quick": args.quick, "results": results}
-        Path(args.out).write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
+        out = Path(args.out)
+        # One file for the README's figures: benchmarks run now replace their own entries and
+        # keep the others, each with the date and command of its run.
+        record = json.loads(out.read_text(encoding="utf-8")) if out.exists() else {}
+        record.setdefault("results", {}).update(results)
+        stamp = {"command": "python benchmarks/run.py " + " ".join(argv or sys.argv[1:]),
+                 "date": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
+                 "machine": f"{platform.machine()}, {os.cpu_count()} cores, "
+                            f"Python {platform.python_version()}", "quick": args.quick}
+        record.setdefault("runs", {}).update({name: stamp for name in results})
+        out.write_text(json.dumps(record, indent=2) + "\n", encoding="utf-8")
         print(f"wrote {args.out}", file=sys.stderr)
     if args.json:
         print(json.dumps(results, indent=2))

@@ -13,8 +13,9 @@ not show on a rendered page). ``SOURCE`` names what produces it:
   and rewriting takes the record as it is.
 
 ``KEY`` is a dotted path into the source's JSON (plus the derived keys below), ``FORMAT`` a
-Python format spec. ``--check`` exits 1 listing every figure that differs; ``--write``
-rewrites them in place.
+Python format spec. A block ``<!--run:ARGS-->``, a fenced block, ``<!--/run-->`` holds the
+whole standard output of ``reflexsim ARGS`` (deterministic commands only). ``--check`` exits 1
+listing every figure or block that differs; ``--write`` rewrites them in place.
 
     python docs/readme_figures.py --check
     python docs/readme_figures.py --write
@@ -33,6 +34,9 @@ ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
 BENCH_JSON = ROOT / "docs" / "benchmarks.json"
 MARK = re.compile(r"<!--f:(?P<key>[\w.]+)\|(?P<fmt>[^>]*?)-->(?P<val>.*?)<!--/f-->", re.S)
+#: A command's whole output: ``<!--run:ARGS-->`` a fenced block ``<!--/run-->``; ARGS are the
+#: arguments of ``reflexsim`` (deterministic commands only), run from the checkout.
+RUN = re.compile(r"<!--run:(?P<args>[^>]*?)-->\n```\n(?P<val>.*?)```\n<!--/run-->", re.S)
 
 
 def _race() -> dict[str, Any]:
@@ -99,6 +103,22 @@ def figures(text: str) -> list[tuple[re.Match, str]]:
     return out
 
 
+def _run_output(args: str) -> str:
+    import shlex
+    import subprocess
+
+    proc = subprocess.run([sys.executable, "-m", "reflexsim.cli", *shlex.split(args)],
+                          capture_output=True, text=True, timeout=600, cwd=ROOT)
+    if proc.returncode != 0:
+        raise SystemExit(f"README command `reflexsim {args}` failed: {proc.stderr.strip()}")
+    return proc.stdout
+
+
+def runs(text: str) -> list[tuple[re.Match, str]]:
+    """Every marked command block with the output its command prints now."""
+    return [(m, _run_output(m["args"])) for m in RUN.finditer(text)]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     g = ap.add_mutually_exclusive_group(required=True)
@@ -106,7 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     g.add_argument("--write", action="store_true", help="rewrite the figures in place")
     args = ap.parse_args(argv)
     text = README.read_text(encoding="utf-8")
-    figs = figures(text)
+    figs = figures(text) + runs(text)
     stale = [(m, v) for m, v in figs if m["val"] != v]
     if args.write:
         for m, v in reversed(stale):
@@ -116,7 +136,8 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     for m, v in stale:
         line = text.count("\n", 0, m.start()) + 1
-        print(f"README.md:{line}: {m['key']} is {m['val']!r}, the command gives {v!r}")
+        what = m.groupdict().get("key") or f"reflexsim {m['args']}"
+        print(f"README.md:{line}: {what} is {m['val']!r}, the command gives {v!r}")
     print(f"{len(figs)} figures checked, {len(stale)} stale")
     return 1 if stale else 0
 

@@ -10,9 +10,10 @@ import sys
 from .conftest import BENCH, REPO, START_TIMEOUT_S, start_serve
 
 #: The project's sketch on other pins: IN1 on D4, the 555 RESET on D8, Q sensed on D3 (INT1;
-#: the sketch attaches its interrupt to whatever pin it is given). IN2 stays a Timer0 PWM pin.
+#: the sketch attaches its interrupt to whatever pin it is given), the release sensor on D11.
+#: IN2 stays a Timer0 PWM pin.
 MOVED = ("--set", "mcu.cmd1_pin=D4", "--set", "mcu.reset_n_pin=D8", "--set",
-         "mcu.q_sense_pin=D3")
+         "mcu.q_sense_pin=D3", "--set", "mcu.release_sense_pin=D11")
 
 
 def test_serve_own_sketch_folder_on_moved_pins(tmp_path):

@@ -199,7 +199,7 @@ def test_version(capsys):
     assert capsys.readouterr().out.strip() == f"reflexsim {version('reflexsim')}"
 
 
-_PINS = ("cmd1_pin", "cmd2_pin", "reset_n_pin", "q_sense_pin")
+_PINS = ("cmd1_pin", "cmd2_pin", "reset_n_pin", "q_sense_pin", "release_sense_pin")
 
 
 @given(st.permutations([f"D{k}" for k in range(2, 14)] + [f"A{k}" for k in range(6)]),
@@ -207,7 +207,7 @@ _PINS = ("cmd1_pin", "cmd2_pin", "reset_n_pin", "q_sense_pin")
 def test_pin_map_reaches_the_config_header(pins, adc):
     from reflexsim.mcu.fwconfig import render_config_header
 
-    chosen = dict(zip(_PINS, pins[:4], strict=False))
+    chosen = dict(zip(_PINS, pins[:len(_PINS)], strict=False))
     sets = [f"mcu.{k}={v}" for k, v in chosen.items()] + [f"mcu.thermistor_adc={adc}"]
     if f"A{adc}" in chosen.values():
         with pytest.raises(ParameterError, match="already used"):
@@ -217,7 +217,8 @@ def test_pin_map_reaches_the_config_header(pins, adc):
     assert board.mcu.output_pins() == {chosen["cmd1_pin"]: "cmd1", chosen["cmd2_pin"]: "cmd2",
                                        chosen["reset_n_pin"]: "reset_n"}
     header = render_config_header(board)
-    for key, macro in zip(_PINS, ("CMD1", "CMD2", "RESET_N", "Q_SENSE"), strict=True):
+    for key, macro in zip(_PINS, ("CMD1", "CMD2", "RESET_N", "Q_SENSE", "RELEASE_SENSE"),
+                          strict=True):
         pin = chosen[key]
         arduino = pin[1:] if pin.startswith("D") else pin  # digital number or analog macro
         assert f"#define RG_PIN_{macro} {arduino}  //" in header
