@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 APT_PACKAGES := ngspice libngspice0-dev gcc-avr avr-libc binutils-avr arduino-core-avr \
 	simavr libsimavr-dev libsimavrparts1 python3-venv python3-dev libffi-dev gcc
 
-.PHONY: setup system-packages demo test lint firmware serve benchmarks clean
+.PHONY: setup system-packages demo test lint firmware serve benchmarks readme clean
 
 setup: system-packages $(STAMP)
 
@@ -37,8 +37,15 @@ firmware: setup
 serve: setup
 	$(BIN)/reflexsim serve --pty
 
+# Measures every benchmark and records the run the README quotes (docs/benchmarks.json).
 benchmarks: setup
-	$(BIN)/python benchmarks/run.py --json
+	$(BIN)/python benchmarks/run.py --json --out docs/benchmarks.json
+
+# Regenerates the README's picture and every marked figure from the commands that print them
+# (measured ones from docs/benchmarks.json); `make test` checks they are current.
+readme: setup
+	$(BIN)/reflexsim race --plot docs/race.png
+	$(BIN)/python docs/readme_figures.py --write
 
 clean:
 	rm -rf $(VENV) build *.egg-info .pytest_cache

@@ -50,6 +50,8 @@ def run(quick: bool = False) -> dict:
         "trials": trials,
         "brain_lag_ms_median": rel["brain_lag_s"]["median"] * 1e3,
         "reflex_drive_ms_median": rel["drive_s"]["median"] * 1e3,
+        "release_after_drive_ms_median": (rel["release_s"]["median"]
+                                          - rel["drive_s"]["median"]) * 1e3,
         "host_latency_ms_median": host["host_latency_s"]["median"] * 1e3,
         "host_round_trip_ms_median": host["host_round_trip_s"]["median"] * 1e3,
     }

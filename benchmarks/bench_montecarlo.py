@@ -19,10 +19,11 @@ GOAL_VARIANTS_PER_S = 2_000
 
 
 def _scalar_engine_s(board: BoardParams, reps: int) -> float:
-    """Wall time (s) of one reflex-path run of the scalar engine (no brain, no trace)."""
-    from reflexsim.engine import simulate
+    """Wall time (s) of one reflex run of the scalar engine up to its release (no trace): the
+    figure the vectorised engine gives per variant."""
+    from reflexsim.race import run_path
 
-    return best_of(lambda: simulate(board, brain=False, record=False), reps)
+    return best_of(lambda: run_path(board, "reflex"), reps)
 
 
 def _ngspice_per_variant(board: BoardParams) -> dict:
