@@ -29,7 +29,8 @@ from .events import EventLog
 from .params import BoardParams, to_flat_dict
 
 __all__ = ["PathTimes", "RaceResult", "Outcome", "run_race", "run_path", "path_times",
-           "race_summary", "race_warnings", "display_end_s", "STOP_KINDS", "DISPLAY_TAIL"]
+           "race_summary", "race_warnings", "display_end_s", "on_time_s", "STOP_KINDS",
+           "DISPLAY_TAIL"]
 
 #: What became of a path: released, never tripped, tripped but never released, or the cap came
 #: first.
@@ -89,8 +90,9 @@ def _time(ev) -> float | None:
     return None if ev is None else float(ev.t_s)
 
 
-def _on_time_s(events: EventLog, on: str, off: str, t_end: float) -> float:
-    """Total time (s) between ``on`` and ``off`` events (an open interval ends at ``t_end``)."""
+def on_time_s(events: EventLog, on: str, off: str, t_end: float) -> float:
+    """Total time (s) between ``on`` and ``off`` events (an open interval ends at ``t_end``,
+    s), e.g. how long the override or the brain's drive lasted."""
     total, since = 0.0, None
     for e in events.of_kind(on, off):
         if e.kind == on and since is None:
@@ -115,8 +117,8 @@ def _settle_reason(p: BoardParams, path: str) -> str:
 def _stop_reason(p: BoardParams, events: EventLog, gap_end_m: float, t_end: float) -> str:
     """Why a tripped run never released: where the fingers stopped and what drove them."""
     need = p.scenario.object_width_m + p.scenario.release_clearance_m
-    override = _on_time_s(events, "override.on", "override.off", t_end)
-    brain = _on_time_s(events, "brain.release_cmd", "brain.stop_cmd", t_end)
+    override = on_time_s(events, "override.on", "override.off", t_end)
+    brain = on_time_s(events, "brain.release_cmd", "brain.stop_cmd", t_end)
     return (f"fingers stopped at a gap of {gap_end_m * 1e3:.1f} mm, "
             f"{(need - gap_end_m) * 1e3:.1f} mm short of the {need * 1e3:.1f} mm release gap "
             f"(override on for {override * 1e3:.1f} ms, brain drive {brain * 1e3:.1f} ms)")

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from .params import BoardParams, ParameterError, field_spec, parse_quantity, with_value
-from .race import run_race
+from .race import on_time_s, run_race
 from .vector import reflex_batch
 
 __all__ = ["Axis", "parse_axis", "build_grid", "sweep_rows", "COLUMNS", "RULES", "plot_sweep"]
@@ -107,14 +107,6 @@ def build_grid(base: BoardParams, axes: Sequence[Axis]
     return grid
 
 
-def _on_time(events, on: str, off: str) -> float | None:
-    t_on = next((e.t_s for e in events if e.kind == on), None)
-    if t_on is None:
-        return None
-    t_off = next((e.t_s for e in events if e.kind == off and e.t_s >= t_on), None)
-    return None if t_off is None else t_off - t_on
-
-
 def _point(board: BoardParams) -> dict[str, Any]:
     race = run_race(board, record=False)
     d = race.to_dict()
@@ -138,7 +130,7 @@ def _point(board: BoardParams) -> dict[str, Any]:
              if x["outcome"] != "released"]
     # The override's real length: from the simulation when it ended in the run, else (it
     # outlasted the release) from the vectorised reflex path with the firmware's RESET.
-    row["rule_pulse_short"] = bool(d["warnings"])
+    row["rule_pulse_short"] = any(w.startswith("the override ended") for w in d["warnings"])
     vec = reflex_batch(board) if board.thermistor.model == "beta" else None
     if vec is not None and r["override_s"] is not None:
         row["override_len_s"] = float(vec["overdrive_s"][0])
@@ -155,9 +147,9 @@ def _point(board: BoardParams) -> dict[str, Any]:
             notes.append("no override: no stress figures")
         else:
             notes.append("stress figures need thermistor.model = beta")
-    length = _on_time(race.reflex_run.events, "override.on", "override.off")
-    if length is not None and row["rule_pulse_short"]:
-        row["override_len_s"] = length
+    if row["rule_pulse_short"]:  # the run saw the override end: its own length
+        row["override_len_s"] = on_time_s(race.reflex_run.events, "override.on",
+                                          "override.off", race.reflex.t_end_s)
     for k, v in row.items():
         if isinstance(v, float) and not math.isfinite(v):
             row[k] = None

@@ -147,7 +147,7 @@ def test_dask_local_cluster_executor_same_numbers(board):
     n = 2 * CHUNK + 77
     ref = run_montecarlo(board, n, seed=21)
     with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+                      dashboard_address=":0") as cluster, Client(cluster) as client:
         res = run_montecarlo(board, n, seed=21, executor=client.get_executor())
     for k in ref.columns:
         np.testing.assert_array_equal(ref.columns[k], res.columns[k])
