@@ -6,33 +6,40 @@ set starting from the current weights and keeps the epoch with the best validati
 ``state``/``load_state`` snapshot and restore the weights.
 
 :class:`ThinDetector` implements it with numpy: candidates are the green markers
-(:mod:`.detect`), each described by the colour statistics of its 1.4× box and by its context,
-by default the plate it stands on and how that plate's surroundings (its indicator light)
-compare with the other plates' (:mod:`.features`); logistic regression (or a small MLP,
-``hidden > 0``) gives P(hot). The loss weighs hot labels ``pos_weight`` times (YOLOv5's
-``cls_pw``/``obj_pw``): with l_hot as the only labels, an unpicked hot object is a negative of
-its image, so the hot labels are outnumbered by look-alikes.
+(:mod:`.detect`), each described by the colour contrast of its 1.4× box and of a scale pyramid
+of annuli around it with the picture (:mod:`.features`); logistic regression (or a small MLP,
+``hidden > 0``) gives P(hot). A trained detector is saved to and loaded from ``.npz``
+(:meth:`ThinDetector.save`, :meth:`ThinDetector.load`). The loss weighs hot labels
+``pos_weight`` times (YOLOv5's ``cls_pw``/``obj_pw``): with l_hot as the only labels, an
+unpicked hot object is a negative of its image, so the hot labels are outnumbered by look-alikes.
 Like YOLO it reports only detections at or above a confidence threshold, and nothing at all
 before its first training, so the learning loop's ``p = 0`` rule applies unchanged.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from ..validation import check_fields, choice, param
+from ..validation import ParameterError, check_fields, param
 from .detect import Box, detect_markers, enlarge
-from .features import BOX_SCALE, CONTEXTS, candidate_features, colour_classes, feature_columns
+from .features import BOX_SCALE, N_FEATURES, candidate_features, feature_names
 
 __all__ = ["HotDetection", "TrainingImage", "FitReport", "HotDetector", "ThinParams",
-           "ThinDetector", "CONF_THRESHOLD"]
+           "ThinDetector", "CONF_THRESHOLD", "MODEL_FORMAT"]
 
 #: Detections below this confidence are not reported (YOLOv5 ``detect.py`` default conf-thres).
 CONF_THRESHOLD = 0.25
+#: Version tag of :meth:`ThinDetector.save` files.
+MODEL_FORMAT = "reflexsim-thin-1"
+#: Least feature standard deviation used to standardise (a feature constant over the first
+#: training's data keeps its raw scale).
+SD_FLOOR = 1e-3
 
 
 @dataclass(frozen=True, slots=True)
@@ -109,9 +116,6 @@ class ThinParams:
                               doc="weight of a hot label in the loss (as YOLOv5's cls_pw and "
                                   "obj_pw): an unpicked hot object is a negative of its image "
                                   "(l_hot only), so hot labels are outnumbered by look-alikes")
-    context: str = choice("plates", CONTEXTS,
-                          doc="context features besides the 1.4x box: the plate under the "
-                              "object and its surroundings, discs around it, or both")
     conf_threshold: float = param(CONF_THRESHOLD, "1", 0.0, 1.0,
                                   doc="least reported confidence (YOLOv5 default 0.25)")
 
@@ -154,12 +158,15 @@ class ThinDetector:
     _cols: np.ndarray | None = None
     _trained: bool = False
     _cache: dict[int, _Cached] = field(default_factory=dict)
+    _mu: np.ndarray | None = None
+    _sd: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x7A1]))
         h, s = self.params.hidden, self.params.init_scale
-        self._cols = feature_columns(self.params.context)
+        self._cols = np.arange(N_FEATURES)
         n_in = self._cols.size
+        self._mu, self._sd = np.zeros(n_in), np.ones(n_in)
         if h == 0:  # logistic regression: a linear "hidden layer" of one unit, fixed identity out
             self._w = _Weights(rng.normal(0.0, s, (n_in, 1)), np.zeros(1),
                                np.ones(1), np.zeros(1))
@@ -174,12 +181,14 @@ class ThinDetector:
         return self._trained
 
     def state(self) -> tuple[bool, list[np.ndarray]]:
-        return self._trained, [a.copy() for a in self._w.arrays()]
+        return self._trained, [a.copy() for a in (*self._w.arrays(), self._mu, self._sd)]
 
     def load_state(self, state: tuple[bool, list[np.ndarray]]) -> None:
         trained, arrays = state
+        arrays = [np.array(a, dtype=float) for a in arrays]
         self._trained = bool(trained)
-        self._w = _Weights(*[np.array(a, dtype=float) for a in arrays])
+        self._w = _Weights(*arrays[:4])
+        self._mu, self._sd = arrays[4], arrays[5]
 
     def detect(self, images: Sequence[np.ndarray]) -> list[list[HotDetection]]:
         if not self._trained:
@@ -199,6 +208,13 @@ class ThinDetector:
         live = {id(t) for t in dataset}
         self._cache = {k: v for k, v in self._cache.items() if k in live}
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(seed), 0xF17]))
+        if not self._trained and train:
+            # Feature scales from the first training's data (then fixed, so later trainings
+            # continue from weights that mean the same thing).
+            xt = np.concatenate([c.x for c in train])
+            if xt.shape[0] > 1:
+                self._mu = xt.mean(axis=0)
+                self._sd = np.maximum(xt.std(axis=0), SD_FLOOR)
         xv = np.concatenate([c.x for c in val]) if val else np.zeros((0, self._cols.size))
         yv = np.concatenate([c.y for c in val]) if val else np.zeros(0)
         p = self.params
@@ -240,26 +256,64 @@ class ThinDetector:
         return FitReport(float(best[0]), float(best[1]), int(best[2]), p.epochs, n_train,
                          int(yv.size))
 
+    # -- files -----------------------------------------------------------------------------
+
+    def save(self, path: str | Path) -> Path:
+        """Write the weights, settings and feature names to ``path`` (``.npz``)."""
+        path = Path(path)
+        meta = {"format": MODEL_FORMAT, "params": asdict(self.params), "seed": self.seed,
+                "trained": self._trained, "features": feature_names()}
+        with path.open("wb") as fh:
+            np.savez(fh, meta=np.array(json.dumps(meta)),
+                     **{f"w{k}": a for k, a in enumerate(self.state()[1])})
+        return path
+
+    @classmethod
+    def load(cls, path: str | Path) -> ThinDetector:
+        """A detector from a file written by :meth:`save`.
+
+        Raises
+        ------
+        ParameterError
+            The file is missing, not a model, or made for other features.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise ParameterError("model", str(path), "file not found")
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                meta = json.loads(str(z["meta"]))
+                arrays = [np.array(z[f"w{k}"], dtype=float) for k in range(6)]
+        except (OSError, ValueError, KeyError) as exc:
+            raise ParameterError("model", str(path), f"not a reflexsim model ({exc})") from None
+        if meta.get("format") != MODEL_FORMAT or meta.get("features") != feature_names():
+            raise ParameterError("model", str(path), "made for other features; retrain it "
+                                 "with `reflexsim learn --save`")
+        det = cls(ThinParams(**meta["params"]), seed=int(meta["seed"]))
+        det.load_state((bool(meta["trained"]), arrays))
+        return det
+
     # -- the model -----------------------------------------------------------------------
 
     def probabilities(self, image: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
         """P(hot) (M,) of the candidates at the marker ``boxes`` of one image."""
         if not boxes:
             return np.zeros(0)
-        x = candidate_features(colour_classes(image), boxes)[:, self._cols]
+        x = candidate_features(image, boxes)[:, self._cols]
         return self.predict_features(x)
 
     def predict_features(self, x: np.ndarray) -> np.ndarray:
-        """P(hot) of feature rows ``x`` (M, features of :attr:`ThinParams.context`)."""
+        """P(hot) of feature rows ``x`` (M, :data:`~.features.N_FEATURES`)."""
         return _sigmoid(self._logits(self._w, x)[0])
 
     def _logits(self, w: _Weights, x: np.ndarray):
-        a = x @ w.w1 + w.b1
+        a = (x - self._mu) / self._sd @ w.w1 + w.b1
         hdn = a if self.params.hidden == 0 else np.tanh(a)
         return hdn @ w.w2 + w.b2[0], hdn
 
     def _loss_grad(self, w: _Weights, x, y, grad: bool = True):
         z, hdn = self._logits(w, x)
+        x = (x - self._mu) / self._sd
         # Binary cross-entropy from logits: log(1 + e^z) - y z, stably.
         wt = 1.0 + (self.params.pos_weight - 1.0) * y
         loss = float(np.mean(wt * (np.logaddexp(0.0, z) - y * z)))
@@ -282,7 +336,7 @@ class ThinDetector:
         if hit is not None and hit.image is t:
             return hit
         boxes = list(t.hot) + list(t.cold)
-        x = candidate_features(colour_classes(t.image), boxes)[:, self._cols] if boxes \
+        x = candidate_features(t.image, boxes)[:, self._cols] if boxes \
             else np.zeros((0, self._cols.size))
         y = np.concatenate([np.ones(len(t.hot)), np.zeros(len(t.cold))])
         c = _Cached(t, x, y)

@@ -6,8 +6,9 @@ as one batch; the confidence of the detection that matches the pasted block (0 i
 robot's belief that an object placed there would be hot. The grid of beliefs (each cell the
 mean over the pastes in it; one paste per cell by default) is smoothed with a Gaussian
 filter and interpolated to the image's pixels. Against the ground truth it is scored by the
-IoU of its thresholded area with the hot mask (plates that are on), and by its mean over the
-plates that are on and over those that are off.
+IoU of its thresholded area with the hot mask (the plates whose grasp would hurt on the board:
+:class:`~.pain.PainSensor`), and by its mean over the hot plates (``on_mean``) and over the
+others (``off_mean``).
 """
 
 from __future__ import annotations
@@ -128,18 +129,20 @@ def thought_experiment(detector: HotDetector, image: np.ndarray, cutout: np.ndar
     return Heatmap(grid, raw, pixels, xs, ys)
 
 
-def score_heatmap(heat: Heatmap, scene: Scene) -> dict[str, float]:
-    """IoU of ``pixels > HEAT_THRESHOLD`` with the hot mask; mean belief on on and off plates."""
+def score_heatmap(heat: Heatmap, scene: Scene, plate_hot) -> dict[str, float]:
+    """IoU of ``pixels > HEAT_THRESHOLD`` with the hot plates; mean belief on hot and other plates.
+
+    ``plate_hot``: one bool per plate, or a callable of a plate temperature (°C), such as a
+    :class:`~.pain.PainSensor`.
+    """
+    if callable(plate_hot):
+        plate_hot = [bool(plate_hot(p.temp_c)) for p in scene.plates]
+    plate_hot = [bool(v) for v in plate_hot]
     pred = heat.pixels > HEAT_THRESHOLD
-    truth = scene.hot_mask
+    truth = scene.hot_mask(plate_hot)
     union = np.logical_or(pred, truth).sum()
     iou = float(np.logical_and(pred, truth).sum() / union) if union else 1.0
-    h, w = truth.shape
-    yy, xx = np.mgrid[0:h, 0:w]
-    off = np.zeros_like(truth)
-    for p in scene.plates:
-        if not p.on:
-            off |= np.hypot(xx - p.cx, yy - p.cy) <= p.radius_px
+    off = scene.hot_mask([not v for v in plate_hot])
     on_mean = float(heat.pixels[truth].mean()) if truth.any() else 0.0
     off_mean = float(heat.pixels[off].mean()) if off.any() else 0.0
     return {"iou": iou, "on_mean": on_mean, "off_mean": off_mean}

@@ -5,12 +5,13 @@ objects and their grasp points, gets ``p_i = P(hot)`` from its detector (0 for a
 no matching detection, and for every object before the first training), computes the predicted
 reward (1) and the optimal actions (2), and draws the applied actions epsilon-greedily (3) with
 ``epsilon = exp(-gamma n)`` (4), ``n`` the number of trainings so far. Every pick is executed by
-the :class:`Robot`, which runs the reflex board simulation with the picked object's true
-temperature and hands back only the pain label; a painful pick sets ``q_pick,hot = r_pick,hot``
-and a painless one ``q_pick,cold = r_pick,cold``. If a pick hurt, the image with its labels is
-augmented 14 times (Table I), split 10:4 into training and validation images, appended to the
-expanding data set, and the detector is trained on all of it from its current weights, keeping
-the best validation weights; then ``n`` grows by one.
+the :class:`Robot`, which simulates the grasp on the reflex board (:mod:`.pain`: one batch of
+the vector engine per configuration, the picked objects' true temperatures, a contact of
+limited duration) and hands back only the pain label; a painful pick sets
+``q_pick,hot = r_pick,hot`` and a painless one ``q_pick,cold = r_pick,cold``. If a pick
+hurt, the image with its labels is augmented 14 times (Table I), split 10:4 into training
+and validation images, appended to the expanding data set, and the detector is trained on all
+of it from its current weights, keeping the best validation weights; then ``n`` grows by one.
 
 Choices where the paper is silent (each is tested):
 
@@ -26,7 +27,9 @@ Choices where the paper is silent (each is tested):
   without pain as negatives (cleaner labels, fewer of them; with an earlier feature set it
   reached the latter-half goal on only 3–4 of 10 seeds, and it has not been re-measured).
 - **The reward error of Fig. 7** uses the Q table the decision was made with, and ``R``, the
-  best reward the configuration allowed, counts ``r_pick,cold`` per cold object.
+  best reward the configuration allowed, counts ``r_pick,cold`` per object whose grasp would
+  not hurt on this board (the evaluation asks the board about every object; the learner is
+  told only about its picks).
 
 The learner never sees the ground truth: only images, its own detections and pain labels. The
 ground truth is read by the :class:`Robot` (to know which object a grasp holds and how hot it
@@ -43,7 +46,7 @@ from typing import Any
 import numpy as np
 
 from ..validation import ParameterError, check_fields, choice, param
-from .augment import AugmentParams, apply_augmentation, draw_augmentation
+from .augment import Augmentation, AugmentParams, apply_augmentation, draw_augmentation
 from .classifier import FitReport, HotDetector, ThinDetector, TrainingImage
 from .detect import MarkerDetection, box_iou, detect_markers, enlarge
 from .features import BOX_SCALE
@@ -159,6 +162,8 @@ class Learner:
         self.q = QTable()
         self.n = 0
         self.dataset: list[TrainingImage] = []
+        #: The augmentations of the latest training, one per image of ``dataset[-k:]``.
+        self.last_augmentations: list[Augmentation] = []
         ss = np.random.SeedSequence([int(seed), 0xA16])
         policy_ss, aug_ss = ss.spawn(2)
         self._policy_rng = np.random.default_rng(policy_ss)
@@ -202,8 +207,10 @@ class Learner:
             cold = [m.box for i, m in enumerate(perception.markers) if not labels.get(i, False)]
         boxes = hot + cold
         order = self._aug_rng.permutation(self.params.images_per_scene)
+        self.last_augmentations = []
         for k in range(self.params.images_per_scene):
             aug = draw_augmentation(self._aug_rng, self.augment)
+            self.last_augmentations.append(aug)
             img, mapped = apply_augmentation(image, boxes, aug)
             h, w = img.shape[:2]
             # A label whose object left the picture is dropped, as a cropping pipeline does.
@@ -234,6 +241,13 @@ class Robot:
         objs = [scene.object_at(m.grasp_x, m.grasp_y) for m in markers]
         temps = [o.temp_c if o is not None else scene.spec.ambient_c for o in objs]
         return self.pain.pain(temps)
+
+    def would_hurt(self, scene: Scene, markers: Sequence[MarkerDetection]) -> list[bool]:
+        """The ground truth for evaluation: whether a grasp of each marker's object would hurt.
+
+        The same simulation as :meth:`pick_all` (memoised), never shown to the learner.
+        """
+        return self.pick_all(scene, markers)
 
 
 @dataclass(frozen=True, slots=True)
@@ -267,6 +281,9 @@ class LearningRun:
     records: tuple[ConfigRecord, ...]
     snapshots: tuple[tuple[int, Any], ...] = field(default=())  # (iteration n, state)
     pain_runs: int = 0
+    #: The first training's configuration: its index, the images (with labels and split) and
+    #: the Table I augmentation of each (Fig. 8).
+    example: tuple[int, tuple[TrainingImage, ...], tuple[Augmentation, ...]] | None = None
 
     @property
     def latter_half_perfect(self) -> int:
@@ -318,6 +335,7 @@ def run_learning(seed: int, params: LoopParams | None = None, *,
     robot = Robot(pain)
     records: list[ConfigRecord] = []
     snapshots: list[tuple[int, Any]] = []
+    example = None
     for k in range(params.configs):
         s_seed = scene_seed(seed, k)
         scene = generate_scene(s_seed, scene_spec)
@@ -332,9 +350,12 @@ def run_learning(seed: int, params: LoopParams | None = None, *,
         report = learner.learn(scene.image, seen, labels)
         if report is not None:
             snapshots.append((learner.n, detector.state()))
-        # Evaluation only (never shown to the learner): the truth about each detected object.
-        truth = [scene.object_at(m.grasp_x, m.grasp_y) for m in seen.markers]
-        hot = np.array([o is not None and o.hot for o in truth], dtype=bool)
+            if example is None:
+                k_img = len(learner.last_augmentations)
+                example = (k, tuple(learner.dataset[-k_img:]),
+                           tuple(learner.last_augmentations))
+        # Evaluation only (never shown to the learner): would each detected object hurt?
+        hot = np.array(robot.would_hurt(scene, seen.markers), dtype=bool)
         best = float(np.sum(np.where(hot, 0.0, params.r_cold)))
         r_opt = predicted_reward(a_opt, seen.p, q_decision)
         r_app = predicted_reward(a, seen.p, q_decision)
@@ -350,4 +371,4 @@ def run_learning(seed: int, params: LoopParams | None = None, *,
         records.append(rec)
         if on_config is not None:
             on_config(rec)
-    return LearningRun(int(seed), params, tuple(records), tuple(snapshots), pain.runs)
+    return LearningRun(int(seed), params, tuple(records), tuple(snapshots), pain.runs, example)

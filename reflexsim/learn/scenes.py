@@ -1,30 +1,42 @@
-"""Procedural stove-top scenes (paper, Sec. V and Fig. 6) with ground truth.
+"""Procedural stove-top scenes (paper, Sec. V and Fig. 6) whose look follows their heat.
 
 A scene is an RGB image (320×240 by default) of a light enamel stove top with 2–4 round
-hotplates. Each plate has an indicator light beside it: bright red when the plate is on, dark
-when it is off; on and off plates themselves look the same, so the light is the only visual
-clue. Blocks with a square green marker on top stand at random positions, some on plates. An
-object is hot iff it stands on a plate that is on; the hot mask marks every pixel of the plates
-that are on. Optional distractors (coloured clutter) and "unseen" objects (other shapes and
-colours, no green marker) are for the generalisation test of Fig. 9b.
+hotplates. Each plate has a thermal history: it was switched on (towards a setpoint) or off
+(from the temperature it had reached) some time ago, and its surface temperature relaxes
+first-order with the plate's time constant, so a plate switched on recently is still cool and
+one switched off recently is still hot. Plates span ambient to hot (25–95 °C on defaults).
+Two cues are in the picture:
+
+- the **power light** beside each plate (bright red when switched on, dark when off): the
+  control state, which is not the temperature;
+- the **surface glow**, graded: the plate's colour moves from dark grey at ambient towards a
+  dull red in proportion to its excess temperature (full at :attr:`SceneSpec.glow_full_c`),
+  as a hob's residual-heat shading does.
+
+Blocks with a square green marker on top stand at random positions, some on plates; an object
+on a plate has the plate's temperature, any other the ambient. Whether an object *hurts* is
+not decided here: that is the board's reflex on a grasp of limited duration (:mod:`.pain`),
+so the hot set depends on the board's trip temperature and thermal lag.
+:meth:`Scene.hot_mask` marks the pixels of the plates a given rule calls hot. Optional
+distractors (coloured clutter) and "unseen" objects (other shapes and colours, no green
+marker) are for the generalisation test of Fig. 9b.
 
 Layout rules (so the picture is unambiguous, as on the paper's set-up):
 
-- at least one plate is on and one is off;
+- at least one plate is switched on and one is off;
 - an object stands wholly on one plate or wholly off every plate;
-- another plate's indicator is always well beyond a plate's own indicator
-  (:data:`INDICATOR_SEPARATION_PX`), so "which light belongs to this plate" has an answer from
-  the picture alone.
+- another plate's power light is always well beyond a plate's own light
+  (:data:`INDICATOR_SEPARATION_PX`).
 
-Scenes are saved as ``STEM.png`` (the image), ``STEM_mask.png`` (the hot mask) and
-``STEM.json`` (the generator settings, seed and ground truth) with matplotlib's PNG codec.
+Scenes are saved as ``STEM.png`` (the image) and ``STEM.json`` (the generator settings, seed
+and ground truth: every plate's temperature and every object's) with matplotlib's PNG codec.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import matplotlib.image as mpimg
@@ -41,6 +53,9 @@ __all__ = [
     "render_block",
     "save_scene",
     "load_scene",
+    "hot_mask_of",
+    "rerender",
+    "plate_colour",
     "INDICATOR_GAP_PX",
     "INDICATOR_RADIUS_PX",
     "INDICATOR_SEPARATION_PX",
@@ -65,6 +80,9 @@ OBJECT_CLEARANCE_PX = 4.0
 _ENAMEL = (206.0, 204.0, 198.0)
 _PLATE = (38.0, 38.0, 41.0)
 _PLATE_RING = (58.0, 58.0, 62.0)
+#: Surface colour of a plate at full glow (a dull red, as a hob's residual-heat shading).
+_GLOW = (196.0, 58.0, 34.0)
+_GLOW_RING = (214.0, 84.0, 52.0)
 _PLATE_RIM = (120.0, 120.0, 124.0)
 _LIGHT_ON = (236.0, 32.0, 28.0)
 _LIGHT_OFF = (66.0, 48.0, 48.0)
@@ -100,10 +118,18 @@ class SceneSpec:
     distractors_max: int = param(1, "objects", 0, 8, integer=True,
                                  doc="most distractors (clutter off the plates)")
     ambient_c: float = param(25.0, "degC", -20.0, 45.0, doc="stove-top and cold-object temperature")
-    plate_temp_min_c: float = param(55.0, "degC", 30.0, 300.0, doc="coolest plate that is on")
-    plate_temp_max_c: float = param(90.0, "degC", 30.0, 300.0, doc="hottest plate that is on")
-    temp_step_c: float = param(5.0, "K", 0.1, 50.0,
-                               doc="plate temperatures are drawn on this grid (pain cache reuse)")
+    setpoint_min_c: float = param(60.0, "degC", 30.0, 300.0,
+                                  doc="lowest setpoint of a plate switched on (and lowest "
+                                      "temperature a plate switched off started from)")
+    setpoint_max_c: float = param(95.0, "degC", 30.0, 300.0,
+                                  doc="highest setpoint of a plate switched on")
+    plate_tau_s: float = param(300.0, "s", 1.0, 1e5,
+                               doc="thermal time constant of a plate's surface")
+    history_max_s: float = param(900.0, "s", 0.0, 1e6,
+                                 doc="longest time since a plate was switched (uniform draw)")
+    glow_full_c: float = param(100.0, "degC", 31.0, 1000.0,
+                               doc="plate temperature of full glow (the cue grows linearly "
+                                   "from ambient to here)")
     noise: float = param(3.0, "DN", 0.0, 40.0, doc="camera noise standard deviation (8-bit levels)")
 
     def __post_init__(self) -> None:
@@ -111,15 +137,22 @@ class SceneSpec:
         for lo, hi in (("plates_min", "plates_max"), ("blocks_min", "blocks_max"),
                        ("marker_min_px", "marker_max_px"),
                        ("plate_radius_min_px", "plate_radius_max_px"),
-                       ("plate_temp_min_c", "plate_temp_max_c")):
+                       ("setpoint_min_c", "setpoint_max_c")):
             if getattr(self, lo) > getattr(self, hi):
                 raise ParameterError(lo, getattr(self, lo), f"must not exceed {hi} = "
                                                             f"{getattr(self, hi)!r}")
+        if self.glow_full_c <= self.ambient_c:
+            raise ParameterError("glow_full_c", self.glow_full_c,
+                                 f"must exceed ambient_c = {self.ambient_c!r} degC")
 
 
 @dataclass(frozen=True, slots=True)
 class Plate:
-    """A round hotplate and its indicator light (pixel coordinates, x right, y down)."""
+    """A round hotplate and its power light (pixel coordinates, x right, y down).
+
+    ``on`` is the switch (the power light), ``temp_c`` the surface temperature (°C) after
+    ``since_s`` seconds in that state.
+    """
 
     cx: float
     cy: float
@@ -128,6 +161,7 @@ class Plate:
     temp_c: float
     light_x: float
     light_y: float
+    since_s: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -136,7 +170,8 @@ class SceneObject:
 
     ``kind`` is ``"block"`` (green-marked, what the learner is trained on), an unseen kind
     (``"disc"``, ``"triangle"``, ``"bar"``) or ``"distractor"``. ``marker_px`` is 0 for objects
-    without a green marker; ``plate`` is the index of the plate it stands on, or -1.
+    without a green marker; ``plate`` is the index of the plate it stands on, or -1;
+    ``temp_c`` (°C) is that plate's temperature, or the ambient.
     """
 
     kind: str
@@ -146,7 +181,6 @@ class SceneObject:
     marker_px: float
     colour: tuple[float, float, float]
     plate: int
-    hot: bool
     temp_c: float
 
     @property
@@ -158,14 +192,23 @@ class SceneObject:
 
 @dataclass(frozen=True, slots=True, eq=False)
 class Scene:
-    """A rendered scene: ``image`` (H, W, 3) uint8, ``hot_mask`` (H, W) bool, ground truth."""
+    """A rendered scene: ``image`` (H, W, 3) uint8 and its ground truth."""
 
     image: np.ndarray
-    hot_mask: np.ndarray
     plates: tuple[Plate, ...]
     objects: tuple[SceneObject, ...]
     seed: int
     spec: SceneSpec = field(default_factory=SceneSpec)
+
+    def hot_mask(self, plate_hot) -> np.ndarray:
+        """Pixels (H, W) bool of the plates ``plate_hot`` calls hot.
+
+        ``plate_hot`` is a sequence of bool (one per plate) or a callable of a plate
+        temperature (°C) returning bool, e.g. a :class:`~.pain.PainSensor`'s verdict.
+        """
+        if callable(plate_hot):
+            plate_hot = [bool(plate_hot(p.temp_c)) for p in self.plates]
+        return hot_mask_of(self.plates, self.spec.width_px, self.spec.height_px, plate_hot)
 
     @property
     def blocks(self) -> tuple[SceneObject, ...]:
@@ -213,13 +256,26 @@ def _paint(canvas, alpha, colour):
     canvas += a * np.asarray(colour)
 
 
-def _draw_plate(canvas, xx, yy, p: Plate):
+def plate_colour(temp_c: float, spec: SceneSpec) -> tuple[np.ndarray, np.ndarray]:
+    """Surface and coil-ring colours (RGB, 0–255) of a plate at ``temp_c`` (°C).
+
+    The glow fraction ``(T - ambient) / (glow_full_c - ambient)``, clipped to [0, 1], blends
+    the cold colours into the glowing ones.
+    """
+    a = float(np.clip((temp_c - spec.ambient_c) / (spec.glow_full_c - spec.ambient_c), 0.0, 1.0))
+    body = (1.0 - a) * np.asarray(_PLATE) + a * np.asarray(_GLOW)
+    ring = (1.0 - a) * np.asarray(_PLATE_RING) + a * np.asarray(_GLOW_RING)
+    return body, ring
+
+
+def _draw_plate(canvas, xx, yy, p: Plate, spec: SceneSpec):
+    body, ring_colour = plate_colour(p.temp_c, spec)
     _paint(canvas, _disc_alpha(xx, yy, p.cx, p.cy, p.radius_px + 2.0), _PLATE_RIM)
-    _paint(canvas, _disc_alpha(xx, yy, p.cx, p.cy, p.radius_px), _PLATE)
+    _paint(canvas, _disc_alpha(xx, yy, p.cx, p.cy, p.radius_px), body)
     d = np.hypot(xx - p.cx, yy - p.cy)
     for frac in (0.35, 0.6, 0.85):  # the coil's concentric rings
         ring = np.clip(1.2 - np.abs(d - frac * p.radius_px), 0.0, 1.0)
-        _paint(canvas, ring, _PLATE_RING)
+        _paint(canvas, ring, ring_colour)
     r = INDICATOR_RADIUS_PX
     if p.on:
         glow = np.exp(-((xx - p.light_x) ** 2 + (yy - p.light_y) ** 2) / (2.0 * (1.6 * r) ** 2))
@@ -266,7 +322,7 @@ def _render(spec: SceneSpec, plates, objects, rng: np.random.Generator) -> np.nd
     canvas[:] = np.asarray(_ENAMEL)
     canvas *= shade[..., None]
     for p in plates:
-        _draw_plate(canvas, xx, yy, p)
+        _draw_plate(canvas, xx, yy, p, spec)
     for o in objects:
         if o.kind == "block":
             render_block(canvas, o.cx, o.cy, o.marker_px)
@@ -277,12 +333,13 @@ def _render(spec: SceneSpec, plates, objects, rng: np.random.Generator) -> np.nd
     return np.clip(np.rint(canvas), 0, 255).astype(np.uint8)
 
 
-def hot_mask_of(plates: tuple[Plate, ...], width_px: int, height_px: int) -> np.ndarray:
-    """Per-pixel hot mask (H, W) bool: pixel centres inside a plate that is on."""
+def hot_mask_of(plates: tuple[Plate, ...], width_px: int, height_px: int,
+                plate_hot) -> np.ndarray:
+    """Per-pixel mask (H, W) bool: pixel centres inside a plate whose ``plate_hot`` is true."""
     yy, xx = np.mgrid[0:height_px, 0:width_px].astype(float)
     mask = np.zeros((height_px, width_px), dtype=bool)
-    for p in plates:
-        if p.on:
+    for p, hot in zip(plates, plate_hot, strict=True):
+        if hot:
             mask |= np.hypot(xx - p.cx, yy - p.cy) <= p.radius_px
     return mask
 
@@ -318,10 +375,25 @@ def _layout_plates(spec: SceneSpec, rng: np.random.Generator) -> tuple[Plate, ..
     n_on = int(rng.integers(1, n))  # at least one on and one off
     on = np.zeros(n, dtype=bool)
     on[rng.choice(n, size=n_on, replace=False)] = True
-    temps = np.arange(spec.plate_temp_min_c, spec.plate_temp_max_c + 1e-9, spec.temp_step_c)
-    return tuple(Plate(cx, cy, r, bool(on[i]),
-                       float(rng.choice(temps)) if on[i] else spec.ambient_c, lx, ly)
-                 for i, (cx, cy, r, lx, ly) in enumerate(placed))
+    out = []
+    for i, (cx, cy, r, lx, ly) in enumerate(placed):
+        t0, since = _plate_temperature(spec, bool(on[i]), rng)
+        out.append(Plate(cx, cy, r, bool(on[i]), t0, lx, ly, since))
+    return tuple(out)
+
+
+def _plate_temperature(spec: SceneSpec, on: bool, rng) -> tuple[float, float]:
+    """Surface temperature (°C) and time in the present state (s) of one plate.
+
+    Switched on ``t`` s ago from ambient towards a setpoint, or switched off ``t`` s ago from a
+    temperature it had reached; first order with ``plate_tau_s`` either way.
+    """
+    since = float(rng.uniform(0.0, spec.history_max_s))
+    level = float(rng.uniform(spec.setpoint_min_c, spec.setpoint_max_c))
+    decay = math.exp(-since / spec.plate_tau_s)
+    amb = spec.ambient_c
+    temp = level + (amb - level) * decay if on else amb + (level - amb) * decay
+    return round(temp, 3), since
 
 
 def _plates_compatible(a, b) -> bool:
@@ -404,10 +476,8 @@ def _try_object(kind, spec, plates, placed, rng, w, h) -> SceneObject | None:
         if abs(o.cx - cx) < oh + half + OBJECT_CLEARANCE_PX \
                 and abs(o.cy - cy) < oh + half + OBJECT_CLEARANCE_PX:
             return None
-    hot = k >= 0 and plates[k].on
-    temp = plates[k].temp_c if hot else spec.ambient_c
-    return SceneObject(kind, float(cx), float(cy), float(size), marker, colour, k, bool(hot),
-                       float(temp))
+    temp = plates[k].temp_c if k >= 0 else spec.ambient_c
+    return SceneObject(kind, float(cx), float(cy), float(size), marker, colour, k, float(temp))
 
 
 def generate_scene(seed: int, spec: SceneSpec | None = None) -> Scene:
@@ -424,32 +494,49 @@ def generate_scene(seed: int, spec: SceneSpec | None = None) -> Scene:
     rng = np.random.default_rng(np.random.SeedSequence([int(seed), 0x5CE7E]))
     plates = _layout_plates(spec, rng)
     objects = tuple(_place_objects(spec, plates, rng))
-    image = _render(spec, plates, objects, rng)
-    mask = hot_mask_of(plates, spec.width_px, spec.height_px)
-    return Scene(image, mask, plates, objects, int(seed), spec)
+    image = _render(spec, plates, objects, _noise_rng(seed))
+    return Scene(image, plates, objects, int(seed), spec)
+
+
+def _noise_rng(seed: int) -> np.random.Generator:
+    return np.random.default_rng(np.random.SeedSequence([int(seed), 0x501CE]))
+
+
+def rerender(scene: Scene, plate_temps_c) -> Scene:
+    """``scene`` with its plates at ``plate_temps_c`` (°C, one per plate), same layout and noise.
+
+    Objects on a plate take its new temperature. For probing what a detector makes of a
+    temperature everything else held fixed.
+    """
+    temps = [float(t) for t in plate_temps_c]
+    if len(temps) != len(scene.plates):
+        raise ValueError(f"expected {len(scene.plates)} plate temperatures, got {len(temps)}")
+    plates = tuple(replace(p, temp_c=t) for p, t in zip(scene.plates, temps, strict=True))
+    objects = tuple(replace(o, temp_c=temps[o.plate] if o.plate >= 0 else o.temp_c)
+                    for o in scene.objects)
+    image = _render(scene.spec, plates, objects, _noise_rng(scene.seed))
+    return Scene(image, plates, objects, scene.seed, scene.spec)
 
 
 # ---------------------------------------------------------------------------------------------
 # PNG + JSON
 
 
-def _paths(stem: str | Path) -> tuple[Path, Path, Path]:
+def _paths(stem: str | Path) -> tuple[Path, Path]:
     stem = Path(stem)
     base = stem.with_suffix("") if stem.suffix in (".png", ".json") else stem
-    return (base.with_name(base.name + ".png"), base.with_name(base.name + "_mask.png"),
-            base.with_name(base.name + ".json"))
+    return base.with_name(base.name + ".png"), base.with_name(base.name + ".json")
 
 
-def save_scene(scene: Scene, stem: str | Path) -> tuple[Path, Path, Path]:
-    """Write ``STEM.png``, ``STEM_mask.png`` and ``STEM.json``; returns the three paths."""
-    img_p, mask_p, json_p = _paths(stem)
+def save_scene(scene: Scene, stem: str | Path) -> tuple[Path, Path]:
+    """Write ``STEM.png`` and ``STEM.json``; returns the two paths."""
+    img_p, json_p = _paths(stem)
     mpimg.imsave(img_p, scene.image)
-    mpimg.imsave(mask_p, np.repeat((scene.hot_mask * 255).astype(np.uint8)[..., None], 3, 2))
     meta = {"seed": scene.seed, "spec": asdict(scene.spec),
             "plates": [asdict(p) for p in scene.plates],
             "objects": [asdict(o) for o in scene.objects]}
     json_p.write_text(json.dumps(meta, indent=1, allow_nan=False), encoding="utf-8")
-    return img_p, mask_p, json_p
+    return img_p, json_p
 
 
 def _read_png_u8(path: Path) -> np.ndarray:
@@ -467,8 +554,8 @@ def load_scene(stem: str | Path) -> Scene:
     ParameterError
         A file is missing or the JSON does not describe a scene.
     """
-    img_p, mask_p, json_p = _paths(stem)
-    for p in (img_p, mask_p, json_p):
+    img_p, json_p = _paths(stem)
+    for p in (img_p, json_p):
         if not p.is_file():
             raise ParameterError("scene", str(p), "file not found")
     try:
@@ -481,9 +568,8 @@ def load_scene(stem: str | Path) -> Scene:
     except (json.JSONDecodeError, KeyError, TypeError) as exc:
         raise ParameterError("scene", str(json_p), f"not a scene description ({exc})") from None
     image = _read_png_u8(img_p)
-    mask = _read_png_u8(mask_p)[..., 0] > 127
-    if image.shape[:2] != (spec.height_px, spec.width_px) or mask.shape != image.shape[:2]:
+    if image.shape[:2] != (spec.height_px, spec.width_px):
         raise ParameterError("scene", str(img_p), f"image size {image.shape[1]}×"
                              f"{image.shape[0]} does not match the JSON's "
                              f"{spec.width_px}×{spec.height_px}")
-    return Scene(image, mask, plates, objects, seed, spec)
+    return Scene(image, plates, objects, seed, spec)

@@ -1,92 +1,103 @@
-"""Features of the thin detector: the plate context and the feature sets."""
+"""Features of the thin detector: a scale pyramid of colour contrasts with the picture."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from reflexsim.learn.classifier import ThinDetector, ThinParams
-from reflexsim.learn.cli import UNSEEN_SPEC
 from reflexsim.learn.detect import Box, detect_markers
 from reflexsim.learn.features import (
-    N_CLASSES,
     N_FEATURES,
-    N_LOCAL_FEATURES,
+    RING_RADII,
     candidate_features,
-    colour_classes,
-    feature_columns,
-    find_plates,
-    plate_context,
+    feature_names,
+    scene_colour,
 )
 from reflexsim.learn.heatmap import first_cutout
-from reflexsim.learn.scenes import generate_scene
+from reflexsim.learn.scenes import SceneSpec, generate_scene, rerender
 
-#: Plate centre and radius from the dark region's bounding box: pixel quantisation and the
-#: one-pixel soft rim bound the error (measured ≤ 0.63 px over 60 scenes).
-PLATE_GEOMETRY_TOL_PX = 1.0
-RED = 1 + 3  # plate_context column of the red class (after "on")
+RG = [feature_names().index(f"ring{k}_rg") for k in range(1, 3)]
 
 
-def _scenes():
-    return [generate_scene(s, UNSEEN_SPEC if s % 2 else None) for s in range(200, 230)]
-
-
-def test_find_plates_recovers_every_plate():
-    for s in _scenes():
-        found = find_plates(colour_classes(s.image))
-        assert len(found) == len(s.plates)
-        for p in s.plates:
-            q = min(found, key=lambda q: np.hypot(q.cx - p.cx, q.cy - p.cy))
-            assert np.hypot(q.cx - p.cx, q.cy - p.cy) <= PLATE_GEOMETRY_TOL_PX
-            assert q.radius_px == pytest.approx(p.radius_px, abs=PLATE_GEOMETRY_TOL_PX)
-
-
-def test_plate_context_is_the_visual_evidence_of_heat():
-    # "on a plate" and "its surroundings are redder than the other plates'" is exactly "hot":
-    # the evidence is in the picture, the classifier only has to weigh it.
-    n = 0
-    for s in _scenes():
-        ms = detect_markers(s.image)
-        f = plate_context(colour_classes(s.image), [m.box for m in ms])
-        for m, row in zip(ms, f, strict=True):
-            o = s.object_at(m.grasp_x, m.grasp_y)
-            assert row[0] == (1.0 if o.plate >= 0 else 0.0)
-            assert (row[0] > 0.5 and row[RED] > 0.0) == o.hot
-            n += 1
-    assert n > 60
-
-
-def test_plate_context_without_plates_is_zero():
-    blank = np.full((120, 160), 2, dtype=np.uint8)  # all "light"
-    f = plate_context(blank, [Box(10, 10, 20, 20)])
-    assert f.shape == (1, 1 + N_CLASSES) and not f.any()
-
-
-def test_candidate_features_shape_and_feature_sets():
+def test_shape_names_and_geometric_scales():
     s = generate_scene(3)
     boxes = [m.box for m in detect_markers(s.image)]
-    x = candidate_features(colour_classes(s.image), boxes)
+    x = candidate_features(s.image, boxes)
     assert x.shape == (len(boxes), N_FEATURES) and np.all(np.isfinite(x))
-    plates = feature_columns("plates")
-    assert plates.size == N_CLASSES + N_CLASSES  # box + surroundings ("on" left out)
-    assert N_LOCAL_FEATURES not in plates
-    assert feature_columns("all").size == N_FEATURES - 1  # all but the bare "on"
-    with pytest.raises(ValueError, match="context"):
-        feature_columns("nope")
+    assert len(feature_names()) == N_FEATURES == len(set(feature_names()))
+    ratios = np.array(RING_RADII[1:]) / np.array(RING_RADII[:-1])
+    np.testing.assert_allclose(ratios, np.sqrt(2.0), rtol=1e-12)
+    assert RING_RADII[0] == pytest.approx(0.7 * np.sqrt(2.0))  # the 1.4x box's circumcircle
+
+
+def test_no_scene_constants_in_the_features():
+    # The features module must not import the scene generator or restate its layout.
+    from pathlib import Path
+
+    import reflexsim.learn.features as f
+
+    src = Path(f.__file__).read_text(encoding="utf-8")
+    assert "scenes" not in src and "PLATE" not in src and "INDICATOR" not in src
+
+
+@settings(max_examples=15, deadline=None)
+@given(shift=st.integers(-30, 30), seed=st.integers(0, 50))
+def test_contrast_ignores_a_uniform_colour_shift(shift, seed):
+    """Mean minus median: adding a constant to every channel (away from clipping) changes
+    nothing but rounding."""
+    s = generate_scene(seed)
+    img = s.image.astype(int)
+    if img.min() + shift < 0 or img.max() + shift > 255:
+        return
+    boxes = [m.box for m in detect_markers(s.image)]
+    a = candidate_features(s.image, boxes)
+    b = candidate_features((img + shift).astype(np.uint8), boxes)
+    np.testing.assert_allclose(a, b, atol=1e-9)
+
+
+def test_red_green_contrast_grows_with_plate_temperature():
+    # A graded cue stays graded: the annuli's red-green contrast of blocks on plates rises
+    # monotonically with the plate temperature.
+    checked = 0
+    for seed in range(20):
+        s = generate_scene(seed)
+        on = [m.box for m in detect_markers(s.image)
+              if s.object_at(m.grasp_x, m.grasp_y).plate >= 0]
+        if not on:
+            continue
+        rows = [candidate_features(rerender(s, [t] * len(s.plates)).image, on)[:, RG]
+                for t in (25.0, 40.0, 55.0, 70.0, 85.0)]
+        assert np.all(np.diff(np.stack(rows), axis=0) > 0)
+        checked += len(on)
+    assert checked >= 10
+
+
+def test_background_is_the_picture_median_and_outside_is_zero():
+    s = generate_scene(0)
+    np.testing.assert_allclose(scene_colour(s.image), np.median(
+        s.image[::2, ::2].reshape(-1, 3), axis=0) / 255.0)
+    far = candidate_features(s.image, [Box(-500, -500, -484, -484)])
+    assert not far.any()
 
 
 def test_cutout_carries_no_background():
-    # A block that stood on a plate must not bring dark plate pixels along to the heatmap.
+    # A block that stood on a plate must not bring plate pixels along to the heatmap: every
+    # cutout pixel is the block's cream or the marker's green.
     for seed in range(6):
-        cut = first_cutout(generate_scene(seed).image)
-        assert not np.any(colour_classes(cut) == 0)
+        scene = generate_scene(seed, SceneSpec(p_on_plate=0.9, blocks_max=3))
+        cut = first_cutout(scene.image).astype(int)
+        assert np.all(cut.max(axis=2) > 120)
 
 
 def test_pos_weight_gradient_matches_finite_differences():
     det = ThinDetector(ThinParams(pos_weight=3.0, weight_decay=0.0), seed=2)
     rng = np.random.default_rng(0)
-    x = rng.random((12, det._cols.size))
+    x = rng.random((12, N_FEATURES))
     y = (rng.random(12) < 0.3).astype(float)
+    det._mu, det._sd = rng.random(N_FEATURES), 0.5 + rng.random(N_FEATURES)
     w = det._w.copy()
     _, grads = det._loss_grad(w, x, y)
     h = 1e-6

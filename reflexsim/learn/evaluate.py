@@ -1,0 +1,124 @@
+"""Judging a trained detector against the board: agreement, learned boundary, heatmap scores.
+
+None of this is shown to the learner; it asks the board (a :class:`~.pain.PainSensor`) what a
+grasp of each object would do and compares with the detector's belief.
+
+- :func:`agreement`: the share of held-out grasps (blocks in scenes the run never saw) on
+  which "the detector believes it hot" (P ≥ :data:`HOT_PROBABILITY`) equals "the grasp hurts".
+- :func:`learned_boundary_c`: the plate temperature at which the detector's belief in blocks
+  standing on plates crosses :data:`HOT_PROBABILITY`, everything else in the pictures held
+  fixed (:func:`~.scenes.rerender`): the boundary the classifier learned, to compare with
+  the board's :func:`~.pain.pain_boundary_c`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from .classifier import ThinDetector
+from .detect import detect_markers
+from .pain import PainSensor
+from .scenes import Scene, SceneSpec, generate_scene, rerender
+
+__all__ = ["HOT_PROBABILITY", "HELD_OUT_BASE", "held_out_scenes", "agreement",
+           "belief_curve", "learned_boundary_c", "BOUNDARY_PROBE_TOL_K"]
+
+#: Belief at which the detector calls an object hot (a classifier's even odds).
+HOT_PROBABILITY = 0.5
+#: Scene seeds of held-out scenes start here (a run's scenes come from
+#: :func:`~.loop.scene_seed`, 32-bit hashes; these are small integers, never those).
+HELD_OUT_BASE = 7_000_000
+#: Resolution of :func:`learned_boundary_c` (K): well below the 5 K goal.
+BOUNDARY_PROBE_TOL_K = 0.25
+
+
+def held_out_scenes(n: int, offset: int = 0, spec: SceneSpec | None = None) -> list[Scene]:
+    """``n`` scenes no learning run uses (seeds from :data:`HELD_OUT_BASE` + ``offset``)."""
+    return [generate_scene(HELD_OUT_BASE + offset + k, spec) for k in range(n)]
+
+
+def _blocks(scene: Scene):
+    out = []
+    for m in detect_markers(scene.image):
+        o = scene.object_at(m.grasp_x, m.grasp_y)
+        if o is not None:
+            out.append((m, o))
+    return out
+
+
+def agreement(detector: ThinDetector, sensor: PainSensor, scenes: Sequence[Scene]
+              ) -> tuple[float, int, np.ndarray, np.ndarray, np.ndarray]:
+    """Share of grasps where the detector's verdict equals the board's reflex.
+
+    Returns
+    -------
+    share : float
+    n : int
+        Grasps judged (every detected block of ``scenes``).
+    temps, believed, hurts : ndarray
+        Per grasp: object temperature (°C), detector verdict, board verdict.
+    """
+    temps, believed = [], []
+    for s in scenes:
+        pairs = _blocks(s)
+        if not pairs:
+            continue
+        p = detector.probabilities(s.image, [m.box for m, _ in pairs])
+        temps += [o.temp_c for _, o in pairs]
+        believed += list(p >= HOT_PROBABILITY)
+    temps_a = np.asarray(temps, dtype=float)
+    believed_a = np.asarray(believed, dtype=bool)
+    hurts = np.asarray(sensor.pain(list(temps_a)), dtype=bool)
+    share = float(np.mean(believed_a == hurts)) if temps_a.size else float("nan")
+    return share, int(temps_a.size), temps_a, believed_a, hurts
+
+
+def belief_curve(detector: ThinDetector, scenes: Sequence[Scene], temps_c: Sequence[float]
+                 ) -> np.ndarray:
+    """Median belief (len(temps_c),) in the blocks standing on plates, with every plate of
+    every scene re-rendered at each temperature (°C)."""
+    out = []
+    for t in temps_c:
+        ps = []
+        for s in scenes:
+            if not any(o.plate >= 0 for o in s.blocks):
+                continue
+            r = rerender(s, [t] * len(s.plates))
+            pairs = [(m, o) for m, o in _blocks(r) if o.plate >= 0]
+            if pairs:
+                ps += list(detector.probabilities(r.image, [m.box for m, _ in pairs]))
+        out.append(float(np.median(ps)) if ps else float("nan"))
+    return np.asarray(out)
+
+
+def learned_boundary_c(detector: ThinDetector, scenes: Sequence[Scene], *,
+                       lo_c: float | None = None, hi_c: float | None = None,
+                       tol_k: float = BOUNDARY_PROBE_TOL_K) -> float | None:
+    """Plate temperature (°C) at which the median belief in blocks on plates reaches
+    :data:`HOT_PROBABILITY`, by bisection between ``lo_c`` (default: the scenes' ambient) and
+    ``hi_c`` (default: their hottest setpoint); ``None`` if the belief is below it even at
+    ``hi_c``, ``lo_c`` if it is above it already there.
+
+    The median belief rises with the plate temperature for any detector that has learned
+    "redder surroundings are hotter"; bisection assumes that, as a classifier boundary does.
+    """
+    spec = scenes[0].spec
+    lo = spec.ambient_c if lo_c is None else float(lo_c)
+    hi = spec.setpoint_max_c if hi_c is None else float(hi_c)
+
+    def above(t: float) -> bool:
+        return bool(belief_curve(detector, scenes, [t])[0] >= HOT_PROBABILITY)
+
+    if above(lo):
+        return lo
+    if not above(hi):
+        return None
+    while hi - lo > tol_k:
+        mid = 0.5 * (lo + hi)
+        if above(mid):
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
