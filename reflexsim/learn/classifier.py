@@ -9,9 +9,9 @@ set starting from the current weights and keeps the epoch with the best validati
 (:mod:`.detect`), each described by the colour contrast of its 1.4× box and of a scale pyramid
 of annuli around it with the picture (:mod:`.features`); logistic regression (or a small MLP,
 ``hidden > 0``) gives P(hot). A trained detector is saved to and loaded from ``.npz``
-(:meth:`ThinDetector.save`, :meth:`ThinDetector.load`). The loss weighs hot labels
-``pos_weight`` times (YOLOv5's ``cls_pw``/``obj_pw``): with l_hot as the only labels, an
-unpicked hot object is a negative of its image, so the hot labels are outnumbered by look-alikes.
+(:meth:`ThinDetector.save`, :meth:`ThinDetector.load`). The loss can weigh hot labels
+``pos_weight`` times (YOLOv5's ``cls_pw``/``obj_pw``), for label sets where unpicked hot
+objects are negatives of their image and the hot labels are outnumbered by look-alikes.
 Like YOLO it reports only detections at or above a confidence threshold, and nothing at all
 before its first training, so the learning loop's ``p = 0`` rule applies unchanged.
 """
@@ -112,10 +112,10 @@ class ThinParams:
                                      "one batch per epoch, 100 steps) reach confident weights")
     weight_decay: float = param(1e-3, "1", 0.0, 1.0, doc="L2 penalty on the weights")
     init_scale: float = param(0.1, "1", 0.0, 10.0, doc="standard deviation of the initial weights")
-    pos_weight: float = param(3.0, "1", 0.0, 100.0, lo_open=True,
+    pos_weight: float = param(1.0, "1", 0.0, 100.0, lo_open=True,
                               doc="weight of a hot label in the loss (as YOLOv5's cls_pw and "
-                                  "obj_pw): an unpicked hot object is a negative of its image "
-                                  "(l_hot only), so hot labels are outnumbered by look-alikes")
+                                  "obj_pw); 1 with the loop's default labels (picked objects "
+                                  "only), which are not outnumbered by look-alikes")
     conf_threshold: float = param(CONF_THRESHOLD, "1", 0.0, 1.0,
                                   doc="least reported confidence (YOLOv5 default 0.25)")
 

@@ -20,12 +20,19 @@ Choices where the paper is silent (each is tested):
   that knows only ``q_pick,hot`` still picks objects it does not believe hot (``p = 0``), and
   one that knows nothing acts on epsilon alone (``epsilon = 1`` until the first training).
 - **The random action** of (3) is pick or leave with equal probability.
-- **Labels besides l_hot.** The data set holds the image and l_hot only, so a detector trained
-  on it treats everything else as background; the thin detector classifies candidates, so by
-  default (``negatives="all"``) every detected object not in l_hot is a negative of its image,
-  as YOLO treats unlabelled regions. ``negatives="picked"`` keeps only the objects picked
-  without pain as negatives (cleaner labels, fewer of them; with an earlier feature set it
-  reached the latter-half goal on only 3–4 of 10 seeds, and it has not been re-measured).
+- **Labels besides l_hot.** The thin detector classifies candidates, so it needs negatives.
+  By default (``negatives="picked"``) they are the objects picked without pain: labels the
+  board gave. ``negatives="all"`` makes every detected object not in l_hot a negative of its
+  image, as YOLO treats unlabelled regions; then an object left alone because it was believed
+  hot becomes a cold label, and the belief "everything on a plate is hot" can never be
+  corrected. ``negatives="unbelieved"`` labels the unpicked objects cold except those believed
+  hot. Measured on seeds 0–5 (30 configurations, default board; latter-half perfect summed
+  over the seeds, agreement with the board on held-out grasps): "all" 35–45 and 0.76–0.93,
+  "unbelieved" 47–65 and 0.85–0.98, "picked" with ``keep="picked"`` 76 and 0.96–0.98.
+- **Which scenes enter the data set.** The paper adds a scene after a painful pick. By default
+  (``keep="picked"``) every scene with a pick is added, since a painless pick is a label
+  too: without it a plate that looks like the hot ones but is cold is never a negative.
+  Training still happens only after pain (l. 27), so ``n`` and ``epsilon`` follow the paper.
 - **The reward error of Fig. 7** uses the Q table the decision was made with, and ``R``, the
   best reward the configuration allowed, counts ``r_pick,cold`` per object whose grasp would
   not hurt on this board (the evaluation asks the board about every object; the learner is
@@ -71,11 +78,15 @@ class LoopParams:
                                   doc="augmented images per observed scene")
     train_images: int = param(10, "images", 1, 999, integer=True,
                               doc="of which training images (the rest validate): 10:4")
-    negatives: str = choice("all", ("all", "picked"),
+    negatives: str = choice("picked", ("picked", "all", "unbelieved"),
                             doc="negatives: every object not labelled hot (YOLO background), "
                                 "or only objects picked without pain")
     match_iou: float = param(0.5, "1", 0.0, 1.0, lo_open=True,
                              doc="least IoU for a detection to belong to an object")
+    keep: str = choice("picked", ("picked", "pain"),
+                       doc="scenes added to the data set: those with a painful pick (the "
+                           "paper), or every scene with a pick (painless picks are labels "
+                           "too); training still happens only after pain")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -199,10 +210,15 @@ class Learner:
               labels: dict[int, bool]) -> FitReport | None:
         """Lines 27–33: augment, grow the data set and train if any pick hurt."""
         hot = [perception.markers[i].box for i, pain in labels.items() if pain]
-        if not hot:
+        if not hot and not (self.params.keep == "picked" and labels):
             return None
         if self.params.negatives == "picked":
             cold = [perception.markers[i].box for i, pain in labels.items() if not pain]
+        elif self.params.negatives == "unbelieved":
+            # Left alone because believed hot: no evidence either way, so no label.
+            believed = optimal_actions(perception.p, self.q) == 0
+            cold = [m.box for i, m in enumerate(perception.markers)
+                    if not labels.get(i, False) and (i in labels or not believed[i])]
         else:
             cold = [m.box for i, m in enumerate(perception.markers) if not labels.get(i, False)]
         boxes = hot + cold
@@ -221,6 +237,8 @@ class Learner:
                 img, tuple(b for b, ok in zip(mapped[:len(hot)], inside, strict=False) if ok),
                 tuple(b for b, ok in zip(mapped[len(hot):], inside[len(hot):], strict=True)
                       if ok), split))
+        if not hot:  # kept for its painless picks; training waits for pain (l. 27)
+            return None
         report = self.detector.fit(self.dataset, seed=self.n)
         self.n += 1
         return report

@@ -86,7 +86,7 @@ class _Recorder:
 
 def test_learning_step_pain_fills_q_and_grows_dataset():
     det = _Recorder()
-    learner = Learner(det, LoopParams(), seed=0)
+    learner = Learner(det, LoopParams(negatives="all", keep="pain"), seed=0)
     img = generate_scene(2).image
     seen = learner.perceive(img)
     assert np.all(seen.p == 0.0)  # untrained: every object p = 0
@@ -105,6 +105,30 @@ def test_learning_step_pain_fills_q_and_grows_dataset():
     assert all(len(t.cold) == len(seen.markers) - 1 for t in data)
     learner.learn(img, seen, {0: True})
     assert len(det.fits[1][0]) == 28  # the expanding data set
+
+
+def test_painless_picks_are_kept_but_do_not_train():
+    det = _Recorder()
+    learner = Learner(det, LoopParams(), seed=0)  # negatives="picked", keep="picked"
+    img = generate_scene(2).image
+    seen = learner.perceive(img)
+    assert learner.learn(img, seen, {0: False, 2: False}) is None
+    assert det.fits == [] and learner.n == 0  # no pain: no training (l. 27)
+    assert len(learner.dataset) == 14
+    assert all(t.hot == () and len(t.cold) == 2 for t in learner.dataset)
+    assert learner.learn(img, seen, {}) is None and len(learner.dataset) == 14  # nothing picked
+    learner.learn(img, seen, {1: True})
+    assert len(det.fits) == 1 and len(det.fits[0][0]) == 28 and learner.n == 1
+
+
+def test_unbelieved_negatives_skip_objects_left_as_hot():
+    learner = Learner(_Recorder(), LoopParams(negatives="unbelieved", keep="pain"), seed=0)
+    img = generate_scene(2).image
+    seen = learner.perceive(img)
+    learner.q = KNOWN
+    seen.p[2] = 0.9  # believed hot and left alone
+    learner.learn(img, seen, {0: True})
+    assert all(len(t.cold) == len(seen.markers) - 2 for t in learner.detector.fits[0][0])
 
 
 def test_picked_negatives_only_touch_picked_objects():
