@@ -3,13 +3,15 @@
 Modules
 -------
 scenes
-    Procedural stove-top scenes with ground truth and a per-pixel hot mask (PNG + JSON).
+    Procedural stove-top scenes: plates with a thermal history and a graded glow (PNG + JSON).
 detect
     HSV segmentation of the green block markers into boxes and grasp points.
 pain
-    The pain label: a pick runs the reflex board simulation; ``reflex.fired`` is the label.
+    The pain label: a grasp of limited duration simulated on the board (batched through
+    :mod:`reflexsim.vector`); the reflex firing within the contact is the label.
 features, classifier
-    The thin numpy hot-object detector behind the :class:`~.classifier.HotDetector` protocol.
+    The thin numpy hot-object detector behind the :class:`~.classifier.HotDetector` protocol
+    (a scale pyramid of colour contrasts; ``.npz`` model files).
 augment
     Table I data augmentation.
 loop
@@ -17,11 +19,15 @@ loop
 heatmap
     The "thought experiment" heatmap and its IoU against the hot mask.
 plots
-    Figs. 7, 8 and 9.
+    Figs. 7, 8 and 9, and the many-seed figure.
+evaluate
+    The detector against the board: agreement on held-out grasps, the learned boundary.
+seeds
+    Many learning runs on any ``concurrent.futures`` executor (Dask included).
 
 The learner (:class:`~.loop.Learner`) only ever sees images, detections and pain labels; the
-ground truth of a scene is read by the pick executor (to know what the gripper touches) and by
-the evaluation metrics, never by the learner.
+ground truth of a scene is read by the pick executor (to know what the gripper touches and how
+hot it is) and by the evaluation metrics, never by the learner.
 """
 
 __all__: list[str] = []

@@ -89,9 +89,25 @@ def train(seed: int, configs: int, *, sensor: PainSensor | None = None,
     return run, detector
 
 
-def test_scene(seed: int, k: int = 0):
-    """Scene ``k`` of the generalisation test belonging to a run with ``seed``."""
-    return generate_scene(scene_seed(seed, 100_000 + k), UNSEEN_SPEC)
+def test_scene(seed: int, k: int = 0, sensor: PainSensor | None = None):
+    """Scene ``k`` of the generalisation test belonging to a run with ``seed``.
+
+    With a ``sensor``, the first candidate scene in which some plates hurt on its board and
+    some do not (otherwise IoU and the hot/other means say nothing).
+    """
+    for j in range(TEST_SCENE_TRIES):
+        scene = generate_scene(scene_seed(seed, 100_000 + 1000 * k + j), UNSEEN_SPEC)
+        if sensor is None:
+            return scene
+        hurts = sensor.pain([p.temp_c for p in scene.plates])
+        if any(hurts) and not all(hurts):
+            return scene
+    raise ParameterError("seed", seed, f"no test scene with both kinds of plates in "
+                         f"{TEST_SCENE_TRIES} tries on this board")
+
+
+#: Candidate scenes tried by :func:`test_scene`.
+TEST_SCENE_TRIES = 200
 
 
 def cutout_for(seed: int):
@@ -103,7 +119,7 @@ def evaluate_heatmap(detector: ThinDetector, seed: int, sensor: PainSensor, k: i
     """Heatmap and scores of ``detector`` on test scene ``k`` of ``seed`` against the board of
     ``sensor``; returns ``(scene, heat, score, cutout)``."""
     cutout = cutout_for(seed)
-    scene = test_scene(seed, k)
+    scene = test_scene(seed, k, sensor)
     heat = thought_experiment(detector, scene.image, cutout)
     return scene, heat, score_heatmap(heat, scene, sensor), cutout
 
