@@ -5,12 +5,13 @@ objects and their grasp points, gets ``p_i = P(hot)`` from its detector (0 for a
 no matching detection, and for every object before the first training), computes the predicted
 reward (1) and the optimal actions (2), and draws the applied actions epsilon-greedily (3) with
 ``epsilon = exp(-gamma n)`` (4), ``n`` the number of trainings so far. Every pick is executed by
-the :class:`Robot`, which runs the reflex board simulation with the picked object's true
-temperature and hands back only the pain label; a painful pick sets ``q_pick,hot = r_pick,hot``
-and a painless one ``q_pick,cold = r_pick,cold``. If a pick hurt, the image with its labels is
-augmented 14 times (Table I), split 10:4 into training and validation images, appended to the
-expanding data set, and the detector is trained on all of it from its current weights, keeping
-the best validation weights; then ``n`` grows by one.
+the :class:`Robot`, which simulates the grasp on the reflex board (:mod:`.pain`: one batch of
+the vector engine per configuration, the picked objects' true temperatures, a contact of
+limited duration) and hands back only the pain label; a painful pick sets
+``q_pick,hot = r_pick,hot`` and a painless one ``q_pick,cold = r_pick,cold``. If a pick
+hurt, the image with its labels is augmented 14 times (Table I), split 10:4 into training
+and validation images, appended to the expanding data set, and the detector is trained on all
+of it from its current weights, keeping the best validation weights; then ``n`` grows by one.
 
 Choices where the paper is silent (each is tested):
 
@@ -19,14 +20,23 @@ Choices where the paper is silent (each is tested):
   that knows only ``q_pick,hot`` still picks objects it does not believe hot (``p = 0``), and
   one that knows nothing acts on epsilon alone (``epsilon = 1`` until the first training).
 - **The random action** of (3) is pick or leave with equal probability.
-- **Labels besides l_hot.** The data set holds the image and l_hot only, so a detector trained
-  on it treats everything else as background; the thin detector classifies candidates, so by
-  default (``negatives="all"``) every detected object not in l_hot is a negative of its image,
-  as YOLO treats unlabelled regions. ``negatives="picked"`` keeps only the objects picked
-  without pain as negatives (cleaner labels, fewer of them; with an earlier feature set it
-  reached the latter-half goal on only 3–4 of 10 seeds, and it has not been re-measured).
+- **Labels besides l_hot.** The thin detector classifies candidates, so it needs negatives.
+  By default (``negatives="picked"``) they are the objects picked without pain: labels the
+  board gave. ``negatives="all"`` makes every detected object not in l_hot a negative of its
+  image, as YOLO treats unlabelled regions; then an object left alone because it was believed
+  hot becomes a cold label, and the belief "everything on a plate is hot" can never be
+  corrected. ``negatives="unbelieved"`` labels the unpicked objects cold except those believed
+  hot. Measured on seeds 0–5 (30 configurations, default board; latter-half perfect summed
+  over the seeds, agreement with the board on held-out grasps): "all" 35–45 and 0.76–0.93,
+  "unbelieved" 47–65 and 0.85–0.98, "picked" with ``keep="picked"`` 76 and 0.96–0.98.
+- **Which scenes enter the data set.** The paper adds a scene after a painful pick. By default
+  (``keep="picked"``) every scene with a pick is added, since a painless pick is a label
+  too: without it a plate that looks like the hot ones but is cold is never a negative.
+  Training still happens only after pain (l. 27), so ``n`` and ``epsilon`` follow the paper.
 - **The reward error of Fig. 7** uses the Q table the decision was made with, and ``R``, the
-  best reward the configuration allowed, counts ``r_pick,cold`` per cold object.
+  best reward the configuration allowed, counts ``r_pick,cold`` per object whose grasp would
+  not hurt on this board (the evaluation asks the board about every object; the learner is
+  told only about its picks).
 
 The learner never sees the ground truth: only images, its own detections and pain labels. The
 ground truth is read by the :class:`Robot` (to know which object a grasp holds and how hot it
@@ -43,7 +53,7 @@ from typing import Any
 import numpy as np
 
 from ..validation import ParameterError, check_fields, choice, param
-from .augment import AugmentParams, apply_augmentation, draw_augmentation
+from .augment import Augmentation, AugmentParams, apply_augmentation, draw_augmentation
 from .classifier import FitReport, HotDetector, ThinDetector, TrainingImage
 from .detect import MarkerDetection, box_iou, detect_markers, enlarge
 from .features import BOX_SCALE
@@ -68,11 +78,15 @@ class LoopParams:
                                   doc="augmented images per observed scene")
     train_images: int = param(10, "images", 1, 999, integer=True,
                               doc="of which training images (the rest validate): 10:4")
-    negatives: str = choice("all", ("all", "picked"),
+    negatives: str = choice("picked", ("picked", "all", "unbelieved"),
                             doc="negatives: every object not labelled hot (YOLO background), "
                                 "or only objects picked without pain")
     match_iou: float = param(0.5, "1", 0.0, 1.0, lo_open=True,
                              doc="least IoU for a detection to belong to an object")
+    keep: str = choice("picked", ("picked", "pain"),
+                       doc="scenes added to the data set: those with a painful pick (the "
+                           "paper), or every scene with a pick (painless picks are labels "
+                           "too); training still happens only after pain")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -159,6 +173,8 @@ class Learner:
         self.q = QTable()
         self.n = 0
         self.dataset: list[TrainingImage] = []
+        #: The augmentations of the latest training, one per image of ``dataset[-k:]``.
+        self.last_augmentations: list[Augmentation] = []
         ss = np.random.SeedSequence([int(seed), 0xA16])
         policy_ss, aug_ss = ss.spawn(2)
         self._policy_rng = np.random.default_rng(policy_ss)
@@ -194,16 +210,23 @@ class Learner:
               labels: dict[int, bool]) -> FitReport | None:
         """Lines 27–33: augment, grow the data set and train if any pick hurt."""
         hot = [perception.markers[i].box for i, pain in labels.items() if pain]
-        if not hot:
+        if not hot and not (self.params.keep == "picked" and labels):
             return None
         if self.params.negatives == "picked":
             cold = [perception.markers[i].box for i, pain in labels.items() if not pain]
+        elif self.params.negatives == "unbelieved":
+            # Left alone because believed hot: no evidence either way, so no label.
+            believed = optimal_actions(perception.p, self.q) == 0
+            cold = [m.box for i, m in enumerate(perception.markers)
+                    if not labels.get(i, False) and (i in labels or not believed[i])]
         else:
             cold = [m.box for i, m in enumerate(perception.markers) if not labels.get(i, False)]
         boxes = hot + cold
         order = self._aug_rng.permutation(self.params.images_per_scene)
+        self.last_augmentations = []
         for k in range(self.params.images_per_scene):
             aug = draw_augmentation(self._aug_rng, self.augment)
+            self.last_augmentations.append(aug)
             img, mapped = apply_augmentation(image, boxes, aug)
             h, w = img.shape[:2]
             # A label whose object left the picture is dropped, as a cropping pipeline does.
@@ -214,6 +237,8 @@ class Learner:
                 img, tuple(b for b, ok in zip(mapped[:len(hot)], inside, strict=False) if ok),
                 tuple(b for b, ok in zip(mapped[len(hot):], inside[len(hot):], strict=True)
                       if ok), split))
+        if not hot:  # kept for its painless picks; training waits for pain (l. 27)
+            return None
         report = self.detector.fit(self.dataset, seed=self.n)
         self.n += 1
         return report
@@ -234,6 +259,13 @@ class Robot:
         objs = [scene.object_at(m.grasp_x, m.grasp_y) for m in markers]
         temps = [o.temp_c if o is not None else scene.spec.ambient_c for o in objs]
         return self.pain.pain(temps)
+
+    def would_hurt(self, scene: Scene, markers: Sequence[MarkerDetection]) -> list[bool]:
+        """The ground truth for evaluation: whether a grasp of each marker's object would hurt.
+
+        The same simulation as :meth:`pick_all` (memoised), never shown to the learner.
+        """
+        return self.pick_all(scene, markers)
 
 
 @dataclass(frozen=True, slots=True)
@@ -267,6 +299,9 @@ class LearningRun:
     records: tuple[ConfigRecord, ...]
     snapshots: tuple[tuple[int, Any], ...] = field(default=())  # (iteration n, state)
     pain_runs: int = 0
+    #: The first training's configuration: its index, the images (with labels and split) and
+    #: the Table I augmentation of each (Fig. 8).
+    example: tuple[int, tuple[TrainingImage, ...], tuple[Augmentation, ...]] | None = None
 
     @property
     def latter_half_perfect(self) -> int:
@@ -318,6 +353,7 @@ def run_learning(seed: int, params: LoopParams | None = None, *,
     robot = Robot(pain)
     records: list[ConfigRecord] = []
     snapshots: list[tuple[int, Any]] = []
+    example = None
     for k in range(params.configs):
         s_seed = scene_seed(seed, k)
         scene = generate_scene(s_seed, scene_spec)
@@ -332,9 +368,12 @@ def run_learning(seed: int, params: LoopParams | None = None, *,
         report = learner.learn(scene.image, seen, labels)
         if report is not None:
             snapshots.append((learner.n, detector.state()))
-        # Evaluation only (never shown to the learner): the truth about each detected object.
-        truth = [scene.object_at(m.grasp_x, m.grasp_y) for m in seen.markers]
-        hot = np.array([o is not None and o.hot for o in truth], dtype=bool)
+            if example is None:
+                k_img = len(learner.last_augmentations)
+                example = (k, tuple(learner.dataset[-k_img:]),
+                           tuple(learner.last_augmentations))
+        # Evaluation only (never shown to the learner): would each detected object hurt?
+        hot = np.array(robot.would_hurt(scene, seen.markers), dtype=bool)
         best = float(np.sum(np.where(hot, 0.0, params.r_cold)))
         r_opt = predicted_reward(a_opt, seen.p, q_decision)
         r_app = predicted_reward(a, seen.p, q_decision)
@@ -350,4 +389,4 @@ def run_learning(seed: int, params: LoopParams | None = None, *,
         records.append(rec)
         if on_config is not None:
             on_config(rec)
-    return LearningRun(int(seed), params, tuple(records), tuple(snapshots), pain.runs)
+    return LearningRun(int(seed), params, tuple(records), tuple(snapshots), pain.runs, example)
