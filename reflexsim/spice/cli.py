@@ -48,6 +48,8 @@ def register(subparsers) -> None:
     v.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
     v.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
                    help=SET_HELP)
+    v.add_argument("--part", action="append", metavar="NAME",
+                   help="only this part (repeatable): ntc, motor, hbridge, ne555, lm393, 2n7000")
     add_quiet_option(v)
     v.add_argument("--model", metavar="PART=FILE[:NAME]", action="append", default=[],
                    help="a vendor model to validate against (repeatable); PART is ne555, "
@@ -158,9 +160,14 @@ def _handle_verify(args) -> int:
     return 0 if result.all_pass else 1
 
 
+#: Parts ``validate --part`` selects (the order they run in).
+VALIDATED_PARTS = ("ntc", "motor", "hbridge", "ne555", "lm393", "2n7000")
+
+
 def _handle_validate(args) -> int:
     from ..cli import UserError
     from ..cli_checks import check_writable_dir
+    from ..progress import progress
     from .runner import SpiceError
     from .validate import run_validation
     from .vendor import VendorModelError, parse_model_option
@@ -168,9 +175,20 @@ def _handle_validate(args) -> int:
     board = _board(args)
     if args.plot_dir:
         check_writable_dir(args.plot_dir, "--plot-dir")
+    parts = args.part or None
+    unknown = sorted(set(parts or ()) - set(VALIDATED_PARTS))
+    if unknown:
+        raise UserError(f"--part {unknown[0]}: unknown part; allowed: "
+                        f"{', '.join(VALIDATED_PARTS)}")
     try:
         models = [parse_model_option(m) for m in args.model]
-        result = run_validation(board, vendor_models=models)
+        n = len([p for p in VALIDATED_PARTS if parts is None or p in parts]) + len(models)
+        with progress(n, "validate", "part", quiet=args.quiet) as bar:
+            def tick(part: str) -> None:
+                bar.set_postfix_str(part)
+                bar.update(1)
+
+            result = run_validation(board, vendor_models=models, parts=parts, on_part=tick)
     except (SpiceError, VendorModelError) as exc:
         raise UserError(str(exc)) from None
     if args.plot_dir:

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import csv
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -362,7 +362,8 @@ _DEVICE_CHECKS = {"ne555": _ne555, "lm393": _lm393, "2n7000": _fet}
 def run_validation(board: BoardParams | None = None, *,
                    vendor_models: Sequence[ReferenceModel] = (),
                    parts: Sequence[str] | None = None,
-                   shipped: bool = True) -> ValidationResult:
+                   shipped: bool = True,
+                   on_part: Callable[[str], None] | None = None) -> ValidationResult:
     """Validate the behavioural part models of ``board`` (defaults).
 
     Parameters
@@ -375,6 +376,8 @@ def run_validation(board: BoardParams | None = None, *,
         ``2n7000``).
     shipped : bool
         Include the project's own device-level references.
+    on_part : callable, optional
+        Called with each part's name as its checks complete (progress bars).
     """
     board = board or BoardParams()
     checks: list[ValidationCheck] = []
@@ -383,18 +386,25 @@ def run_validation(board: BoardParams | None = None, *,
     def want(part: str) -> bool:
         return parts is None or part in parts
 
+    def done(part: str) -> None:
+        if on_part is not None:
+            on_part(part)
+
     for name, fn in (("ntc", _ntc), ("motor", _motor), ("hbridge", _hbridge)):
         if want(name):
             c, o = fn(board)
             checks += c
             overlays += o
+            done(name)
     for part, fn in _DEVICE_CHECKS.items():
         if shipped and want(part):
             c, o = fn(board, shipped_reference(part), TOL)  # type: ignore[arg-type]
             checks += c
             overlays += o
+            done(part)
     for model in vendor_models:
         c, o = _DEVICE_CHECKS[model.part](board, model, VENDOR_TOL)
         checks += c
         overlays += [replace(ov, block=f"{ov.block}_vendor_{model.name.lower()}") for ov in o]
+        done(f"{model.part} ({model.name})")
     return ValidationResult(tuple(checks), tuple(overlays))

@@ -111,8 +111,7 @@ def test_crosscheck(installed):
                                                                        "timer555"}
 
 
-def test_validate_if_present(installed):
-    helptext = _cli(installed, "--help").stdout
-    if " validate " not in helptext and "\n    validate" not in helptext:
-        pytest.skip("no `reflexsim validate` command in this version")
-    _cli(installed, "validate", "--help")
+def test_validate(installed):
+    # The NE555 against its transistor-level reference netlist, shipped in the wheel.
+    out = json.loads(_cli(installed, "validate", "--part", "ne555", "--json", "--quiet").stdout)
+    assert out["all_pass"] and {c["part"] for c in out["checks"]} == {"ne555"}
