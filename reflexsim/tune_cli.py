@@ -165,6 +165,8 @@ def _montecarlo(args: argparse.Namespace) -> int:
     print(f"  false trips            {summary['false_trips']} "
           f"({summary['false_trip_rate']:.3%})")
     print(f"  never trip / release   {summary['never_trips']} / {summary['never_releases']}")
+    for why, count in summary["no_release_reasons"].items():
+        print(f"    {count} without a release: {why}")
     print(f"  yield                  {summary['yield']:.3%}")
     return 0
 

@@ -203,3 +203,23 @@ def test_histograms_written(tmp_path, board):
                                        "mc_pulse_width_s.png"}
     for p in paths:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cells_without_a_release_say_why_and_fail_the_yield(tmp_path, board):
+    """A firmware that resets the 555 20 ms after sensing Q cuts every variant's override
+    before its ~22 ms travel: no release, each counted under its reason, none in yield."""
+    from reflexsim.params import with_value
+
+    cut = with_value(board, "brain.reset_delay_s", 0.02)
+    res = run_montecarlo(cut, 500, seed=4)
+    s = res.summary()
+    assert s["never_releases"] == 500 and s["yield"] == 0.0
+    (why, count), = s["no_release_reasons"].items()
+    assert why.startswith("override_short") and count == 500
+    assert s["design_rules"]["rule_pulse_short"] == 500
+    # The override itself is the real one: the firmware's RESET ~21 ms after the fire.
+    assert 0.02 < s["metrics"]["override_s"]["p50"] < 0.0225
+    out = tmp_path / "mc.csv"
+    write_csv(res, out)
+    header, first = out.read_text().splitlines()[:2]
+    assert first.split(",")[header.split(",").index("nan_reason")] == why
