@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reflexsim.blocks import comparator as cmp
@@ -157,6 +157,25 @@ def test_eigen_path_agrees_with_matrix_exponential(rates, level):
     x0 = rng.normal(size=n)
     for t in (0.0, 0.01, 0.3, 2.0):
         ref = expm(m * t)[:n] @ np.append(x0, 1.0)
+        np.testing.assert_allclose(fl.at(x0, [t])[0], ref, rtol=1e-8, atol=1e-10)
+        np.testing.assert_allclose(fl.at1(x0, t), ref, rtol=1e-8, atol=1e-10)
+
+
+@given(st.floats(0.05, 50.0), st.floats(0.5, 200.0), st.floats(0.0, 5.0))
+@settings(max_examples=30, deadline=None)
+def test_complex_modes_agree_with_matrix_exponential(decay, omega, integrator_gain):
+    """Oscillating modes (an underdamped motor) use the complex modal form, real part taken:
+    the same trajectory and crossings as the augmented matrix exponential."""
+    from scipy.linalg import expm
+
+    a = np.array([[-decay, -omega, 0.0], [omega, -decay, 0.0], [0.0, integrator_gain, 0.0]])
+    b = np.array([1.0, -0.5, 0.0])
+    fl = flow(a, b)
+    m = np.zeros((4, 4))
+    m[:3, :3], m[:3, 3] = a, b
+    x0 = np.array([0.3, -0.2, 0.1])
+    for t in (0.0, 0.003, 0.07, 1.3, 9.0):
+        ref = expm(m * t)[:3] @ np.append(x0, 1.0)
         np.testing.assert_allclose(fl.at(x0, [t])[0], ref, rtol=1e-8, atol=1e-10)
         np.testing.assert_allclose(fl.at1(x0, t), ref, rtol=1e-8, atol=1e-10)
 
