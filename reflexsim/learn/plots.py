@@ -135,8 +135,8 @@ def plot_augmentations(run: LearningRun, path: str | Path, columns: int = 5) -> 
         ax.imshow(t.image)
         for boxes, colour in ((t.hot, "red"), (t.cold, "deepskyblue")):
             for b in boxes:
-                ax.add_patch(plt.Rectangle((b.x0, b.y0), b.width, b.height, fill=False,
-                                           lw=1.0, color=colour))
+                ax.add_patch(plt.Rectangle((b.x0 - 2, b.y0 - 2), b.width + 4, b.height + 4,
+                                           fill=False, lw=1.6, color=colour))
         ax.set_title(f"{t.split}: {_aug_text(a)}", fontsize=6.5)
         ax.set_axis_off()
     for ax in axes.ravel()[n:]:
