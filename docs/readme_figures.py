@@ -12,8 +12,8 @@ not show on a rendered page). ``SOURCE`` names what produces it:
   wall times and speed ratios are measured, so a check compares the README with that record,
   and rewriting takes the record as it is.
 
-``KEY`` is a dotted path into the source's JSON (plus the derived keys below), ``FORMAT`` a
-Python format spec. A block ``<!--run:ARGS-->``, a fenced block, ``<!--/run-->`` holds the
+``KEY`` is a dotted path into the source's JSON (plus the derived keys below; ``.min`` and
+``.max`` of a list give its range), ``FORMAT`` a Python format spec. A block ``<!--run:ARGS-->``, a fenced block, ``<!--/run-->`` holds the
 whole standard output of ``reflexsim ARGS`` (deterministic commands only). ``--check`` exits 1
 listing every figure or block that differs; ``--write`` rewrites them in place.
 
@@ -78,7 +78,9 @@ SOURCES = {"race": _race, "cosim": _cosim, "bench": _bench}
 
 def _lookup(data: Any, path: list[str], key: str) -> Any:
     for part in path:
-        if isinstance(data, list | tuple):
+        if isinstance(data, list | tuple) and part in ("min", "max"):
+            data = min(data) if part == "min" else max(data)  # the range of a list
+        elif isinstance(data, list | tuple):
             data = data[int(part)]
         elif isinstance(data, dict) and part in data:
             data = data[part]
