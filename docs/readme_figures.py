@@ -13,9 +13,10 @@ not show on a rendered page). ``SOURCE`` names what produces it:
   and rewriting takes the record as it is.
 
 ``KEY`` is a dotted path into the source's JSON (plus the derived keys below; ``.min`` and
-``.max`` of a list give its range), ``FORMAT`` a Python format spec. A block ``<!--run:ARGS-->``, a fenced block, ``<!--/run-->`` holds the
-whole standard output of ``reflexsim ARGS`` (deterministic commands only). ``--check`` exits 1
-listing every figure or block that differs; ``--write`` rewrites them in place.
+``.max`` of a list give its range), ``FORMAT`` a Python format spec. A block
+``<!--run:ARGS-->``, a fenced block, ``<!--/run-->`` holds the whole standard output of
+``reflexsim ARGS`` (deterministic commands only). ``--check`` exits 1 listing every figure or
+block that differs; ``--write`` rewrites them in place.
 
     python docs/readme_figures.py --check
     python docs/readme_figures.py --write
