@@ -276,6 +276,10 @@ class Simulator:
         """Digital level the MCU's Q-sense input reads now."""
         return self.board.q_sense
 
+    def gap_m(self) -> float:
+        """Finger gap (m) now."""
+        return float(self.board.gap_m(self.value("motor")[2]))
+
     def release_level(self) -> bool:
         """Level of the gripper's release sensor now: high once the fingers have opened past
         the object width plus the release clearance."""
@@ -457,8 +461,12 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
     if controller is not None and start:
         controller.start(sim)
     stops = frozenset(stop_kinds)
+
+    def stopped() -> bool:
+        return any(sim.events.has(k) for k in stops)
+
     while sim.t_s < t_end_s:
-        if stops and any(sim.events.has(k) for k in stops):
+        if stopped():
             return sim.finish("event")
         if settle and sim.queue_empty():
             # Search no further than the settling window: nothing there means nothing ever.
@@ -480,9 +488,7 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
             controller.act(sim)
         else:
             sim.advance_to(min(t_int, t_end_s))
-    if stops and any(sim.events.has(k) for k in stops):
-        return sim.finish("event")
-    return sim.finish("duration")
+    return sim.finish("event" if stopped() else "duration")
 
 
 def simulate(p: BoardParams | None = None, *, brain: bool = True, record: bool = True,

@@ -136,10 +136,6 @@ class EventLog:
         """Whether any event of ``kind`` occurred."""
         return kind in self._kinds
 
-    def kinds(self) -> frozenset[str]:
-        """Every kind that occurred."""
-        return frozenset(self._kinds)
-
     def merged(self, other: Iterable[Event]) -> EventLog:
         """A new log with the events of both (one time base assumed)."""
         return EventLog([*self._events, *other])

@@ -80,11 +80,11 @@ class AffineFlow:
         self._zf = self._zero.astype(float)
         self._bl = np.where(self._zero, 0.0, self._beta / np.where(self._zero, 1.0, lam))
         self._r = self._beta * self._zf
+        # Fastest scale from |λ| (oscillations included), slowest from the decay rates |Re λ|.
         rates = np.abs(lam[~self._zero])
         decay = np.abs(np.real(lam[~self._zero]))
-        self._scales = ((1.0 / rates.max(), 1.0 / decay.min()) if rates.size and decay.min() > 0
-                        else (1.0 / rates.max(), 1.0 / rates.min()) if rates.size
-                        else (1.0, 1.0))
+        slow = decay if decay.size and decay.min() > 0 else rates
+        self._scales = (1.0 / rates.max(), 1.0 / slow.min()) if rates.size else (1.0, 1.0)
 
     @property
     def slowest_tau_s(self) -> float:

@@ -29,8 +29,8 @@ from .events import EventLog
 from .params import BoardParams, to_flat_dict
 
 __all__ = ["PathTimes", "RaceResult", "Outcome", "run_race", "run_path", "path_times",
-           "race_summary", "race_warnings", "display_end_s", "on_time_s", "STOP_KINDS",
-           "DISPLAY_TAIL"]
+           "race_summary", "race_warnings", "display_end_s", "decide_runs", "on_time_s",
+           "STOP_KINDS", "DISPLAY_TAIL"]
 
 #: What became of a path: released, never tripped, tripped but never released, or the cap came
 #: first.
@@ -281,8 +281,35 @@ def display_end_s(p: BoardParams, t_decided_s: float) -> float:
                                           t_decided_s + 0.05))
 
 
-def _gap_now(sim: Simulator) -> float:
-    return float(sim.board.gap_m(sim.value("motor")[2]))
+def decide_runs(p: BoardParams, runs: dict[str, tuple[Simulator, Any, SimResult]], *,
+                record: bool) -> tuple[dict[str, PathTimes], dict[str, SimResult], float]:
+    """Each run's figures from where it stopped; with ``record``, both runs then go on (same
+    controller) to a common end past the later decision (:func:`display_end_s`).
+
+    Parameters
+    ----------
+    p : BoardParams
+    runs : dict
+        ``{"reflex" | "brain": (simulator, controller, result)}`` as each run stopped.
+    record : bool
+        Continue the runs for the traces.
+
+    Returns
+    -------
+    times, results, t_end_s
+        Per path its :class:`PathTimes` and (continued) result, and where the runs end (s).
+    """
+    times = {path: path_times(res, path, gap_end_m=sim.gap_m())
+             for path, (sim, _, res) in runs.items()}
+    results = {path: res for path, (_, _, res) in runs.items()}
+    t_end = max(res.t_end_s for res in results.values())
+    if record:
+        t_end = display_end_s(p, t_end)
+        for path, (sim, controller, res) in runs.items():
+            if res.t_end_s < t_end:
+                more = run(sim, controller, t_end, start=False)
+                results[path] = replace(more, stopped_by=res.stopped_by, t_end_s=res.t_end_s)
+    return times, results, t_end
 
 
 def run_race(p: BoardParams | None = None, *, record: bool = True) -> RaceResult:
@@ -299,15 +326,7 @@ def run_race(p: BoardParams | None = None, *, record: bool = True) -> RaceResult
     """
     p = p or BoardParams()
     runs = {path: run_path(p, path, record=record) for path in ("reflex", "brain")}
-    times = {path: path_times(res, path, gap_end_m=_gap_now(sim))
-             for path, (sim, _, res) in runs.items()}
-    results = {path: res for path, (_, _, res) in runs.items()}
-    if record:
-        t_show = display_end_s(p, max(res.t_end_s for res in results.values()))
-        for path, (sim, brain, res) in runs.items():
-            if res.t_end_s < t_show:
-                more = run(sim, brain, t_show, start=False)
-                results[path] = replace(more, stopped_by=res.stopped_by, t_end_s=res.t_end_s)
+    times, results, _ = decide_runs(p, runs, record=record)
     warnings = race_warnings(times["reflex"], results["reflex"].events)
     return RaceResult(results["reflex"], results["brain"], times["reflex"], times["brain"], p,
                       warnings=tuple(warnings))

@@ -36,7 +36,7 @@ from typing import Any
 
 from ..engine import SimResult, Simulator, run
 from ..params import BoardParams, McuParams
-from ..race import STOP_KINDS, display_end_s, path_times, race_summary, race_warnings
+from ..race import STOP_KINDS, decide_runs, race_summary, race_warnings
 from .build import build_firmware
 from .simavr import Mcu, PinChange, simavr_millivolts
 
@@ -98,8 +98,6 @@ class FirmwareBrain:
         self.adc_log: list[tuple[int, int]] = []
         self._adc_seen = 0
         self.t_end_s = p.scenario.duration_s
-        #: Finger gap (m) when the run stopped (set by :func:`simulate_cosim`).
-        self.gap_end_m = math.nan
         self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
         self._cmd: dict[str, bool] = {}
         #: When the MCU first commanded the bridge open (``cmd1`` high, ``cmd2`` low), s.
@@ -272,7 +270,6 @@ def _cosim_run(p: BoardParams, elf: str | Path | None, record: bool, until: str,
     brain = FirmwareBrain(elf, p)
     result = run(sim, brain, p.scenario.duration_s, stop_kinds=stop_kinds,
                  settle=until == "settled")
-    brain.gap_end_m = float(sim.board.gap_m(sim.value("motor")[2]))
     if not result.events.has("brain.detect") and brain.first_open_cmd_s is not None:
         # A sketch that prints no "EV detect" line: its decision is its first opening command.
         t = brain.first_open_cmd_s
@@ -321,16 +318,7 @@ def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None
     brain_only = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
     runs = {path: _cosim_run(q, elf, record, "settled", STOP_KINDS)
             for path, q in (("reflex", with_reflex), ("brain", brain_only))}
-    times = {path: path_times(res, path, gap_end_m=brain.gap_end_m)
-             for path, (_, brain, res) in runs.items()}
-    results = {path: res for path, (_, _, res) in runs.items()}
-    t_show = max(res.t_end_s for res in results.values())
-    if record:  # as the behavioural race: both runs on to a common end past the decisions
-        t_show = display_end_s(p, t_show)
-        for path, (sim, brain, res) in runs.items():
-            if res.t_end_s < t_show:
-                more = run(sim, brain, t_show, start=False)
-                results[path] = replace(more, stopped_by=res.stopped_by, t_end_s=res.t_end_s)
+    times, results, t_show = decide_runs(p, runs, record=record)
     if vcd_path is not None:
         from .vcd import write_race_vcd
 
