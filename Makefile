@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed
 APT_PACKAGES := ngspice libngspice0-dev gcc-avr avr-libc binutils-avr arduino-core-avr \
 	simavr libsimavr-dev libsimavrparts1 python3-venv python3-dev libffi-dev gcc
 
-.PHONY: setup system-packages demo test lint firmware serve benchmarks readme clean
+.PHONY: setup system-packages demo test lint typecheck docs firmware serve benchmarks readme clean
 
 setup: system-packages $(STAMP)
 
@@ -17,7 +17,7 @@ system-packages:
 $(STAMP): pyproject.toml
 	@test -x $(BIN)/python || $(PY) -m venv $(VENV)
 	@$(BIN)/python -m pip install -q --upgrade pip
-	@$(BIN)/python -m pip install -q -e '.[test]'
+	@$(BIN)/python -m pip install -q -e '.[test,docs]'
 	@touch $(STAMP)
 
 demo: setup
@@ -26,10 +26,18 @@ demo: setup
 
 test: setup
 	$(BIN)/ruff check .
+	$(BIN)/mypy
 	@bash .ci/pytest $(BIN)/python -m pytest $(PYTEST_ARGS)
 
 lint: setup
 	$(BIN)/ruff check .
+
+typecheck: setup
+	$(BIN)/mypy
+
+# The API reference (Sphinx + numpydoc), warnings as errors: docs/_build/html/index.html.
+docs: setup
+	$(BIN)/sphinx-build -W --keep-going -q -b html docs docs/_build/html
 
 firmware: setup
 	$(BIN)/reflexsim firmware build
@@ -48,4 +56,4 @@ readme: setup
 	$(BIN)/python docs/readme_figures.py --write
 
 clean:
-	rm -rf $(VENV) build *.egg-info .pytest_cache
+	rm -rf $(VENV) build *.egg-info .pytest_cache docs/_build
