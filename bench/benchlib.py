@@ -19,9 +19,9 @@ from pathlib import Path
 from typing import Any
 
 try:
-    from reflexsim.cli import UserError
-    from reflexsim.cli_checks import check_writable
+    from reflexsim.cli.checks import check_writable
     from reflexsim.device import Device, DeviceError
+    from reflexsim.errors import UserError
 except ModuleNotFoundError as _exc:  # run by a Python that does not have reflexsim installed
     sys.exit(f"{Path(sys.argv[0]).name}: cannot import {_exc.name!r}; run the bench scripts "
              "with the project's virtualenv: `make setup`, then `source .venv/bin/activate` "

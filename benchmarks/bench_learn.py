@@ -20,8 +20,8 @@ import time
 from pathlib import Path
 
 from reflexsim.learn.classifier import ThinDetector
-from reflexsim.learn.cli import evaluate_heatmap, train
 from reflexsim.learn.evaluate import agreement, held_out_scenes, learned_boundary_c
+from reflexsim.learn.experiments import evaluate_heatmap, train
 from reflexsim.learn.pain import PainSensor
 
 CONFIGS = 30

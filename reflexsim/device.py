@@ -25,7 +25,7 @@ from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
-from .cli import UserError
+from .errors import DeviceError
 from .events import Event
 from .protocol import (
     DEVICE_KINDS,
@@ -66,10 +66,6 @@ __all__ = [
 ]
 
 BAUDRATE = 115200
-
-
-class DeviceError(UserError):
-    """The device did not answer, went away, or the port could not be opened."""
 
 
 class MalformedLineError(DeviceError):

@@ -25,6 +25,7 @@ from typing import Literal, Protocol
 import numpy as np
 
 from .board import FLOWS, ReflexBoard, Threshold
+from .errors import SimulationError
 from .events import Event, EventLog
 from .linear import AffineFlow
 from .params import BoardParams
@@ -64,25 +65,6 @@ _SEGMENT_PATTERN = np.unique(np.concatenate(([0.0], np.geomspace(1e-4, 1.0, 8),
 
 #: Events allowed at one instant before the run is declared stuck (a Zeno loop).
 MAX_EVENTS_PER_INSTANT = 10_000
-
-
-class SimulationError(RuntimeError):
-    """A simulation that produced a non-finite value or could not advance.
-
-    Parameters
-    ----------
-    block : str
-        Part whose state went wrong.
-    t_s : float
-        Simulated time (s).
-    message : str
-        What happened.
-    """
-
-    def __init__(self, block: str, t_s: float, message: str) -> None:
-        self.block = block
-        self.t_s = t_s
-        super().__init__(f"{block} at t = {t_s:.9g} s: {message}")
 
 
 class Controller(Protocol):

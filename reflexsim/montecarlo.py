@@ -351,10 +351,7 @@ _HISTS = (("trip_temp_c", "trip temperature (°C)", 1.0),
 def plot_histograms(result: MonteCarloResult, directory: str | Path) -> list[Path]:
     """One PNG histogram per metric in ``directory`` (created), with the nominal value and
     the spec limits; returns the paths."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
     out_dir = Path(directory)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -374,7 +371,8 @@ def plot_histograms(result: MonteCarloResult, directory: str | Path) -> list[Pat
         x = result.columns[key]
         missing = int(np.count_nonzero(~np.isfinite(x)))
         x = x[np.isfinite(x)] * scale
-        fig, ax = plt.subplots(figsize=(6.0, 3.6), constrained_layout=True)
+        fig = Figure(figsize=(6.0, 3.6), layout="constrained")
+        ax = fig.subplots()
         if missing:
             why = ", ".join(f"{NAN_REASONS[int(c)].split(':')[0]} {int(k)}" for c, k in zip(
                 *np.unique(result.columns["nan_reason"][~np.isfinite(result.columns[key])],
@@ -394,6 +392,5 @@ def plot_histograms(result: MonteCarloResult, directory: str | Path) -> list[Pat
         ax.legend(fontsize=8)
         p = out_dir / f"mc_{key}.png"
         fig.savefig(p, dpi=110)
-        plt.close(fig)
         paths.append(p)
     return paths

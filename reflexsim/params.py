@@ -67,7 +67,6 @@ __all__ = [
     "parse_assignment",
     "apply_sets",
     "iter_fields",
-    "SET_HELP",
     "NANO_DIGITAL_PINS",
 ]
 
@@ -496,11 +495,6 @@ _PREFIX = {"f": 1e-15, "p": 1e-12, "n": 1e-9, "u": 1e-6, "\u00b5": 1e-6, "\u03bc
 _UNIT_ALIASES = {"ohm": ("ohm", "Ohm", "ohms", "\u03a9", "\u2126"), "degC": ("degC", "\u00b0C"),
                  "1": ()}
 _NUMBER = re.compile(r"\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)\s*(\S*)\s*\Z")
-
-#: Help text of every command's ``--set`` option.
-SET_HELP = ("override one parameter (repeatable), e.g. comparator.pot_ratio=0.66 or "
-            "timer555.c_timing_f=2.2u; engineering notation allowed; see `reflexsim params`")
-
 
 def parse_quantity(text: str, unit: str = "", name: str = "value") -> float:
     """A number in plain or engineering notation: ``"100k"``, ``"2.2u"``, ``"4.7nF"``,

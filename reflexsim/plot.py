@@ -1,17 +1,22 @@
-"""Figures: the race of the paper's Fig. 4 (finger positions and the signals behind them)."""
+"""Figures: the race of the paper's Fig. 4 (finger positions and the signals behind them), and
+the waveform overlays of solver verification and validation.
+
+Every figure is a :class:`matplotlib.figure.Figure` made directly (no :mod:`matplotlib.pyplot`,
+no global state): importing this module or drawing with it never changes the caller's
+backend, and matplotlib itself is imported only when a figure is made.
+"""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
-import matplotlib
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
-matplotlib.use("Agg")  # files only; no display needed
-import matplotlib.pyplot as plt  # noqa: E402
+    from .race import RaceResult
 
-from .race import RaceResult  # noqa: E402
-
-__all__ = ["plot_race"]
+__all__ = ["race_figure", "plot_race", "overlay_figure", "plot_overlays", "save_figure"]
 
 REFLEX_COLOUR = "#1b7837"  # green, as the paper's Fig. 4
 BRAIN_COLOUR = "#7f0000"  # maroon
@@ -30,8 +35,21 @@ def _window(race: RaceResult) -> tuple[float, float]:
     return max(0.0, t0 - 0.25 * span), min(t_end, t1 + 0.6 * span)
 
 
+def save_figure(fig: Figure, path: str | Path, dpi: int = 110) -> Path:
+    """Write ``fig`` to ``path`` (its folder made; format from the suffix); returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    return path
+
+
 def plot_race(race: RaceResult, path: str | Path) -> Path:
-    """Draw Fig. 4 and the signals behind it into ``path`` (PNG); returns the path.
+    """Draw :func:`race_figure` into ``path`` (PNG); returns the path."""
+    return save_figure(race_figure(race), path)
+
+
+def race_figure(race: RaceResult) -> Figure:
+    """Fig. 4 and the signals behind it.
 
     Panels: finger positions of both paths (each finger at ±gap/2) with event markers; the
     divider against the comparator threshold; Q and Q̄; motor voltage; motor current. Time is
@@ -41,8 +59,11 @@ def plot_race(race: RaceResult, path: str | Path) -> Path:
     ref = race.reflex.trip_s if race.reflex.trip_s is not None else (race.brain.trip_s or 0.0)
     runs = (("reflex", race.reflex_run, REFLEX_COLOUR), ("brain only", race.brain_run,
                                                          BRAIN_COLOUR))
-    fig, axes = plt.subplots(5, 1, figsize=(9, 11), sharex=True,
-                             gridspec_kw={"height_ratios": [3, 1.4, 1.2, 1.2, 1.2]})
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(9, 11))
+    axes = fig.subplots(5, 1, sharex=True,
+                        gridspec_kw={"height_ratios": [3, 1.4, 1.2, 1.2, 1.2]})
     ax = axes[0]
     for label, run, colour in runs:
         tr = run.trace.window(t0, t1)
@@ -87,8 +108,45 @@ def plot_race(race: RaceResult, path: str | Path) -> Path:
     axes[0].grid(alpha=0.3)
     axes[-1].set_xlabel("time from the comparator trip (ms)")
     fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return fig
+
+
+def overlay_figure(block: str, items, prefix: str = "verify") -> Figure:
+    """One block's waveforms: behavioural (solid) and reference (dashed), one panel per signal.
+
+    Parameters
+    ----------
+    block : str
+        Block or part name (the title).
+    items : sequence of overlays
+        Objects with ``t_behavioural``, ``behavioural``, ``t_spice``, ``spice``, ``signal``,
+        ``unit`` and optionally ``x_label`` (those of a verification or validation result).
+    prefix : {"verify", "validate"}
+        Which comparison it is (titles and the reference's label).
+    """
+    from matplotlib.figure import Figure
+
+    other = "ngspice (same equations)" if prefix == "verify" else "reference"
+    fig = Figure(figsize=(8, 2.8 * len(items)))
+    axes = fig.subplots(len(items), 1, squeeze=False)
+    for ax, o in zip(axes[:, 0], items, strict=True):
+        ax.plot(o.t_behavioural, o.behavioural, label="behavioural", lw=1.6)
+        ax.plot(o.t_spice, o.spice, "--", label=other, lw=1.2)
+        ax.set_ylabel(f"{o.signal} [{o.unit}]")
+        ax.set_xlabel(getattr(o, "x_label", "t [s]"))
+        ax.legend(loc="best")
+    fig.suptitle(f"{'solver verification' if prefix == 'verify' else 'validation'}: {block}")
+    fig.tight_layout()
+    return fig
+
+
+def plot_overlays(result, folder: str | Path, prefix: str = "verify") -> list[Path]:
+    """One PNG per block of ``result`` (a verification or validation result, its
+    ``overlays``) in ``folder`` (made), named ``{prefix}_{block}.png``; returns the paths."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    by_block: dict[str, list] = {}
+    for o in result.overlays:
+        by_block.setdefault(o.block, []).append(o)
+    return [save_figure(overlay_figure(block, items, prefix), folder / f"{prefix}_{block}.png")
+            for block, items in by_block.items()]

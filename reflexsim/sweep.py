@@ -21,7 +21,8 @@ from .params import BoardParams, ParameterError, field_spec, parse_quantity, wit
 from .race import on_time_s, run_race
 from .vector import reflex_batch
 
-__all__ = ["Axis", "parse_axis", "build_grid", "sweep_rows", "COLUMNS", "RULES", "plot_sweep"]
+__all__ = ["Axis", "parse_axis", "build_grid", "sweep_rows", "runnable_rows", "csv_cells",
+           "COLUMNS", "RULES", "plot_sweep"]
 
 #: Design rules checked per grid point and what a violation means.
 RULES: dict[str, str] = {
@@ -179,6 +180,34 @@ def sweep_rows(grid: Sequence[tuple[tuple[float, ...], BoardParams]], *,
         yield combo, _point(board)
         if progress is not None:
             progress(i + 1, len(grid))
+
+
+def runnable_rows(grid: Sequence[tuple[tuple[float, ...], BoardParams]]
+                  ) -> Iterator[tuple[tuple[float, ...], dict[str, Any]]]:
+    """:func:`sweep_rows`, with a point whose board trips at rest (ambient above the trip
+    level: no race to run) given an empty row and the reason as its note."""
+    from .params import check_runnable
+
+    for combo, board in grid:
+        try:
+            check_runnable(board)
+        except ParameterError as exc:
+            row: dict[str, Any] = dict.fromkeys(COLUMNS)
+            row.update(dict.fromkeys(RULES, False), note=str(exc))
+            yield combo, row
+            continue
+        yield from sweep_rows([(combo, board)])
+
+
+def csv_cells(combo: Sequence[float], row: dict[str, Any]) -> list[str]:
+    """One CSV record of a grid point: the axis values, then :data:`COLUMNS` (``""`` for
+    none, ``true``/``false``, floats in full precision)."""
+    cells = [repr(float(x)) for x in combo]
+    for col in COLUMNS:
+        v = row[col]
+        cells.append("" if v is None else str(v).lower() if isinstance(v, bool)
+                     else repr(float(v)) if isinstance(v, float) else str(v))
+    return cells
 
 
 def plot_sweep(axes: Sequence[Axis], results: Sequence[tuple[tuple[float, ...], dict]],

@@ -25,10 +25,12 @@ from .blocks import comparator as cmp
 from .blocks import thermistor as ntc
 from .brain import ADC_COUNTS, firmware_constants
 from .engine import simulate
-from .params import BoardParams, ParameterError, with_value
+from .errors import UserError
+from .params import BoardParams, ParameterError, field_spec, with_value
 
 __all__ = [
     "TuneResult",
+    "check_tune_target",
     "reachable_trip_range_c",
     "trip_to_pot",
     "pot_to_trip_c",
@@ -236,3 +238,36 @@ def tune(board: BoardParams | None = None, *, trip_temp_c: float | None = None,
         v_ref_v=float(cmp.reference_v(v, tuned.comparator)), v_trip_v=float(v_trip),
         offset_v=tuned.comparator.offset_v, release_temp_c=float(t_rel),
         adc_threshold=code, adc_threshold_temp_c=t_code, simulated_trip_temp_c=sim_t)
+
+
+def check_tune_target(board: BoardParams, trip_c: float, what: str) -> None:
+    """Refuse a trip temperature the board or the firmware cannot use, saying why.
+
+    The firmware's threshold (``brain.threshold_c``) must hold it, and it must lie above the
+    scenario's ambient air: a comparator set below ambient trips as soon as it is powered
+    and the 555 could never be handed back.
+
+    Parameters
+    ----------
+    board : BoardParams
+        The board (its scenario's ambient, °C).
+    trip_c : float
+        Wanted trip temperature (°C).
+    what : str
+        What the user gave (an option, e.g. ``"--trip-temp"``), for the message.
+
+    Raises
+    ------
+    UserError
+        Naming ``what``, the value (°C) and the allowed range.
+    """
+    spec = field_spec("brain.threshold_c")
+    lo, hi = spec.lo, spec.hi
+    amb = board.scenario.ambient_c
+    if not lo <= trip_c <= hi:
+        raise UserError(f"{what}: {trip_c:g} °C is outside the firmware threshold's range "
+                        f"[{lo:g}, {hi:g}] °C (brain.threshold_c, an int16 in 0.01 °C)")
+    if trip_c <= amb:
+        raise UserError(f"{what}: {trip_c:g} °C is not above the ambient "
+                        f"{amb:g} °C (scenario.ambient_c): the reflex would fire at rest; "
+                        f"allowed ({amb:g}, {hi:g}] °C")

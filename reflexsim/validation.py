@@ -12,31 +12,9 @@ import math
 from dataclasses import MISSING, Field, dataclass, field, fields
 from typing import Any
 
+from .errors import ParameterError
+
 __all__ = ["ParameterError", "FieldSpec", "param", "choice", "flag", "check_fields", "spec_of"]
-
-
-class ParameterError(ValueError):
-    """A parameter value that is of the wrong type, not finite or out of its physical range.
-
-    Parameters
-    ----------
-    name : str
-        Dotted field name, e.g. ``"thermistor.r25_ohm"``.
-    value : object
-        The offending value.
-    message : str
-        What is wrong and what is allowed.
-    """
-
-    def __init__(self, name: str, value: object, message: str) -> None:
-        self.name = name
-        self.value = value
-        self.message = message
-        super().__init__(f"{name} = {value!r}: {message}")
-
-    def with_prefix(self, prefix: str) -> ParameterError:
-        """The same error with ``prefix.`` in front of the field name."""
-        return ParameterError(f"{prefix}.{self.name}", self.value, self.message)
 
 
 @dataclass(frozen=True, slots=True)

@@ -1,22 +1,24 @@
-"""Figures 7, 8 and 9 of the paper from a learning run and its heatmaps (matplotlib, Agg),
-and the many-seed summary of ``reflexsim learn --seeds``."""
+"""Figures 7, 8 and 9 of the paper from a learning run and its heatmaps, and the many-seed
+summary of ``reflexsim learn --seeds``.
+
+Each figure is a :class:`matplotlib.figure.Figure` made directly (no :mod:`matplotlib.pyplot`):
+importing this module or drawing with it never changes the caller's backend.
+"""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle, Rectangle
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.lines import Line2D  # noqa: E402
-
-from .augment import Augmentation  # noqa: E402
-from .heatmap import HEAT_THRESHOLD, Heatmap  # noqa: E402
-from .loop import LearningRun  # noqa: E402
-from .scenes import Scene  # noqa: E402
+from .augment import Augmentation
+from .heatmap import HEAT_THRESHOLD, Heatmap
+from .loop import LearningRun
+from .scenes import Scene
 
 __all__ = ["plot_learning", "plot_heatmaps", "plot_augmentations", "plot_seeds"]
 
@@ -29,8 +31,9 @@ def plot_learning(run: LearningRun, path: str | Path) -> Path:
     """Fig. 7 (a–d) and Fig. 8 (losses) of one run, as one PNG."""
     recs = run.records
     k = np.arange(1, len(recs) + 1)
-    fig, axes = plt.subplots(5, 1, figsize=(8, 11), sharex=True,
-                             gridspec_kw={"height_ratios": [0.6, 1, 1.3, 1.3, 1.3]})
+    fig = Figure(figsize=(8, 11))
+    axes = fig.subplots(5, 1, sharex=True,
+                        gridspec_kw={"height_ratios": [0.6, 1, 1.3, 1.3, 1.3]})
     a, b, c, d, e = axes
     trained = np.array([r.trained for r in recs])
     a.vlines(k[trained], 0, 1, color="tab:green")
@@ -67,7 +70,6 @@ def plot_learning(run: LearningRun, path: str | Path) -> Path:
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return path
 
 
@@ -76,7 +78,7 @@ def _overlay(ax, scene: Scene, heat: Heatmap, title: str, plate_hot) -> object:
     im = ax.imshow(heat.pixels, cmap="inferno", alpha=0.55, vmin=0.0, vmax=1.0)
     ax.contour(heat.pixels, levels=[HEAT_THRESHOLD], colors="cyan", linewidths=0.8)
     for p, hot in zip(scene.plates, plate_hot, strict=True):
-        ax.add_patch(plt.Circle((p.cx, p.cy), p.radius_px, fill=False, lw=0.9,
+        ax.add_patch(Circle((p.cx, p.cy), p.radius_px, fill=False, lw=0.9,
                                 ls="-" if hot else "--", color="white"))
     ax.set_title(title, fontsize=8)
     ax.set_axis_off()
@@ -94,8 +96,8 @@ def plot_heatmaps(items: Sequence[tuple[Scene, Heatmap, str]], path: str | Path,
     n = len(items)
     cols = min(columns, n)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols + 0.8, 2.9 * rows + 0.5),
-                             squeeze=False)
+    fig = Figure(figsize=(3.6 * cols + 0.8, 2.9 * rows + 0.5))
+    axes = fig.subplots(rows, cols, squeeze=False)
     im = None
     for ax, (scene, heat, title) in zip(axes.ravel(), items, strict=False):
         im = _overlay(ax, scene, heat, title, [bool(plate_hot(p.temp_c)) for p in scene.plates])
@@ -111,7 +113,6 @@ def plot_heatmaps(items: Sequence[tuple[Scene, Heatmap, str]], path: str | Path,
     fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
     path = Path(path)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return path
 
 
@@ -130,12 +131,13 @@ def plot_augmentations(run: LearningRun, path: str | Path, columns: int = 5) -> 
     n = len(images)
     cols = min(columns, n)
     rows = (n + cols - 1) // cols
-    fig, axes = plt.subplots(rows, cols, figsize=(2.6 * cols, 2.25 * rows + 0.4), squeeze=False)
+    fig = Figure(figsize=(2.6 * cols, 2.25 * rows + 0.4))
+    axes = fig.subplots(rows, cols, squeeze=False)
     for ax, t, a in zip(axes.ravel(), images, augs, strict=False):
         ax.imshow(t.image)
         for boxes, colour in ((t.hot, "red"), (t.cold, "deepskyblue")):
             for b in boxes:
-                ax.add_patch(plt.Rectangle((b.x0 - 2, b.y0 - 2), b.width + 4, b.height + 4,
+                ax.add_patch(Rectangle((b.x0 - 2, b.y0 - 2), b.width + 4, b.height + 4,
                                            fill=False, lw=1.6, color=colour))
         ax.set_title(f"{t.split}: {_aug_text(a)}", fontsize=6.5)
         ax.set_axis_off()
@@ -149,7 +151,6 @@ def plot_augmentations(run: LearningRun, path: str | Path, columns: int = 5) -> 
     fig.tight_layout(rect=(0.0, 0.05, 1.0, 0.97))
     path = Path(path)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return path
 
 
@@ -159,7 +160,8 @@ def plot_seeds(summary: dict, path: str | Path) -> Path:
     seeds = [r["seed"] for r in rows]
     got = [r["latter_half_perfect"] for r in rows]
     of = max((r["of"] for r in rows), default=0)
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 3.4), gridspec_kw={"width_ratios": [2.2, 1]})
+    fig = Figure(figsize=(10, 3.4))
+    a, b = fig.subplots(1, 2, gridspec_kw={"width_ratios": [2.2, 1]})
     a.bar(seeds, got, color=["tab:green" if g == of else "tab:orange" for g in got])
     a.axhline(of, color="grey", lw=0.8, ls=":")
     a.set_xlabel("seed")
@@ -173,5 +175,4 @@ def plot_seeds(summary: dict, path: str | Path) -> Path:
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return path

@@ -31,7 +31,7 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..cli import UserError
+from ..errors import BuildError, ToolchainError
 from ..params import BoardParams
 from .fwconfig import FIRMWARE_DIR, render_config_header
 
@@ -74,14 +74,6 @@ _CXX_FLAGS = ["-std=gnu++11", "-fpermissive", "-fno-exceptions", "-fno-threadsaf
 _SKETCH_WARNINGS = ["-Wall", "-Wextra"]
 _CORE_WARNINGS = ["-w"]  # the IDE's default ("compiler.warning_flags=-w")
 _LINK_FLAGS = ["-mmcu=" + MCU, "-Os", "-g", "-flto", "-fuse-linker-plugin", "-Wl,--gc-sections"]
-
-
-class ToolchainError(UserError):
-    """avr-gcc, avr-libc or the Arduino core is missing."""
-
-
-class BuildError(UserError):
-    """The sketch did not compile or link."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -38,6 +38,7 @@ from ..engine import Simulator
 from ..events import EventLog
 from ..params import BoardParams, check_runnable, field_spec
 from ..validation import ParameterError
+from .control import CONTROL_HELP
 from .cosim import FirmwareBrain
 from .simavr import pin_id
 
@@ -79,16 +80,6 @@ def check_scenario_value(name: str, value: float) -> float:
     :class:`~reflexsim.validation.ParameterError` naming it, its unit and range."""
     field_spec(SCENARIO_FIELDS[name]).check(name, value)
     return float(value)
-
-CONTROL_HELP = """control lines (stdin of `reflexsim serve`), one per line:
-  object <degC>          temperature of the next object placed
-  ambient <degC>         ambient air (applies from the next placement)
-  contact_delay <s>      delay from GRIP (or place) to thermal contact
-  place [delay_s]        place the object now (contact after delay_s, default contact_delay)
-  remove                 take the object away (bead cools in air)
-  grip_places on|off     whether the firmware's GRIP places the object (default on)
-  status                 print the emulator's state as one line
-  quit                   exit (as SIGINT/SIGTERM)"""
 
 
 @dataclass(frozen=True, slots=True)

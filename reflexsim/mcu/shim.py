@@ -20,7 +20,7 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-from ..cli import UserError
+from ..errors import ShimError
 from .build import cache_dir
 
 __all__ = ["ShimError", "CDEF", "SIMAVR_INCLUDE", "load_shim",
@@ -73,10 +73,6 @@ uint64_t rs_uart_xoffs(rs_sim *s);
 int rs_uart_xon(rs_sim *s);
 int rs_eeprom(rs_sim *s, uint8_t *buf, uint16_t offset, uint32_t size, int write);
 """
-
-
-class ShimError(UserError):
-    """The simavr shim could not be built or loaded."""
 
 
 def _source() -> str:

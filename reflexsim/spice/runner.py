@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import SpiceError
 from ..trace import Trace
 from .rawfile import read_raw, unit_of
 
@@ -53,14 +54,6 @@ _TIMESTEP = re.compile(r"timestep too small.*?time\s*=\s*([-+0-9.eE]+)", re.IGNO
 _MEAS_FAILED = re.compile(r"^(Error: measure|\s*\.meas)", re.IGNORECASE)
 
 CLI_TIMEOUT_S = 600.0
-
-
-class SpiceError(RuntimeError):
-    """ngspice failed on a netlist (message names the netlist and ngspice's words)."""
-
-    def __init__(self, netlist: str, message: str) -> None:
-        self.netlist = netlist
-        super().__init__(f"ngspice failed on {netlist}: {message}")
 
 
 class SpiceNotFoundError(SpiceError):

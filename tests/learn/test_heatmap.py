@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from reflexsim.learn.cli import UNSEEN_SPEC
 from reflexsim.learn.detect import detect_markers
+from reflexsim.learn.experiments import UNSEEN_SPEC
 from reflexsim.learn.heatmap import (
     extract_cutout,
     first_cutout,

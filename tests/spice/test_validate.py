@@ -11,8 +11,8 @@ from dataclasses import replace
 import pytest
 
 from reflexsim.cli import main
+from reflexsim.cli import validate as spice_cli
 from reflexsim.params import BoardParams, with_value
-from reflexsim.spice import cli as spice_cli
 from reflexsim.spice.validate import TOL, read_motor_table, read_ntc_table, run_validation
 
 #: The issue's goals, per part: (tolerance ceiling, unit).

@@ -10,7 +10,7 @@ import math
 
 import pytest
 
-from reflexsim.spice import cli as spice_cli
+from reflexsim.cli import verify as spice_cli
 
 BLOCKS = ("comparator", "timer555", "fet_inverter", "divider", "hbridge", "motor", "board")
 

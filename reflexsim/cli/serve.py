@@ -5,22 +5,15 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .cli import UserError
-from .cli_checks import PORT_MAX, number
-from .params import SET_HELP, BoardParams, apply_sets, load_toml
-from .validation import ParameterError
+from ..errors import ParameterError, UserError
+from .checks import PORT_MAX, number
+from .options import board_from_args, common
 
 __all__ = ["register"]
 
 
-def _board(args: argparse.Namespace) -> BoardParams:
-    return apply_sets(load_toml(args.params) if args.params else BoardParams(), args.set)
-
-
 def _serve(args: argparse.Namespace) -> int:
-    from .cli_checks import check_writable
-    from .mcu.cli import elf_for
-    from .mcu.serve import (
+    from ..mcu.serve import (
         EmulatedNano,
         PtyPort,
         Scenario,
@@ -29,8 +22,10 @@ def _serve(args: argparse.Namespace) -> int:
         scenario_board,
         serve,
     )
+    from .checks import check_writable
+    from .firmware import elf_for
 
-    board = _board(args)
+    board = board_from_args(args)
     sc = board.scenario
     flags = {"object_temp_c": "--object-temp", "ambient_c": "--ambient",
              "contact_delay_s": "--contact-delay"}
@@ -66,7 +61,7 @@ def _serve(args: argparse.Namespace) -> int:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``serve`` command."""
-    from .mcu.serve import CONTROL_HELP
+    from ..mcu.control import CONTROL_HELP
 
     p = subparsers.add_parser(
         "serve", help="emulated Nano (firmware in simavr + board) on a pty or TCP port",
@@ -87,10 +82,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--duration", type=number("s", 0.0, 1e7, lo_open=True, allow_inf=True),
                    default=float("inf"), metavar="S",
                    help="stop after S simulated seconds (default: run until signalled)")
-    p.add_argument("--params", metavar="FILE", help="board TOML")
-    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
-                   help=SET_HELP)
-    from .mcu.cli import add_firmware_options
+    common(p, params_help="board TOML")
+    from .firmware import add_firmware_options
 
     add_firmware_options(p)
     p.add_argument("--object-temp", type=float, metavar="DEGC",

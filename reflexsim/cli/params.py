@@ -7,26 +7,16 @@ import json
 import sys
 from pathlib import Path
 
-from .params import SET_HELP, BoardParams, apply_sets, dump_toml, iter_fields, load_toml
+from .options import board_from_args, common
 
-__all__ = ["register", "board_from_args", "add_param_options", "params_table"]
-
-
-def add_param_options(p: argparse.ArgumentParser) -> None:
-    """``--params FILE`` and the repeatable ``--set PART.FIELD=VALUE``."""
-    p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
-    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
-                   help=SET_HELP)
+__all__ = ["register", "params_table"]
 
 
-def board_from_args(args: argparse.Namespace) -> BoardParams:
-    """``--params`` (or the defaults) with every ``--set`` applied."""
-    base = load_toml(args.params) if getattr(args, "params", None) else BoardParams()
-    return apply_sets(base, getattr(args, "set", None))
+def params_table(board) -> list[dict]:
+    """One record per parameter of ``board`` (:class:`~reflexsim.params.BoardParams`): name,
+    value, unit, range, kind and source."""
+    from ..params import iter_fields
 
-
-def params_table(board: BoardParams) -> list[dict]:
-    """One record per parameter: name, value, unit, range, kind and source."""
     rows = []
     for name, value, spec in iter_fields(board):
         rows.append({"name": name, "value": value, "unit": spec.unit, "kind": spec.kind,
@@ -45,6 +35,8 @@ def _fmt_value(v) -> str:
 
 
 def _params(args: argparse.Namespace) -> int:
+    from ..params import dump_toml
+
     board = board_from_args(args)
     if args.toml is not None:
         text = dump_toml(board, comments=True)
@@ -76,7 +68,7 @@ def register(sub) -> None:
                                    "applied) with its value, unit, allowed range and datasheet "
                                    "source; --toml writes a commented TOML that loads back "
                                    "identically.")
-    add_param_options(p)
+    common(p)
     g = p.add_mutually_exclusive_group()
     g.add_argument("--toml", nargs="?", const="-", metavar="FILE",
                    help="write the commented TOML to FILE (default: stdout)")

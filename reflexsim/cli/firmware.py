@@ -9,16 +9,16 @@ import shutil
 import sys
 from pathlib import Path
 
-from ..params import SET_HELP, BoardParams, apply_sets, load_toml
+from .options import add_json_option, board_from_args, common
 
 __all__ = ["register", "add_firmware_options", "firmware_for", "elf_for"]
 
 
-def _board(args: argparse.Namespace) -> BoardParams | None:
+def _board(args: argparse.Namespace):
     """``None`` (the committed header) unless ``--params`` or ``--set`` is given."""
     if not args.params and not args.set:
         return None
-    return apply_sets(load_toml(args.params) if args.params else BoardParams(), args.set)
+    return board_from_args(args)
 
 
 def add_firmware_options(p: argparse.ArgumentParser) -> None:
@@ -31,11 +31,11 @@ def add_firmware_options(p: argparse.ArgumentParser) -> None:
                    help="a firmware ELF already built for the ATmega328P (16 MHz) to run")
 
 
-def firmware_for(args: argparse.Namespace, board: BoardParams | None):
+def firmware_for(args: argparse.Namespace, board):
     """The :class:`~reflexsim.mcu.build.BuildResult` that ``--sketch`` / ``--elf`` (or
     neither: the project's sketch) select, built for ``board``."""
-    from .build import build_firmware, prebuilt_firmware
-    from .fwconfig import FIRMWARE_DIR
+    from ..mcu.build import build_firmware, prebuilt_firmware
+    from ..mcu.fwconfig import FIRMWARE_DIR
 
     if getattr(args, "elf", None):
         return prebuilt_firmware(args.elf)
@@ -44,13 +44,14 @@ def firmware_for(args: argparse.Namespace, board: BoardParams | None):
                           force=getattr(args, "force", False))
 
 
-def elf_for(args: argparse.Namespace, board: BoardParams) -> Path:
+def elf_for(args: argparse.Namespace, board) -> Path:
     """The ELF path of :func:`firmware_for` (what ``race --engine cosim`` and ``serve`` run)."""
     return firmware_for(args, board).elf
 
 
 def _build(args: argparse.Namespace) -> int:
-    from .build import NANO_FLASH_BYTES, NANO_RAM_BYTES, avrdude_command
+    from ..mcu.build import NANO_FLASH_BYTES, NANO_RAM_BYTES, avrdude_command
+    from ..params import BoardParams
 
     board = _board(args)
     if board is None and args.sketch:
@@ -87,8 +88,9 @@ def _build(args: argparse.Namespace) -> int:
 
 
 def _config(args: argparse.Namespace) -> int:
-    from ..cli import UserError
-    from .fwconfig import CONFIG_HEADER, render_config_header
+    from ..errors import UserError
+    from ..mcu.fwconfig import CONFIG_HEADER, render_config_header
+    from ..params import BoardParams
 
     text = render_config_header(_board(args) or BoardParams())
     target = Path(args.output) if args.output else CONFIG_HEADER
@@ -98,7 +100,7 @@ def _config(args: argparse.Namespace) -> int:
             raise UserError(f"{target} is out of date; run `reflexsim firmware config --write`")
         print(f"{target} is up to date")
     elif args.write or args.output:
-        from ..cli_checks import check_writable
+        from .checks import check_writable
 
         check_writable(target, "--output")
         target.write_text(text, encoding="utf-8")
@@ -108,16 +110,11 @@ def _config(args: argparse.Namespace) -> int:
     return 0
 
 
-def _param_options(p: argparse.ArgumentParser, params_help: str) -> None:
-    p.add_argument("--params", metavar="FILE", help=params_help)
-    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
-                   help=SET_HELP)
-
-
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``firmware`` command group."""
     p = subparsers.add_parser("firmware", help="build the Arduino sketch, generate its config",
                               description="The reflex_gripper Arduino sketch (the brain).")
+    common(p, board=False)
     sub = p.add_subparsers(dest="firmware_command", metavar="ACTION")
     sub.required = True
 
@@ -126,19 +123,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                                    "Arduino Nano (ATmega328P, 16 MHz) against Debian's Arduino "
                                    "core; print the ELF and HEX paths, a flash/RAM report and "
                                    "the avrdude command that flashes a Nano.")
-    _param_options(b, "board TOML; generates the config header from it instead of the "
-                      "committed one")
+    common(b, params_help="board TOML; generates the config header from it instead of the "
+                          "committed one")
     add_firmware_options(b)
     b.add_argument("--output-dir", metavar="DIR", help="also copy the ELF and HEX into DIR")
     b.add_argument("--port", default="/dev/ttyUSB0",
                    help="serial port in the printed avrdude command (default /dev/ttyUSB0)")
     b.add_argument("--force", action="store_true", help="rebuild even if cached")
-    b.add_argument("--json", action="store_true", help="print the report as JSON")
+    add_json_option(b, "print the report as JSON")
     b.set_defaults(handler=_build)
 
     c = sub.add_parser("config", help="generate reflex_config.h from the board parameters",
                        description="Print, write or check the sketch's generated config header.")
-    _param_options(c, "board TOML (default: built-in defaults)")
+    common(c, params_help="board TOML (default: built-in defaults)")
     g = c.add_mutually_exclusive_group()
     g.add_argument("--write", action="store_true", help="write the header into the sketch")
     g.add_argument("--check", action="store_true", help="fail if the header is out of date")

@@ -6,14 +6,13 @@ from __future__ import annotations
 import sys
 from typing import Any
 
-from tqdm import tqdm
-
-__all__ = ["progress", "add_quiet_option"]
+__all__ = ["progress"]
 
 
 def progress(total: int | None, desc: str, unit: str = "it", *, quiet: bool = False,
-             file: Any = None) -> tqdm:
-    """A progress bar on ``file`` (standard error) with elapsed time and ETA.
+             file: Any = None) -> Any:
+    """A :class:`tqdm.tqdm` progress bar on ``file`` (standard error) with elapsed time and
+    ETA.
 
     Parameters
     ----------
@@ -24,11 +23,7 @@ def progress(total: int | None, desc: str, unit: str = "it", *, quiet: bool = Fa
     quiet : bool
         Show nothing.
     """
+    from tqdm import tqdm
+
     return tqdm(total=total, desc=desc, unit=unit, file=file or sys.stderr, disable=quiet,
                 leave=False, dynamic_ncols=True)
-
-
-def add_quiet_option(p) -> None:
-    """``--quiet``: no progress bar (results and errors still print)."""
-    p.add_argument("--quiet", "-q", action="store_true",
-                   help="no progress bar on stderr")

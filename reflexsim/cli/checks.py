@@ -16,7 +16,7 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from .cli import UserError
+from ..errors import UserError
 
 __all__ = [
     "number",

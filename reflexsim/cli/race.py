@@ -6,15 +6,12 @@ import argparse
 import json
 import sys
 
-from .params import SET_HELP, BoardParams, apply_sets, check_runnable, from_dict, load_toml
+from .options import add_json_option, add_plot_option, board_from_args, common, png, wrote
 
 __all__ = ["register", "scenario_overrides", "load_board"]
 
 
-def _add_common(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--params", metavar="FILE", help="board parameters (TOML)")
-    p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
-                   help=SET_HELP)
+def _add_scenario(p: argparse.ArgumentParser) -> None:
     p.add_argument("--object-temp", type=float, metavar="C",
                    help="temperature of the held object (°C; default 60)")
     p.add_argument("--ambient", type=float, metavar="C", help="ambient temperature (°C)")
@@ -34,23 +31,22 @@ def scenario_overrides(args: argparse.Namespace) -> dict:
     return out
 
 
-def load_board(args: argparse.Namespace) -> BoardParams:
-    """Parameters from ``--params``, then ``--set`` items, then command-line scenario values."""
-    base = load_toml(args.params) if getattr(args, "params", None) else BoardParams()
-    base = apply_sets(base, getattr(args, "set", None))
+def load_board(args: argparse.Namespace):
+    """Parameters from ``--params``, then ``--set`` items, then command-line scenario values
+    (a :class:`~reflexsim.params.BoardParams` checked to be runnable)."""
+    from ..params import check_runnable, from_dict
+
+    base = board_from_args(args)
     over = scenario_overrides(args)
     return check_runnable(from_dict({"scenario": over}, base=base) if over else base)
 
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Every output path writable before the race runs."""
-    from .cli_checks import check_writable
+    from .checks import check_writable
 
     if args.plot:
-        from pathlib import Path
-
-        out = Path(args.plot)
-        check_writable(out if out.suffix else out.with_suffix(".png"), "--plot")
+        check_writable(png(args.plot), "--plot")
     for flag, prefix, exts in (("--trace", args.trace, ("reflex.csv", "brain.csv")),
                                ("--events", args.events, ("reflex.jsonl", "brain.jsonl"))):
         for ext in exts if prefix else ():
@@ -59,34 +55,29 @@ def _check_outputs(args: argparse.Namespace) -> None:
         check_writable(args.vcd, "--vcd")
 
 
-def _wrote(path) -> None:
-    print(f"wrote {path}", file=sys.stderr)
-
-
 def _race(args: argparse.Namespace) -> int:
     board = load_board(args)
     _check_outputs(args)
     if args.engine == "cosim":
-        from .mcu.cli import elf_for
-        from .mcu.cosim import run_race_cosim
+        from ..errors import UserError
+        from ..mcu.cosim import run_race_cosim
+        from .firmware import elf_for
 
         if args.plot or args.trace or args.events:
-            from .cli import UserError
-
             raise UserError("--plot, --trace and --events need the behavioural engine; "
                             "with --engine cosim use --vcd FILE")
         result = run_race_cosim(board, vcd_path=args.vcd, elf=elf_for(args, board))
         if args.vcd:
-            _wrote(args.vcd)
+            wrote(args.vcd)
         summary = result
         race = None
     else:
         if args.sketch or args.elf:
-            from .cli import UserError
+            from ..errors import UserError
 
             raise UserError("--sketch and --elf need --engine cosim (the firmware runs in "
                             "simavr)")
-        from .race import run_race
+        from ..race import run_race
 
         race = run_race(board, record=True)  # the trace also feeds the motor design rules
         summary = race.to_dict()
@@ -96,28 +87,24 @@ def _race(args: argparse.Namespace) -> int:
                       f"exceeds {rule['limit']:.3g} {rule['unit']} ({rule['note']})",
                       file=sys.stderr)
     if args.plot and race is not None:
-        from pathlib import Path
+        from ..plot import plot_race
 
-        from .plot import plot_race
-
-        out = Path(args.plot)
-        out = out if out.suffix else out.with_suffix(".png")  # matplotlib would add it
-        _wrote(plot_race(race, out))
+        wrote(plot_race(race, png(args.plot)))
     if args.trace and race is not None:
         for run, res in (("reflex", race.reflex_run), ("brain", race.brain_run)):
             res.trace.to_csv(f"{args.trace}.{run}.csv")
-            _wrote(f"{args.trace}.{run}.csv")
+            wrote(f"{args.trace}.{run}.csv")
     if args.events and race is not None:
         for run, res in (("reflex", race.reflex_run), ("brain", race.brain_run)):
             res.events.to_jsonl(f"{args.events}.{run}.jsonl")
-            _wrote(f"{args.events}.{run}.jsonl")
+            wrote(f"{args.events}.{run}.jsonl")
     if args.vcd and race is not None:
-        from .mcu.vcd import write_race_vcd
+        from ..mcu.vcd import write_race_vcd
 
         write_race_vcd(args.vcd, {"reflex": race.reflex_run, "brain": race.brain_run},
                        max(float(race.reflex_run.trace.t_s[-1]),
                            float(race.brain_run.trace.t_s[-1])))
-        _wrote(args.vcd)
+        wrote(args.vcd)
     if args.json:
         print(json.dumps(summary, indent=2))
     else:
@@ -146,17 +133,18 @@ def register(sub) -> None:
     p = sub.add_parser("race", help="race the reflex against the firmware brain (Fig. 4)",
                        description="Simulate the held object turning hot, once with the "
                                    "reflex and once brain-only, and compare the releases.")
-    _add_common(p)
+    common(p)
+    _add_scenario(p)
     p.add_argument("--engine", choices=("behavioural", "cosim"), default="behavioural",
                    help="brain model: behavioural timing model or the real firmware in simavr")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--plot", metavar="FILE.png", help="draw Fig. 4 into this file")
+    add_json_option(p)
+    add_plot_option(p, "draw Fig. 4 into this file")
     p.add_argument("--trace", metavar="PREFIX", help="write both traces as PREFIX.*.csv")
     p.add_argument("--events", metavar="PREFIX", help="write both event streams as JSON Lines")
     p.add_argument("--vcd", metavar="FILE",
                    help="write both runs as VCD: board logic levels and (cosim) MCU pins as "
                         "wires, v_div, v_cap, i_motor, ... as real variables")
-    from .mcu.cli import add_firmware_options
+    from .firmware import add_firmware_options
 
     add_firmware_options(p)
     p.set_defaults(handler=_race)

@@ -1,0 +1,72 @@
+"""Work-size estimates of long experiments: a short pilot run on this machine, scaled.
+
+The command line refuses (or asks to confirm) work beyond its limits from these estimates
+(:func:`reflexsim.cli.checks.check_work`); the estimates themselves are library functions.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Sequence
+
+__all__ = ["MC_PILOT", "SWEEP_ROW_BYTES", "estimate_montecarlo", "estimate_sweep_seconds",
+           "memory_limit_bytes"]
+
+#: Variants timed by the pilot run behind a Monte Carlo estimate (one chunk's worth).
+MC_PILOT = 512
+#: Memory one sweep grid point keeps (bytes): its BoardParams (~60 fields) and its row.
+SWEEP_ROW_BYTES = 8192
+
+
+def estimate_montecarlo(board, n: int, spec) -> tuple[float, float]:
+    """``(seconds, bytes)`` a Monte Carlo run of ``n`` variants needs, scaled from a pilot
+    run of :data:`MC_PILOT` variants on this machine (wall time in this process; peak memory
+    as twice the result columns: the chunks and their concatenation).
+
+    Parameters
+    ----------
+    board : BoardParams
+        Nominal board.
+    n : int
+        Variants wanted.
+    spec : MonteCarloSpec or None
+        Tolerances and yield spec (``None``: the defaults).
+    """
+    from .montecarlo import run_montecarlo
+
+    t0 = time.perf_counter()
+    pilot = run_montecarlo(board, MC_PILOT, seed=0, spec=spec)
+    dt = time.perf_counter() - t0
+    per_variant = sum(c.nbytes for c in pilot.columns.values()) / MC_PILOT
+    return dt * n / MC_PILOT, 2.0 * per_variant * n
+
+
+def estimate_sweep_seconds(base, axes: Sequence, points: int) -> float:
+    """Wall time (s) a sweep of ``points`` grid points needs: one point's race, timed here,
+    times ``points``.
+
+    Parameters
+    ----------
+    base : BoardParams
+        Board the axes vary.
+    axes : sequence of :class:`~reflexsim.sweep.Axis`
+        The sweep's axes (the first value of each is raced).
+    points : int
+        Grid points of the whole sweep.
+    """
+    from .sweep import build_grid, sweep_rows
+
+    first = build_grid(base, [type(a)(a.name, a.values[:1]) for a in axes])
+    t0 = time.perf_counter()
+    for _ in sweep_rows(first):
+        pass
+    return (time.perf_counter() - t0) * points
+
+
+def memory_limit_bytes() -> float:
+    """Half the machine's physical memory (bytes)."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE") / 2
+    except (ValueError, OSError):  # pragma: no cover - not POSIX
+        return 2.0**31
