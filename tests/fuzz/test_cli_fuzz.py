@@ -109,10 +109,10 @@ def test_hostile_parameter_files(hostile_files, cmd, name):
 OUTPUTS = [
     ["race", "--plot", "{bad}"], ["race", "--trace", "{bad}"], ["race", "--events", "{bad}"],
     ["race", "--engine", "cosim", "--vcd", "{bad}"],
-    ["montecarlo", "--n", "8", "--csv", "{bad}"], ["montecarlo", "--n", "8", "--plot", "{bad}"],
+    ["montecarlo", "--n", "8", "--csv", "{bad}"], ["montecarlo", "--n", "8", "--plot-dir", "{bad}"],
     ["sweep", "comparator.pot_ratio=0.6:0.7:2", "--csv", "{bad}"],
     ["sweep", "comparator.pot_ratio=0.6:0.7:2", "--plot", "{bad}"],
-    ["crosscheck", "--plot", "{bad}"],
+    ["crosscheck", "--plot-dir", "{bad}"],
     ["learn", "--configs", "1", "--no-progress", "--plot", "{bad}"],
     ["heatmap", "--configs", "1", "--no-progress", "--out", "{bad}"],
     ["firmware", "config", "--write", "--output", "{bad}"],
@@ -121,7 +121,7 @@ OUTPUTS = [
 
 
 def _is_dir_option(cmd: list[str]) -> bool:
-    return cmd[-2] == "--plot" and cmd[0] in ("montecarlo", "sweep", "crosscheck")
+    return cmd[-2] == "--plot-dir" and cmd[0] in ("montecarlo", "crosscheck")
 
 
 def _is_prefix_option(cmd: list[str]) -> bool:

@@ -62,5 +62,5 @@ def test_table_and_plots(verification_result, tmp_path):
 def test_cli_registers_verify_and_its_old_name(name):
     ap = argparse.ArgumentParser()
     spice_cli.register(ap.add_subparsers())
-    args = ap.parse_args([name, "--json", "--plot", "out"])
-    assert args.json and args.plot == "out" and args.handler.__name__ == "_handle_verify"
+    args = ap.parse_args([name, "--json", "--plot-dir", "out"])
+    assert args.json and args.plot_dir == "out" and args.handler.__name__ == "_handle_verify"

@@ -9,7 +9,7 @@ from reflexsim.cli import main
 
 def test_block_selection_and_progress(capsys, tmp_path):
     assert main(["crosscheck", "--block", "comparator", "--block", "timer555", "--json",
-                 "--plot", str(tmp_path)]) == 0
+                 "--plot-dir", str(tmp_path)]) == 0
     cap = capsys.readouterr()
     out = json.loads(cap.out)  # stdout is the JSON alone
     assert out["all_pass"]

@@ -33,7 +33,8 @@ def test_sweep_design_rules_and_plot(tmp_path, capsys):
     # A firmware that resets the 555 1 ms after it senses Q ends the override long before the
     # ~22 ms the fingers need; a 1 A current limit, below the ~1.8 A the motor draws at 30 V.
     args = ["sweep", "brain.reset_delay_s=0.001:0.1:2", "motor.current_limit_a=1:2:2",
-            "--csv", str(out), "--plot", str(tmp_path / "p")]
+            "--csv", str(out), "--plot", str(tmp_path / "p" / "sweep.png")]
+    (tmp_path / "p").mkdir()  # --plot names the file now (it took the folder before)
     assert main(args) == 0
     err = capsys.readouterr().err
     assert "brain.reset_delay_s=0.001, motor.current_limit_a=1: the override ends" in err
@@ -63,7 +64,7 @@ def test_sweep_integer_axis_and_holes_say_why(tmp_path, capsys):
     assert all(r["speedup_motion"] for r in rows)
     out2 = tmp_path / "cold.csv"
     assert main(["sweep", "scenario.object_temp_c=30:60:2", "--csv", str(out2),
-                 "--plot", str(tmp_path / "q")]) == 0
+                 "--plot", str(tmp_path / "q.png")]) == 0
     err = capsys.readouterr().err
     with out2.open(encoding="utf-8", newline="") as fh:
         cold, hot = list(csv.DictReader(fh))
