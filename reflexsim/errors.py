@@ -16,6 +16,10 @@ each class to a one-line message and an exit code in one place (:func:`exit_code
     │   └── ShimError                 the simavr shim could not be built or loaded
     ├── DeviceError                   a serial device did not answer or went away
     │                                 (device.py adds MalformedLineError, CommandError)
+    ├── ProtocolError (ValueError)    a serial line that breaks the protocol
+    ├── TraceError (ValueError)       a trace whose data is inconsistent
+    ├── RawFileError (ValueError)     an ngspice raw file reflexsim cannot read
+    ├── VendorModelError (ValueError) a vendor model file reflexsim cannot use
     └── UserError                     input the command line rejects (an option, a path)
 
 This module imports nothing from reflexsim, so every module may import it.
@@ -33,6 +37,10 @@ __all__ = [
     "BuildError",
     "ShimError",
     "DeviceError",
+    "ProtocolError",
+    "TraceError",
+    "RawFileError",
+    "VendorModelError",
     "UserError",
     "EXIT_USAGE",
     "EXIT_FAILED",
@@ -126,6 +134,23 @@ class ShimError(FirmwareError):
 
 class DeviceError(ReflexsimError):
     """The device did not answer, went away, or the port could not be opened."""
+
+
+class ProtocolError(ReflexsimError, ValueError):
+    """A line that breaks the protocol (bad checksum, malformed fields)."""
+
+
+class TraceError(ReflexsimError, ValueError):
+    """A trace whose data is inconsistent (shape, time order, non-finite values)."""
+
+
+class RawFileError(ReflexsimError, ValueError):
+    """A raw file that reflexsim cannot read (complex data, truncated, unknown layout)."""
+
+
+class VendorModelError(ReflexsimError, ValueError):
+    """A vendor model file reflexsim cannot use; the message names the file, the line (where
+    there is one) and what to change."""
 
 
 class UserError(ReflexsimError):

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from .errors import ProtocolError
+
 __all__ = [
     "MICROS_WRAP",
     "SEQ_WRAP",
@@ -43,10 +45,6 @@ DEVICE_KINDS = {
     # The gripper's release sensor: on the bench, the release itself.
     "release": "release.clear",
 }
-
-
-class ProtocolError(ValueError):
-    """A line that breaks the protocol (bad checksum, malformed fields)."""
 
 
 def checksum(text: str | bytes) -> int:

@@ -10,11 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import TraceError
+
 __all__ = ["Trace", "TraceError"]
-
-
-class TraceError(ValueError):
-    """A trace whose data is inconsistent (shape, time order, non-finite values)."""
 
 
 @dataclass(frozen=True, eq=False)

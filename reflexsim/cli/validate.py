@@ -48,7 +48,7 @@ def format_validation_table(result) -> str:
 def _handle_validate(args) -> int:
     from ..errors import UserError
     from ..spice.validate import run_validation
-    from ..spice.vendor import VendorModelError, parse_model_option
+    from ..spice.vendor import parse_model_option
     from .checks import check_writable_dir
     from .progress import progress
 
@@ -60,17 +60,14 @@ def _handle_validate(args) -> int:
     if unknown:
         raise UserError(f"--part {unknown[0]}: unknown part; allowed: "
                         f"{', '.join(VALIDATED_PARTS)}")
-    try:
-        models = [parse_model_option(m) for m in args.model]
-        n = len([p for p in VALIDATED_PARTS if parts is None or p in parts]) + len(models)
-        with progress(n, "validate", "part", quiet=args.quiet) as bar:
-            def tick(part: str) -> None:
-                bar.set_postfix_str(part)
-                bar.update(1)
+    models = [parse_model_option(m) for m in args.model]
+    n = len([p for p in VALIDATED_PARTS if parts is None or p in parts]) + len(models)
+    with progress(n, "validate", "part", quiet=args.quiet) as bar:
+        def tick(part: str) -> None:
+            bar.set_postfix_str(part)
+            bar.update(1)
 
-            result = run_validation(board, vendor_models=models, parts=parts, on_part=tick)
-    except VendorModelError as exc:
-        raise UserError(str(exc)) from None
+        result = run_validation(board, vendor_models=models, parts=parts, on_part=tick)
     if args.plot_dir:
         for p in plot_overlays(result, args.plot_dir, prefix="validate"):
             print(f"wrote {p}", file=sys.stderr)

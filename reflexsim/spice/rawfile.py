@@ -6,13 +6,10 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import RawFileError
 from ..trace import Trace
 
 __all__ = ["RawFileError", "read_raw", "unit_of"]
-
-
-class RawFileError(ValueError):
-    """A raw file that reflexsim cannot read (complex data, truncated, unknown layout)."""
 
 
 def unit_of(vector_name: str, kind: str = "") -> str:

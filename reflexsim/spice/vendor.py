@@ -24,6 +24,7 @@ import re
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from ..errors import VendorModelError
 from .devices import ReferenceModel
 
 __all__ = ["VendorModelError", "VendorSpec", "parse_model_option", "load_vendor_model",
@@ -61,11 +62,6 @@ _REFUSED: tuple[tuple[re.Pattern[str], str], ...] = (
 _SUBCKT = re.compile(r"^\s*\.subckt\s+(\S+)(.*)$", re.I)
 _MODEL = re.compile(r"^\s*\.model\s+(\S+)\s+([A-Za-z]+)", re.I)
 _NAME = re.compile(r"[A-Za-z0-9_.$\-+#]+\Z")
-
-
-class VendorModelError(ValueError):
-    """A vendor model file reflexsim cannot use; the message names the file, the line (where
-    there is one) and what to change."""
 
 
 @dataclass(frozen=True, slots=True)

@@ -101,6 +101,9 @@ def test_library_never_imports_the_cli():
     ("reflexsim.spice", "SpiceError"), ("reflexsim.mcu.build", "ToolchainError"),
     ("reflexsim.mcu.build", "BuildError"), ("reflexsim.mcu.shim", "ShimError"),
     ("reflexsim.device", "DeviceError"), ("reflexsim.cli", "UserError"),
+    ("reflexsim.protocol", "ProtocolError"), ("reflexsim.device", "ProtocolError"),
+    ("reflexsim.trace", "TraceError"), ("reflexsim.spice.rawfile", "RawFileError"),
+    ("reflexsim.spice.vendor", "VendorModelError"),
 ])
 def test_errors_are_defined_once(module, name):
     """The old import locations keep working and give the one class of reflexsim.errors."""
@@ -111,14 +114,16 @@ def test_errors_are_defined_once(module, name):
 
 def test_one_hierarchy():
     """Every error derives from ReflexsimError; library errors no longer derive from the
-    CLI's UserError; ParameterError stays a ValueError."""
+    CLI's UserError; the ValueErrors stay ValueErrors."""
     for name in errors.__all__:
         obj = getattr(errors, name)
         if isinstance(obj, type):
             assert issubclass(obj, errors.ReflexsimError), name
             if obj is not errors.UserError and obj is not errors.ReflexsimError:
                 assert not issubclass(obj, errors.UserError), name
-    assert issubclass(errors.ParameterError, ValueError)
+    for name in ("ParameterError", "ProtocolError", "TraceError", "RawFileError",
+                 "VendorModelError"):
+        assert issubclass(getattr(errors, name), ValueError), name
     from reflexsim.device import CommandError, MalformedLineError
     from reflexsim.spice.runner import SpiceConvergenceError, SpiceNotFoundError
 
