@@ -11,7 +11,7 @@ import json
 
 from .checks import check_writable
 from .learn import SEED, board_options, check_size, positive_int, sensor_from_args
-from .options import add_json_option, add_plot_option, png, wrote
+from .options import add_json_option, add_plot_option, add_quiet_option, png, wrote
 
 __all__ = ["register"]
 
@@ -58,7 +58,6 @@ def register(subparsers) -> None:
     add_json_option(h, "print grid, iou, on_mean, off_mean")
     h.add_argument("--configs", type=positive_int, default=30,
                    help="stove configurations to train on first without --model (30)")
-    h.add_argument("--no-progress", "--quiet", "-q", action="store_true",
-                   help="no progress bar")
+    add_quiet_option(h, "--no-progress")
     board_options(h)
     h.set_defaults(handler=_cmd_heatmap)

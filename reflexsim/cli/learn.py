@@ -13,7 +13,14 @@ import json
 import sys
 
 from .checks import SEED_MAX, check_work, check_writable, number
-from .options import add_json_option, add_plot_option, board_from_args, common, png
+from .options import (
+    add_json_option,
+    add_plot_option,
+    add_quiet_option,
+    board_from_args,
+    common,
+    png,
+)
 
 __all__ = ["register", "board_options", "check_size", "sensor_from_args", "positive_int", "SEED",
            "EXECUTORS"]
@@ -177,7 +184,6 @@ def register(subparsers) -> None:
     p.add_argument("--fig8", metavar="FILE.png",
                    help="write Fig. 8: the first training's augmented images and labels")
     p.add_argument("--save", metavar="MODEL.npz", help="save the trained detector")
-    p.add_argument("--no-progress", "--quiet", "-q", action="store_true",
-                   help="no progress bar")
+    add_quiet_option(p, "--no-progress")
     board_options(p)
     p.set_defaults(handler=_cmd_learn)

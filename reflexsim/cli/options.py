@@ -54,7 +54,7 @@ class VersionAction(argparse.Action):
     when asked) and exit 0."""
 
     def __init__(self, option_strings, dest=argparse.SUPPRESS, default=argparse.SUPPRESS,
-                 help="print the version and exit"):  # noqa: A002 (argparse's name)
+                 help="print the version and exit"):
         super().__init__(option_strings, dest=dest, default=default, nargs=0, help=help)
 
     def __call__(self, parser, namespace, values, option_string=None):
@@ -86,7 +86,7 @@ def board_from_args(args: argparse.Namespace) -> Any:
 
 
 def add_json_option(p: argparse.ArgumentParser, help: str = "print the result as JSON"
-                    ) -> None:  # noqa: A002
+                    ) -> None:
     """``--json``: the result as JSON on standard output (alone)."""
     p.add_argument("--json", action="store_true", help=help)
 
@@ -97,13 +97,13 @@ def add_quiet_option(p: argparse.ArgumentParser, *aliases: str) -> None:
                    help="no progress bar on stderr")
 
 
-def add_plot_option(p: argparse.ArgumentParser, help: str, *aliases: str) -> None:  # noqa: A002
+def add_plot_option(p: argparse.ArgumentParser, help: str, *aliases: str) -> None:
     """``--plot FILE`` (and ``aliases``): the command's one figure, PNG (``.png`` added to a
     name without a suffix)."""
     p.add_argument("--plot", *aliases, dest="plot", metavar="FILE.png", help=help)
 
 
-def add_plot_dir_option(p: argparse.ArgumentParser, help: str) -> None:  # noqa: A002
+def add_plot_dir_option(p: argparse.ArgumentParser, help: str) -> None:
     """``--plot-dir DIR``: the command's several figures, one PNG each (DIR made)."""
     p.add_argument("--plot-dir", metavar="DIR", help=help)
 
