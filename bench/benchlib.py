@@ -134,12 +134,10 @@ def plot_columns(path: str | Path, rows: list[dict[str, Any]], columns: Sequence
     """Per-row values of ``columns`` against ``x`` plus a box plot of each."""
     if not rows:
         return None
-    import matplotlib
+    from matplotlib.figure import Figure  # no pyplot: the caller's backend stays as it is
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(10, 4), width_ratios=[2, 1])
+    fig = Figure(figsize=(10, 4))
+    a1, a2 = fig.subplots(1, 2, width_ratios=[2, 1])
     data = []
     for c in columns:
         pts = [(r[x], r[c] * scale) for r in rows if isinstance(r.get(c), int | float)]
@@ -159,7 +157,6 @@ def plot_columns(path: str | Path, rows: list[dict[str, Any]], columns: Sequence
     fig.tight_layout()
     path = Path(path)
     fig.savefig(path, dpi=100)
-    plt.close(fig)
     return path
 
 

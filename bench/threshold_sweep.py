@@ -102,12 +102,10 @@ def main(argv: list[str] | None = None) -> int:
                     sys.stdout.flush()
 
     def plot(path: Path, rows: list[dict]) -> None:
-        import matplotlib
+        from matplotlib.figure import Figure  # no pyplot, no backend switch
 
-        matplotlib.use("Agg")
-        import matplotlib.pyplot as plt
-
-        fig, ax = plt.subplots(figsize=(6, 4))
+        fig = Figure(figsize=(6, 4))
+        ax = fig.subplots()
         for col, label in (("detect_temp_c", "brain detect"), ("reflex_temp_c", "reflex")):
             pts = [(r["threshold_c"], r[col]) for r in rows if r.get(col) is not None]
             if pts:
@@ -120,7 +118,6 @@ def main(argv: list[str] | None = None) -> int:
         ax.grid(alpha=0.3)
         fig.tight_layout()
         fig.savefig(path, dpi=100)
-        plt.close(fig)
 
     return run_main(args, COLUMNS, SUMMARY, body, plot, saved)
 
