@@ -34,33 +34,31 @@ the override ends before the fingers clear, or the release comes after
 from __future__ import annotations
 
 import math
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
-from .blocks.thermistor import KELVIN, T25_K
+from .blocks import fet_inverter as fet
+from .blocks import thermistor as ntc
+from .blocks.fet_inverter import FetInverterParams
+from .blocks.thermistor import ThermistorParams
 from .params import BoardParams, ParameterError, field_spec
+from .vector_motor import GRID_POINTS_PER_DECADE, GRID_T_MIN_S, MAX_ITER, Running
 
 __all__ = ["reflex_batch", "OUTPUTS", "NAN_REASONS", "GRID_POINTS_PER_DECADE",
            "GRID_T_MIN_S"]
 
 LN3 = math.log(3.0)
 LN9 = math.log(9.0)
-#: Shared bracketing grid of the motor crossings: points per decade. θ is monotone while the
-#: motor runs (ω > 0) and di/dt of the overdamped [i, ω] changes sign once, so the grid only
-#: has to bracket the first sign change; Newton/bisection does the rest.
-GRID_POINTS_PER_DECADE = 6
-#: First grid time after break-away (s); far below the electrical time constant (~60 µs).
-GRID_T_MIN_S = 1e-10
-#: Newton/bisection iterations at most (each iteration at least halves a bracket).
-MAX_ITER = 200
 #: Window of the drain's numeric turn-on, in gate time constants (the engine's choice).
 DRAIN_WINDOW_TAUS = 10.0
 #: Largest drain-voltage change per RK4 step (V) and the cap on the number of steps.
 DRAIN_DV_STEP = 0.1
 MAX_DRAIN_STEPS = 20_000
-#: Composite Gauss–Legendre rule for the running-phase ∫i² dt: nodes per sub-interval and
-#: geometric sub-intervals of [0, T] (the first one [0, 1e-7·T]).
+#: Composite Gauss–Legendre rule for the running-phase ∫i² dt where the modes are complex or
+#: nearly equal (else it is exact in closed form): nodes per sub-interval and geometric
+#: sub-intervals of [0, T] (the first one [0, 1e-7·T]).
 GL_NODES, GL_INTERVALS = 8, 22
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(GL_NODES)
 _GL_EDGES = np.concatenate(([0.0], np.geomspace(1e-7, 1.0, GL_INTERVALS)))
@@ -101,6 +99,8 @@ NAN_REASONS: dict[int, str] = {
 
 
 def _getter(board: BoardParams, overrides: dict[str, Any], n: int):
+    """``get(name)``: the validated ``(n,)`` override array of a field, else its board value
+    as a float (so links no variant changes are computed once and broadcast)."""
     arrays: dict[str, np.ndarray] = {}
     for name, value in overrides.items():
         spec = field_spec(name)  # unknown field: ParameterError
@@ -116,13 +116,23 @@ def _getter(board: BoardParams, overrides: dict[str, Any], n: int):
                                           f"{spec.unit}")
         arrays[name] = a
 
-    def get(name: str) -> np.ndarray:
+    def get(name: str):
         if name in arrays:
             return arrays[name]
         sec, _, fld = name.partition(".")
-        return np.full(n, float(getattr(getattr(board, sec), fld)))
+        return float(getattr(getattr(board, sec), fld))
 
     return get
+
+
+def _part_view(get, section: str, params_cls, **fixed) -> SimpleNamespace:
+    """The numeric fields of one part as the getter gives them (floats or per-variant
+    arrays), for the part module's array-safe physics functions."""
+    from dataclasses import fields
+
+    vals = {f.name: get(f"{section}.{f.name}") for f in fields(params_cls)
+            if f.name not in fixed and f.type in ("float", float)}
+    return SimpleNamespace(**vals, **fixed)
 
 
 def _first_order_cross(y0, y_inf, tau, level):
@@ -135,154 +145,61 @@ def _first_order_cross(y0, y_inf, tau, level):
 
 def _response_delay(vf, tau, q, t_prop):
     """Vectorised :func:`reflexsim.blocks.comparator.response_delay_s` (input approaching
-    ``vf`` with time constant ``tau``): root of ``vf (t + τ expm1(−t/τ)) = q``."""
+    ``vf`` with time constant ``tau``): root of ``vf (t + τ expm1(−t/τ)) = q``; Newton steps
+    run on the variants not yet converged only."""
+    vf, tau, q = (np.array(x, dtype=float, ndmin=1) for x in np.broadcast_arrays(vf, tau, q))
     hi = q / vf + tau  # the engine's upper bracket: the charge there is ≥ q
     lo = np.zeros_like(hi)
     # The charge is below vf t²/(2τ), so sqrt(2qτ/vf) is below the root; Newton on the convex
     # charge steps over the root once and then descends monotonically onto it.
     t = np.minimum(np.sqrt(2.0 * q * tau / vf), hi)
+    idx = np.flatnonzero(np.isfinite(t))
     for _ in range(MAX_ITER):
-        f = vf * (t + tau * np.expm1(-t / tau)) - q
-        fp = -vf * np.expm1(-t / tau)
-        lo = np.where(f < 0, t, lo)
-        hi = np.where(f >= 0, t, hi)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tn = t - f / fp
-        tn = np.where((tn > lo) & (tn < hi), tn, 0.5 * (lo + hi))
-        done = np.abs(tn - t) <= 4.0 * np.finfo(float).eps * t
-        t = tn
-        if np.all(done | ~np.isfinite(t)):
+        if idx.size == 0:
             break
+        ti, vi, ci = t[idx], vf[idx], tau[idx]
+        em = np.expm1(-ti / ci)
+        f = vi * (ti + ci * em) - q[idx]
+        fp = -vi * em
+        lo_i = np.where(f < 0, ti, lo[idx])
+        hi_i = np.where(f >= 0, ti, hi[idx])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tn = ti - f / fp
+        tn = np.where((tn > lo_i) & (tn < hi_i), tn, 0.5 * (lo_i + hi_i))
+        done = np.abs(tn - ti) <= 4.0 * np.finfo(float).eps * ti
+        t[idx], lo[idx], hi[idx] = tn, lo_i, hi_i
+        idx = idx[~done & np.isfinite(tn)]
     return t_prop + t
 
 
-class _Running:
-    """Closed form of the running motor ``[i, ω]`` (2×2 affine) and ``θ = ∫ω`` per variant."""
-
-    def __init__(self, a, b2, x0):
-        self.a = a
-        self.b2 = b2
-        self.x_inf = -np.linalg.solve(a, b2[..., None])[..., 0]
-        d0 = x0 - self.x_inf
-        tr = a[:, 0, 0] + a[:, 1, 1]
-        det = a[:, 0, 0] * a[:, 1, 1] - a[:, 0, 1] * a[:, 1, 0]
-        s = 0.5 * tr
-        disc = s * s - det
-        # Real modes (the usual, overdamped motor) stay in cheaper real arithmetic.
-        root = np.sqrt(disc) if np.all(disc >= 0) else np.sqrt(disc.astype(complex))
-        self.l1 = s + root  # slow mode
-        self.l2 = s - root  # fast mode
-        self.delta = self.l1 - self.l2
-        eye = np.eye(2)[None]
-        g = np.einsum("nij,nj->ni", a - self.l2[:, None, None] * eye, d0.astype(root.dtype))
-        w = np.stack([-a[:, 1, 0], a[:, 0, 0]], axis=1) / det[:, None]  # row ω of A⁻¹
-        self.d0, self.g = d0, g
-        self.wd0 = np.einsum("ni,ni->n", w, d0)
-        self.wg = np.einsum("ni,ni->n", w.astype(root.dtype), g)
-
-    @staticmethod
-    def _col(x, t):
-        """Per-variant constant ``x`` shaped to broadcast against ``t`` ((N,) or (N, K))."""
-        return x[:, None] if np.ndim(t) == 2 else x
-
-    def _e2_d(self, t):
-        """``e^{λ₂t}`` and ``D(t) = (e^{λ₁t} − e^{λ₂t})/(λ₁ − λ₂)`` at ``t`` (shape (N,) or
-        (N, K))."""
-        c = self._col
-        l1, l2, dl = c(self.l1, t), c(self.l2, t), c(self.delta, t)
-        e2 = np.exp(l2 * t)
-        d = (np.exp(l1 * t) - e2) / dl
-        z = dl * t
-        small = np.abs(z) <= 0.5
-        if small.any():
-            # Nearly equal modes: the divided difference without cancellation.
-            zs = z[small]
-            with np.errstate(invalid="ignore", divide="ignore"):
-                phi = np.where(zs == 0, 1.0, np.expm1(zs) / np.where(zs == 0, 1.0, zs))
-            d[small] = np.broadcast_to(t, z.shape)[small] * e2[small] * phi
-        return e2, d
-
-    def state(self, t):
-        """``(i, ω, θ)`` at times ``t`` (s) after break-away, shape (N,) or (N, K)."""
-        e2, d = self._e2_d(t)
-        c = self._col
-        x_i, x_w = c(self.x_inf[:, 0], t), c(self.x_inf[:, 1], t)
-        i = x_i + (c(self.d0[:, 0], t) * e2 + c(self.g[:, 0], t) * d).real
-        om = x_w + (c(self.d0[:, 1], t) * e2 + c(self.g[:, 1], t) * d).real
-        th = x_w * t + (c(self.wd0, t) * (e2 - 1.0) + c(self.wg, t) * d).real
-        return i, om, th
-
-    def didt(self, t):
-        """``di/dt`` (A/s) at ``t``."""
-        i, om, _ = self.state(t)
-        c, a = self._col, self.a
-        return c(a[:, 0, 0], t) * i + c(a[:, 0, 1], t) * om + c(self.b2[:, 0], t)
-
-    def on_grid(self, grid):
-        """``(θ, di/dt)`` on the shared ``grid`` (shape (N, K)) for bracketing."""
-        tg = np.broadcast_to(grid, (self.l1.size, grid.size))
-        i, om, th = self.state(tg)
-        a = self.a
-        return th, a[:, 0, 0, None] * i + a[:, 0, 1, None] * om + self.b2[:, 0, None]
-
-    def cross_theta(self, level, grid, th_grid):
-        """First time θ reaches ``level`` (rad); NaN beyond the grid."""
-        return _refine(lambda t: self.state(t)[2] - level, lambda t: self.state(t)[1],
-                       th_grid - level[:, None] >= 0, grid)
-
-    def peak_time(self, grid, didt_grid):
-        """First time di/dt falls to zero (the running current's peak); NaN if none."""
-        return _refine(lambda t: -self.didt(t), None, -didt_grid >= 0, grid)
-
-
-def _refine(f, fprime, above, grid):
-    """First upward zero of ``f`` per variant from its sign on ``grid`` (``above``: f ≥ 0),
-    refined to double precision by Newton steps (if ``fprime``) kept inside the bracket."""
-    has = above.any(axis=1)
-    k = np.argmax(above, axis=1)
-    hi = grid[k]
-    lo = np.where(k > 0, grid[np.maximum(k - 1, 0)], 0.0)
-    t = 0.5 * (lo + hi)
-    eps = np.finfo(float).eps
-    for _ in range(MAX_ITER):
-        v = f(t)
-        lo = np.where(v < 0, t, lo)
-        hi = np.where(v >= 0, t, hi)
-        if fprime is not None:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                tn = t - v / fprime(t)
-            tn = np.where((tn > lo) & (tn < hi), tn, 0.5 * (lo + hi))
-        else:
-            tn = 0.5 * (lo + hi)
-        done = (np.abs(tn - t) <= 2.0 * eps * t) | (hi - lo <= 2.0 * eps * hi) | ~has
-        t = tn
-        if np.all(done):
-            break
-    return np.where(has, t, np.nan)
-
-
-def _drain_fall(vdd, v_oh, vth, tau_g, beta, r_pu, c, level, window):
+def _drain_fall(vdd, v_oh, vth, tau_g, p_fet, level, window):
     """Time after the FET's turn-on (gate at ``vth``, rising to ``v_oh`` with ``tau_g``) for
-    the drain to fall to ``level`` under the level-1 current of
-    :func:`reflexsim.blocks.fet_inverter.drain_dvdt`, integrated over ``window`` (s) like
+    the drain to fall to ``level`` under :func:`reflexsim.blocks.fet_inverter.drain_dvdt`
+    (``p_fet``: the inverter's fields, floats or arrays), integrated over ``window`` (s) like
     the engine's windowed flow; also the drain voltage at the window's end (NaN if crossed).
+    Computed once for the shape the inputs broadcast to (one row when no variant changes
+    the inverter).
 
     Per-variant RK4 steps, at most ``tau_g / 20``, ``0.2`` of the local time constant and a
     ``DRAIN_DV_STEP`` change of the drain; the crossing is refined on the step's cubic
     Hermite interpolant (fourth order, like the step).
     """
-    def rhs(t, v):
-        vov = np.maximum(v_oh + (vth - v_oh) * np.exp(-t / tau_g) - vth, 0.0)
-        vds = np.maximum(v, 0.0)
-        lin = vds < vov
-        i_d = np.where(lin, beta * (vov * vds - 0.5 * vds * vds), 0.5 * beta * vov * vov)
-        gd = np.where(lin, beta * (vov - vds), 0.0)
-        return ((vdd - v) / r_pu - i_d) / c, c / (1.0 / r_pu + gd)
+    shape = np.broadcast_shapes(*(np.shape(x) for x in (
+        vdd, v_oh, vth, tau_g, level, window, *vars(p_fet).values())), (1,))
+    vdd, v_oh, tau_g, level, window = (np.broadcast_to(x, shape) for x in (
+        vdd, v_oh, tau_g, level, window))
+    beta, r_pu, c = fet.beta_a_per_v2(p_fet), p_fet.pullup_ohm, p_fet.load_c_f
 
-    n = vdd.size
-    t = np.zeros(n)
-    v = vdd.copy()
-    t_cross = np.full(n, np.nan)
+    def rhs(t, v):
+        vgs = v_oh + (vth - v_oh) * np.exp(-t / tau_g)
+        dv = fet.drain_dvdt(v, vgs, vdd, p_fet)
+        # Step control only: the channel's conductance (the series resistance lowers it).
+        gd = beta * np.maximum(vgs - vth - np.maximum(v, 0.0), 0.0)
+        return dv, c / (1.0 / r_pu + gd)
+
+    t = np.zeros(shape)
+    v = np.array(vdd, dtype=float)
+    t_cross = np.full(shape, np.nan)
     active = v > level
     for _ in range(MAX_DRAIN_STEPS):
         if not active.any():
@@ -298,13 +215,13 @@ def _drain_fall(vdd, v_oh, vth, tau_g, beta, r_pu, c, level, window):
         cross = active & (vn <= level)
         if cross.any():
             f1 = rhs(t + h, vn)[0]
-            lo, hi = np.zeros(n), np.ones(n)
+            lo, hi = np.zeros(shape), np.ones(shape)
             for _ in range(60):
                 u = 0.5 * (lo + hi)
                 h00, h10 = (1 + 2 * u) * (1 - u) ** 2, u * (1 - u) ** 2
                 h01, h11 = u * u * (3 - 2 * u), u * u * (u - 1)
-                p = h00 * v + h10 * h * k1 + h01 * vn + h11 * h * f1
-                above = p > level
+                pv = h00 * v + h10 * h * k1 + h01 * vn + h11 * h * f1
+                above = pv > level
                 lo = np.where(above, u, lo)
                 hi = np.where(above, hi, u)
             t_cross = np.where(cross, t + hi * h, t_cross)
@@ -354,22 +271,15 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     g = _getter(board, overrides, int(n))
     v = g("supply.logic_v")
     # ---------------------------------------------------------------- divider and trip point
-    r25, beta = g("thermistor.r25_ohm"), g("thermistor.beta_k")
-    g_load = 1.0 / g("thermistor.r_fixed_ohm") + 1.0 / g("thermistor.adc_input_ohm")
+    # The NTC's law is the part module's (reflexsim.blocks.thermistor), on array fields.
+    p_ntc = _part_view(g, "thermistor", ThermistorParams, model="beta")
     ib = g("comparator.bias_current_a")
 
-    def r_ntc(temp_c):
-        return r25 * np.exp(beta * (1.0 / (temp_c + KELVIN) - 1.0 / T25_K))
-
     def v_div(temp_c):
-        gn = 1.0 / r_ntc(temp_c)
-        return (v * gn + ib) / (gn + g_load)
+        return ntc.divider_voltage_v(temp_c, v, ib, p_ntc)
 
     v_trip = g("comparator.pot_ratio") * v + g("comparator.offset_v")
-    with np.errstate(divide="ignore", invalid="ignore"):
-        g_ntc = (v_trip * g_load - ib) / (v - v_trip)
-        r_trip = np.where(g_ntc > 0, 1.0 / g_ntc, np.nan)
-        t_trip_c = 1.0 / (1.0 / T25_K + np.log(r_trip / r25) / beta) - KELVIN
+    t_trip_c = ntc.divider_temperature_c(v_trip, v, ib, p_ntc)
     # ---------------------------------------------------------------- bead heating
     amb, obj = g("scenario.ambient_c"), g("scenario.object_temp_c")
     t_contact = g("scenario.contact_s")
@@ -378,7 +288,7 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
         delta = g("thermal.dissipation_w_per_k")
 
         def target(env):
-            return env + (v - v_div(env)) ** 2 / r_ntc(env) / delta
+            return env + ntc.ntc_power_w(env, v, ib, p_ntc) / delta
     else:
         def target(env):
             return env
@@ -393,8 +303,7 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     tx = np.where(in_first, tx1, tx2)
     tgt = np.where(in_first, tgt1, tgt_obj)
     tau_x = np.where(in_first, tau1, tau_c)
-    h = 1e-3  # the engine's central difference for dV/dT
-    slope = (v_div(t_trip_c + h) - v_div(t_trip_c - h)) / (2 * h)
+    slope = ntc.divider_slope_v_per_k(t_trip_c, v, ib, p_ntc)  # the engine's dV/dT
     q_od, tp_cmp = g("comparator.overdrive_charge_v_s"), g("comparator.t_prop_s")
     vf = slope * (tgt - t_trip_c)
     vf = np.where(vf > 0, vf, np.nan)
@@ -411,18 +320,16 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     v_oh = v555 - g("timer555.v_oh_drop_v")
     v_ol = g("timer555.v_ol_v")
     tau_r = g("timer555.t_rise_s") / LN9
-    vth = g("fet.vgs_th_v")
+    p_fet = _part_view(g, "fet", FetInverterParams)  # the law: reflexsim.blocks.fet_inverter
+    vth = p_fet.vgs_th_v
     t_fet = t_fire + _first_order_cross(v_ol, v_oh, tau_r, vth)
     # Drain: level-1 turn-on for ten gate time constants (the engine's window), then the
     # affine small-V_DS limit at the settled gate.
-    r_pu, c_d, v_fall = g("fet.pullup_ohm"), g("fet.load_c_f"), g("hbridge.v_in_fall_v")
-    r_s = g("fet.r_series_ohm")  # channel 1/beta behind the series resistance (fet_inverter)
-    r_ref = (g("fet.rds_on_ref_ohm") - r_s) * (g("fet.rds_on_ref_vgs_v") - vth)
+    v_fall = g("hbridge.v_in_fall_v")
     window = DRAIN_WINDOW_TAUS * tau_r
-    fall, v_end = _drain_fall(v, v_oh, vth, tau_r, 1.0 / r_ref, r_pu, c_d, v_fall, window)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        g_fet = 1.0 / r_pu + np.where(v_oh > vth, 1.0 / (r_s + r_ref / (v_oh - vth)), 0.0)
-    tail = window + _first_order_cross(v_end, v / r_pu / g_fet, c_d / g_fet, v_fall)
+    fall, v_end = _drain_fall(v, v_oh, vth, tau_r, p_fet, v_fall, window)
+    a_on, b_on = fet.drain_flow(np.asarray(v_oh, dtype=float), v, p_fet)
+    tail = window + _first_order_cross(v_end, -b_on / a_on, -1.0 / a_on, v_fall)
     t_qbar = t_fet + np.where(np.isfinite(fall), fall, tail)
     t_fwd = t_qbar + g("hbridge.t_prop_s")
     if not board.hbridge.override_enabled:
@@ -448,20 +355,30 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     i_b = static / k
     with np.errstate(divide="ignore", invalid="ignore"):
         dt1 = np.where(i_stall > i_b, -tau_e * np.log1p(-i_b / i_stall), np.nan)
-    a = np.zeros((n, 2, 2))
+    b_visc = g("motor.b_n_m_s")
+    # One row when no variant changes the motor (broadcast below), else one per variant.
+    nm = max(np.size(x) for x in (r_tot, l_h, k, inertia, b_visc, v_src, coulomb, i_b,
+                                    theta_rel, theta_open))
+    a = np.zeros((nm, 2, 2))
     a[:, 0, 0] = -r_tot / l_h
     a[:, 0, 1] = -k / l_h
     a[:, 1, 0] = k / inertia
-    a[:, 1, 1] = -g("motor.b_n_m_s") / inertia
-    b2 = np.stack([v_src / l_h, -coulomb / inertia], axis=1)
-    run = _Running(a, b2, np.stack([i_b, np.zeros(n)], axis=1))
+    a[:, 1, 1] = -b_visc / inertia
+    b2 = np.stack(np.broadcast_arrays(v_src / l_h, -coulomb / inertia, np.zeros(nm)),
+                  axis=1)[:, :2]
+    run = Running(a, b2, np.stack(np.broadcast_arrays(i_b, np.zeros(nm)), axis=1))
     runs = np.isfinite(dt1) & (run.x_inf[:, 1] > 0)
     horizon = float(np.max(g("scenario.duration_s")))
-    n_pts = int(GRID_POINTS_PER_DECADE * math.log10(horizon / GRID_T_MIN_S)) + 2
-    grid = np.geomspace(GRID_T_MIN_S, horizon, n_pts)
-    th_grid, didt_grid = run.on_grid(grid)
-    t2_rel = np.where(runs, run.cross_theta(theta_rel, grid, th_grid), np.nan)
-    t2_open = np.where(runs, run.cross_theta(theta_open, grid, th_grid), np.nan)
+    theta_rel, theta_open = (np.broadcast_to(x, (nm,)) for x in (theta_rel, theta_open))
+    if run.fast:  # real, well separated modes: no grid, closed forms
+        t2_rel = np.where(runs, run.cross_theta_fast(theta_rel, horizon), np.nan)
+        t2_open = np.where(runs, run.cross_theta_fast(theta_open, horizon), np.nan)
+    else:
+        n_pts = int(GRID_POINTS_PER_DECADE * math.log10(horizon / GRID_T_MIN_S)) + 2
+        grid = np.geomspace(GRID_T_MIN_S, horizon, n_pts)
+        th_grid, didt_grid = run.on_grid(grid)
+        t2_rel = np.where(runs, run.cross_theta(theta_rel, grid, th_grid), np.nan)
+        t2_open = np.where(runs, run.cross_theta(theta_open, grid, th_grid), np.nan)
     t_release_drive = t_fwd + dt1 + t2_rel  # if the override lasts
     t_stop = t_fwd + dt1 + t2_open
     # ---------------------------------------------------------------- real override length
@@ -480,11 +397,7 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
         t_reset = np.full(n, np.inf)
     # TRIG stays low until the bead, in air after the release, cools below the comparator's
     # release point; the latch holds Q until then or the designed width, whichever is later.
-    v_rel = v_trip - g("comparator.hysteresis_v")
-    with np.errstate(divide="ignore", invalid="ignore"):
-        g_rel = (v_rel * g_load - ib) / (v - v_rel)
-        t_rel_c = 1.0 / (1.0 / T25_K + np.log(np.where(g_rel > 0, 1.0 / g_rel, np.nan) / r25)
-                         / beta) - KELVIN
+    t_rel_c = ntc.divider_temperature_c(v_trip - g("comparator.hysteresis_v"), v, ib, p_ntc)
     bead_at_release = tgt + (t_trip_c - tgt) * np.exp(-np.maximum(t_release_drive - tx, 0.0)
                                                       / tau_x)
     t_cool = _first_order_cross(bead_at_release, tgt_air, tau_air, t_rel_c)
@@ -493,7 +406,7 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     # Q falls; the FET turns off below V_th and the drain's pull-up lifts Q-bar back to the
     # bridge input's rising level: the MCU commands take over after the bridge's delay.
     tau_f = g("timer555.t_fall_s") / LN9
-    a_off, b_off = -1.0 / (r_pu * c_d), v / (r_pu * c_d)
+    a_off, b_off = fet.drain_flow(0.0, v, p_fet)  # the FET off: the pull-up alone
     t_off = _first_order_cross(v_oh, v_ol, tau_f, vth)
     t_up = _first_order_cross(0.0, -b_off / a_off, -1.0 / a_off, g("hbridge.v_in_rise_v"))
     override_end = q_end + np.nan_to_num(t_off) + np.nan_to_num(t_up) + g("hbridge.t_prop_s")
@@ -503,7 +416,7 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     t_release = np.where(late, np.nan, t_release)
     # ---------------------------------------------------------------- stress over the overdrive
     t_od = override_end - t_fwd
-    t_pk = run.peak_time(grid, didt_grid)
+    t_pk = run.peak_time_fast(horizon) if run.fast else run.peak_time(grid, didt_grid)
     t_pk = np.where(np.isfinite(t_pk), t_pk, np.inf)
     t_run_end = np.where(np.isfinite(t2_open), t2_open, np.inf)
     i_pk_run = run.state(np.where(np.isfinite(np.minimum(t_pk, t_run_end)),
@@ -517,14 +430,18 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     peak_od = np.where(t_od <= dt1, i_stall * -np.expm1(-t1 / tau_e),
                        np.where(t2 <= t_pk, i_t2, i_pk_run))
     peak_od = np.where(t3 > 0, np.maximum(peak_od, i3_end), peak_od)
-    # ∫i² dt: phase 1 and 3 closed form, phase 2 composite Gauss–Legendre.
+    # ∫i² dt: phase 1 and 3 closed form, phase 2 too for real, separated modes (else
+    # composite Gauss–Legendre).
     e1 = _first_order_sq_integral(i_stall, 0.0, tau_e, t1)
-    lo_e, hi_e = _GL_EDGES[:-1], _GL_EDGES[1:]
-    u = (0.5 * (hi_e - lo_e)[:, None] * (_GL_X[None, :] + 1.0) + lo_e[:, None]).ravel()
-    wu = (0.5 * (hi_e - lo_e)[:, None] * _GL_W[None, :]).ravel()
-    t2f = np.where(np.isfinite(t2), t2, 0.0)
-    i_q = run.state(t2f[:, None] * u[None, :])[0]
-    e2 = t2f * (i_q**2 @ wu)
+    t2f = np.broadcast_to(np.where(np.isfinite(t2), t2, 0.0), (n,))
+    if run.fast:
+        e2 = run.sq_integral_fast(t2f)
+    else:
+        lo_e, hi_e = _GL_EDGES[:-1], _GL_EDGES[1:]
+        u = (0.5 * (hi_e - lo_e)[:, None] * (_GL_X[None, :] + 1.0) + lo_e[:, None]).ravel()
+        wu = (0.5 * (hi_e - lo_e)[:, None] * _GL_W[None, :]).ravel()
+        i_q = run.state(t2f[:, None] * u[None, :])[0]
+        e2 = t2f * (i_q**2 @ wu)
     e3 = _first_order_sq_integral(i_stall, i_stop, tau_e, t3)
     energy = r_w * (e1 + e2 + e3)
     rise = energy / g("motor.winding_heat_capacity_j_per_k")
@@ -554,4 +471,5 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
         reason = np.where(np.isfinite(t_trip_s), 2, reason)
     reason = np.where(~np.isfinite(t_trip_s), 1, reason)
     out["nan_reason"] = np.where(np.isfinite(t_release), 0, reason)
-    return out
+    # Links no variant changed were computed once: every column gets its n rows.
+    return {k: np.array(np.broadcast_to(x, (n,))) for k, x in out.items()}

@@ -13,6 +13,10 @@ current than the on-resistance suggests) and ends in the linear region. The drai
 pull-up against the FET, loaded by a capacitance:
 
 .. math:: C\\,dv/dt = (V_{dd} - v)/R_{pu} - I_D(V_{GS}, v)
+
+This module is the one place the law lives: the scalar engine, the vectorised reflex path
+(:mod:`reflexsim.vector`, with array-valued fields in ``p``) and the ngspice subcircuit
+(:func:`spice_params`) all take it from here.
 """
 
 from __future__ import annotations
@@ -94,15 +98,24 @@ def drain_dvdt(v, vgs_v, supply_v: float, p: FetInverterParams):
     return ((supply_v - v) / p.pullup_ohm - drain_current_a(vgs_v, v, p)) / p.load_c_f
 
 
-def rds_on_ohm(vgs_v: float, p: FetInverterParams) -> float:
-    """On-resistance (Ω) at gate voltage ``vgs_v``; ``inf`` at or below threshold."""
-    if vgs_v <= p.vgs_th_v:
-        return math.inf
-    return p.r_series_ohm + 1.0 / (beta_a_per_v2(p) * (vgs_v - p.vgs_th_v))
+def rds_on_ohm(vgs_v, p: FetInverterParams):
+    """On-resistance (Ω) at gate voltage ``vgs_v``; ``inf`` at or below threshold.
+
+    A float for a float ``vgs_v``; element-wise (numpy broadcasting, ``p``'s fields may be
+    arrays) for arrays."""
+    if isinstance(vgs_v, float) and isinstance(p.vgs_th_v, float):
+        if vgs_v <= p.vgs_th_v:
+            return math.inf
+        return p.r_series_ohm + 1.0 / (beta_a_per_v2(p) * (vgs_v - p.vgs_th_v))
+    vov = np.asarray(vgs_v, dtype=float) - p.vgs_th_v
+    with np.errstate(divide="ignore"):
+        return np.where(vov > 0, p.r_series_ohm + 1.0 / (beta_a_per_v2(p)
+                                                         * np.maximum(vov, 0.0)), np.inf)
 
 
-def drain_flow(vgs_v: float, supply_v: float, p: FetInverterParams) -> tuple[float, float]:
+def drain_flow(vgs_v, supply_v, p: FetInverterParams):
     """Affine drain dynamics ``dv/dt = a v + b`` (1/s, V/s) with the gate at ``vgs_v``: exact
-    with the FET off, and the small-V_DS limit of :func:`drain_dvdt` with it on."""
+    with the FET off, and the small-V_DS limit of :func:`drain_dvdt` with it on (floats for
+    float input, element-wise for arrays)."""
     g = 1.0 / p.pullup_ohm + 1.0 / rds_on_ohm(vgs_v, p)
     return -g / p.load_c_f, supply_v / (p.pullup_ohm * p.load_c_f)
