@@ -33,6 +33,7 @@ the override ends before the fingers clear, or the release comes after
 
 from __future__ import annotations
 
+import functools
 import math
 from types import SimpleNamespace
 from typing import Any
@@ -166,13 +167,35 @@ def _response_delay(vf, tau, q, t_prop):
         with np.errstate(divide="ignore", invalid="ignore"):
             tn = ti - f / fp
         tn = np.where((tn > lo_i) & (tn < hi_i), tn, 0.5 * (lo_i + hi_i))
-        done = np.abs(tn - ti) <= 4.0 * np.finfo(float).eps * ti
+        # Converged: a step of a few ulp, or a residual at the rounding level of the charge
+        # (its two terms of size vf·t cancel to vf·t²/2τ).
+        done = ((np.abs(tn - ti) <= 4.0 * np.finfo(float).eps * ti)
+                | (np.abs(f) <= 8.0 * np.finfo(float).eps * vi * ti))
         t[idx], lo[idx], hi[idx] = tn, lo_i, hi_i
         idx = idx[~done & np.isfinite(tn)]
     return t_prop + t
 
 
 def _drain_fall(vdd, v_oh, vth, tau_g, p_fet, level, window):
+    """The drain's turn-on of :func:`_drain_fall_rows`; one board's (every input a single
+    number, as in a Monte Carlo that does not vary the inverter) is remembered by value."""
+    inputs = (vdd, v_oh, vth, tau_g, level, window, *vars(p_fet).values())
+    if all(np.size(x) == 1 for x in inputs):
+        key = tuple(float(np.ravel(x)[0]) for x in inputs)
+        fall, v_end = _drain_fall_one(key, tuple(vars(p_fet)))
+        return np.array([fall]), np.array([v_end])
+    return _drain_fall_rows(vdd, v_oh, vth, tau_g, p_fet, level, window)
+
+
+@functools.lru_cache(maxsize=64)
+def _drain_fall_one(values: tuple[float, ...], names: tuple[str, ...]) -> tuple[float, float]:
+    vdd, v_oh, vth, tau_g, level, window, *fet_values = values
+    p_fet = SimpleNamespace(**dict(zip(names, fet_values, strict=True)))
+    fall, v_end = _drain_fall_rows(vdd, v_oh, vth, tau_g, p_fet, level, window)
+    return float(fall[0]), float(v_end[0])
+
+
+def _drain_fall_rows(vdd, v_oh, vth, tau_g, p_fet, level, window):
     """Time after the FET's turn-on (gate at ``vth``, rising to ``v_oh`` with ``tau_g``) for
     the drain to fall to ``level`` under :func:`reflexsim.blocks.fet_inverter.drain_dvdt`
     (``p_fet``: the inverter's fields, floats or arrays), integrated over ``window`` (s) like
