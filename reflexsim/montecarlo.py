@@ -50,19 +50,21 @@ from collections.abc import Callable
 from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 from scipy.special import log_ndtr
 
+from .blocks import thermistor as ntc
 from .blocks import timer555 as t555
-from .blocks.thermistor import KELVIN, T25_K
 from .params import BoardParams, ParameterError, read_toml, section_from_dict
 from .validation import check_fields, choice, param
 from .vector import NAN_REASONS, reflex_batch
 
 __all__ = ["MonteCarloSpec", "MonteCarloResult", "load_spec", "sample_chunk",
-           "run_montecarlo", "write_csv", "plot_histograms", "CHUNK", "METRICS"]
+           "run_montecarlo", "write_csv", "plot_histograms", "CHUNK", "METRICS",
+           "OUTPUT_GROUPS", "check_outputs"]
 
 #: Variants per chunk (fixed so results do not depend on the number of workers; small enough
 #: that 10,000 variants keep two workers busy, large enough to amortise numpy's overhead).
@@ -75,6 +77,15 @@ METRICS = ("trip_temp_c", "pulse_width_s", "override_s", "false_trip_prob", "t_r
 _VECTOR_COLUMNS = ("t_release_s", "release_latency_s", "i_peak_overdrive_a", "winding_rise_k",
                    "override_s", "rule_pulse_short", "rule_current", "rule_heating",
                    "nan_reason")
+#: Outputs a run can be limited to (``outputs=``), and the columns each adds. ``release`` is
+#: the vectorised reflex path (release time, override length, stress, design rules): by far
+#: the dearest; trip temperature and pulse width alone are a few numpy operations.
+OUTPUT_GROUPS: dict[str, tuple[str, ...]] = {
+    "trip": ("trip_temp_c",),
+    "pulse": ("pulse_width_s",),
+    "false_trip": ("false_trip_prob", "false_trip"),
+    "release": _VECTOR_COLUMNS,
+}
 #: Design rules counted in the summary (and failing the yield where marked True). An
 #: override that ends before the release is a reflex that does not release: it fails.
 _RULES = {"rule_pulse_short": True, "rule_current": True, "rule_heating": True}
@@ -133,17 +144,47 @@ def _spread(rng: np.random.Generator, n: int, tol: float, dist: str) -> np.ndarr
     return rng.uniform(-tol, tol, n)
 
 
+def check_outputs(outputs) -> frozenset[str]:
+    """The output groups of ``outputs`` (names of :data:`OUTPUT_GROUPS`, ``None``: all).
+
+    Raises
+    ------
+    ParameterError
+        An unknown name, or none at all.
+    """
+    if outputs is None:
+        return frozenset(OUTPUT_GROUPS)
+    if isinstance(outputs, str):
+        outputs = [x.strip() for x in outputs.split(",")]
+    names = frozenset(outputs)
+    bad = sorted(str(x) for x in names - set(OUTPUT_GROUPS))
+    if bad or not names:
+        raise ParameterError("outputs", ",".join(bad) or "(none)",
+                             "choose one or more of " + ", ".join(OUTPUT_GROUPS))
+    return names
+
+
 def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
-                 seed: np.random.SeedSequence | int) -> dict[str, np.ndarray]:
+                 seed: np.random.SeedSequence | int, outputs=None) -> dict[str, np.ndarray]:
     """Sample ``n`` variants and evaluate their metrics (vectorised).
+
+    Parameters
+    ----------
+    outputs : iterable of str, optional
+        Output groups of :data:`OUTPUT_GROUPS` to evaluate (default: all). The draws do not
+        depend on it: a variant's parts, and so its trip temperature and pulse width, are the
+        same whatever is asked for.
 
     Returns
     -------
     dict of numpy.ndarray
         Sampled parts (``r25_ohm``, ``beta_k``, ``r_fixed_ohm``, ``offset_v``, ``pot_ratio``,
-        ``r_timing_ohm``, ``c_timing_f``) and metrics (``trip_temp_c`` in °C, NaN if the
-        variant never trips; ``pulse_width_s``; ``false_trip_prob``; ``false_trip`` bool).
+        ``r_timing_ohm``, ``c_timing_f``, ``motor_k_v_s_per_rad``, ``motor_r_ohm``) and the
+        metrics of the groups asked for (``trip_temp_c`` in °C, NaN if the variant never
+        trips; ``pulse_width_s``; ``false_trip_prob``; ``false_trip`` bool; the reflex path's
+        columns).
     """
+    groups = check_outputs(outputs)
     if board.thermistor.model != "beta":
         raise ParameterError("thermistor.model", board.thermistor.model,
                              "the Monte Carlo samples R25 and B: use the beta model")
@@ -161,50 +202,49 @@ def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
     u = rng.random(n)
     mk = board.motor.k_v_s_per_rad * (1.0 + _spread(rng, n, spec.motor_k_tol, d))
     mr = board.motor.r_ohm * (1.0 + _spread(rng, n, spec.motor_r_tol, d))
-
-    g_load = 1.0 / rf + 1.0 / tp.adc_input_ohm
+    out = {"r25_ohm": r25, "beta_k": beta, "r_fixed_ohm": rf, "offset_v": vos,
+           "pot_ratio": pot, "r_timing_ohm": rt, "c_timing_f": ct, "motor_k_v_s_per_rad": mk,
+           "motor_r_ohm": mr}
+    # The divider's law is the part module's, on per-variant fields.
+    p_ntc = SimpleNamespace(r25_ohm=r25, beta_k=beta, model="beta", r_fixed_ohm=rf,
+                            adc_input_ohm=tp.adc_input_ohm)
     ib = cp.bias_current_a
     v_trip = pot * v + vos
-    with np.errstate(divide="ignore", invalid="ignore"):
-        g_ntc = (v_trip * g_load - ib) / (v - v_trip)
-        ok = (g_ntc > 0) & (v_trip < v)
-        inv_t = 1.0 / T25_K + np.log(1.0 / (g_ntc * r25)) / beta
-        trip = np.where(ok, 1.0 / inv_t - KELVIN, np.nan)
-    # Divider at ambient (no self-heating), and the noise margin to the trip threshold.
-    t_amb_k = board.scenario.ambient_c + KELVIN
-    g_amb = np.exp(-beta * (1.0 / t_amb_k - 1.0 / T25_K)) / r25
-    v_amb = (v * g_amb + ib) / (g_amb + g_load)
-    n_samples = spec.noise_bandwidth_hz * spec.window_s
-    margin = v_trip - v_amb
-    if spec.noise_v_rms > 0:
-        # log P(one sample exceeds) = log Phi(-margin/sigma); P(any of n) = 1 - (1 - p)^n.
-        log_p = log_ndtr(-margin / spec.noise_v_rms)
-        p_any = -np.expm1(n_samples * np.log1p(-np.exp(log_p)))
-    else:
-        p_any = (margin <= 0).astype(float)
-    p_any = np.where(margin <= 0, 1.0, p_any)
-    # A wiper error can reach an end stop; clip into the open interval the field allows.
-    eps = np.finfo(float).eps
-    vec = reflex_batch(board, {
-        "thermistor.r25_ohm": r25, "thermistor.beta_k": beta, "thermistor.r_fixed_ohm": rf,
-        "comparator.offset_v": vos, "comparator.pot_ratio": np.clip(pot, eps, 1.0 - eps),
-        "timer555.r_timing_ohm": rt, "timer555.c_timing_f": ct,
-        "motor.k_v_s_per_rad": mk, "motor.r_ohm": mr}, n=n)
-    out = {
-        "r25_ohm": r25, "beta_k": beta, "r_fixed_ohm": rf, "offset_v": vos, "pot_ratio": pot,
-        "r_timing_ohm": rt, "c_timing_f": ct, "motor_k_v_s_per_rad": mk, "motor_r_ohm": mr,
-        "trip_temp_c": trip, "pulse_width_s": LN3 * rt * ct * t555.pulse_supply_factor(
-            board.timer555.supply_v, board.timer555),
-        "false_trip_prob": p_any, "false_trip": u < p_any,
-    }
-    out.update({k: vec[k] for k in _VECTOR_COLUMNS if k != "override_s"})
-    out["override_s"] = vec["overdrive_s"]
+    if "trip" in groups:
+        out["trip_temp_c"] = ntc.divider_temperature_c(v_trip, v, ib, p_ntc)
+    if "pulse" in groups:
+        out["pulse_width_s"] = LN3 * rt * ct * t555.pulse_supply_factor(
+            board.timer555.supply_v, board.timer555)
+    if "false_trip" in groups:
+        # Divider at ambient (no self-heating), and the noise margin to the trip threshold.
+        v_amb = ntc.divider_voltage_v(board.scenario.ambient_c, v, ib, p_ntc)
+        n_samples = spec.noise_bandwidth_hz * spec.window_s
+        margin = v_trip - v_amb
+        if spec.noise_v_rms > 0:
+            # log P(one sample exceeds) = log Phi(-margin/sigma); P(any of n) = 1-(1-p)^n.
+            log_p = log_ndtr(-margin / spec.noise_v_rms)
+            p_any = -np.expm1(n_samples * np.log1p(-np.exp(log_p)))
+        else:
+            p_any = (margin <= 0).astype(float)
+        p_any = np.where(margin <= 0, 1.0, p_any)
+        out["false_trip_prob"], out["false_trip"] = p_any, u < p_any
+    if "release" in groups:
+        # A wiper error can reach an end stop; clip into the open interval the field allows.
+        eps = np.finfo(float).eps
+        vec = reflex_batch(board, {
+            "thermistor.r25_ohm": r25, "thermistor.beta_k": beta,
+            "thermistor.r_fixed_ohm": rf, "comparator.offset_v": vos,
+            "comparator.pot_ratio": np.clip(pot, eps, 1.0 - eps),
+            "timer555.r_timing_ohm": rt, "timer555.c_timing_f": ct,
+            "motor.k_v_s_per_rad": mk, "motor.r_ohm": mr}, n=n)
+        out.update({k: vec[k] for k in _VECTOR_COLUMNS if k != "override_s"})
+        out["override_s"] = vec["overdrive_s"]
     return out
 
 
 def _chunk_task(args: tuple) -> dict[str, np.ndarray]:
-    board, spec, n, seed = args
-    return sample_chunk(board, spec, n, seed)
+    board, spec, n, seed, outputs = args
+    return sample_chunk(board, spec, n, seed, outputs)
 
 
 @dataclass(frozen=True)
@@ -215,6 +255,8 @@ class MonteCarloResult:
     board: BoardParams
     spec: MonteCarloSpec
     seed: int
+    #: Output groups evaluated (:data:`OUTPUT_GROUPS`).
+    outputs: frozenset[str] = frozenset(OUTPUT_GROUPS)
 
     @property
     def n(self) -> int:
@@ -226,13 +268,24 @@ class MonteCarloResult:
         zero = replace(self.spec, r25_tol=0.0, beta_tol=0.0, r_fixed_tol=0.0, offset_tol_v=0.0,
                        pot_tol=0.0, r_timing_tol=0.0, c_timing_tol=0.0, motor_k_tol=0.0,
                        motor_r_tol=0.0)
-        c = sample_chunk(self.board, zero, 1, 0)
+        c = sample_chunk(self.board, zero, 1, 0, self.outputs)
         return {k: float(c[k][0]) for k in ("trip_temp_c", "pulse_width_s", "override_s",
                                             "t_release_s", "release_latency_s",
-                                            "i_peak_overdrive_a", "winding_rise_k")}
+                                            "i_peak_overdrive_a", "winding_rise_k")
+                if k in c}
 
     def passing(self) -> np.ndarray:
-        """Per-variant yield verdict against the spec (NaN metrics fail)."""
+        """Per-variant yield verdict against the spec (NaN metrics fail).
+
+        Raises
+        ------
+        ParameterError
+            The run did not evaluate every output group (the yield needs them all).
+        """
+        if self.outputs != frozenset(OUTPUT_GROUPS):
+            raise ParameterError("outputs", ",".join(sorted(self.outputs)),
+                                 "the yield needs every output group: "
+                                 + ", ".join(OUTPUT_GROUPS))
         nom = self.nominal()
         c = self.columns
         with np.errstate(invalid="ignore"):
@@ -248,9 +301,12 @@ class MonteCarloResult:
         return ok
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready statistics: mean, std and percentiles per metric, false trips, yield."""
+        """JSON-ready statistics: mean, std and percentiles per metric, false trips, yield
+        (of the metrics evaluated: a run limited by ``outputs`` has no yield)."""
         metrics = {}
         for k in METRICS:
+            if k not in self.columns:
+                continue
             x = self.columns[k]
             x = x[np.isfinite(x)]
             q = np.percentile(x, [1, 5, 50, 95, 99]) if x.size else [math.nan] * 5
@@ -258,25 +314,33 @@ class MonteCarloResult:
                           "std": float(np.std(x, ddof=1)) if x.size > 1 else math.nan,
                           "p01": float(q[0]), "p05": float(q[1]), "p50": float(q[2]),
                           "p95": float(q[3]), "p99": float(q[4])}
-        ft = int(np.count_nonzero(self.columns["false_trip"]))
-        return {"n": self.n, "seed": self.seed, "metrics": metrics, "nominal": self.nominal(),
-                "never_trips": int(np.count_nonzero(~np.isfinite(self.columns["trip_temp_c"]))),
-                "never_releases": int(np.count_nonzero(
-                    ~np.isfinite(self.columns["t_release_s"]))),
-                "no_release_reasons": {
-                    NAN_REASONS[int(code)]: int(count) for code, count in zip(*np.unique(
-                        self.columns["nan_reason"], return_counts=True), strict=True)
-                    if code},
-                "design_rules": {k: int(np.count_nonzero(self.columns[k])) for k in _RULES},
-                "false_trips": ft, "false_trip_rate": ft / self.n,
-                "yield": float(np.mean(self.passing())),
-                "spec": {f.name: getattr(self.spec, f.name) for f in fields(self.spec)}}
+        c = self.columns
+        out: dict[str, Any] = {"n": self.n, "seed": self.seed, "metrics": metrics,
+                               "nominal": self.nominal()}
+        if "trip" in self.outputs:
+            out["never_trips"] = int(np.count_nonzero(~np.isfinite(c["trip_temp_c"])))
+        if "release" in self.outputs:
+            out["never_releases"] = int(np.count_nonzero(~np.isfinite(c["t_release_s"])))
+            out["no_release_reasons"] = {
+                NAN_REASONS[int(code)]: int(count) for code, count in zip(*np.unique(
+                    c["nan_reason"], return_counts=True), strict=True) if code}
+            out["design_rules"] = {k: int(np.count_nonzero(c[k])) for k in _RULES}
+        if "false_trip" in self.outputs:
+            ft = int(np.count_nonzero(c["false_trip"]))
+            out["false_trips"], out["false_trip_rate"] = ft, ft / self.n
+        if self.outputs == frozenset(OUTPUT_GROUPS):
+            out["yield"] = float(np.mean(self.passing()))
+        else:
+            out["outputs"] = sorted(self.outputs)
+        out["spec"] = {f.name: getattr(self.spec, f.name) for f in fields(self.spec)}
+        return out
 
 
 def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
                    spec: MonteCarloSpec | None = None, jobs: int = 1,
                    executor: Executor | None = None,
-                   on_chunk: Callable[[int], None] | None = None) -> MonteCarloResult:
+                   on_chunk: Callable[[int], None] | None = None,
+                   outputs=None) -> MonteCarloResult:
     """Run ``n`` variants.
 
     Parameters
@@ -294,6 +358,11 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
         Runs the chunks (its ``map``); e.g. a Dask client's ``get_executor()``.
     on_chunk : callable, optional
         Called with the number of variants of each chunk as it completes (progress bars).
+    outputs : iterable of str or str, optional
+        Output groups to evaluate (:data:`OUTPUT_GROUPS`, or a comma-separated string);
+        default all. ``("trip", "pulse")`` gives the trip temperature and the 555 pulse
+        width alone, without the reflex path: the same numbers as a full run, many times
+        faster.
     """
     board = board or BoardParams()
     spec = spec or MonteCarloSpec()
@@ -305,10 +374,11 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
         jobs = os.cpu_count() or 1
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise ParameterError("seed", seed, "must be a non-negative integer")
+    groups = check_outputs(outputs)
     n = int(n)
     sizes = [CHUNK] * (n // CHUNK) + ([n % CHUNK] if n % CHUNK else [])
     seeds = np.random.SeedSequence(int(seed)).spawn(len(sizes))
-    tasks = [(board, spec, k, s) for k, s in zip(sizes, seeds, strict=True)]
+    tasks = [(board, spec, k, s, groups) for k, s in zip(sizes, seeds, strict=True)]
     def done(results):
         for size, part in zip(sizes, results, strict=True):
             if on_chunk is not None:
@@ -323,7 +393,7 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
     else:
         parts = list(done(_chunk_task(t) for t in tasks))
     cols = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-    return MonteCarloResult(cols, board, spec, int(seed))
+    return MonteCarloResult(cols, board, spec, int(seed), groups)
 
 
 def write_csv(result: MonteCarloResult, path: str | Path) -> None:

@@ -12,7 +12,12 @@ B25/85 = 3977 K): Beta (default; exact at 25 and 85 °C, 0.3 K off the datasheet
 55 °C, 0.24 K at the board's 40 °C trip and 0.8 K at 0 °C) and Steinhart–Hart (a three-term
 fit to the datasheet's 0–100 °C table in ``netlists/data/ntcle100e3103_rt.csv``, within
 0.01 K there).
-Every function here is vectorised over temperature/voltage.
+Every function here is vectorised over temperature/voltage, and over the parameters too:
+``p`` may be any object with the numeric fields of :class:`ThermistorParams` as numpy arrays
+(numpy broadcasting), which is how :mod:`reflexsim.vector` and :mod:`reflexsim.montecarlo`
+evaluate many variants. This module is the one place the law lives: those modules and the
+ngspice subcircuit ``netlists/lib/ntc_divider.sub`` (parameters and Beta expression from
+:func:`spice_params` and :func:`spice_beta_expression`) take it from here.
 """
 
 from __future__ import annotations
@@ -122,7 +127,8 @@ def divider_temperature_c(v, supply_v: float, bias_current_a: float, p: Thermist
     v = np.asarray(v, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         g_ntc = (v * _g_load(p) - bias_current_a) / (supply_v - v)
-        r = np.where(g_ntc > 0, 1.0 / g_ntc, np.nan)
+        # g = ∞ (the node at the supply) needs a zero NTC resistance: unreachable too.
+        r = np.where((g_ntc > 0) & np.isfinite(g_ntc), 1.0 / g_ntc, np.nan)
         return ntc_temperature_c(r, p)
 
 
