@@ -9,6 +9,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from scipy.stats import norm
 
 from reflexsim.blocks.timer555 import pulse_width_s
@@ -223,3 +225,75 @@ def test_cells_without_a_release_say_why_and_fail_the_yield(tmp_path, board):
     write_csv(res, out)
     header, first = out.read_text().splitlines()[:2]
     assert first.split(",")[header.split(",").index("nan_reason")] == why
+
+
+PARTS = {"r25_ohm", "beta_k", "r_fixed_ohm", "offset_v", "pot_ratio", "r_timing_ohm",
+         "c_timing_f", "motor_k_v_s_per_rad", "motor_r_ohm"}
+
+
+def test_trip_and_pulse_only_are_the_full_runs_numbers(board):
+    """``outputs=("trip", "pulse")`` skips the reflex path but draws the same parts: the
+    same trip temperatures and pulse widths, bit for bit, and no yield."""
+    n = CHUNK + 321
+    full = run_montecarlo(board, n, seed=17)
+    fast = run_montecarlo(board, n, seed=17, outputs=("trip", "pulse"))
+    assert set(fast.columns) == PARTS | {"trip_temp_c", "pulse_width_s"}
+    for k, col in fast.columns.items():
+        np.testing.assert_array_equal(col, full.columns[k], err_msg=k)
+    s, s_full = fast.summary(), full.summary()
+    assert "yield" not in s and s["outputs"] == ["pulse", "trip"]
+    assert s["metrics"] == {k: s_full["metrics"][k] for k in ("trip_temp_c", "pulse_width_s")}
+    assert s["nominal"] == {k: s_full["nominal"][k] for k in ("trip_temp_c", "pulse_width_s")}
+    with pytest.raises(ParameterError, match="outputs"):
+        fast.passing()
+    # A comma-separated string, as a command line gives it; false trips alone.
+    ft = run_montecarlo(board, 300, seed=2, outputs="false_trip")
+    np.testing.assert_array_equal(ft.columns["false_trip"],
+                                  run_montecarlo(board, 300, seed=2).columns["false_trip"])
+
+
+@pytest.mark.parametrize("bad", [("trip", "bogus"), (), "trip,,pulse"])
+def test_unknown_outputs_are_refused(board, bad):
+    with pytest.raises(ParameterError, match="outputs.*choose one or more of trip, pulse"):
+        run_montecarlo(board, 10, outputs=bad)
+
+
+_variant = st.tuples(st.floats(1e3, 1e5), st.floats(2500.0, 5000.0), st.floats(1e3, 1e5),
+                     st.floats(0.05, 0.95), st.floats(-20.0, 120.0))
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(_variant, min_size=1, max_size=20))
+def test_array_form_of_the_ntc_law_is_the_scalar_one(rows):
+    """The part module's divider law on per-variant arrays (the Monte Carlo's form) gives
+    each variant exactly what a validated ThermistorParams of its own gives, and the trip
+    temperature maps back onto its threshold."""
+    from types import SimpleNamespace
+
+    from reflexsim.blocks import thermistor as ntc
+
+    r25, beta, rf, ratio, temp = (np.array(c) for c in zip(*rows, strict=True))
+    vs, ib, radc = 5.0, 25e-9, 100e6
+    arr = SimpleNamespace(r25_ohm=r25, beta_k=beta, model="beta", r_fixed_ohm=rf,
+                          adc_input_ohm=radc)
+    v_arr = ntc.divider_voltage_v(temp, vs, ib, arr)
+    t_arr = ntc.divider_temperature_c(ratio * vs, vs, ib, arr)
+    for j in range(len(rows)):
+        p = ntc.ThermistorParams(r25_ohm=r25[j], beta_k=beta[j], r_fixed_ohm=rf[j],
+                                 adc_input_ohm=radc)
+        assert v_arr[j] == float(ntc.divider_voltage_v(temp[j], vs, ib, p))
+        t_j = float(ntc.divider_temperature_c(ratio[j] * vs, vs, ib, p))
+        assert t_arr[j] == t_j or (np.isnan(t_arr[j]) and np.isnan(t_j))
+    # Inverse consistency: a handful of roundings through exp/log, each ~1e-16 relative,
+    # amplified by dT/dV at most 1/(B/T² · V(1-V)) ~ 1e3: 1e-10 relative is safe.
+    ok = np.isfinite(t_arr)
+    np.testing.assert_allclose(ntc.divider_voltage_v(t_arr[ok], vs, ib, _sub(arr, ok)),
+                               (ratio * vs)[ok], rtol=1e-10)
+
+
+def _sub(p, mask):
+    """The variants ``mask`` of an array-valued parameter view."""
+    from types import SimpleNamespace
+
+    return SimpleNamespace(**{k: v[mask] if isinstance(v, np.ndarray) else v
+                              for k, v in vars(p).items()})
