@@ -7,6 +7,7 @@ import math
 
 from ..params import BoardParams
 from . import run_netlist
+from .checks import Check, Overlay
 from .metrics import crossing_time, nrms_error, rel_error
 
 __all__ = ["board_checks", "board_event_times", "spice_board_times", "BOARD_TOL"]
@@ -51,7 +52,6 @@ def spice_board_times(board: BoardParams, tr) -> dict[str, float]:
 def board_checks(board: BoardParams):
     """Reflex-only race (the brain holds the grip): event times and waveforms."""
     from ..engine import simulate
-    from .verification import Check, Overlay
 
     res = simulate(board, brain=False, until="duration")
     beh = board_event_times(res.events)

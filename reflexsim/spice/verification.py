@@ -30,6 +30,8 @@ from ..blocks import thermistor as ntcb
 from ..blocks import timer555 as t555
 from ..params import BoardParams, with_value
 from . import run_netlist
+from .board_check import board_checks
+from .checks import Check, Overlay
 from .metrics import crossing_time, nrms_error, rel_error
 
 __all__ = ["Check", "Overlay", "VerificationResult", "run_verification", "PART_CHECKS", "TOL",
@@ -79,41 +81,6 @@ TOL = {
     # Whole board times after the contact: the target 1 %.
     "board.time": 0.01,
 }
-
-
-@dataclass(frozen=True, slots=True)
-class Check:
-    """One compared metric."""
-
-    block: str
-    metric: str
-    behavioural: float
-    spice: float
-    error: float
-    tolerance: float
-    unit: str
-
-    @property
-    def passed(self) -> bool:
-        return math.isfinite(self.error) and self.error <= self.tolerance
-
-    def to_dict(self) -> dict:
-        return {"block": self.block, "metric": self.metric, "behavioural": self.behavioural,
-                "spice": self.spice, "error": self.error, "tolerance": self.tolerance,
-                "unit": self.unit, "pass": self.passed}
-
-
-@dataclass(frozen=True, slots=True)
-class Overlay:
-    """A behavioural and a SPICE waveform of one signal, for plots."""
-
-    block: str
-    signal: str
-    unit: str
-    t_behavioural: np.ndarray
-    behavioural: np.ndarray
-    t_spice: np.ndarray
-    spice: np.ndarray
 
 
 @dataclass(frozen=True, slots=True)
@@ -480,7 +447,6 @@ VERIFY_WINDOW_S = 1.5
 def run_verification(board: BoardParams | None = None, *, board_level: bool = True,
                      blocks: tuple[str, ...] | None = None) -> VerificationResult:
     """Solver verification of every part (and the whole board) on ``board`` (defaults)."""
-    from .board_check import board_checks
 
     board = board or BoardParams()
     # Both sides simulate one fixed window (a cap far past the outcome would only make
