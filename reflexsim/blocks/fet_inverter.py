@@ -29,7 +29,7 @@ import numpy as np
 from ..validation import ParameterError, check_fields, param
 
 __all__ = ["FetInverterParams", "beta_a_per_v2", "drain_current_a", "drain_dvdt",
-           "rds_on_ohm", "drain_flow"]
+           "rds_on_ohm", "drain_flow", "spice_params"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -119,3 +119,14 @@ def drain_flow(vgs_v, supply_v, p: FetInverterParams):
     float input, element-wise for arrays)."""
     g = 1.0 / p.pullup_ohm + 1.0 / rds_on_ohm(vgs_v, p)
     return -g / p.load_c_f, supply_v / (p.pullup_ohm * p.load_c_f)
+
+
+def spice_params(p: FetInverterParams) -> dict[str, float]:
+    """Parameters of the ``FETINV`` subcircuit (``netlists/lib/fet_inverter.sub``) for
+    ``p``: the level-1 channel's ``vth`` (V) and ``kp`` (A/V², :func:`beta_a_per_v2`), the
+    series resistance ``rs`` (Ω), the pull-up ``rpu`` (Ω) and the drain capacitance ``cl``
+    (F). :mod:`reflexsim.spice.template` writes them onto every ``FETINV`` instance marked
+    ``* @part fet``."""
+    return {"vth": p.vgs_th_v, "kp": beta_a_per_v2(p), "rs": p.r_series_ohm,
+            "rpu": p.pullup_ohm, "cl": p.load_c_f}
+

@@ -38,6 +38,10 @@ __all__ = [
     "divider_temperature_c",
     "divider_slope_v_per_k",
     "ntc_power_w",
+    "spice_params",
+    "spice_beta_expression",
+    "spice_sh_expression",
+    "spice_inverse_temperature_expression",
 ]
 
 KELVIN = 273.15
@@ -143,3 +147,33 @@ def ntc_power_w(temp_c, supply_v: float, bias_current_a: float, p: ThermistorPar
     """Power (W) dissipated in the NTC at ``temp_c`` (°C) (self-heating)."""
     v_ntc = supply_v - divider_voltage_v(temp_c, supply_v, bias_current_a, p)
     return v_ntc**2 / ntc_resistance_ohm(temp_c, p)
+
+
+def spice_params(p: ThermistorParams) -> dict[str, float]:
+    """Parameters of the ``NTCDIV`` subcircuit (``netlists/lib/ntc_divider.sub``) for ``p``:
+    subcircuit name → number (Ω, K, 1/K; ``model`` 0 Beta, 1 Steinhart–Hart).
+
+    :mod:`reflexsim.spice.template` writes them onto every ``NTCDIV`` instance marked
+    ``* @part thermistor``, so the netlist takes the divider's figures from here only.
+    """
+    return {"r25": p.r25_ohm, "beta": p.beta_k, "model": 0.0 if p.model == "beta" else 1.0,
+            "sha": p.sh_a, "shb": p.sh_b, "shc": p.sh_c, "rfix": p.r_fixed_ohm,
+            "radc": p.adc_input_ohm}
+
+
+def spice_beta_expression(t: str = "t") -> str:
+    """The Beta law of :func:`ntc_resistance_ohm` as ngspice expression text, in the
+    subcircuit's parameters ``r25`` (Ω) and ``beta`` (K) and the temperature ``t`` (°C)."""
+    return f"r25*exp(beta*({spice_inverse_temperature_expression(t)} - 1/{T25_K!r}))"
+
+
+def spice_inverse_temperature_expression(t: str = "t") -> str:
+    """``1/T`` (1/K) at ``t`` (°C) as ngspice expression text."""
+    return f"1/({t} + {KELVIN!r})"
+
+
+def spice_sh_expression(y: str = "y") -> str:
+    """The Steinhart–Hart law of :func:`ntc_temperature_c`, ``1/T`` (1/K) at ``y = ln R``, as
+    ngspice expression text in the subcircuit's ``sha``, ``shb`` and ``shc``."""
+    return f"sha + shb*{y} + shc*{y}*{y}*{y}"
+

@@ -5,6 +5,20 @@ A netlist's parameters are named ``<section>_<field>`` after :class:`~reflexsim.
 choices (``hbridge_style``: 0 mosfet, 1 l298). Names starting ``tb_`` are the testbench
 stimulus. Only finite numbers ever reach a netlist: every value is checked and formatted here,
 before any text is handed to ngspice (a ``.control`` block could run shell commands).
+
+A part's subcircuit takes its figures and its law from the part module, never from a second
+copy typed into the netlist:
+
+- a line ``* @part <section>`` marks the next line (an instance ``X…`` or the ``.subckt``
+  line itself) whose ``params:`` list is written from ``<section>``'s ``spice_params``
+  (:data:`PART_PARAMS`, numbers only);
+- a line ``* @law <name>`` marks the next ``.func f(args) {…}``, whose body is written from
+  the part module's expression builder (:data:`LAWS`), called with the ``.func``'s argument
+  names.
+
+The shipped files hold that text for the default board, so each runs as is in plain
+``ngspice -b``; :func:`stale_shipped` lists the files whose text no longer matches the
+part modules (a test keeps it empty; ``stale_shipped(write=True)`` rewrites them).
 """
 
 from __future__ import annotations
@@ -16,12 +30,14 @@ from collections.abc import Mapping
 from dataclasses import fields
 from pathlib import Path
 
+from ..blocks import fet_inverter, thermistor
 from ..params import BoardParams
 from ..resources import data_dir
 from ..validation import ParameterError, spec_of
 
 __all__ = ["NETLIST_DIR", "netlist_path", "netlist_params", "board_values", "format_number",
-           "render", "inline_includes", "PARAM_NAME"]
+           "render", "inline_includes", "PARAM_NAME", "PART_PARAMS", "LAWS", "fill_parts",
+           "stale_shipped"]
 
 #: Folder of the shipped netlists (``netlists/`` at the project root).
 NETLIST_DIR = data_dir("netlists")  # the wheel's copy or the checkout's
@@ -31,6 +47,22 @@ PARAM_NAME = re.compile(r"[a-z][a-z0-9_]*\Z")
 
 _PARAM_LINE = re.compile(r"^\.param\s+([A-Za-z_][A-Za-z0-9_]*)\s*=\s*([-+0-9.eE]+)\s*$",
                          re.MULTILINE)
+#: Parts whose subcircuits take their parameters from the part module: BoardParams section
+#: → ``spice_params(part) -> {subcircuit parameter: number}``.
+PART_PARAMS = {"thermistor": thermistor.spice_params, "fet": fet_inverter.spice_params}
+#: Laws written into subcircuits as ``.func`` bodies: name → builder of the expression text
+#: from the ``.func``'s argument names.
+LAWS = {"thermistor.beta_resistance": thermistor.spice_beta_expression,
+        "thermistor.sh_inverse_temperature": thermistor.spice_sh_expression,
+        "thermistor.inverse_temperature": thermistor.spice_inverse_temperature_expression}
+_PART_MARK = re.compile(r"^(\* @part (\w+)[^\n]*\n)([^\n]*?\bparams:)[^\n]*\n((?:\+[^\n]*\n)*)",
+                        re.MULTILINE)
+_LAW_MARK = re.compile(r"^(\* @law ([\w.]+)[^\n]*\n)(\.func \w+\(([^)]*)\)) \{[^\n]*\}[ \t]*$",
+                       re.MULTILINE)
+#: What a generated expression may contain: names, numbers, operators, parentheses.
+_EXPRESSION = re.compile(r"[A-Za-z0-9_.+\-*/() ]+\Z")
+#: Width the generated ``params:`` lines wrap at (``+`` continuation lines).
+_WIDTH = 95
 _INCLUDE_LINE = re.compile(r"^(\.include\s+)(\S+)\s*$", re.MULTILINE | re.IGNORECASE)
 
 
@@ -84,6 +116,65 @@ def board_values(board: BoardParams) -> dict[str, float]:
     return out
 
 
+def _params_text(head: str, values: dict[str, float]) -> str:
+    """``head`` followed by ``name=number`` pairs, wrapped onto ``+`` lines."""
+    lines, line = [], head
+    for k, v in values.items():
+        item = f"{k}={format_number(k, v)}"
+        if len(line) + 1 + len(item) > _WIDTH:
+            lines.append(line)
+            line = "+"
+        line += " " + item
+    return "\n".join([*lines, line]) + "\n"
+
+
+def fill_parts(text: str, board: BoardParams | None = None) -> str:
+    """``text`` with every ``* @part`` line's ``params:`` list written from ``board``'s part
+    (its module's ``spice_params``) and every ``* @law`` ``.func`` body from the part
+    module's law (:data:`LAWS`); ``board=None`` writes the laws only.
+
+    Raises
+    ------
+    ParameterError
+        An unknown part or law name, or a value that is not a finite number.
+    """
+    def sub_law(m: re.Match[str]) -> str:
+        name = m.group(2)
+        if name not in LAWS:
+            raise ParameterError("netlist law", name, "known: " + ", ".join(LAWS))
+        args = [a.strip() for a in m.group(4).split(",")]
+        expr = LAWS[name](*args)
+        if not _EXPRESSION.match(expr):  # the builders are code, but say so if one slips
+            raise ParameterError("netlist law", name, f"not a plain expression: {expr!r}")
+        return f"{m.group(1)}{m.group(3)} {{{expr}}}"
+
+    def sub_part(m: re.Match[str]) -> str:
+        section = m.group(2)
+        if section not in PART_PARAMS:
+            raise ParameterError("netlist part", section, "known: " + ", ".join(PART_PARAMS))
+        if board is None:
+            return m.group(0)
+        return m.group(1) + _params_text(m.group(3), PART_PARAMS[section](
+            getattr(board, section)))
+
+    return _PART_MARK.sub(sub_part, _LAW_MARK.sub(sub_law, text))
+
+
+def stale_shipped(write: bool = False) -> list[Path]:
+    """Shipped netlists (``*.cir`` and ``lib/*.sub``) whose part parameters or laws differ
+    from what the part modules give for the default board; ``write=True`` rewrites them."""
+    board = BoardParams()
+    stale = []
+    for path in sorted([*NETLIST_DIR.glob("*.cir"), *NETLIST_DIR.glob("lib/*.sub")]):
+        text = path.read_text(encoding="utf-8")
+        new = fill_parts(text, board)
+        if new != text:
+            stale.append(path)
+            if write:
+                path.write_text(new, encoding="utf-8")
+    return stale
+
+
 def render(netlist: str | Path, board: BoardParams | None = None,
            overrides: Mapping[str, object] | None = None) -> str:
     """Netlist text with its ``.param`` defaults replaced.
@@ -101,7 +192,8 @@ def render(netlist: str | Path, board: BoardParams | None = None,
     Returns
     -------
     str
-        The netlist text, every ``.include`` replaced by the included file's text, so the
+        The netlist text, the parts' parameters and laws written from their modules
+        (:func:`fill_parts`), every ``.include`` replaced by the included file's text, so the
         result names no path at all (a checkout folder with a space, a quote or a newline
         followed by ``.control`` in its name cannot reach ngspice).
 
@@ -128,7 +220,7 @@ def render(netlist: str | Path, board: BoardParams | None = None,
         name = m.group(1)
         return f".param {name} = {values[name]}" if name in values else m.group(0)
 
-    return inline_includes(_PARAM_LINE.sub(sub_param, text), path.parent)
+    return fill_parts(inline_includes(_PARAM_LINE.sub(sub_param, text), path.parent), board)
 
 
 def inline_includes(text: str, folder: Path, _depth: int = 0) -> str:
