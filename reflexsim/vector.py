@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import functools
 import math
+from dataclasses import fields
 from types import SimpleNamespace
 from typing import Any
 
@@ -42,8 +43,10 @@ import numpy as np
 
 from .blocks import fet_inverter as fet
 from .blocks import thermistor as ntc
+from .blocks import timer555 as t555
 from .blocks.fet_inverter import FetInverterParams
 from .blocks.thermistor import ThermistorParams
+from .blocks.timer555 import Timer555Params
 from .params import BoardParams, ParameterError, field_spec
 from .vector_motor import GRID_POINTS_PER_DECADE, GRID_T_MIN_S, MAX_ITER, Running
 
@@ -129,8 +132,6 @@ def _getter(board: BoardParams, overrides: dict[str, Any], n: int):
 def _part_view(get, section: str, params_cls, **fixed) -> SimpleNamespace:
     """The numeric fields of one part as the getter gives them (floats or per-variant
     arrays), for the part module's array-safe physics functions."""
-    from dataclasses import fields
-
     vals = {f.name: get(f"{section}.{f.name}") for f in fields(params_cls)
             if f.name not in fixed and f.type in ("float", float)}
     return SimpleNamespace(**vals, **fixed)
@@ -405,8 +406,8 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     t_release_drive = t_fwd + dt1 + t2_rel  # if the override lasts
     t_stop = t_fwd + dt1 + t2_open
     # ---------------------------------------------------------------- real override length
-    pulse = g("timer555.r_timing_ohm") * g("timer555.c_timing_f") * LN3 * (  # timer555 block
-        1.0 + g("timer555.pulse_supply_coeff_per_v") * (v555 - g("timer555.pulse_ref_supply_v")))
+    p555 = _part_view(g, "timer555", Timer555Params)  # the 555's law: blocks.timer555
+    pulse = p555.r_timing_ohm * p555.c_timing_f * LN3 * t555.pulse_supply_factor(v555, p555)
     pulse_end = t_fire + pulse
     if brain:
         # The first loop tick whose sample-and-hold comes after Q-sense rises sees Q; the
