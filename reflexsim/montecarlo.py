@@ -54,7 +54,6 @@ from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
-from scipy.special import log_ndtr
 
 from .blocks import thermistor as ntc
 from .blocks import timer555 as t555
@@ -221,6 +220,8 @@ def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
         n_samples = spec.noise_bandwidth_hz * spec.window_s
         margin = v_trip - v_amb
         if spec.noise_v_rms > 0:
+            from scipy.special import log_ndtr  # 0.2 s of import: only when asked for
+
             # log P(one sample exceeds) = log Phi(-margin/sigma); P(any of n) = 1-(1-p)^n.
             log_p = log_ndtr(-margin / spec.noise_v_rms)
             p_any = -np.expm1(n_samples * np.log1p(-np.exp(log_p)))
