@@ -17,6 +17,10 @@ a whole chunk of variants at once (no Python loop over variants):
   per-variant probability of at least one crossing; a seeded uniform draw decides whether that
   variant false-trips.
 
+A run can be limited to some of these (``outputs=``, :data:`OUTPUT_GROUPS`): trip temperature
+and pulse width alone skip the reflex path and run an order of magnitude faster, on the same
+draws (the same numbers as a full run); only a full run has a yield.
+
 Tolerances are "±tol" figures: with ``distribution = "normal"`` the ±tol is 3 σ, with
 ``"uniform"`` values are spread evenly over ±tol. A variant passes the yield spec when its trip
 temperature, pulse width and release latency are in spec, it has no false trip and breaks no

@@ -11,12 +11,18 @@ evaluated with numpy over an array of variants (no Python loop over variants):
 - the comparator's response delay: safeguarded vectorised Newton iterations on the overdrive
   charge of :func:`reflexsim.blocks.comparator.response_delay_s`;
 - the motor: while held (direction 0) the current is first order, so break-away is closed
-  form; running, ``[i, ω]`` is a 2×2 affine system whose matrix exponential is written per
-  variant with Sylvester's formula (a divided difference where the eigenvalues nearly meet,
-  complex arithmetic where they are complex), the steady state comes from ``np.linalg.solve``
-  on the stacked ``(N, 2, 2)`` matrices, and ``θ = ∫ω`` follows in closed form. Crossings of
-  ``θ`` (release, open stop) and of ``di/dt = 0`` (peak current) are bracketed on one shared
-  geometric time grid and refined by vectorised Newton steps with a bisection safeguard.
+  form; running, ``[i, ω]`` is a 2×2 affine system solved per variant in closed form
+  (:mod:`reflexsim.vector_motor`): for the usual real, well separated modes the release and
+  open-stop crossings of ``θ`` are Newton iterations from the asymptote on the unconverged
+  variants only, the current's peak and ``∫i² dt`` closed forms; otherwise one shared
+  geometric grid brackets the crossings, refined by Newton steps with a bisection
+  safeguard.
+
+Every law comes from its part module, evaluated on per-variant arrays: the divider and the
+trip point from :mod:`reflexsim.blocks.thermistor`, the inverter's level-1 drain from
+:mod:`reflexsim.blocks.fet_inverter`, the pulse from :mod:`reflexsim.blocks.timer555`. A link
+no variant changes (a parameter not overridden) is computed once and broadcast: the drain's
+numeric turn-on of a Monte Carlo that does not vary the inverter runs once per board.
 
 The brain's own opening is not modelled: the MCU pins hold the grip (brake), as in
 ``simulate(board, brain=False)``, which this module is tested against. Its RESET of the 555 is
