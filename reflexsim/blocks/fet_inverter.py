@@ -83,7 +83,8 @@ def drain_current_a(vgs_v, vds_v, p: FetInverterParams):
     linear region ``β(V_ov u − u²/2)`` at the channel voltage ``u``, ``β/2 · V_ov²`` in
     saturation (no channel-length modulation)."""
     beta, rs = beta_a_per_v2(p), p.r_series_ohm
-    if isinstance(vgs_v, float) and isinstance(vds_v, float):  # the ODE solver's hot path
+    if (isinstance(vgs_v, float) and isinstance(vds_v, float)
+            and isinstance(p.vgs_th_v, float)):  # the ODE solver's hot path
         vov, vds = max(vgs_v - p.vgs_th_v, 0.0), max(vds_v, 0.0)
         return float(_channel_current(vov, vds, beta, rs))
     vov = np.maximum(np.asarray(vgs_v, dtype=float) - p.vgs_th_v, 0.0)

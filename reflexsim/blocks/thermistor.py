@@ -87,13 +87,16 @@ def ntc_resistance_ohm(temp_c, p: ThermistorParams):
     if p.model == "beta":
         return p.r25_ohm * np.exp(p.beta_k * (1.0 / t_k - 1.0 / T25_K))
     # Solve C y^3 + B y + (A - 1/T) = 0 for y = ln R (one real root since B, C > 0).
-    if p.sh_c == 0.0:
-        return np.exp((1.0 / t_k - p.sh_a) / p.sh_b)
-    q = (p.sh_a - 1.0 / t_k) / p.sh_c
-    pp = p.sh_b / p.sh_c
-    disc = np.sqrt(q * q / 4.0 + pp**3 / 27.0)
-    y = np.cbrt(-q / 2.0 + disc) + np.cbrt(-q / 2.0 - disc)
-    return np.exp(y)
+    shc = np.asarray(p.sh_c, dtype=float)
+    linear = np.exp((1.0 / t_k - p.sh_a) / p.sh_b) if not shc.all() else None
+    if not shc.any():
+        return linear
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = (p.sh_a - 1.0 / t_k) / shc
+        pp = p.sh_b / shc
+        disc = np.sqrt(q * q / 4.0 + pp**3 / 27.0)
+        cubic = np.exp(np.cbrt(-q / 2.0 + disc) + np.cbrt(-q / 2.0 - disc))
+    return cubic if linear is None else np.where(shc == 0.0, linear, cubic)
 
 
 def ntc_temperature_c(r_ohm, p: ThermistorParams):
