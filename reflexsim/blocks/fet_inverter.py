@@ -13,6 +13,10 @@ current than the on-resistance suggests) and ends in the linear region. The drai
 pull-up against the FET, loaded by a capacitance:
 
 .. math:: C\\,dv/dt = (V_{dd} - v)/R_{pu} - I_D(V_{GS}, v)
+
+This module is the one place the law lives: the scalar engine, the vectorised reflex path
+(:mod:`reflexsim.vector`, with array-valued fields in ``p``) and the ngspice subcircuit
+(:func:`spice_params`) all take it from here.
 """
 
 from __future__ import annotations
@@ -25,7 +29,7 @@ import numpy as np
 from ..validation import ParameterError, check_fields, param
 
 __all__ = ["FetInverterParams", "beta_a_per_v2", "drain_current_a", "drain_dvdt",
-           "rds_on_ohm", "drain_flow"]
+           "rds_on_ohm", "drain_flow", "spice_params"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -79,7 +83,8 @@ def drain_current_a(vgs_v, vds_v, p: FetInverterParams):
     linear region ``β(V_ov u − u²/2)`` at the channel voltage ``u``, ``β/2 · V_ov²`` in
     saturation (no channel-length modulation)."""
     beta, rs = beta_a_per_v2(p), p.r_series_ohm
-    if isinstance(vgs_v, float) and isinstance(vds_v, float):  # the ODE solver's hot path
+    if (isinstance(vgs_v, float) and isinstance(vds_v, float)
+            and isinstance(p.vgs_th_v, float)):  # the ODE solver's hot path
         vov, vds = max(vgs_v - p.vgs_th_v, 0.0), max(vds_v, 0.0)
         return float(_channel_current(vov, vds, beta, rs))
     vov = np.maximum(np.asarray(vgs_v, dtype=float) - p.vgs_th_v, 0.0)
@@ -94,15 +99,35 @@ def drain_dvdt(v, vgs_v, supply_v: float, p: FetInverterParams):
     return ((supply_v - v) / p.pullup_ohm - drain_current_a(vgs_v, v, p)) / p.load_c_f
 
 
-def rds_on_ohm(vgs_v: float, p: FetInverterParams) -> float:
-    """On-resistance (Ω) at gate voltage ``vgs_v``; ``inf`` at or below threshold."""
-    if vgs_v <= p.vgs_th_v:
-        return math.inf
-    return p.r_series_ohm + 1.0 / (beta_a_per_v2(p) * (vgs_v - p.vgs_th_v))
+def rds_on_ohm(vgs_v, p: FetInverterParams):
+    """On-resistance (Ω) at gate voltage ``vgs_v``; ``inf`` at or below threshold.
+
+    A float for a float ``vgs_v``; element-wise (numpy broadcasting, ``p``'s fields may be
+    arrays) for arrays."""
+    if isinstance(vgs_v, float) and isinstance(p.vgs_th_v, float):
+        if vgs_v <= p.vgs_th_v:
+            return math.inf
+        return p.r_series_ohm + 1.0 / (beta_a_per_v2(p) * (vgs_v - p.vgs_th_v))
+    vov = np.asarray(vgs_v, dtype=float) - p.vgs_th_v
+    with np.errstate(divide="ignore"):
+        return np.where(vov > 0, p.r_series_ohm + 1.0 / (beta_a_per_v2(p)
+                                                         * np.maximum(vov, 0.0)), np.inf)
 
 
-def drain_flow(vgs_v: float, supply_v: float, p: FetInverterParams) -> tuple[float, float]:
+def drain_flow(vgs_v, supply_v, p: FetInverterParams):
     """Affine drain dynamics ``dv/dt = a v + b`` (1/s, V/s) with the gate at ``vgs_v``: exact
-    with the FET off, and the small-V_DS limit of :func:`drain_dvdt` with it on."""
+    with the FET off, and the small-V_DS limit of :func:`drain_dvdt` with it on (floats for
+    float input, element-wise for arrays)."""
     g = 1.0 / p.pullup_ohm + 1.0 / rds_on_ohm(vgs_v, p)
     return -g / p.load_c_f, supply_v / (p.pullup_ohm * p.load_c_f)
+
+
+def spice_params(p: FetInverterParams) -> dict[str, float]:
+    """Parameters of the ``FETINV`` subcircuit (``netlists/lib/fet_inverter.sub``) for
+    ``p``: the level-1 channel's ``vth`` (V) and ``kp`` (A/V², :func:`beta_a_per_v2`), the
+    series resistance ``rs`` (Ω), the pull-up ``rpu`` (Ω) and the drain capacitance ``cl``
+    (F). :mod:`reflexsim.spice.template` writes them onto every ``FETINV`` instance marked
+    ``* @part fet``."""
+    return {"vth": p.vgs_th_v, "kp": beta_a_per_v2(p), "rs": p.r_series_ohm,
+            "rpu": p.pullup_ohm, "cl": p.load_c_f}
+

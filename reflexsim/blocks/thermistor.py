@@ -12,7 +12,12 @@ B25/85 = 3977 K): Beta (default; exact at 25 and 85 °C, 0.3 K off the datasheet
 55 °C, 0.24 K at the board's 40 °C trip and 0.8 K at 0 °C) and Steinhart–Hart (a three-term
 fit to the datasheet's 0–100 °C table in ``netlists/data/ntcle100e3103_rt.csv``, within
 0.01 K there).
-Every function here is vectorised over temperature/voltage.
+Every function here is vectorised over temperature/voltage, and over the parameters too:
+``p`` may be any object with the numeric fields of :class:`ThermistorParams` as numpy arrays
+(numpy broadcasting), which is how :mod:`reflexsim.vector` and :mod:`reflexsim.montecarlo`
+evaluate many variants. This module is the one place the law lives: those modules and the
+ngspice subcircuit ``netlists/lib/ntc_divider.sub`` (parameters and Beta expression from
+:func:`spice_params` and :func:`spice_beta_expression`) take it from here.
 """
 
 from __future__ import annotations
@@ -33,6 +38,10 @@ __all__ = [
     "divider_temperature_c",
     "divider_slope_v_per_k",
     "ntc_power_w",
+    "spice_params",
+    "spice_beta_expression",
+    "spice_sh_expression",
+    "spice_inverse_temperature_expression",
 ]
 
 KELVIN = 273.15
@@ -78,13 +87,16 @@ def ntc_resistance_ohm(temp_c, p: ThermistorParams):
     if p.model == "beta":
         return p.r25_ohm * np.exp(p.beta_k * (1.0 / t_k - 1.0 / T25_K))
     # Solve C y^3 + B y + (A - 1/T) = 0 for y = ln R (one real root since B, C > 0).
-    if p.sh_c == 0.0:
-        return np.exp((1.0 / t_k - p.sh_a) / p.sh_b)
-    q = (p.sh_a - 1.0 / t_k) / p.sh_c
-    pp = p.sh_b / p.sh_c
-    disc = np.sqrt(q * q / 4.0 + pp**3 / 27.0)
-    y = np.cbrt(-q / 2.0 + disc) + np.cbrt(-q / 2.0 - disc)
-    return np.exp(y)
+    shc = np.asarray(p.sh_c, dtype=float)
+    linear = np.exp((1.0 / t_k - p.sh_a) / p.sh_b) if not shc.all() else None
+    if not shc.any():
+        return linear
+    with np.errstate(divide="ignore", invalid="ignore"):
+        q = (p.sh_a - 1.0 / t_k) / shc
+        pp = p.sh_b / shc
+        disc = np.sqrt(q * q / 4.0 + pp**3 / 27.0)
+        cubic = np.exp(np.cbrt(-q / 2.0 + disc) + np.cbrt(-q / 2.0 - disc))
+    return cubic if linear is None else np.where(shc == 0.0, linear, cubic)
 
 
 def ntc_temperature_c(r_ohm, p: ThermistorParams):
@@ -122,7 +134,8 @@ def divider_temperature_c(v, supply_v: float, bias_current_a: float, p: Thermist
     v = np.asarray(v, dtype=float)
     with np.errstate(divide="ignore", invalid="ignore"):
         g_ntc = (v * _g_load(p) - bias_current_a) / (supply_v - v)
-        r = np.where(g_ntc > 0, 1.0 / g_ntc, np.nan)
+        # g = ∞ (the node at the supply) needs a zero NTC resistance: unreachable too.
+        r = np.where((g_ntc > 0) & np.isfinite(g_ntc), 1.0 / g_ntc, np.nan)
         return ntc_temperature_c(r, p)
 
 
@@ -137,3 +150,33 @@ def ntc_power_w(temp_c, supply_v: float, bias_current_a: float, p: ThermistorPar
     """Power (W) dissipated in the NTC at ``temp_c`` (°C) (self-heating)."""
     v_ntc = supply_v - divider_voltage_v(temp_c, supply_v, bias_current_a, p)
     return v_ntc**2 / ntc_resistance_ohm(temp_c, p)
+
+
+def spice_params(p: ThermistorParams) -> dict[str, float]:
+    """Parameters of the ``NTCDIV`` subcircuit (``netlists/lib/ntc_divider.sub``) for ``p``:
+    subcircuit name → number (Ω, K, 1/K; ``model`` 0 Beta, 1 Steinhart–Hart).
+
+    :mod:`reflexsim.spice.template` writes them onto every ``NTCDIV`` instance marked
+    ``* @part thermistor``, so the netlist takes the divider's figures from here only.
+    """
+    return {"r25": p.r25_ohm, "beta": p.beta_k, "model": 0.0 if p.model == "beta" else 1.0,
+            "sha": p.sh_a, "shb": p.sh_b, "shc": p.sh_c, "rfix": p.r_fixed_ohm,
+            "radc": p.adc_input_ohm}
+
+
+def spice_beta_expression(t: str = "t") -> str:
+    """The Beta law of :func:`ntc_resistance_ohm` as ngspice expression text, in the
+    subcircuit's parameters ``r25`` (Ω) and ``beta`` (K) and the temperature ``t`` (°C)."""
+    return f"r25*exp(beta*({spice_inverse_temperature_expression(t)} - 1/{T25_K!r}))"
+
+
+def spice_inverse_temperature_expression(t: str = "t") -> str:
+    """``1/T`` (1/K) at ``t`` (°C) as ngspice expression text."""
+    return f"1/({t} + {KELVIN!r})"
+
+
+def spice_sh_expression(y: str = "y") -> str:
+    """The Steinhart–Hart law of :func:`ntc_temperature_c`, ``1/T`` (1/K) at ``y = ln R``, as
+    ngspice expression text in the subcircuit's ``sha``, ``shb`` and ``shc``."""
+    return f"sha + shb*{y} + shc*{y}*{y}*{y}"
+
