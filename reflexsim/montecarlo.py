@@ -432,17 +432,23 @@ def plot_histograms(result: MonteCarloResult, directory: str | Path) -> list[Pat
     out_dir.mkdir(parents=True, exist_ok=True)
     nom = result.nominal()
     sp = result.spec
-    limits = {
-        "trip_temp_c": (nom["trip_temp_c"] - sp.trip_spec_k, nom["trip_temp_c"] + sp.trip_spec_k),
-        "pulse_width_s": (None,),
-        "override_s": (nom["override_s"] * (1 - sp.pulse_spec_rel),
-                       nom["override_s"] * (1 + sp.pulse_spec_rel)),
-        "release_latency_s": (None, nom["release_latency_s"] * (1 + sp.release_spec_rel)),
-        "i_peak_overdrive_a": (None, result.board.motor.current_limit_a),
-        "winding_rise_k": (None, result.board.motor.winding_rise_limit_k),
-    }
+    def limits(key: str) -> tuple[float | None, ...]:
+        if key == "trip_temp_c":
+            return (nom[key] - sp.trip_spec_k, nom[key] + sp.trip_spec_k)
+        if key == "override_s":
+            return (nom[key] * (1 - sp.pulse_spec_rel), nom[key] * (1 + sp.pulse_spec_rel))
+        if key == "release_latency_s":
+            return (None, nom[key] * (1 + sp.release_spec_rel))
+        if key == "i_peak_overdrive_a":
+            return (None, result.board.motor.current_limit_a)
+        if key == "winding_rise_k":
+            return (None, result.board.motor.winding_rise_limit_k)
+        return (None,)
+
     paths = []
     for key, label, scale in _HISTS:
+        if key not in result.columns:  # a run limited by ``outputs`` did not evaluate it
+            continue
         x = result.columns[key]
         missing = int(np.count_nonzero(~np.isfinite(x)))
         x = x[np.isfinite(x)] * scale
@@ -458,7 +464,7 @@ def plot_histograms(result: MonteCarloResult, directory: str | Path) -> list[Pat
         if x.size:
             ax.hist(x, bins=min(80, max(10, int(math.sqrt(x.size)))), color="#4575b4")
         ax.axvline(nom[key] * scale, color="k", lw=1.2, label="nominal")
-        for lim in limits[key]:
+        for lim in limits(key):
             if lim is not None:
                 ax.axvline(lim * scale, color="#d73027", ls="--", lw=1.0)
         ax.set_xlabel(label)

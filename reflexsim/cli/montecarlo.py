@@ -26,11 +26,12 @@ MC_ESTIMATE_FROM = 200_000
 
 
 def _montecarlo(args: argparse.Namespace) -> int:
-    from ..montecarlo import load_spec, plot_histograms, run_montecarlo, write_csv
+    from ..montecarlo import check_outputs, load_spec, plot_histograms, run_montecarlo, write_csv
     from ..sweep import RULES
     from ..workload import estimate_montecarlo, memory_limit_bytes
     from .progress import progress
 
+    check_outputs(args.outputs)  # before any work: an unknown group is a one-line error
     spec = load_spec(args.spec) if args.spec else None
     board = board_from_args(args)
     if args.csv:
@@ -46,7 +47,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
               f"{nbytes / 2**20:.4g} MiB", file=sys.stderr)
     with progress(args.n, "montecarlo", "variant", quiet=args.quiet) as bar:
         res = run_montecarlo(board, args.n, seed=args.seed, spec=spec, jobs=args.jobs,
-                             on_chunk=bar.update)
+                             on_chunk=bar.update, outputs=args.outputs)
     summary = res.summary()
     if args.csv:
         write_csv(res, args.csv)
@@ -54,7 +55,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
     if args.plot_dir:
         for path in plot_histograms(res, args.plot_dir):
             print(f"wrote {path}", file=sys.stderr)
-    for rule, count in summary["design_rules"].items():
+    for rule, count in summary.get("design_rules", {}).items():
         if count:
             print(f"reflexsim: warning: {count} of {res.n} variants: {RULES[rule]}",
                   file=sys.stderr)
@@ -66,12 +67,21 @@ def _montecarlo(args: argparse.Namespace) -> int:
     for name, st in summary["metrics"].items():
         print(f"  {name:22s} mean {st['mean']:.6g}  std {st['std']:.4g}  "
               f"p1 {st['p01']:.6g}  p99 {st['p99']:.6g}")
-    print(f"  false trips            {summary['false_trips']} "
-          f"({summary['false_trip_rate']:.3%})")
-    print(f"  never trip / release   {summary['never_trips']} / {summary['never_releases']}")
-    for why, count in summary["no_release_reasons"].items():
-        print(f"    {count} without a release: {why}")
-    print(f"  yield                  {summary['yield']:.3%}")
+    if "false_trips" in summary:
+        print(f"  false trips            {summary['false_trips']} "
+              f"({summary['false_trip_rate']:.3%})")
+    if "never_releases" in summary:
+        print(f"  never trip / release   {summary['never_trips']} / "
+              f"{summary['never_releases']}")
+        for why, count in summary["no_release_reasons"].items():
+            print(f"    {count} without a release: {why}")
+    elif "never_trips" in summary:
+        print(f"  never trip             {summary['never_trips']}")
+    if "yield" in summary:
+        print(f"  yield                  {summary['yield']:.3%}")
+    else:
+        print(f"  outputs                {', '.join(summary['outputs'])} (no yield: it needs "
+              "every output)")
     return 0
 
 
@@ -91,6 +101,10 @@ def register(sub) -> None:
     m.add_argument("--jobs", type=number("processes", 0, 4096, integer=True), nargs="?",
                    default=1, const=0, metavar="N",
                    help="worker processes (default 1; --jobs alone or 0: every core)")
+    m.add_argument("--outputs", metavar="GROUPS", default=None,
+                   help="evaluate only these output groups, comma-separated, of trip, pulse, "
+                        "false_trip, release (default: all; the yield needs all). "
+                        "--outputs trip,pulse is the fastest")
     add_json_option(m, "print the summary as JSON")
     m.add_argument("--csv", metavar="FILE", help="write every variant to CSV")
     add_plot_dir_option(m, "write histograms (PNG, one per metric) into DIR")

@@ -142,6 +142,23 @@ def test_cli_json_and_csv(tmp_path, capsys):
     assert "t_release_s" in first["metrics"] and "release_latency_s" in first["nominal"]
 
 
+def test_cli_outputs_limits_the_run(tmp_path, capsys):
+    full_args = ["montecarlo", "--n", "300", "--seed", "2", "--json", "-q"]
+    assert main(full_args) == 0
+    full = json.loads(capsys.readouterr().out)
+    assert main(full_args + ["--outputs", "trip,pulse", "--plot-dir", str(tmp_path)]) == 0
+    part = json.loads(capsys.readouterr().out)
+    # Same draws: the limited run's statistics are the full run's, and it claims no yield.
+    assert part["metrics"]["trip_temp_c"] == full["metrics"]["trip_temp_c"]
+    assert part["metrics"]["pulse_width_s"] == full["metrics"]["pulse_width_s"]
+    assert "yield" not in part and part["outputs"] == ["pulse", "trip"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["mc_pulse_width_s.png",
+                                                         "mc_trip_temp_c.png"]
+    assert main(["montecarlo", "--n", "10", "--outputs", "trip,heat"]) == 2
+    err = capsys.readouterr().err
+    assert "outputs" in err and "heat" in err and "release" in err
+
+
 def test_dask_local_cluster_executor_same_numbers(board):
     """The chunks run on a Dask LocalCluster through its concurrent.futures executor."""
     from distributed import Client, LocalCluster
