@@ -51,7 +51,7 @@ def _min_sum(m: int, temp_c: float, table: list[int]) -> int:
     The sketch averages in 1/64 LSB (``(sum << 6) / m``) and interpolates its table; that
     temperature is monotone in the sum, so bisect on it.
     """
-    from .mcu.fwconfig import table_temperature_c  # the sketch's own integer arithmetic
+    from .firmware_model import table_temperature_c  # the sketch's own integer arithmetic
 
     def temp(total: int) -> float:
         return table_temperature_c(((total << 6) // m) / 64.0, table)
@@ -86,7 +86,7 @@ def firmware_constants(p: BoardParams) -> dict[str, int | float]:
         ``forward_fraction``, ``sample_period_us``, ``open_time_ms``, ``reset_delay_ms``,
         ``averaging``, ``comparator_release_c``.
     """
-    from .mcu.fwconfig import rearm_temperature_c, temperature_table_cx100
+    from .firmware_model import rearm_temperature_c, temperature_table_cx100
 
     b = p.brain
     m = b.averaging
