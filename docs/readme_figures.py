@@ -56,9 +56,8 @@ def _race() -> dict[str, Any]:
 
 
 def _cosim() -> dict[str, Any]:
-    from reflexsim.mcu.cosim import run_race_cosim
     from reflexsim.params import BoardParams
-    from reflexsim.race import run_race
+    from reflexsim.race import run_race, run_race_cosim
 
     d = run_race_cosim(BoardParams())
     model = run_race(BoardParams(), record=False).to_dict()["brain"]

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
+from pathlib import Path
 from typing import Any, Literal
 
 from .blocks.motor import design_rules
@@ -30,7 +31,7 @@ from .params import BoardParams, to_flat_dict
 
 __all__ = ["PathTimes", "RaceResult", "Outcome", "run_race", "run_path", "path_times",
            "race_summary", "race_warnings", "display_end_s", "decide_runs", "on_time_s",
-           "STOP_KINDS", "DISPLAY_TAIL"]
+           "STOP_KINDS", "DISPLAY_TAIL", "run_race_cosim"]
 
 #: What became of a path: released, never tripped, tripped but never released, or the cap came
 #: first.
@@ -330,3 +331,47 @@ def run_race(p: BoardParams | None = None, *, record: bool = True) -> RaceResult
     warnings = race_warnings(times["reflex"], results["reflex"].events)
     return RaceResult(results["reflex"], results["brain"], times["reflex"], times["brain"], p,
                       warnings=tuple(warnings))
+
+
+# ---------------------------------------------------------------- co-simulated race
+def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None = None,
+                   *, record: bool = False, elf: str | Path | None = None) -> dict[str, Any]:
+    """The race of :func:`run_race` with the real firmware as the brain
+    (:func:`reflexsim.mcu.cosim.cosim_path` runs each path).
+
+    Parameters
+    ----------
+    board : BoardParams, optional
+        Parameters (``board.mcu`` is the firmware's pin map).
+    vcd_path : path, optional
+        Write a VCD: per run (``reflex_*``, ``brain_*``) the MCU pins as seen by the MCU
+        (``*_mcu_cmd1``, ``*_mcu_q_sense``, ...), the board's traced signals (digital levels
+        as wires, ``v_div``, ``v_cap``, ``i_motor``, ... as reals) and the override state.
+    record : bool
+        Record the traces (implied by ``vcd_path``).
+    elf : path, optional
+        Firmware to run (default: the project's sketch built for ``board``).
+
+    Returns
+    -------
+    dict
+        The race JSON (``engine = "cosim"``).
+    """
+    from .mcu.build import build_firmware
+    from .mcu.cosim import cosim_path
+
+    p = board or BoardParams()
+    elf = elf or build_firmware(p).elf
+    record = record or vcd_path is not None
+    runs = {path: cosim_path(_run_board(p, path == "reflex"), elf=elf, record=record,
+                             until="settled", stop_kinds=STOP_KINDS)
+            for path in ("reflex", "brain")}
+    times, results, t_show = decide_runs(p, runs, record=record)
+    if vcd_path is not None:
+        from .mcu.vcd import write_race_vcd
+
+        write_race_vcd(vcd_path, results, t_show,
+                       pins={path: brain.pin_signals(t_show)
+                             for path, (_, brain, _) in runs.items()})
+    return race_summary(times["reflex"], times["brain"], p, "cosim",
+                        race_warnings(times["reflex"], results["reflex"].events))

@@ -68,7 +68,7 @@ def _race(args: argparse.Namespace) -> int:
     _check_outputs(args)
     if args.engine == "cosim":
         from .mcu.cli import elf_for
-        from .mcu.cosim import run_race_cosim
+        from .race import run_race_cosim
 
         if args.plot or args.trace or args.events:
             from .cli import UserError

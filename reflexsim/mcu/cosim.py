@@ -30,17 +30,15 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from ..engine import SimResult, Simulator, run
 from ..params import BoardParams, McuParams
-from ..race import STOP_KINDS, decide_runs, race_summary, race_warnings
 from .build import build_firmware
 from .simavr import Mcu, PinChange, simavr_millivolts
 
-__all__ = ["FirmwareBrain", "simulate_cosim", "run_race_cosim", "PIN_MAP", "FIRMWARE_KINDS",
+__all__ = ["FirmwareBrain", "simulate_cosim", "cosim_path", "PIN_MAP", "FIRMWARE_KINDS",
            "recorded_stimulus", "replay_free_running"]
 
 #: MCU pin → board pin (outputs) of the project's sketch (the ``[mcu]`` defaults); a
@@ -193,6 +191,16 @@ class FirmwareBrain:
             for line in done:
                 self._line(sim, line.rstrip("\r"), t_last)
 
+    def pin_signals(self, t_end_s: float) -> dict[str, list[tuple[float, int]]]:
+        """The MCU's pin changes up to ``t_end_s`` (s), where the board's run stopped (the
+        MCU may have run a little past it): ``{"mcu_cmd1": [(t_s, level), ...], ...}``."""
+        names = dict(self.pin_map) | {self.q_pin: "q_sense"}
+        sig: dict[str, list[tuple[float, int]]] = {f"mcu_{n}": [] for n in names.values()}
+        for c in self.pin_log:
+            if c.pin in names and c.cycle / self.f <= t_end_s:
+                sig[f"mcu_{names[c.pin]}"].append((c.cycle / self.f, c.level))
+        return sig
+
     def _bead_temp_at(self, t_s: float) -> float | None:
         if not self._temp_t:
             return None
@@ -257,12 +265,17 @@ def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None, record: boo
     gets a ``brain.detect`` event (``from_pins=True``) at its first opening command on the
     bridge pins (``cmd1`` high, ``cmd2`` low), so the race measures any sketch.
     """
-    _, brain, result = _cosim_run(p, elf, record, until, stop_kinds)
+    _, brain, result = cosim_path(p, elf=elf, record=record, until=until,
+                                  stop_kinds=stop_kinds)
     return result, brain
 
 
-def _cosim_run(p: BoardParams, elf: str | Path | None, record: bool, until: str,
-               stop_kinds: tuple[str, ...]) -> tuple[Simulator, FirmwareBrain, SimResult]:
+def cosim_path(p: BoardParams, *, elf: str | Path | None = None, record: bool = True,
+               until: str = "settled", stop_kinds: tuple[str, ...] = ()
+               ) -> tuple[Simulator, FirmwareBrain, SimResult]:
+    """One co-simulated run as :func:`simulate_cosim`, returning also the simulator, so that
+    a caller can continue the run (``engine.run(sim, brain, t, start=False)``): the
+    simulator, the controller and the result."""
     if until not in ("settled", "duration"):
         raise ValueError(f"until must be 'settled' or 'duration', not {until!r}")
     elf = elf or build_firmware(p).elf
@@ -276,54 +289,3 @@ def _cosim_run(p: BoardParams, elf: str | Path | None, record: bool, until: str,
         result.events.emit(t, "firmware", "brain.detect", from_pins=True,
                            temp_bead_c=brain._bead_temp_at(t))
     return sim, brain, result
-
-
-def _pin_signals(brain: FirmwareBrain, t_end_s: float) -> dict[str, list]:
-    """The MCU's pin changes up to ``t_end_s`` (s), where the board's run stopped (the MCU
-    may have run a little past it)."""
-    names = {pin: name for pin, name in brain.pin_map.items()} | {brain.q_pin: "q_sense"}
-    sig: dict[str, list] = {f"mcu_{n}": [] for n in names.values()}
-    for c in brain.pin_log:
-        if c.pin in names and c.cycle / brain.f <= t_end_s:
-            sig[f"mcu_{names[c.pin]}"].append((c.cycle / brain.f, c.level))
-    return sig
-
-
-def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None = None,
-                   *, record: bool = False, elf: str | Path | None = None) -> dict:
-    """The race of :func:`reflexsim.race.run_race` with the real firmware as the brain.
-
-    Parameters
-    ----------
-    board : BoardParams, optional
-        Parameters (``board.mcu`` is the firmware's pin map).
-    vcd_path : path, optional
-        Write a VCD: per run (``reflex_*``, ``brain_*``) the MCU pins as seen by the MCU
-        (``*_mcu_cmd1``, ``*_mcu_q_sense``, ...), the board's traced signals (digital levels
-        as wires, ``v_div``, ``v_cap``, ``i_motor``, ... as reals) and the override state.
-    record : bool
-        Record the traces (implied by ``vcd_path``).
-    elf : path, optional
-        Firmware to run (default: the project's sketch built for ``board``).
-
-    Returns
-    -------
-    dict
-        The race JSON (``engine = "cosim"``).
-    """
-    p = board or BoardParams()
-    elf = elf or build_firmware(p).elf
-    record = record or vcd_path is not None
-    with_reflex = replace(p, hbridge=replace(p.hbridge, override_enabled=True))
-    brain_only = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
-    runs = {path: _cosim_run(q, elf, record, "settled", STOP_KINDS)
-            for path, q in (("reflex", with_reflex), ("brain", brain_only))}
-    times, results, t_show = decide_runs(p, runs, record=record)
-    if vcd_path is not None:
-        from .vcd import write_race_vcd
-
-        write_race_vcd(vcd_path, results, t_show,
-                       pins={path: _pin_signals(brain, t_show)
-                             for path, (_, brain, _) in runs.items()})
-    return race_summary(times["reflex"], times["brain"], p, "cosim",
-                        race_warnings(times["reflex"], results["reflex"].events))

@@ -7,8 +7,9 @@ from dataclasses import replace
 import pytest
 
 from reflexsim.mcu.build import build_firmware
-from reflexsim.mcu.cosim import run_race_cosim, simulate_cosim
+from reflexsim.mcu.cosim import simulate_cosim
 from reflexsim.params import BoardParams, with_value
+from reflexsim.race import run_race_cosim
 
 #: The issue's requirement on the firmware's threshold (°C). Contributions: table chords
 #: (< 0.07 K), one ADC code (~0.12 K near 40 °C) and the 4-sample average's lag (~0.05 K
