@@ -36,7 +36,8 @@ from typing import Any
 from ..engine import SimResult, Simulator, run
 from ..params import BoardParams, McuParams
 from .build import build_firmware
-from .simavr import Mcu, PinChange, simavr_millivolts
+from .schedule import adc_schedule
+from .simavr import ADMUX_ADDR, Mcu, PinChange, simavr_millivolts
 
 __all__ = ["FirmwareBrain", "simulate_cosim", "cosim_path", "PIN_MAP", "FIRMWARE_KINDS",
            "recorded_stimulus", "replay_free_running"]
@@ -69,9 +70,13 @@ class FirmwareBrain:
         Firmware built for this board (:func:`reflexsim.mcu.build.build_firmware`).
     p : BoardParams
         Board parameters (logic rail = the MCU's VCC and AVCC; ``p.mcu`` the pin map).
+    serve_in_c : bool
+        Serve the ADC samples the board's known trajectory decides from C
+        (:mod:`reflexsim.mcu.schedule`), without stopping the MCU; False stops at every
+        sample and serves it here (the same values: a test compares both).
     """
 
-    def __init__(self, elf: str | Path, p: BoardParams) -> None:
+    def __init__(self, elf: str | Path, p: BoardParams, *, serve_in_c: bool = True) -> None:
         self.mcu = Mcu(elf, vcc_v=p.supply.logic_v)
         #: MCU output pin → board input (``cmd1``, ``cmd2``, ``reset_n``), from ``p.mcu``.
         self.pin_map = p.mcu.output_pins()
@@ -90,16 +95,27 @@ class FirmwareBrain:
         #: Every MCU pin change seen (cycle stamps), for VCD export.
         self.pin_log: list[PinChange] = []
         self._temp_t: list[float] = []
-        self._temp_c: list[float] = []
+        self._temp_c: list[float | None] = []
+        self._temp_unknown: list[int] = []  # indices into _temp_c served from C, not valued
         #: Every ADC input raised, in sample order: ``(channel, mV on simavr's scale)``
         #: (replayed by :func:`replay_free_running`).
         self.adc_log: list[tuple[int, int]] = []
-        self._adc_seen = 0
         self.t_end_s = p.scenario.duration_s
         self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
         self._cmd: dict[str, bool] = {}
         #: When the MCU first commanded the bridge open (``cmd1`` high, ``cmd2`` low), s.
         self.first_open_cmd_s: float | None = None
+        self.serve_in_c = serve_in_c
+        #: Schedules built (:mod:`reflexsim.mcu.schedule`) and samples served from them.
+        self.schedules_built = 0
+        self.samples_served_in_c = 0
+        self._sched_probe_s = math.nan
+        self._sched_key: tuple[Any, float] | None = None
+        if serve_in_c:
+            self.mcu.serve_samples(self.adc_channel)
+            self.mcu.set_stops(pin=True)
+        else:
+            self.mcu.set_stops(pin=True, sample=True)
 
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:
@@ -112,10 +128,12 @@ class FirmwareBrain:
     def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
         """Run the MCU up to ``t_limit_s`` or its next output edge.
 
-        ADC samples before ``t_limit_s`` with no MCU output edge before them are served here,
+        ADC samples before ``t_limit_s`` with no MCU output edge before them are served
         without handing back to the engine: the board's trajectory up to ``t_limit_s`` is
         known (:meth:`Simulator.predict_temp_c`), so the divider voltage at the sampling
-        instant is the one the engine would reach there.
+        instant is the one the engine would reach there. With ``serve_in_c`` the shim
+        serves them from a schedule of that trajectory (rebuilt when the trajectory
+        changes); the few it cannot decide stop the MCU and are served here.
         """
         m = self.mcu
         q = bool(sim.q_level())
@@ -128,13 +146,18 @@ class FirmwareBrain:
             m.set_pin(self.release_pin, released)
         t_lim = min(t_limit_s, self.t_end_s)
         limit = m.cycles(t_lim)
+        if self.serve_in_c:
+            self._prepare_schedule(sim, t_lim)
+        pending = self._pending
         while True:
-            target = min(self._pending[0][0], limit) if self._pending else limit
+            target = min(pending[0][0], limit) if pending else limit
             if m.cycle >= target:
                 break
-            m.run(target, stop_on_pin=True, stop_on_sample=True)
+            m.run_mask(target)
             self._collect(sim, t_lim)
-        return self._pending[0][0] / self.f if self._pending else math.inf
+        if self._temp_unknown:
+            self._value_temps(sim)
+        return pending[0][0] / self.f if pending else math.inf
 
     def act(self, sim: Simulator) -> None:
         """Apply every MCU action due at ``sim.t_s``."""
@@ -157,39 +180,106 @@ class FirmwareBrain:
         self._temp_t.append(t_s)
         self._temp_c.append(temp_c)
 
+    # ---------------------------------------------------------------- served samples
+    def _trajectory_key(self, sim: Simulator, t_s: float) -> tuple[Any, float]:
+        """What identifies the bead's trajectory: its flow and its value at ``t_s``."""
+        if hasattr(sim, "anchor_flow") and hasattr(sim, "value"):
+            return sim.anchor_flow("temp"), float(sim.value("temp", t_s)[0])
+        return None, float(sim.predict_temp_c([t_s])[0])
+
+    def _prepare_schedule(self, sim: Simulator, t_lim: float) -> None:
+        """Rebuild the shim's schedule if the bead's trajectory changed; serve from it only
+        before ``t_lim`` (s), the board's next own event."""
+        m = self.mcu
+        key = self._trajectory_key(sim, self._sched_probe_s)
+        if self._sched_key is None or key[0] is not self._sched_key[0] \
+                or key[1] != self._sched_key[1]:
+            c0 = m.cycle
+            c1 = max(c0 + 1, m.cycles(self.t_end_s) + 1)
+            vref = m.vref_mv()
+            sched = adc_schedule(sim, c0, c1, self.f, vref)
+            if sched is None:
+                m.load_schedule([], [], [], 0)
+            else:
+                m.load_schedule(*sched, m.read_io(ADMUX_ADDR) >> 6)
+            self.schedules_built += 1
+            self._sched_probe_s = c1 / self.f
+            self._sched_key = self._trajectory_key(sim, self._sched_probe_s)
+        m.set_schedule_end(self._first_cycle_at(t_lim))
+
+    def _first_cycle_at(self, t_s: float) -> int:
+        """The first cycle ``c`` with ``c / f >= t_s``."""
+        if not math.isfinite(t_s):
+            return 2**64 - 1
+        c = max(0, math.ceil(t_s * self.f))
+        while c > 0 and (c - 1) / self.f >= t_s:
+            c -= 1
+        while c / self.f < t_s:
+            c += 1
+        return c
+
+    def _value_temps(self, sim: Simulator) -> None:
+        """Bead temperatures at the samples served from C (the trajectory is the one the
+        schedule was built from until the engine moves on)."""
+        idx = self._temp_unknown
+        temps = sim.predict_temp_c([self._temp_t[i] for i in idx])
+        for i, temp in zip(idx, temps.tolist(), strict=True):
+            self._temp_c[i] = temp
+        idx.clear()
+
     # ---------------------------------------------------------------- internals
     def _push(self, cycle: int, kind: str, value: int) -> None:
         self._seq += 1
         bisect.insort(self._pending, (cycle, self._seq, kind, value))
 
+    def _sample(self, sim: Simulator, cycle: int, channel: int, t_lim: float) -> None:
+        """Serve the sample at ``cycle`` on ``channel`` here, or defer it to :meth:`act`."""
+        if channel != self.adc_channel:
+            self.adc_log.append((channel, 0))  # unconnected: simavr reads 0 V
+        elif cycle / self.f < t_lim and not (self._pending and self._pending[0][0] <= cycle):
+            # Before the board's next own event and before any output edge not yet
+            # applied: the board's trajectory there is known.
+            t_s = cycle / self.f
+            temp = float(sim.predict_temp_c([t_s])[0])
+            self._raise_adc(t_s, temp, float(sim.board.divider_v(temp)))
+        else:  # an edge or a board event comes first: the engine must get there first
+            self._push(cycle, "adc", 0)
+
     def _collect(self, sim: Simulator, t_lim: float) -> None:
         m = self.mcu
-        self.pin_log.extend(m.pin_changes)
-        for c in m.pin_changes:
-            if c.pin in self.pin_map and not c.external:
-                self._push(c.cycle, self.pin_map[c.pin], c.level)
-        m.pin_changes.clear()
-        delay = m.adc_sample_delay_cycles
-        self._samples.extend((a.cycle + delay, a.channel) for a in m.adc_starts)
-        m.adc_starts.clear()
+        if m.pin_changes:
+            self.pin_log.extend(m.pin_changes)
+            for c in m.pin_changes:
+                if c.pin in self.pin_map and not c.external:
+                    self._push(c.cycle, self.pin_map[c.pin], c.level)
+            m.pin_changes.clear()
+        if m.sample_log:
+            for smp in m.sample_log:
+                if smp.served and smp.channel == self.adc_channel:
+                    self.adc_log.append((smp.channel, smp.mv))
+                    self._temp_unknown.append(len(self._temp_t))
+                    self._temp_t.append(smp.cycle / self.f)
+                    self._temp_c.append(None)
+                    self.samples_served_in_c += 1
+                else:
+                    self._sample(sim, smp.cycle, smp.channel, t_lim)
+            m.sample_log.clear()
+        if m.adc_starts:
+            delay = m.adc_sample_delay_cycles
+            self._samples.extend((a.cycle + delay, a.channel) for a in m.adc_starts)
+            m.adc_starts.clear()
         while self._samples and self._samples[0][0] <= m.cycle:
             cycle, channel = self._samples.pop(0)
-            if channel != self.adc_channel:
-                self.adc_log.append((channel, 0))  # unconnected: simavr reads 0 V
-            elif cycle / self.f < t_lim and not (self._pending and self._pending[0][0] <= cycle):
-                # Before the board's next own event and before any output edge not yet
-                # applied: the board's trajectory there is known.
-                t_s = cycle / self.f
-                temp = float(sim.predict_temp_c([t_s])[0])
-                self._raise_adc(t_s, temp, float(sim.board.divider_v(temp)))
-            else:  # an edge or a board event comes first: the engine must get there first
-                self._push(cycle, "adc", 0)
+            self._sample(sim, cycle, channel, t_lim)
         if m.uart_out:
-            t_last = m.uart_out[-1].cycle / self.f
-            self._rx += m.take_uart_text()
-            *done, self._rx = self._rx.split("\n")
-            for line in done:
-                self._line(sim, line.rstrip("\r"), t_last)
+            # Each line is stamped with the time its newline was written (UDR0).
+            out = m.uart_out
+            text = bytes(b.value for b in out).decode("latin-1")
+            ends = [out[i].cycle for i, ch in enumerate(text) if ch == "\n"]
+            out.clear()
+            *done, self._rx = (self._rx + text).split("\n")
+            for line, cycle in zip(done, ends, strict=True):
+                self._line(sim, line.rstrip("\r"), cycle / self.f)
 
     def pin_signals(self, t_end_s: float) -> dict[str, list[tuple[float, int]]]:
         """The MCU's pin changes up to ``t_end_s`` (s), where the board's run stopped (the
@@ -202,6 +292,8 @@ class FirmwareBrain:
         return sig
 
     def _bead_temp_at(self, t_s: float) -> float | None:
+        if self._temp_unknown:
+            raise RuntimeError("bead temperatures of served samples not valued yet")
         if not self._temp_t:
             return None
         i = bisect.bisect_right(self._temp_t, t_s) - 1
@@ -225,6 +317,8 @@ class FirmwareBrain:
         if kind is None:
             kind, data["event"] = "brain.log", fw_kind
         if kind == "brain.detect":
+            if self._temp_unknown:
+                self._value_temps(sim)
             temp = self._bead_temp_at(t_s)
             data["temp_bead_c"] = temp if temp is not None else data.get("temp_fw_c")
         sim.events.emit(t_s, "firmware", kind, **data)

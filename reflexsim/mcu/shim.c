@@ -36,10 +36,13 @@
 #define RS_RXQ_CAP 65536       /* storage; the usable depth is rx_limit (rs_uart_set_limit) */
 #define RS_RXQ_DEFAULT 1024    /* host bytes waiting for the wire: ~0.1 s at 115200 Bd */
 #define RS_LOG_CAP 4096
+#define RS_SAMPLE_CAP 4096
 
 typedef struct rs_pin_event { uint64_t cycle; uint8_t port; uint8_t pin; uint8_t level; uint8_t external; } rs_pin_event;
 typedef struct rs_adc_event { uint64_t cycle; uint32_t kind; uint32_t src; } rs_adc_event;
 typedef struct rs_tx_byte { uint64_t cycle; uint32_t byte; } rs_tx_byte;
+/* A sample-and-hold instant in serve mode: served from the schedule (mV raised) or not. */
+typedef struct rs_sample_event { uint64_t cycle; uint32_t mv; uint8_t channel; uint8_t served; } rs_sample_event;
 
 typedef struct rs_sim rs_sim;
 typedef struct rs_pin_ctx { rs_sim *sim; uint8_t port; uint8_t pin; uint8_t stop; uint8_t watched; } rs_pin_ctx;
@@ -68,6 +71,16 @@ struct rs_sim {
 	int replay;
 	uint32_t *rp_mv; uint8_t *rp_ch; uint64_t n_rp_mv, i_rp_mv;
 	uint64_t *rp_cycle; uint8_t *rp_port, *rp_pin, *rp_level; uint64_t n_rp_pin, i_rp_pin;
+	/* serve mode: ADC values at sample instants from a host-given schedule of cycle
+	 * intervals with a constant value, without stopping; other samples stop the run */
+	int serve;
+	int serve_channel;         /* the connected ADC input; others read 0 V */
+	int sample_ch;             /* channel of the conversion whose sample is due */
+	uint64_t sample_cycle;     /* its sample-and-hold cycle (start + sample_delay) */
+	uint64_t *sc_lo, *sc_hi; uint32_t *sc_mv; uint64_t n_sc, i_sc;
+	uint64_t sc_end;           /* samples at or after this cycle are the host's */
+	int sc_refs;               /* ADMUX REFS the schedule's millivolts were computed for */
+	rs_sample_event smp[RS_SAMPLE_CAP]; unsigned n_smp;
 };
 
 static char g_log[RS_LOG_CAP];
@@ -112,7 +125,8 @@ static avr_cycle_count_t rs_sample_timer(avr_t *avr, avr_cycle_count_t when, voi
 	rs_sim *s = (rs_sim *)param;
 	s->sample_due = 1;
 	s->n_samples++;
-	s->reason |= RS_STOP_SAMPLE & s->stop_mask;
+	if (!s->serve)
+		s->reason |= RS_STOP_SAMPLE & s->stop_mask;
 	return 0;
 }
 
@@ -122,6 +136,14 @@ static void rs_adc_notify(avr_irq_t *irq, uint32_t value, void *param)
 	rs_sim *s = (rs_sim *)param;
 	union { avr_adc_mux_t mux; uint32_t v; } e;
 	e.v = value;
+	if (s->serve) {            /* the sample log replaces the start records */
+		if (e.mux.kind == ADC_MUX_SINGLE) {
+			s->sample_ch = e.mux.src;
+			s->sample_cycle = s->avr->cycle + s->sample_delay;
+			avr_cycle_timer_register(s->avr, s->sample_delay, rs_sample_timer, s);
+		}
+		return;
+	}
 	if (s->n_adc >= RS_ADC_CAP) { s->lost++; s->reason |= RS_STOP_FULL; return; }
 	rs_adc_event *a = &s->adc_ev[s->n_adc++];
 	a->cycle = s->avr->cycle; a->kind = e.mux.kind; a->src = e.mux.src;
@@ -232,10 +254,18 @@ static void rs_replay_free(rs_sim *s)
 	s->replay = 0;
 }
 
+static void rs_sched_free(rs_sim *s)
+{
+	free(s->sc_lo); free(s->sc_hi); free(s->sc_mv);
+	s->sc_lo = s->sc_hi = NULL; s->sc_mv = NULL;
+	s->n_sc = s->i_sc = 0;
+}
+
 void rs_free(rs_sim *s)
 {
 	if (!s) return;
 	rs_replay_free(s);
+	rs_sched_free(s);
 	avr_terminate(s->avr);
 	free(s->avr);
 	free(s);
@@ -348,6 +378,68 @@ static void rs_replay_step(rs_sim *s)
 	}
 }
 
+/*
+ * Serve mode: at each sample instant, raise the schedule's millivolts if the instant lies in
+ * one of its intervals, before `sc_end`, with the ADC reference it was computed for, and no
+ * watched output pin has changed in this run (the host must apply that edge first); else
+ * stop so the host serves it. Unconnected channels read 0 V. Every instant is logged.
+ */
+void rs_serve(rs_sim *s, int channel)
+{
+	s->serve = 1;
+	s->serve_channel = channel;
+	s->sc_end = 0;
+}
+
+int rs_sched_load(rs_sim *s, const uint64_t *lo, const uint64_t *hi, const uint32_t *mv,
+		uint64_t n, int refs)
+{
+	rs_sched_free(s);
+	s->sc_end = 0;
+	if (!n) return 0;
+	s->sc_lo = malloc(n * sizeof(uint64_t)); s->sc_hi = malloc(n * sizeof(uint64_t));
+	s->sc_mv = malloc(n * sizeof(uint32_t));
+	if (!s->sc_lo || !s->sc_hi || !s->sc_mv) { rs_sched_free(s); return -1; }
+	memcpy(s->sc_lo, lo, n * sizeof(uint64_t)); memcpy(s->sc_hi, hi, n * sizeof(uint64_t));
+	memcpy(s->sc_mv, mv, n * sizeof(uint32_t));
+	s->n_sc = n; s->i_sc = 0; s->sc_refs = refs;
+	return 0;
+}
+
+void rs_sched_end(rs_sim *s, uint64_t end) { s->sc_end = end; }
+
+static void rs_serve_sample(rs_sim *s)
+{
+	s->sample_due = 0;
+	if (s->n_smp >= RS_SAMPLE_CAP) { s->lost++; s->reason |= RS_STOP_FULL; return; }
+	rs_sample_event *e = &s->smp[s->n_smp++];
+	uint64_t c = s->sample_cycle;
+	e->cycle = c; e->channel = (uint8_t)s->sample_ch; e->mv = 0; e->served = 1;
+	if (s->n_smp >= RS_SAMPLE_CAP) s->reason |= RS_STOP_FULL;
+	if (s->sample_ch != s->serve_channel)
+		return;                /* unconnected input: simavr reads 0 V */
+	if (!(s->reason & RS_STOP_PIN) && c < s->sc_end
+			&& (s->avr->data[0x7C] >> 6) == s->sc_refs) {
+		while (s->i_sc < s->n_sc && s->sc_hi[s->i_sc] < c) s->i_sc++;
+		if (s->i_sc < s->n_sc && s->sc_lo[s->i_sc] <= c) {
+			e->mv = s->sc_mv[s->i_sc];
+			rs_set_adc_mv(s, s->serve_channel, e->mv);
+			return;
+		}
+	}
+	e->served = 0;
+	s->reason |= RS_STOP_SAMPLE;
+}
+
+unsigned rs_take_samples(rs_sim *s, rs_sample_event *out, unsigned max)
+{
+	unsigned n = s->n_smp < max ? s->n_smp : max;
+	memcpy(out, s->smp, n * sizeof(*out));
+	memmove(s->smp, s->smp + n, (s->n_smp - n) * sizeof(*out));
+	s->n_smp -= n;
+	return n;
+}
+
 /* Run until cycle `until` (an instruction may overshoot by its length) or a stop event. */
 unsigned rs_run(rs_sim *s, uint64_t until)
 {
@@ -363,6 +455,15 @@ unsigned rs_run(rs_sim *s, uint64_t until)
 		}
 		return s->reason;
 	}
+	if (s->serve) {
+		while (avr->cycle < until) {
+			int st = avr_run(avr);
+			if (st == cpu_Done || st == cpu_Crashed) { s->reason |= RS_STOP_DONE; break; }
+			if (s->sample_due) rs_serve_sample(s);
+			if (s->reason) break;
+		}
+		return s->reason;
+	}
 	while (avr->cycle < until) {
 		int st = avr_run(avr);
 		if (st == cpu_Done || st == cpu_Crashed) { s->reason |= RS_STOP_DONE; break; }
@@ -371,10 +472,11 @@ unsigned rs_run(rs_sim *s, uint64_t until)
 	return s->reason;
 }
 
-/* Buffered events: pins | ADC starts << 1 | TX bytes << 2 | lost << 3 (non-zero flags). */
+/* Buffered events: pins | ADC starts << 1 | TX bytes << 2 | lost << 3 | samples << 4. */
 unsigned rs_buffered(rs_sim *s)
 {
-	return (s->n_pin != 0) | (s->n_adc != 0) << 1 | (s->n_tx != 0) << 2 | (s->lost != 0) << 3;
+	return (s->n_pin != 0) | (s->n_adc != 0) << 1 | (s->n_tx != 0) << 2 | (s->lost != 0) << 3
+		| (s->n_smp != 0) << 4;
 }
 
 /* Move up to max records of size bytes from the front of buf (count records) to out. */

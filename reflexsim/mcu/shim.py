@@ -34,6 +34,8 @@ typedef struct rs_pin_event { uint64_t cycle; uint8_t port; uint8_t pin; uint8_t
                               uint8_t external; } rs_pin_event;
 typedef struct rs_adc_event { uint64_t cycle; uint32_t kind; uint32_t src; } rs_adc_event;
 typedef struct rs_tx_byte { uint64_t cycle; uint32_t byte; } rs_tx_byte;
+typedef struct rs_sample_event { uint64_t cycle; uint32_t mv; uint8_t channel;
+                                 uint8_t served; } rs_sample_event;
 typedef struct rs_sim rs_sim;
 const char *rs_log(void);
 void rs_log_clear(void);
@@ -71,6 +73,11 @@ unsigned rs_uart_pending(rs_sim *s);
 uint64_t rs_uart_fed(rs_sim *s);
 uint64_t rs_uart_xoffs(rs_sim *s);
 int rs_uart_xon(rs_sim *s);
+void rs_serve(rs_sim *s, int channel);
+int rs_sched_load(rs_sim *s, const uint64_t *lo, const uint64_t *hi, const uint32_t *mv,
+                  uint64_t n, int refs);
+void rs_sched_end(rs_sim *s, uint64_t end);
+unsigned rs_take_samples(rs_sim *s, rs_sample_event *out, unsigned max);
 int rs_eeprom(rs_sim *s, uint8_t *buf, uint16_t offset, uint32_t size, int write);
 """
 

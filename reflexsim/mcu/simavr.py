@@ -40,6 +40,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from .shim import (
     STOP_ADC,
     STOP_DONE,
@@ -56,12 +58,15 @@ __all__ = [
     "PinChange",
     "AdcStart",
     "UartByte",
+    "Sample",
     "StopReason",
     "pin_id",
     "simavr_millivolts",
     "datasheet_code",
     "ADC_CLOCK_DIV",
     "ADMUX_ADDR",
+    "ADC_STEPS",
+    "ADC_FULL_CODE",
 ]
 
 _PORTS = "BCD"
@@ -69,6 +74,8 @@ ADMUX_ADDR = 0x7C       # ATmega328P ADMUX (REFS1:0 in bits 7:6)
 ADC_CLOCK_DIV = 128     # Arduino's init(): ADPS = 111, 16 MHz / 128 = 125 kHz
 INTERNAL_VREF_MV = 1100  # simavr's ADC_VREF_V110 for REFS = 11
 _BUF = 4096
+ADC_STEPS = 1024        # ATmega328P: code = ⌊V_in · 1024 / V_ref⌋
+ADC_FULL_CODE = 1023    # the top code, and simavr's scale (⌊mV · 1023 / V_ref⌋)
 _ADC_MUX_SINGLE = 2  # avr_adc.h: NONE, NOISE, SINGLE, ...
 
 
@@ -96,6 +103,18 @@ class UartByte:
 
     cycle: int
     value: int
+
+
+@dataclass(frozen=True, slots=True)
+class Sample:
+    """An ADC sample-and-hold instant in serve mode (:meth:`Mcu.serve_samples`): at
+    ``cycle`` on ``channel``; ``served`` if the shim raised ``mv`` (simavr's scale) from the
+    schedule, else the host must raise the value before the firmware reads it."""
+
+    cycle: int
+    channel: int
+    mv: int
+    served: bool
 
 
 @dataclass(frozen=True, slots=True)
@@ -198,10 +217,13 @@ class Mcu:
         self._adc = self._ffi.new("rs_adc_event[]", 256)
         self._tx = self._ffi.new("rs_tx_byte[]", _BUF)
         self._state3 = self._ffi.new("uint8_t[3]")
+        self._smp = self._ffi.new("rs_sample_event[]", _BUF)
         self._mask = 0
         self.pin_changes: list[PinChange] = []
         self.adc_starts: list[AdcStart] = []
         self.uart_out: list[UartByte] = []
+        #: Sample-and-hold instants in serve mode (:meth:`serve_samples`), in order.
+        self.sample_log: list[Sample] = []
 
     # ------------------------------------------------------------------ time
     @property
@@ -258,6 +280,59 @@ class Mcu:
     def run_until(self, t_s: float, **stops: bool) -> StopReason:
         """:meth:`run` to time ``t_s`` (s)."""
         return self.run(self.cycles(t_s), **stops)
+
+    def run_mask(self, until_cycle: int) -> int:
+        """:meth:`run` with the stop conditions already set, returning the raw stop mask
+        (``shim.STOP_*`` bits; the co-simulation's inner loop)."""
+        while True:
+            m = self._lib.rs_run(self._sim, until_cycle)
+            self._drain()
+            if m & STOP_DONE:
+                raise ShimError(f"firmware stopped (state {self._lib.rs_state(self._sim)}) at "
+                                f"cycle {self.cycle}: {self.log()}")
+            if m & ~STOP_FULL or self._lib.rs_cycle(self._sim) >= until_cycle:
+                return m
+
+    def set_stops(self, *, pin: bool = False, adc: bool = False, uart: bool = False,
+                  sample: bool = False) -> None:
+        """Set the stop conditions :meth:`run_mask` uses (as :meth:`run`'s ``stop_on_*``)."""
+        mask = (STOP_PIN if pin else 0) | (STOP_ADC if adc else 0) \
+            | (STOP_UART if uart else 0) | (STOP_SAMPLE if sample else 0)
+        if mask != self._mask:
+            self._lib.rs_set_stop_mask(self._sim, mask)
+            self._mask = mask
+
+    # ------------------------------------------------------------------ served samples
+    def serve_samples(self, channel: int) -> None:
+        """Serve mode: the shim raises ADC ``channel``'s value at each sample-and-hold
+        instant from the schedule (:meth:`load_schedule`) without stopping, logs every
+        instant in :attr:`sample_log` (instead of :attr:`adc_starts`) and stops at an
+        instant it cannot serve (outside the schedule, at or after
+        :meth:`set_schedule_end`, another ADC reference, or after a watched output pin
+        changed in the same run) so that the host serves it. Other channels read 0 V."""
+        if not 0 <= channel <= 7:
+            raise ValueError(f"ADC channel must be 0..7, got {channel}")
+        self._lib.rs_serve(self._sim, channel)
+
+    def load_schedule(self, lo, hi, mv, refs: int) -> None:
+        """Serve-mode schedule: samples at cycles ``lo[k] <= c <= hi[k]`` (sorted, disjoint
+        intervals) read ``mv[k]`` millivolts (simavr's scale) while ADMUX selects reference
+        ``refs`` (REFS1:0); clears the schedule end (:meth:`set_schedule_end`)."""
+        ffi = self._ffi
+        lo = np.ascontiguousarray(lo, dtype=np.uint64)
+        hi = np.ascontiguousarray(hi, dtype=np.uint64)
+        mv = np.ascontiguousarray(mv, dtype=np.uint32)
+        n = len(mv)
+        if not len(lo) == len(hi) == n:
+            raise ValueError("schedule arrays lo, hi and mv must have one length")
+        arrays = (ffi.from_buffer("uint64_t[]", lo), ffi.from_buffer("uint64_t[]", hi),
+                  ffi.from_buffer("uint32_t[]", mv)) if n else (ffi.NULL,) * 3
+        if self._lib.rs_sched_load(self._sim, *arrays, n, int(refs)) != 0:
+            raise ShimError("out of memory loading the ADC schedule")
+
+    def set_schedule_end(self, cycle: int) -> None:
+        """Samples at or after ``cycle`` are not served from the schedule."""
+        self._lib.rs_sched_end(self._sim, min(int(cycle), 2**64 - 1))
 
     @property
     def cycle_timer_count(self) -> int:
@@ -316,6 +391,11 @@ class Mcu:
         while n:
             self.uart_out.extend(UartByte(int(e.cycle), int(e.byte)) for e in self._tx[0:n])
             n = lib.rs_take_tx(sim, self._tx, _BUF) if n == _BUF else 0
+        n = lib.rs_take_samples(sim, self._smp, _BUF) if have & 16 else 0
+        while n:
+            self.sample_log.extend(Sample(int(e.cycle), int(e.channel), int(e.mv),
+                                          bool(e.served)) for e in self._smp[0:n])
+            n = lib.rs_take_samples(sim, self._smp, _BUF) if n == _BUF else 0
         if lib.rs_lost(sim):
             raise ShimError("shim event buffer overflowed (events lost)")
 
