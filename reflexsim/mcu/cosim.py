@@ -111,6 +111,8 @@ class FirmwareBrain:
         self.samples_served_in_c = 0
         self._sched_probe_s = math.nan
         self._sched_key: tuple[Any, float] | None = None
+        self._sched_refs = -1
+        self._unserved_refs = 0
         if serve_in_c:
             self.mcu.serve_samples(self.adc_channel)
             self.mcu.set_stops(pin=True)
@@ -190,22 +192,27 @@ class FirmwareBrain:
     def _prepare_schedule(self, sim: Simulator, t_lim: float) -> None:
         """Rebuild the shim's schedule if the bead's trajectory changed; serve from it only
         before ``t_lim`` (s), the board's next own event."""
-        m = self.mcu
         key = self._trajectory_key(sim, self._sched_probe_s)
         if self._sched_key is None or key[0] is not self._sched_key[0] \
                 or key[1] != self._sched_key[1]:
-            c0 = m.cycle
-            c1 = max(c0 + 1, m.cycles(self.t_end_s) + 1)
-            vref = m.vref_mv()
-            sched = adc_schedule(sim, c0, c1, self.f, vref)
-            if sched is None:
-                m.load_schedule([], [], [], 0)
-            else:
-                m.load_schedule(*sched, m.read_io(ADMUX_ADDR) >> 6)
-            self.schedules_built += 1
-            self._sched_probe_s = c1 / self.f
-            self._sched_key = self._trajectory_key(sim, self._sched_probe_s)
-        m.set_schedule_end(self._first_cycle_at(t_lim))
+            self._build_schedule(sim)
+        self.mcu.set_schedule_end(self._first_cycle_at(t_lim))
+
+    def _build_schedule(self, sim: Simulator) -> None:
+        """Load a schedule of the bead's trajectory from now to the end of the run, for the
+        ADC reference the firmware has selected."""
+        m = self.mcu
+        c0 = m.cycle
+        c1 = max(c0 + 1, m.cycles(self.t_end_s) + 1)
+        self._sched_refs = m.read_io(ADMUX_ADDR) >> 6
+        sched = adc_schedule(sim, c0, c1, self.f, m.vref_mv())
+        if sched is None:
+            m.load_schedule([], [], [], self._sched_refs)
+        else:
+            m.load_schedule(*sched, self._sched_refs)
+        self.schedules_built += 1
+        self._sched_probe_s = c1 / self.f
+        self._sched_key = self._trajectory_key(sim, self._sched_probe_s)
 
     def _first_cycle_at(self, t_s: float) -> int:
         """The first cycle ``c`` with ``c / f >= t_s``."""
@@ -263,6 +270,11 @@ class FirmwareBrain:
                     self.samples_served_in_c += 1
                 else:
                     self._sample(sim, smp.cycle, smp.channel, t_lim)
+                    if m.read_io(ADMUX_ADDR) >> 6 != self._sched_refs:
+                        # The firmware selected another reference: schedule for it (its
+                        # end is unchanged).
+                        self._build_schedule(sim)
+                        self._unserved_refs += 1
             m.sample_log.clear()
         if m.adc_starts:
             delay = m.adc_sample_delay_cycles

@@ -394,8 +394,7 @@ void rs_serve(rs_sim *s, int channel)
 int rs_sched_load(rs_sim *s, const uint64_t *lo, const uint64_t *hi, const uint32_t *mv,
 		uint64_t n, int refs)
 {
-	rs_sched_free(s);
-	s->sc_end = 0;
+	rs_sched_free(s);         /* the end (rs_sched_end) stays as the host set it */
 	if (!n) return 0;
 	s->sc_lo = malloc(n * sizeof(uint64_t)); s->sc_hi = malloc(n * sizeof(uint64_t));
 	s->sc_mv = malloc(n * sizeof(uint32_t));

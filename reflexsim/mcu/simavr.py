@@ -317,7 +317,7 @@ class Mcu:
     def load_schedule(self, lo, hi, mv, refs: int) -> None:
         """Serve-mode schedule: samples at cycles ``lo[k] <= c <= hi[k]`` (sorted, disjoint
         intervals) read ``mv[k]`` millivolts (simavr's scale) while ADMUX selects reference
-        ``refs`` (REFS1:0); clears the schedule end (:meth:`set_schedule_end`)."""
+        ``refs`` (REFS1:0), up to the end set by :meth:`set_schedule_end` (initially 0: none)."""
         ffi = self._ffi
         lo = np.ascontiguousarray(lo, dtype=np.uint64)
         hi = np.ascontiguousarray(hi, dtype=np.uint64)
