@@ -226,7 +226,8 @@ class FirmwareBrain:
         return c
 
     def _value_temps(self, sim: Simulator) -> None:
-        """Bead temperatures at the samples served from C (the trajectory is the one the
+        """Bead temperatures at the samples served from C, for a simulator without the
+        one-time :meth:`~reflexsim.engine.Simulator.value` (the trajectory is the one the
         schedule was built from until the engine moves on)."""
         idx = self._temp_unknown
         temps = sim.predict_temp_c([self._temp_t[i] for i in idx])
@@ -261,12 +262,17 @@ class FirmwareBrain:
                     self._push(c.cycle, self.pin_map[c.pin], c.level)
             m.pin_changes.clear()
         if m.sample_log:
+            scalar = hasattr(sim, "value")
             for smp in m.sample_log:
                 if smp.served and smp.channel == self.adc_channel:
                     self.adc_log.append((smp.channel, smp.mv))
-                    self._temp_unknown.append(len(self._temp_t))
-                    self._temp_t.append(smp.cycle / self.f)
-                    self._temp_c.append(None)
+                    t_s = smp.cycle / self.f
+                    self._temp_t.append(t_s)
+                    if scalar:  # the engine's one-time path: the same trajectory
+                        self._temp_c.append(float(sim.value("temp", t_s)[0]))
+                    else:
+                        self._temp_unknown.append(len(self._temp_c))
+                        self._temp_c.append(None)
                     self.samples_served_in_c += 1
                 else:
                     self._sample(sim, smp.cycle, smp.channel, t_lim)

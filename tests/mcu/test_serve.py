@@ -32,6 +32,9 @@ SETTLE_S = 0.05
 #: cycles of an ADC code change, right after an output edge of the same run, and the one at
 #: which the sketch first selects AVCC as its reference.
 MAX_HOST_SERVED = 20
+#: Bead temperatures at served samples come from the engine's one-time evaluation, those the
+#: host serves from its array path; both evaluate one exponential (a few ulps apart).
+TEMP_RTOL = 1e-12
 
 
 def _adc_data(m: Mcu) -> int:
@@ -85,8 +88,15 @@ def test_served_run_equals_the_host_served_run(both_ways):
     assert c.adc_log == py.adc_log
     assert c.pin_log == py.pin_log
     assert c.lines == py.lines
-    assert [(e.t_s, e.source, e.kind, e.data) for e in res_c.events] \
-        == [(e.t_s, e.source, e.kind, e.data) for e in res_py.events]
+    assert [(e.t_s, e.source, e.kind) for e in res_c.events] \
+        == [(e.t_s, e.source, e.kind) for e in res_py.events]
+    for a, b in zip(res_c.events, res_py.events, strict=True):
+        assert a.data.keys() == b.data.keys()
+        for key, value in a.data.items():
+            if key == "temp_bead_c":  # the engine's one-time and array paths of exp()
+                assert value == pytest.approx(b.data[key], rel=TEMP_RTOL)
+            else:
+                assert value == b.data[key], key
     # A busy firmware: it detected, opened with PWM on D6 and logged over the UART.
     assert res_c.events.has("brain.release_cmd")
     assert sum(ch.pin == "D6" and not ch.external for ch in c.pin_log) > 100
