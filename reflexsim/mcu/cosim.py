@@ -37,6 +37,7 @@ from ..engine import SimResult, Simulator, run
 from ..params import BoardParams, McuParams
 from .build import build_firmware
 from .schedule import adc_schedule
+from .shim import STOP_PIN, STOP_SAMPLE
 from .simavr import ADMUX_ADDR, Mcu, PinChange, simavr_millivolts
 
 __all__ = ["FirmwareBrain", "simulate_cosim", "cosim_path", "PIN_MAP", "FIRMWARE_KINDS",
@@ -112,6 +113,7 @@ class FirmwareBrain:
         self._sched_probe_s = math.nan
         self._sched_key: tuple[Any, float] | None = None
         self._sched_refs = -1
+        self._end_t, self._end_c = math.nan, 0
         self._unserved_refs = 0
         if serve_in_c:
             self.mcu.serve_samples(self.adc_channel)
@@ -151,12 +153,13 @@ class FirmwareBrain:
         if self.serve_in_c:
             self._prepare_schedule(sim, t_lim)
         pending = self._pending
-        while True:
-            target = min(pending[0][0], limit) if pending else limit
-            if m.cycle >= target:
-                break
-            m.run_mask(target)
-            self._collect(sim, t_lim)
+        # Pending actions happened already (their cycles are past): hand them over first.
+        if not pending and m.cycle < limit:
+            while True:
+                stop = m.run_mask(limit)
+                self._collect(sim, t_lim)
+                if pending or not stop & (STOP_PIN | STOP_SAMPLE):
+                    break  # an action to hand over, or the limit reached
         if self._temp_unknown:
             self._value_temps(sim)
         return pending[0][0] / self.f if pending else math.inf
@@ -216,6 +219,12 @@ class FirmwareBrain:
 
     def _first_cycle_at(self, t_s: float) -> int:
         """The first cycle ``c`` with ``c / f >= t_s``."""
+        if t_s == self._end_t:
+            return self._end_c
+        self._end_t, self._end_c = t_s, self._first_cycle_at_uncached(t_s)
+        return self._end_c
+
+    def _first_cycle_at_uncached(self, t_s: float) -> int:
         if not math.isfinite(t_s):
             return 2**64 - 1
         c = max(0, math.ceil(t_s * self.f))

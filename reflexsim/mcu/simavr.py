@@ -290,7 +290,7 @@ class Mcu:
             if m & STOP_DONE:
                 raise ShimError(f"firmware stopped (state {self._lib.rs_state(self._sim)}) at "
                                 f"cycle {self.cycle}: {self.log()}")
-            if m & ~STOP_FULL or self._lib.rs_cycle(self._sim) >= until_cycle:
+            if m != STOP_FULL:  # a stop, or (no reason) the cycle reached
                 return m
 
     def set_stops(self, *, pin: bool = False, adc: bool = False, uart: bool = False,
@@ -396,7 +396,7 @@ class Mcu:
             self.sample_log.extend(Sample(int(e.cycle), int(e.channel), int(e.mv),
                                           bool(e.served)) for e in self._smp[0:n])
             n = lib.rs_take_samples(sim, self._smp, _BUF) if n == _BUF else 0
-        if lib.rs_lost(sim):
+        if have & 8 and lib.rs_lost(sim):
             raise ShimError("shim event buffer overflowed (events lost)")
 
     # ------------------------------------------------------------------ I/O
