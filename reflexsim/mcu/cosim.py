@@ -49,6 +49,9 @@ PIN_MAP = McuParams().output_pins()
 Q_SENSE_PIN = McuParams().q_sense_pin
 ADC_CHANNEL = McuParams().thermistor_adc
 
+#: Longest stretch (s) one ADC schedule covers (:mod:`.schedule`); a run's end caps it.
+SCHEDULE_SPAN_S = 2.0
+
 #: Firmware line kinds → event kinds.
 FIRMWARE_KINDS = {
     "detect": "brain.detect",
@@ -113,8 +116,9 @@ class FirmwareBrain:
         self._sched_probe_s = math.nan
         self._sched_key: tuple[Any, float] | None = None
         self._sched_refs = -1
+        self._sched_c1 = 0
         self._end_t, self._end_c = math.nan, 0
-        self._unserved_refs = 0
+        self._rescheduled = 0
         if serve_in_c:
             self.mcu.serve_samples(self.adc_channel)
             self.mcu.set_stops(pin=True)
@@ -197,7 +201,7 @@ class FirmwareBrain:
         before ``t_lim`` (s), the board's next own event."""
         key = self._trajectory_key(sim, self._sched_probe_s)
         if self._sched_key is None or key[0] is not self._sched_key[0] \
-                or key[1] != self._sched_key[1]:
+                or key[1] != self._sched_key[1] or self.mcu.cycle >= self._sched_c1:
             self._build_schedule(sim)
         self.mcu.set_schedule_end(self._first_cycle_at(t_lim))
 
@@ -206,7 +210,9 @@ class FirmwareBrain:
         ADC reference the firmware has selected."""
         m = self.mcu
         c0 = m.cycle
-        c1 = max(c0 + 1, m.cycles(self.t_end_s) + 1)
+        t1 = min(self.t_end_s, c0 / self.f + SCHEDULE_SPAN_S)
+        c1 = max(c0 + 1, m.cycles(t1) + 1)
+        self._sched_c1 = c1
         self._sched_refs = m.read_io(ADMUX_ADDR) >> 6
         sched = adc_schedule(sim, c0, c1, self.f, m.vref_mv())
         if sched is None:
@@ -285,11 +291,12 @@ class FirmwareBrain:
                     self.samples_served_in_c += 1
                 else:
                     self._sample(sim, smp.cycle, smp.channel, t_lim)
-                    if m.read_io(ADMUX_ADDR) >> 6 != self._sched_refs:
-                        # The firmware selected another reference: schedule for it (its
-                        # end is unchanged).
+                    if m.read_io(ADMUX_ADDR) >> 6 != self._sched_refs \
+                            or smp.cycle >= self._sched_c1:
+                        # The firmware selected another reference, or the schedule ran
+                        # out: schedule again (up to the same end).
                         self._build_schedule(sim)
-                        self._unserved_refs += 1
+                        self._rescheduled += 1
             m.sample_log.clear()
         if m.adc_starts:
             delay = m.adc_sample_delay_cycles
