@@ -3,13 +3,16 @@ emulated ATmega328P as its brain.
 
 :class:`FirmwareBrain` is an engine *controller*. It runs the MCU ahead only up to the board's
 next own event (the engine's ``t_limit``), handing back to the engine only at output-pin
-edges (D5 ``cmd1``, D6 ``cmd2`` with each PWM edge, D7 ``reset_n``). The MCU also stops at
-each ADC sample-and-hold instant (1.5 ADC clocks after ``ADC_IRQ_OUT_TRIGGER``, a cycle timer
-in the shim), where the value is served on the spot from the board's known trajectory up
-to ``t_limit`` (:meth:`~reflexsim.engine.Simulator.predict_temp_c`; the same number the
-engine would reach there), or, if an output edge comes first, after the engine applied it.
-Pin edges, ADC starts and UART bytes are buffered in C with cycle stamps and drained in
-batches. So:
+edges (D5 ``cmd1``, D6 ``cmd2`` with each PWM edge, D7 ``reset_n``). The ADC value at each
+sample-and-hold instant (1.5 ADC clocks after ``ADC_IRQ_OUT_TRIGGER``, a cycle timer in the
+shim) comes from the board's known trajectory up to ``t_limit``
+(:meth:`~reflexsim.engine.Simulator.predict_temp_c`; the same number the engine would
+reach there): the shim serves it from a schedule of that trajectory
+(:mod:`reflexsim.mcu.schedule`, rebuilt whenever the bead's trajectory changes) without
+stopping; an instant it cannot decide (within cycles of a code change, after an output edge
+the board has not applied, past ``t_limit``) stops the MCU and is served here, on the spot
+or, if an output edge comes first, after the engine applied it. Pin edges, sample instants
+and UART bytes are buffered in C with cycle stamps and drained in batches. So:
 
 - the H-bridge inputs follow the MCU pins edge by edge, at their cycle stamps;
 - A0 gets the divider voltage of the board at the sampling instant (datasheet code);

@@ -4,7 +4,9 @@
  * It owns one avr_t, records what the firmware does with cycle stamps (pin changes, ADC
  * conversion starts, UART bytes) into flat buffers the host drains, and runs the core until a
  * cycle or until something the host asked to stop on happens. Nothing here waits for the wall
- * clock: the sleep callback is replaced and the UART's poll-sleep flag is cleared.
+ * clock: the sleep callback is replaced and the UART's poll-sleep flag is cleared. In serve
+ * mode (rs_serve) it raises ADC values at their sample instants from a host-given schedule
+ * and stops only at the instants the schedule cannot decide.
  */
 #include <stdarg.h>
 #include <stdint.h>
