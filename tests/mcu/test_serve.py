@@ -155,3 +155,22 @@ def test_no_schedule_for_a_trajectory_that_turns():
         board=SimpleNamespace(divider_v=lambda temp: divider_voltage_v(
             temp, p.supply.logic_v, p.comparator.bias_current_a, p.thermistor)))
     assert adc_schedule(sim, 0, F_CPU, F_CPU, 5000) is None
+
+
+@settings(max_examples=3, deadline=None, derandomize=True, database=None)
+@given(object_c=st.floats(45.0, 90.0), ambient_c=st.floats(15.0, 32.0),
+       contact_s=st.floats(0.05, 0.3), reflex=st.booleans())
+def test_served_equals_host_served_away_from_defaults(firmware, object_c, ambient_c,
+                                                      contact_s, reflex):
+    # The scenario, not the firmware's figures (the ELF is built for the defaults).
+    p = BoardParams()
+    p = replace(p, scenario=replace(p.scenario, object_temp_c=object_c, ambient_c=ambient_c,
+                                    contact_s=contact_s, duration_s=1.0),
+                hbridge=replace(p.hbridge, override_enabled=reflex))
+    logs = []
+    for serve in (True, False):
+        brain = FirmwareBrain(firmware.elf, p, serve_in_c=serve)
+        res = run(Simulator(p, record=False), brain, p.scenario.duration_s)
+        logs.append((brain.adc_log, brain.pin_log, brain.lines,
+                     [(e.t_s, e.kind) for e in res.events]))
+    assert logs[0] == logs[1]
