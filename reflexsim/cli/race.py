@@ -60,7 +60,7 @@ def _race(args: argparse.Namespace) -> int:
     _check_outputs(args)
     if args.engine == "cosim":
         from ..errors import UserError
-        from ..mcu.cosim import run_race_cosim
+        from ..race import run_race_cosim
         from .firmware import elf_for
 
         if args.plot or args.trace or args.events:

@@ -3,13 +3,16 @@ emulated ATmega328P as its brain.
 
 :class:`FirmwareBrain` is an engine *controller*. It runs the MCU ahead only up to the board's
 next own event (the engine's ``t_limit``), handing back to the engine only at output-pin
-edges (D5 ``cmd1``, D6 ``cmd2`` with each PWM edge, D7 ``reset_n``). The MCU also stops at
-each ADC sample-and-hold instant (1.5 ADC clocks after ``ADC_IRQ_OUT_TRIGGER``, a cycle timer
-in the shim), where the value is served on the spot from the board's known trajectory up
-to ``t_limit`` (:meth:`~reflexsim.engine.Simulator.predict_temp_c`; the same number the
-engine would reach there), or, if an output edge comes first, after the engine applied it.
-Pin edges, ADC starts and UART bytes are buffered in C with cycle stamps and drained in
-batches. So:
+edges (D5 ``cmd1``, D6 ``cmd2`` with each PWM edge, D7 ``reset_n``). The ADC value at each
+sample-and-hold instant (1.5 ADC clocks after ``ADC_IRQ_OUT_TRIGGER``, a cycle timer in the
+shim) comes from the board's known trajectory up to ``t_limit``
+(:meth:`~reflexsim.engine.Simulator.predict_temp_c`; the same number the engine would
+reach there): the shim serves it from a schedule of that trajectory
+(:mod:`reflexsim.mcu.schedule`, rebuilt whenever the bead's trajectory changes) without
+stopping; an instant it cannot decide (within cycles of a code change, after an output edge
+the board has not applied, past ``t_limit``) stops the MCU and is served here, on the spot
+or, if an output edge comes first, after the engine applied it. Pin edges, sample instants
+and UART bytes are buffered in C with cycle stamps and drained in batches. So:
 
 - the H-bridge inputs follow the MCU pins edge by edge, at their cycle stamps;
 - A0 gets the divider voltage of the board at the sampling instant (datasheet code);
@@ -30,17 +33,17 @@ from __future__ import annotations
 
 import bisect
 import math
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
 from ..engine import SimResult, Simulator, run
 from ..params import BoardParams, McuParams
-from ..race import STOP_KINDS, decide_runs, race_summary, race_warnings
 from .build import build_firmware
-from .simavr import Mcu, PinChange, simavr_millivolts
+from .schedule import adc_schedule
+from .shim import STOP_PIN, STOP_SAMPLE
+from .simavr import ADMUX_ADDR, Mcu, PinChange, simavr_millivolts
 
-__all__ = ["FirmwareBrain", "simulate_cosim", "run_race_cosim", "PIN_MAP", "FIRMWARE_KINDS",
+__all__ = ["FirmwareBrain", "simulate_cosim", "cosim_path", "PIN_MAP", "FIRMWARE_KINDS",
            "recorded_stimulus", "replay_free_running"]
 
 #: MCU pin → board pin (outputs) of the project's sketch (the ``[mcu]`` defaults); a
@@ -48,6 +51,9 @@ __all__ = ["FirmwareBrain", "simulate_cosim", "run_race_cosim", "PIN_MAP", "FIRM
 PIN_MAP = McuParams().output_pins()
 Q_SENSE_PIN = McuParams().q_sense_pin
 ADC_CHANNEL = McuParams().thermistor_adc
+
+#: Longest stretch (s) one ADC schedule covers (:mod:`.schedule`); a run's end caps it.
+SCHEDULE_SPAN_S = 2.0
 
 #: Firmware line kinds → event kinds.
 FIRMWARE_KINDS = {
@@ -71,9 +77,13 @@ class FirmwareBrain:
         Firmware built for this board (:func:`reflexsim.mcu.build.build_firmware`).
     p : BoardParams
         Board parameters (logic rail = the MCU's VCC and AVCC; ``p.mcu`` the pin map).
+    serve_in_c : bool
+        Serve the ADC samples the board's known trajectory decides from C
+        (:mod:`reflexsim.mcu.schedule`), without stopping the MCU; False stops at every
+        sample and serves it here (the same values: a test compares both).
     """
 
-    def __init__(self, elf: str | Path, p: BoardParams) -> None:
+    def __init__(self, elf: str | Path, p: BoardParams, *, serve_in_c: bool = True) -> None:
         self.mcu = Mcu(elf, vcc_v=p.supply.logic_v)
         #: MCU output pin → board input (``cmd1``, ``cmd2``, ``reset_n``), from ``p.mcu``.
         self.pin_map = p.mcu.output_pins()
@@ -92,16 +102,31 @@ class FirmwareBrain:
         #: Every MCU pin change seen (cycle stamps), for VCD export.
         self.pin_log: list[PinChange] = []
         self._temp_t: list[float] = []
-        self._temp_c: list[float] = []
+        self._temp_c: list[float | None] = []
+        self._temp_unknown: list[int] = []  # indices into _temp_c served from C, not valued
         #: Every ADC input raised, in sample order: ``(channel, mV on simavr's scale)``
         #: (replayed by :func:`replay_free_running`).
         self.adc_log: list[tuple[int, int]] = []
-        self._adc_seen = 0
         self.t_end_s = p.scenario.duration_s
         self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
         self._cmd: dict[str, bool] = {}
         #: When the MCU first commanded the bridge open (``cmd1`` high, ``cmd2`` low), s.
         self.first_open_cmd_s: float | None = None
+        self.serve_in_c = serve_in_c
+        #: Schedules built (:mod:`reflexsim.mcu.schedule`) and samples served from them.
+        self.schedules_built = 0
+        self.samples_served_in_c = 0
+        self._sched_probe_s = math.nan
+        self._sched_key: tuple[Any, float] | None = None
+        self._sched_refs = -1
+        self._sched_c1 = 0
+        self._end_t, self._end_c = math.nan, 0
+        self._rescheduled = 0
+        if serve_in_c:
+            self.mcu.serve_samples(self.adc_channel)
+            self.mcu.set_stops(pin=True)
+        else:
+            self.mcu.set_stops(pin=True, sample=True)
 
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:
@@ -114,10 +139,12 @@ class FirmwareBrain:
     def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
         """Run the MCU up to ``t_limit_s`` or its next output edge.
 
-        ADC samples before ``t_limit_s`` with no MCU output edge before them are served here,
+        ADC samples before ``t_limit_s`` with no MCU output edge before them are served
         without handing back to the engine: the board's trajectory up to ``t_limit_s`` is
         known (:meth:`Simulator.predict_temp_c`), so the divider voltage at the sampling
-        instant is the one the engine would reach there.
+        instant is the one the engine would reach there. With ``serve_in_c`` the shim
+        serves them from a schedule of that trajectory (rebuilt when the trajectory
+        changes); the few it cannot decide stop the MCU and are served here.
         """
         m = self.mcu
         q = bool(sim.q_level())
@@ -130,13 +157,19 @@ class FirmwareBrain:
             m.set_pin(self.release_pin, released)
         t_lim = min(t_limit_s, self.t_end_s)
         limit = m.cycles(t_lim)
-        while True:
-            target = min(self._pending[0][0], limit) if self._pending else limit
-            if m.cycle >= target:
-                break
-            m.run(target, stop_on_pin=True, stop_on_sample=True)
-            self._collect(sim, t_lim)
-        return self._pending[0][0] / self.f if self._pending else math.inf
+        if self.serve_in_c:
+            self._prepare_schedule(sim, t_lim)
+        pending = self._pending
+        # Pending actions happened already (their cycles are past): hand them over first.
+        if not pending and m.cycle < limit:
+            while True:
+                stop = m.run_mask(limit)
+                self._collect(sim, t_lim)
+                if pending or not stop & (STOP_PIN | STOP_SAMPLE):
+                    break  # an action to hand over, or the limit reached
+        if self._temp_unknown:
+            self._value_temps(sim)
+        return pending[0][0] / self.f if pending else math.inf
 
     def act(self, sim: Simulator) -> None:
         """Apply every MCU action due at ``sim.t_s``."""
@@ -159,41 +192,145 @@ class FirmwareBrain:
         self._temp_t.append(t_s)
         self._temp_c.append(temp_c)
 
+    # ---------------------------------------------------------------- served samples
+    def _trajectory_key(self, sim: Simulator, t_s: float) -> tuple[Any, float]:
+        """What identifies the bead's trajectory: its flow and its value at ``t_s``."""
+        if hasattr(sim, "anchor_flow") and hasattr(sim, "value"):
+            return sim.anchor_flow("temp"), float(sim.value("temp", t_s)[0])
+        return None, float(sim.predict_temp_c([t_s])[0])
+
+    def _prepare_schedule(self, sim: Simulator, t_lim: float) -> None:
+        """Rebuild the shim's schedule if the bead's trajectory changed; serve from it only
+        before ``t_lim`` (s), the board's next own event."""
+        key = self._trajectory_key(sim, self._sched_probe_s)
+        if self._sched_key is None or key[0] is not self._sched_key[0] \
+                or key[1] != self._sched_key[1] or self.mcu.cycle >= self._sched_c1:
+            self._build_schedule(sim)
+        self.mcu.set_schedule_end(self._first_cycle_at(t_lim))
+
+    def _build_schedule(self, sim: Simulator) -> None:
+        """Load a schedule of the bead's trajectory from now to the end of the run, for the
+        ADC reference the firmware has selected."""
+        m = self.mcu
+        c0 = m.cycle
+        t1 = min(self.t_end_s, c0 / self.f + SCHEDULE_SPAN_S)
+        c1 = max(c0 + 1, m.cycles(t1) + 1)
+        self._sched_c1 = c1
+        self._sched_refs = m.read_io(ADMUX_ADDR) >> 6
+        sched = adc_schedule(sim, c0, c1, self.f, m.vref_mv())
+        if sched is None:
+            m.load_schedule([], [], [], self._sched_refs)
+        else:
+            m.load_schedule(*sched, self._sched_refs)
+        self.schedules_built += 1
+        self._sched_probe_s = c1 / self.f
+        self._sched_key = self._trajectory_key(sim, self._sched_probe_s)
+
+    def _first_cycle_at(self, t_s: float) -> int:
+        """The first cycle ``c`` with ``c / f >= t_s``."""
+        if t_s == self._end_t:
+            return self._end_c
+        self._end_t, self._end_c = t_s, self._first_cycle_at_uncached(t_s)
+        return self._end_c
+
+    def _first_cycle_at_uncached(self, t_s: float) -> int:
+        if not math.isfinite(t_s):
+            return 2**64 - 1
+        c = max(0, math.ceil(t_s * self.f))
+        while c > 0 and (c - 1) / self.f >= t_s:
+            c -= 1
+        while c / self.f < t_s:
+            c += 1
+        return c
+
+    def _value_temps(self, sim: Simulator) -> None:
+        """Bead temperatures at the samples served from C, for a simulator without the
+        one-time :meth:`~reflexsim.engine.Simulator.value` (the trajectory is the one the
+        schedule was built from until the engine moves on)."""
+        idx = self._temp_unknown
+        temps = sim.predict_temp_c([self._temp_t[i] for i in idx])
+        for i, temp in zip(idx, temps.tolist(), strict=True):
+            self._temp_c[i] = temp
+        idx.clear()
+
     # ---------------------------------------------------------------- internals
     def _push(self, cycle: int, kind: str, value: int) -> None:
         self._seq += 1
         bisect.insort(self._pending, (cycle, self._seq, kind, value))
 
+    def _sample(self, sim: Simulator, cycle: int, channel: int, t_lim: float) -> None:
+        """Serve the sample at ``cycle`` on ``channel`` here, or defer it to :meth:`act`."""
+        if channel != self.adc_channel:
+            self.adc_log.append((channel, 0))  # unconnected: simavr reads 0 V
+        elif cycle / self.f < t_lim and not (self._pending and self._pending[0][0] <= cycle):
+            # Before the board's next own event and before any output edge not yet
+            # applied: the board's trajectory there is known.
+            t_s = cycle / self.f
+            temp = float(sim.predict_temp_c([t_s])[0])
+            self._raise_adc(t_s, temp, float(sim.board.divider_v(temp)))
+        else:  # an edge or a board event comes first: the engine must get there first
+            self._push(cycle, "adc", 0)
+
     def _collect(self, sim: Simulator, t_lim: float) -> None:
         m = self.mcu
-        self.pin_log.extend(m.pin_changes)
-        for c in m.pin_changes:
-            if c.pin in self.pin_map and not c.external:
-                self._push(c.cycle, self.pin_map[c.pin], c.level)
-        m.pin_changes.clear()
-        delay = m.adc_sample_delay_cycles
-        self._samples.extend((a.cycle + delay, a.channel) for a in m.adc_starts)
-        m.adc_starts.clear()
+        if m.pin_changes:
+            self.pin_log.extend(m.pin_changes)
+            for c in m.pin_changes:
+                if c.pin in self.pin_map and not c.external:
+                    self._push(c.cycle, self.pin_map[c.pin], c.level)
+            m.pin_changes.clear()
+        if m.sample_log:
+            scalar = hasattr(sim, "value")
+            for smp in m.sample_log:
+                if smp.served and smp.channel == self.adc_channel:
+                    self.adc_log.append((smp.channel, smp.mv))
+                    t_s = smp.cycle / self.f
+                    self._temp_t.append(t_s)
+                    if scalar:  # the engine's one-time path: the same trajectory
+                        self._temp_c.append(float(sim.value("temp", t_s)[0]))
+                    else:
+                        self._temp_unknown.append(len(self._temp_c))
+                        self._temp_c.append(None)
+                    self.samples_served_in_c += 1
+                else:
+                    self._sample(sim, smp.cycle, smp.channel, t_lim)
+                    if m.read_io(ADMUX_ADDR) >> 6 != self._sched_refs \
+                            or smp.cycle >= self._sched_c1:
+                        # The firmware selected another reference, or the schedule ran
+                        # out: schedule again (up to the same end).
+                        self._build_schedule(sim)
+                        self._rescheduled += 1
+            m.sample_log.clear()
+        if m.adc_starts:
+            delay = m.adc_sample_delay_cycles
+            self._samples.extend((a.cycle + delay, a.channel) for a in m.adc_starts)
+            m.adc_starts.clear()
         while self._samples and self._samples[0][0] <= m.cycle:
             cycle, channel = self._samples.pop(0)
-            if channel != self.adc_channel:
-                self.adc_log.append((channel, 0))  # unconnected: simavr reads 0 V
-            elif cycle / self.f < t_lim and not (self._pending and self._pending[0][0] <= cycle):
-                # Before the board's next own event and before any output edge not yet
-                # applied: the board's trajectory there is known.
-                t_s = cycle / self.f
-                temp = float(sim.predict_temp_c([t_s])[0])
-                self._raise_adc(t_s, temp, float(sim.board.divider_v(temp)))
-            else:  # an edge or a board event comes first: the engine must get there first
-                self._push(cycle, "adc", 0)
+            self._sample(sim, cycle, channel, t_lim)
         if m.uart_out:
-            t_last = m.uart_out[-1].cycle / self.f
-            self._rx += m.take_uart_text()
-            *done, self._rx = self._rx.split("\n")
-            for line in done:
-                self._line(sim, line.rstrip("\r"), t_last)
+            # Each line is stamped with the time its newline was written (UDR0).
+            out = m.uart_out
+            text = bytes(b.value for b in out).decode("latin-1")
+            ends = [out[i].cycle for i, ch in enumerate(text) if ch == "\n"]
+            out.clear()
+            *done, self._rx = (self._rx + text).split("\n")
+            for line, cycle in zip(done, ends, strict=True):
+                self._line(sim, line.rstrip("\r"), cycle / self.f)
+
+    def pin_signals(self, t_end_s: float) -> dict[str, list[tuple[float, int]]]:
+        """The MCU's pin changes up to ``t_end_s`` (s), where the board's run stopped (the
+        MCU may have run a little past it): ``{"mcu_cmd1": [(t_s, level), ...], ...}``."""
+        names = dict(self.pin_map) | {self.q_pin: "q_sense"}
+        sig: dict[str, list[tuple[float, int]]] = {f"mcu_{n}": [] for n in names.values()}
+        for c in self.pin_log:
+            if c.pin in names and c.cycle / self.f <= t_end_s:
+                sig[f"mcu_{names[c.pin]}"].append((c.cycle / self.f, c.level))
+        return sig
 
     def _bead_temp_at(self, t_s: float) -> float | None:
+        if self._temp_unknown:
+            raise RuntimeError("bead temperatures of served samples not valued yet")
         if not self._temp_t:
             return None
         i = bisect.bisect_right(self._temp_t, t_s) - 1
@@ -217,6 +354,8 @@ class FirmwareBrain:
         if kind is None:
             kind, data["event"] = "brain.log", fw_kind
         if kind == "brain.detect":
+            if self._temp_unknown:
+                self._value_temps(sim)
             temp = self._bead_temp_at(t_s)
             data["temp_bead_c"] = temp if temp is not None else data.get("temp_fw_c")
         sim.events.emit(t_s, "firmware", kind, **data)
@@ -257,12 +396,17 @@ def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None, record: boo
     gets a ``brain.detect`` event (``from_pins=True``) at its first opening command on the
     bridge pins (``cmd1`` high, ``cmd2`` low), so the race measures any sketch.
     """
-    _, brain, result = _cosim_run(p, elf, record, until, stop_kinds)
+    _, brain, result = cosim_path(p, elf=elf, record=record, until=until,
+                                  stop_kinds=stop_kinds)
     return result, brain
 
 
-def _cosim_run(p: BoardParams, elf: str | Path | None, record: bool, until: str,
-               stop_kinds: tuple[str, ...]) -> tuple[Simulator, FirmwareBrain, SimResult]:
+def cosim_path(p: BoardParams, *, elf: str | Path | None = None, record: bool = True,
+               until: str = "settled", stop_kinds: tuple[str, ...] = ()
+               ) -> tuple[Simulator, FirmwareBrain, SimResult]:
+    """One co-simulated run as :func:`simulate_cosim`, returning also the simulator, so that
+    a caller can continue the run (``engine.run(sim, brain, t, start=False)``): the
+    simulator, the controller and the result."""
     if until not in ("settled", "duration"):
         raise ValueError(f"until must be 'settled' or 'duration', not {until!r}")
     elf = elf or build_firmware(p).elf
@@ -276,54 +420,3 @@ def _cosim_run(p: BoardParams, elf: str | Path | None, record: bool, until: str,
         result.events.emit(t, "firmware", "brain.detect", from_pins=True,
                            temp_bead_c=brain._bead_temp_at(t))
     return sim, brain, result
-
-
-def _pin_signals(brain: FirmwareBrain, t_end_s: float) -> dict[str, list]:
-    """The MCU's pin changes up to ``t_end_s`` (s), where the board's run stopped (the MCU
-    may have run a little past it)."""
-    names = {pin: name for pin, name in brain.pin_map.items()} | {brain.q_pin: "q_sense"}
-    sig: dict[str, list] = {f"mcu_{n}": [] for n in names.values()}
-    for c in brain.pin_log:
-        if c.pin in names and c.cycle / brain.f <= t_end_s:
-            sig[f"mcu_{names[c.pin]}"].append((c.cycle / brain.f, c.level))
-    return sig
-
-
-def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None = None,
-                   *, record: bool = False, elf: str | Path | None = None) -> dict:
-    """The race of :func:`reflexsim.race.run_race` with the real firmware as the brain.
-
-    Parameters
-    ----------
-    board : BoardParams, optional
-        Parameters (``board.mcu`` is the firmware's pin map).
-    vcd_path : path, optional
-        Write a VCD: per run (``reflex_*``, ``brain_*``) the MCU pins as seen by the MCU
-        (``*_mcu_cmd1``, ``*_mcu_q_sense``, ...), the board's traced signals (digital levels
-        as wires, ``v_div``, ``v_cap``, ``i_motor``, ... as reals) and the override state.
-    record : bool
-        Record the traces (implied by ``vcd_path``).
-    elf : path, optional
-        Firmware to run (default: the project's sketch built for ``board``).
-
-    Returns
-    -------
-    dict
-        The race JSON (``engine = "cosim"``).
-    """
-    p = board or BoardParams()
-    elf = elf or build_firmware(p).elf
-    record = record or vcd_path is not None
-    with_reflex = replace(p, hbridge=replace(p.hbridge, override_enabled=True))
-    brain_only = replace(p, hbridge=replace(p.hbridge, override_enabled=False))
-    runs = {path: _cosim_run(q, elf, record, "settled", STOP_KINDS)
-            for path, q in (("reflex", with_reflex), ("brain", brain_only))}
-    times, results, t_show = decide_runs(p, runs, record=record)
-    if vcd_path is not None:
-        from .vcd import write_race_vcd
-
-        write_race_vcd(vcd_path, results, t_show,
-                       pins={path: _pin_signals(brain, t_show)
-                             for path, (_, brain, _) in runs.items()})
-    return race_summary(times["reflex"], times["brain"], p, "cosim",
-                        race_warnings(times["reflex"], results["reflex"].events))
