@@ -2,37 +2,179 @@
 
 Between discrete events every continuous part of the board is affine, so its trajectory is
 known in closed form. :class:`AffineFlow` writes it as a sum of exponentials through the
-eigen-decomposition of ``A`` (an eigenvalue 0 is an integrator, a ramp), falling back to the
-matrix exponential of the augmented system when ``A`` is not safely diagonalisable or has
-complex eigenvalues. Threshold crossings of linear functionals ``c·x`` are found analytically
-for scalar flows; otherwise they are bracketed on a time grid geometric in the flow's own
-time constants and refined with Brent's method on the closed form. The cost of a search does
-not depend on how long the segment is.
+eigen-decomposition of ``A`` (an eigenvalue 0 is an integrator, a ramp), computed once per
+mode (:func:`flow` shares it between identical modes), falling back to the matrix exponential
+of the augmented system when ``A`` is not safely diagonalisable.
+
+Threshold crossings of a linear functional ``c·x`` are found without sampling:
+
+- scalar flows: in closed form, ``t = τ·ln((x0 − x∞)/(L − x∞))``;
+- real modal flows: ``c·x(t)`` is a sum of exponentials plus a ramp, ``g(t) = Σ a_j e^{λ_j t}
+  + p0 + p1 t``. Its derivative has one term fewer (after factoring out the slowest
+  exponential), so the critical points of ``g`` follow by recursion down to a closed form;
+  ``g`` is monotone between them, and the first bracketed sign change is refined by the
+  Illinois method on the closed form, in plain Python;
+- complex (oscillating) and defective flows: a time grid geometric in the flow's own time
+  constants brackets the crossing, refined the same way.
+
+Single-time evaluations (:meth:`AffineFlow.at1`, :meth:`AffineFlow.value_at`) use plain
+``math`` on the modal coefficients; numpy serves the many-time evaluations of recording.
+Nothing here imports scipy unless a flow needs the matrix exponential.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from functools import lru_cache
 
 import numpy as np
-from scipy.linalg import expm
-from scipy.optimize import brentq
 
-__all__ = ["AffineFlow", "flow"]
+__all__ = ["AffineFlow", "flow", "exp_sum_roots", "first_upward_crossing", "illinois"]
 
-#: Grid points per decade of time when bracketing crossings of a multi-state flow. Between
-#: two points 10^(1/24) ≈ 1.10 apart, a sum of at most three real exponentials cannot cross a
-#: level twice unless the crossing is a near-tangency.
+#: Grid points per decade of time when bracketing crossings of a complex or defective flow.
+#: Between two points 10^(1/24) ≈ 1.10 apart, a sum of at most three exponentials cannot
+#: cross a level twice unless the crossing is a near-tangency.
 POINTS_PER_DECADE = 24
 #: Largest eigenvector condition number trusted before falling back to ``expm``.
 MAX_EIGEN_CONDITION = 1e8
 #: Eigenvalues smaller than this (1/s) are integrators: e^{λt} stays within 2e-8 of 1 for
 #: every t below 20 s.
 ZERO_RATE = 1e-9
+#: Absolute (s) and relative parts of the root-finding tolerance: the crossing is bracketed to
+#: ``XTOL_S + 4 ε t``, the resolution of a double at ~0.1–20 s of simulated time.
+XTOL_S = 1e-15
+_EPS = float(np.finfo(float).eps)
+#: Iterations of :func:`illinois` before it halves the bracket unconditionally (never reached
+#: in practice: the method converges superlinearly, ~10 evaluations to full precision).
+ILLINOIS_MAX_ITER = 100
 
 
+def illinois(f: Callable[[float], float], a: float, fa: float, b: float, fb: float,
+             xtol: float = XTOL_S) -> float:
+    """Root of ``f`` bracketed by ``fa < 0 <= fb`` (``fa = f(a)``, ``fb = f(b)``), by the
+    Illinois (modified regula falsi) method.
+
+    Returns
+    -------
+    float
+        The end ``b`` of the final bracket, a point where ``f >= 0``, within
+        ``xtol + 4 ε |b|`` of the root.
+    """
+    side = 0
+    for it in range(2 * ILLINOIS_MAX_ITER):
+        if abs(b - a) <= xtol + 4.0 * _EPS * abs(b):
+            break
+        if it < ILLINOIS_MAX_ITER and fb != fa:
+            c = (a * fb - b * fa) / (fb - fa)
+            if not (min(a, b) < c < max(a, b)):
+                c = 0.5 * (a + b)
+        else:
+            c = 0.5 * (a + b)
+        fc = f(c)
+        if fc >= 0.0:
+            b, fb = c, fc
+            if side == 1:
+                fa *= 0.5
+            side = 1
+        else:
+            a, fa = c, fc
+            if side == -1:
+                fb *= 0.5
+            side = -1
+    return b
+
+
+# ---------------------------------------------------------------------- exponential sums
+def _eval(terms: Sequence[tuple[float, float]], p0: float, p1: float, t: float) -> float:
+    exp = math.exp
+    return sum(a * exp(mu * t) for a, mu in terms) + p0 + p1 * t
+
+
+def _derivative(terms: Sequence[tuple[float, float]], p1: float
+                ) -> tuple[list[tuple[float, float]], float, float]:
+    """Terms of a function with the same zeros as ``g'``, one term fewer than ``g``.
+
+    With a ramp, ``g' = Σ a μ e^{μt} + p1``. Without, ``g' = Σ a μ e^{μt}``; dividing by
+    ``e^{μ_max t}`` (which does not change its zeros) turns one term into a constant and keeps
+    every other exponent ``≤ 0``, so nothing overflows.
+    """
+    d = [(a * mu, mu) for a, mu in terms if a * mu != 0.0]
+    if p1 != 0.0 or not d:
+        return d, p1, 0.0
+    mu_max = max(mu for _, mu in d)
+    const = sum(a for a, mu in d if mu == mu_max)
+    return [(a, mu - mu_max) for a, mu in d if mu != mu_max], const, 0.0
+
+
+def exp_sum_roots(terms: Sequence[tuple[float, float]], p0: float, p1: float, lo: float,
+                  hi: float) -> list[float]:
+    """Sign changes of ``g(t) = Σ a_j e^{μ_j t} + p0 + p1 t`` in ``(lo, hi)``, increasing.
+
+    Parameters
+    ----------
+    terms : sequence of (a, mu)
+        Coefficients and distinct rates (1/s) of the exponentials (``mu ≠ 0``).
+    p0, p1 : float
+        Constant and ramp coefficient (units of g, and per s).
+    lo, hi : float
+        Open search interval (s), finite.
+
+    Returns
+    -------
+    list of float
+        Each time where ``g`` changes sign (an exact zero at a critical point included),
+        within :data:`XTOL_S` ``+ 4 ε t``. A zero where ``g`` only touches 0 is not one.
+    """
+    terms = [(a, mu) for a, mu in terms if a != 0.0]
+    if not terms:
+        if p1 == 0.0:
+            return []
+        t = -p0 / p1
+        return [t] if lo < t < hi else []
+    if len(terms) == 1 and p1 == 0.0:
+        a, mu = terms[0]
+        q = -p0 / a
+        if q <= 0.0:
+            return []
+        t = math.log(q) / mu
+        return [t] if lo < t < hi else []
+    dterms, dp0, dp1 = _derivative(terms, p1)
+    pts = [lo, *exp_sum_roots(dterms, dp0, dp1, lo, hi), hi]
+    vals = [_eval(terms, p0, p1, t) for t in pts]
+    out = []
+    for i in range(len(pts) - 1):
+        ga, gb = vals[i], vals[i + 1]
+        if i > 0 and ga == 0.0:
+            out.append(pts[i])
+        elif ga * gb < 0.0:
+            s = 1.0 if gb > 0 else -1.0
+            out.append(illinois(lambda t, s=s: s * _eval(terms, p0, p1, t), pts[i], s * ga,
+                                pts[i + 1], s * gb))
+    return out
+
+
+def first_upward_crossing(terms: Sequence[tuple[float, float]], p0: float, p1: float,
+                          t_from: float, t_to: float) -> float:
+    """First time in ``(t_from, t_to]`` where ``g`` (see :func:`exp_sum_roots`) goes from
+    below 0 to at or above it; ``inf`` if none. The time returned has ``g >= 0``."""
+    terms = [(a, mu) for a, mu in terms if a != 0.0]
+    if not terms and p1 == 0.0:
+        return math.inf
+    dterms, dp0, dp1 = _derivative(terms, p1)
+    pts = [t_from, *exp_sum_roots(dterms, dp0, dp1, t_from, t_to), t_to]
+    ga = _eval(terms, p0, p1, t_from)
+    for i in range(len(pts) - 1):
+        gb = _eval(terms, p0, p1, pts[i + 1])
+        if ga < 0.0 <= gb:
+            if gb == 0.0:
+                return pts[i + 1]
+            return illinois(lambda t: _eval(terms, p0, p1, t), pts[i], ga, pts[i + 1], gb)
+        ga = gb
+    return math.inf
+
+
+# ---------------------------------------------------------------------- flows
 class AffineFlow:
     """The flow of ``x' = A x + b``.
 
@@ -45,7 +187,8 @@ class AffineFlow:
     """
 
     __slots__ = ("a", "b", "n", "lam", "_v", "_vinv", "_beta", "_zero", "_use_expm",
-                 "_complex", "_scales", "_nz", "_zf", "_bl", "_r")
+                 "_complex", "_scales", "_nz", "_zf", "_bl", "_r", "_slowest", "_lam_l",
+                 "_v_l", "_vinv_l", "_bl_l", "_r_l", "_zero_l", "_a0", "_b0", "_w_cache")
 
     def __init__(self, a, b) -> None:
         self.a = np.atleast_2d(np.asarray(a, dtype=float))
@@ -85,12 +228,23 @@ class AffineFlow:
         decay = np.abs(np.real(lam[~self._zero]))
         slow = decay if decay.size and decay.min() > 0 else rates
         self._scales = (1.0 / rates.max(), 1.0 / slow.min()) if rates.size else (1.0, 1.0)
+        self._slowest = float(self._scales[1]) if rates.size else 0.0
+        # Plain-Python copies of the modal form for single-time evaluations and crossings.
+        self._a0, self._b0 = float(self.a[0, 0]), float(self.b[0])
+        self._lam_l = [complex(x) if self._complex else float(x) for x in np.atleast_1d(lam)]
+        conv = complex if self._complex else float
+        self._v_l = [[conv(x) for x in row] for row in v]
+        self._vinv_l = [[conv(x) for x in row] for row in self._vinv]
+        self._bl_l = [conv(x) for x in self._bl]
+        self._r_l = [conv(x) for x in self._r]
+        self._zero_l = [bool(z) for z in self._zero]
+        self._w_cache: dict[tuple[float, ...], list] = {}
 
     @property
     def slowest_tau_s(self) -> float:
         """Longest time constant (s) of the flow's decaying modes (0 for a pure integrator):
         after twenty of them the state has settled to within e^-20 of its asymptote."""
-        return self._scales[1] if np.any(~self._zero) else 0.0
+        return self._slowest
 
     # ------------------------------------------------------------------ evaluation
     def _modes(self, x0: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -98,21 +252,49 @@ class AffineFlow:
         z0 = self._vinv @ x0
         return (z0 + self._bl) * self._nz, z0 * self._zf - self._bl, self._r
 
+    def _modes_l(self, x0) -> tuple[list, list]:
+        """:meth:`_modes` in plain Python: ``u`` and ``o`` as lists (``r`` is fixed)."""
+        n = self.n
+        xs = [float(x0[i]) for i in range(n)]
+        u, o = [], []
+        for j in range(n):
+            row = self._vinv_l[j]
+            z0 = sum(row[i] * xs[i] for i in range(n))
+            bl = self._bl_l[j]
+            if self._zero_l[j]:
+                u.append(0.0)
+                o.append(z0 - bl)
+            else:
+                u.append(z0 + bl)
+                o.append(-bl)
+        return u, o
+
+    def value_at(self, x0, tau: float) -> list[float]:
+        """State ``tau`` s after starting from ``x0``, as a list of floats (plain ``math``;
+        the cheapest single-time evaluation)."""
+        if self._use_expm:
+            return [float(x) for x in self.at(x0, [tau])[0]]
+        if self.n == 1:
+            z0 = float(x0[0])
+            if self._zero_l[0]:
+                return [z0 + self._r_l[0] * tau]
+            bl = self._bl_l[0]
+            return [(z0 + bl) * math.exp(self._lam_l[0] * tau) - bl]
+        u, o = self._modes_l(x0)
+        if self._complex:
+            from cmath import exp as cexp
+            z = [u[j] * cexp(self._lam_l[j] * tau) + o[j] + self._r_l[j] * tau
+                 for j in range(self.n)]
+            return [sum(row[j] * z[j] for j in range(self.n)).real for row in self._v_l]
+        exp = math.exp
+        z = [u[j] * exp(self._lam_l[j] * tau) + o[j] + self._r_l[j] * tau
+             for j in range(self.n)]
+        return [sum(row[j] * z[j] for j in range(self.n)) for row in self._v_l]
+
     def at1(self, x0: np.ndarray, tau: float) -> np.ndarray:
         """State (shape (n,)) ``tau`` s after starting from ``x0``: :meth:`at` for one time,
         without the array machinery (the engine asks this at every event)."""
-        if self._use_expm or self._complex:
-            return self.at(x0, [tau])[0]
-        if self.n == 1:
-            z0 = float(x0[0])
-            lam, bl = float(self.lam[0]), float(self._bl[0])
-            if self._zero[0]:
-                return np.array([z0 + float(self._r[0]) * tau])
-            return np.array([(z0 + bl) * math.exp(lam * tau) - bl])
-        z0 = self._vinv @ x0
-        z = (z0 + self._bl) * self._nz * np.exp(self.lam * tau) + z0 * self._zf - self._bl \
-            + self._r * tau
-        return self._v @ z
+        return np.array(self.value_at(x0, tau))
 
     def at(self, x0, tau) -> np.ndarray:
         """States at times ``tau`` (s) after starting from ``x0``.
@@ -126,9 +308,14 @@ class AffineFlow:
         -------
         ndarray, shape (m, n)
         """
+        if self.n == 1 and not self._use_expm and isinstance(tau, (list, tuple)) \
+                and len(tau) <= 8:
+            return np.array([self.value_at(x0, float(t)) for t in tau]).reshape(len(tau), 1)
         x0 = np.asarray(x0, dtype=float)
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
         if self._use_expm:
+            from scipy.linalg import expm  # only defective modes need it
+
             m = np.zeros((self.n + 1, self.n + 1))
             m[: self.n, : self.n] = self.a
             m[: self.n, self.n] = self.b
@@ -165,15 +352,41 @@ class AffineFlow:
             return math.inf, -1
         if not math.isfinite(t_to) and (self.n > 1 or self._use_expm):
             raise ValueError("a multi-state flow needs a finite search window")
-        x0 = np.asarray(x0, dtype=float)
+        best = (math.inf, -1)
         if self.n == 1 and not self._use_expm:
-            best = (math.inf, -1)
+            y = float(x0[0])
             for i, (c, level, direction) in enumerate(thresholds):
-                t = self._scalar_crossing(float(x0[0]) * c[0], c[0], level, direction, t_from,
-                                          t_to)
+                t = self._scalar_crossing(y * c[0], c[0], level, direction, t_from, t_to)
                 if t < best[0]:
                     best = (t, i)
             return best
+        if self._use_expm or self._complex:
+            return self._grid_crossing(np.asarray(x0, dtype=float), thresholds, t_from, t_to)
+        u, o = self._modes_l(x0)
+        n, lam, r = self.n, self._lam_l, self._r_l
+        for i, (c, level, direction) in enumerate(thresholds):
+            w = self._weights(c)
+            d = float(direction)
+            terms = [(d * w[j] * u[j], lam[j]) for j in range(n) if not self._zero_l[j]]
+            p0 = d * (sum(w[j] * o[j] for j in range(n)) - level)
+            p1 = d * sum(w[j] * r[j] for j in range(n))
+            t = first_upward_crossing(terms, p0, p1, t_from, min(t_to, best[0]))
+            if t < best[0]:
+                best = (t, i)
+        return best
+
+    def _weights(self, c: Sequence[float]) -> list[float]:
+        """``c·V`` (the functional in modal coordinates), cached per functional."""
+        key = tuple(float(x) for x in c)
+        w = self._w_cache.get(key)
+        if w is None:
+            w = [sum(key[i] * self._v_l[i][j] for i in range(self.n)) for j in range(self.n)]
+            self._w_cache[key] = w
+        return w
+
+    def _grid_crossing(self, x0: np.ndarray, thresholds, t_from: float, t_to: float
+                       ) -> tuple[float, int]:
+        """Crossings of complex or defective flows: bracket on a geometric grid, refine."""
         fast, _slow = self._scales
         # Below a hundredth of the fastest time constant every mode is linear to 1e-4, so a
         # functional crosses a level at most once there: the grid can start at that scale.
@@ -195,36 +408,25 @@ class AffineFlow:
             j = int(idx[0])
             if grid[j] >= best[0]:
                 continue
-            t = self._refine(x0, cmat[k], levels[k], grid[j], grid[j + 1], s[j + 1, k] == 0)
+            if s[j + 1, k] == 0:
+                t = float(grid[j + 1])
+            else:
+                ck, lk, dk = cmat[k].tolist(), float(levels[k]), float(dirs[k])
+
+                def g(t: float, ck=ck, lk=lk, dk=dk) -> float:
+                    x = self.value_at(x0, t)
+                    return dk * (sum(ci * xi for ci, xi in zip(ck, x, strict=True)) - lk)
+
+                t = illinois(g, float(grid[j]), float(s[j, k]), float(grid[j + 1]),
+                             float(s[j + 1, k]))
             if t < best[0]:
                 best = (t, k)
         return best
 
-    def _refine(self, x0: np.ndarray, c: np.ndarray, level: float, t_a: float, t_b: float,
-                exact_b: bool) -> float:
-        if exact_b:
-            return float(t_b)
-        if self._use_expm or self._complex:
-            def g(t: float) -> float:
-                return float(self.at(x0, [t])[0] @ c - level)
-        else:
-            u, o, r = self._modes(x0)
-            w = c @ self._v
-            cu = (w * u).tolist()
-            cr = float(w @ r)
-            c0 = float(w @ o) - level
-            lam = self.lam.tolist()
-            exp = math.exp
-
-            def g(t: float) -> float:
-                return sum(ci * exp(li * t) for ci, li in zip(cu, lam, strict=True)) + c0 + cr * t
-
-        return float(brentq(g, t_a, t_b, xtol=1e-15, rtol=4 * np.finfo(float).eps))
-
     def _scalar_crossing(self, y0: float, c: float, level: float, direction: int,
                          t_from: float, t_to: float) -> float:
-        a = float(self.a[0, 0])
-        bb = float(self.b[0]) * c
+        a = self._a0
+        bb = self._b0 * c
         if abs(a) <= ZERO_RATE:
             if bb == 0.0:
                 return math.inf
