@@ -5,20 +5,26 @@ a gate voltage that is still rising, so the drain has no closed form. :class:`Wi
 integrates it numerically (``solve_ivp``, dense output, tight tolerances) over a short window
 and continues with an exact :class:`~reflexsim.linear.AffineFlow` afterwards. It offers the
 same ``at`` and ``first_crossing`` as an affine flow, so the engine treats both alike.
+
+The integration is the expensive part of a reflex run, so it is done once per trajectory: a
+module-level cache (:data:`CACHE_SIZE` entries) keyed by the right-hand side's identity (an
+explicit ``key``, or the function's code and immutable closure values), the start value and
+the window serves the same turn-on again, e.g. in the second run of a race. scipy is imported
+on the first integration only.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
-from collections.abc import Callable, Sequence
+from collections import OrderedDict
+from collections.abc import Callable, Hashable, Sequence
 
 import numpy as np
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
 
-from .linear import AffineFlow
+from .linear import AffineFlow, illinois
 
-__all__ = ["WindowedFlow"]
+__all__ = ["WindowedFlow", "clear_cache", "cache_stats"]
 
 #: Relative and absolute (V) tolerances of the window's integration: 0.1 µV on a 5 V swing
 #: moves the drain's threshold crossings by well under a picosecond.
@@ -26,8 +32,68 @@ RTOL, ATOL_V = 1e-7, 1e-7
 #: A windowed flow serves a start value within this (relative, at least 1 V absolute scale)
 #: of the one it was integrated from: far below the integrator's own tolerance (RTOL).
 START_RTOL = 1e-9
+#: A re-anchor inside the window (:meth:`WindowedFlow.shifted`) continues the same solution
+#: from a start this close (V) to the solution's own value: the integrator's own absolute
+#: tolerance. The gap comes from the time's resolution: at 0.7 s one ulp is 1.1e-16 s, in
+#: which the falling drain (~1e8 V/s) moves ~1e-8 V; the engine snaps onto the level there.
+SHIFT_ATOL_V = ATOL_V
 #: Grid points over the window used to bracket crossings before refining on the dense output.
 WINDOW_POINTS = 400
+#: Integrated turn-ons kept (least recently used dropped first).
+CACHE_SIZE = 64
+
+_CACHE: OrderedDict[Hashable, tuple[object, float]] = OrderedDict()
+_STATS = {"hits": 0, "misses": 0}
+
+
+def clear_cache() -> None:
+    """Forget every integrated window (benchmarks time cold runs with it)."""
+    _CACHE.clear()
+    _STATS.update(hits=0, misses=0)
+
+
+def cache_stats() -> dict[str, int]:
+    """Hits and misses of the integration cache since the last :func:`clear_cache`."""
+    return dict(_STATS, size=len(_CACHE))
+
+
+def _immutable(x) -> bool:
+    if x is None or isinstance(x, (bool, int, float, complex, str, bytes)):
+        return True
+    if isinstance(x, tuple):
+        return all(_immutable(y) for y in x)
+    if dataclasses.is_dataclass(x) and not isinstance(x, type):
+        params = getattr(type(x), "__dataclass_params__", None)
+        return bool(params and params.frozen) and all(
+            _immutable(getattr(x, f.name)) for f in dataclasses.fields(x))
+    return False
+
+
+def _rhs_key(rhs: Callable) -> Hashable | None:
+    """Identity of ``rhs`` by value: its code and closure, if every closed-over value is
+    immutable (numbers, strings, tuples, frozen dataclasses); else ``None`` (not cached)."""
+    code = getattr(rhs, "__code__", None)
+    if code is None or getattr(rhs, "__defaults__", None) or getattr(rhs, "__kwdefaults__",
+                                                                      None):
+        return None
+    cells = rhs.__closure__ or ()
+    try:
+        vals = tuple(c.cell_contents for c in cells)
+    except ValueError:  # an empty cell
+        return None
+    if not _immutable(vals):
+        return None
+    return (code, vals)
+
+
+def _integrate(rhs: Callable[[float, float], float], x0: float, window_s: float):
+    from scipy.integrate import solve_ivp  # the first turn-on pays the import
+
+    sol = solve_ivp(lambda t, y: [rhs(t, y[0])], (0.0, window_s), [x0], method="LSODA",
+                    rtol=RTOL, atol=ATOL_V, dense_output=True)
+    if not sol.success:
+        raise FloatingPointError(f"turn-on integration failed: {sol.message}")
+    return sol.sol, float(sol.y[0, -1])
 
 
 class WindowedFlow:
@@ -43,22 +109,34 @@ class WindowedFlow:
         Length of the numeric window (s).
     tail : AffineFlow
         The scalar affine flow that holds afterwards.
+    key : hashable, optional
+        Identity of ``rhs`` for the integration cache (two right-hand sides with one key must
+        be the same function). Default: derived from ``rhs``'s code and closure when those
+        are immutable, else the window is integrated every time.
     """
 
     n = 1
 
     def __init__(self, rhs: Callable[[float, float], float], x0: float, window_s: float,
-                 tail: AffineFlow) -> None:
+                 tail: AffineFlow, *, key: Hashable | None = None) -> None:
         self.x0 = float(x0)
         self.window_s = float(window_s)
         self.tail = tail
-        sol = solve_ivp(lambda t, y: [rhs(t, y[0])], (0.0, self.window_s), [self.x0],
-                        method="LSODA", rtol=RTOL, atol=ATOL_V, dense_output=True)
-        if not sol.success:
-            raise FloatingPointError(f"turn-on integration failed: {sol.message}")
-        dense = sol.sol
-        self._sol = dense
-        self.x_end = float(sol.y[0, -1])
+        self._offset = 0.0
+        k = key if key is not None else _rhs_key(rhs)
+        full = None if k is None else (k, self.x0, self.window_s)
+        hit = _CACHE.get(full) if full is not None else None
+        if hit is not None:
+            _CACHE.move_to_end(full)
+            _STATS["hits"] += 1
+            self._sol, self.x_end = hit
+            return
+        self._sol, self.x_end = _integrate(rhs, self.x0, self.window_s)
+        if full is not None:
+            _STATS["misses"] += 1
+            _CACHE[full] = (self._sol, self.x_end)
+            while len(_CACHE) > CACHE_SIZE:
+                _CACHE.popitem(last=False)
 
     @property
     def slowest_tau_s(self) -> float:
@@ -67,8 +145,16 @@ class WindowedFlow:
         return self.window_s + self.tail.slowest_tau_s
 
     def starts_at(self, x0: float) -> bool:
-        """Whether the flow was built for start value ``x0`` (within :data:`START_RTOL`)."""
-        return abs(x0 - self.x0) <= START_RTOL * max(1.0, abs(self.x0))
+        """Whether the flow serves start value ``x0``: within :data:`START_RTOL` of the one
+        it was built for, or, for a flow restarted inside its window (:meth:`shifted`),
+        within :data:`SHIFT_ATOL_V` of the solution's value there."""
+        tol = START_RTOL * max(1.0, abs(self.x0))
+        if self._offset > 0.0:
+            tol = max(tol, SHIFT_ATOL_V)
+        return abs(x0 - self.x0) <= tol
+
+    def _dense(self, t):
+        return self._sol(np.asarray(t) + self._offset)
 
     def shifted(self, offset_s: float) -> WindowedFlow:
         """The same trajectory restarted ``offset_s`` (s) later, without integrating again
@@ -77,8 +163,8 @@ class WindowedFlow:
         new.window_s = max(self.window_s - offset_s, 0.0)
         new.tail = self.tail
         new.x_end = self.x_end
-        base = self._sol
-        new._sol = lambda t, base=base, d=offset_s: base(np.asarray(t) + d)
+        new._sol = self._sol
+        new._offset = self._offset + offset_s
         new.x0 = float(np.asarray(self.at([self.x0], [offset_s]))[0, 0])
         return new
 
@@ -90,7 +176,7 @@ class WindowedFlow:
         out = np.empty(tau.size)
         inside = tau <= self.window_s
         if inside.any():
-            out[inside] = self._sol(tau[inside])[0]
+            out[inside] = self._dense(tau[inside])[0]
         if (~inside).any():
             out[~inside] = self.tail.at([self.x_end], tau[~inside] - self.window_s)[:, 0]
         return out[:, None]
@@ -108,10 +194,17 @@ class WindowedFlow:
                 idx = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
                 if idx.size:
                     j = int(idx[0])
-                    t = brentq(lambda t, c=c, lv=level: c[0] * float(self._sol(t)[0]) - lv,
-                               grid[j], grid[j + 1], xtol=1e-15, rtol=4 * np.finfo(float).eps)
+                    if s[j + 1] == 0.0:
+                        t = float(grid[j + 1])
+                    else:
+                        def g(t: float, c0=float(c[0]), lv=float(level), d=float(direction)
+                              ) -> float:
+                            return d * (c0 * float(self._dense(t)[0]) - lv)
+
+                        t = illinois(g, float(grid[j]), float(s[j]), float(grid[j + 1]),
+                                     float(s[j + 1]))
                     if t < best[0]:
-                        best = (float(t), k)
+                        best = (t, k)
         if best[1] < 0 and t_to > w:
             t, k = self.tail.first_crossing([self.x_end], thresholds, max(t_from - w, 0.0),
                                             t_to - w)
