@@ -1,27 +1,136 @@
-"""Behavioural race wall time and the cost-growth curve over simulated duration."""
+"""Behavioural race wall time against the code before issue 11, and cost over simulated time.
+
+- race, both paths, no trace, in-process: :func:`reflexsim.race.run_race` of this checkout
+  against the same call on the baseline commit :data:`BASELINE` (extracted with ``git
+  archive`` into a temporary directory), each in its own subprocess, the two alternated for
+  :data:`ROUNDS` rounds so that both see the same machine load; shortest and median times.
+  This checkout is timed cold (the turn-on integration cache cleared before every race) and
+  warm; the baseline has no such cache;
+- per event: the cold race's time over the events both runs of the race simulate;
+- cost growth: one board run (:func:`reflexsim.engine.simulate`, whole duration) for simulated
+  durations 0.5 → 20 s, hot (the object triggers the reflex and the brain) and cold (nothing
+  happens): an exact event-driven engine costs the same however long the quiet stretch.
+"""
 
 from __future__ import annotations
 
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tarfile
+import tempfile
 from dataclasses import replace
+from pathlib import Path
 
 from _timing import best_of
 
 from reflexsim.engine import simulate
 from reflexsim.params import BoardParams
-from reflexsim.race import run_race
 
 DURATIONS_S = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
+#: Main at the start of issue 11 (the "before" of its closing note).
+BASELINE = "96d0e3f"
+#: Rounds of (baseline, this checkout) subprocesses, and races timed in each.
+ROUNDS, RACES_PER_ROUND = 3, 15
+REPO = Path(__file__).resolve().parents[1]
 
+_WORKER = r"""
+import json, sys, time
+import reflexsim
+from reflexsim.params import BoardParams
+from reflexsim.race import run_race
+try:
+    from reflexsim.nonlinear import clear_cache
+except ImportError:
+    clear_cache = None
+cold = sys.argv[2] == "cold"
+n = int(sys.argv[1])
+b = BoardParams()
+r = run_race(b, record=False)  # imports, flow caches
+times = []
+for _ in range(n):
+    if cold and clear_cache is not None:
+        clear_cache()
+    t = time.perf_counter()
+    r = run_race(b, record=False)
+    times.append(time.perf_counter() - t)
+d = r.to_dict()
+print(json.dumps({"times": times, "file": reflexsim.__file__,
+                  "figures": [d["speedup_motion"], d["reflex"]["release_s"],
+                              d["brain"]["release_s"]]}))
+"""
+
+
+def _baseline_tree(tmp: str) -> Path | None:
+    """The baseline commit's files in ``tmp`` (``None`` if git cannot produce them)."""
+    archive = Path(tmp) / "base.tar"
+    try:
+        subprocess.run(["git", "-C", str(REPO), "archive", "-o", str(archive), BASELINE],
+                       check=True, capture_output=True)
+    except (OSError, subprocess.CalledProcessError):
+        return None
+    dest = Path(tmp) / "base"
+    dest.mkdir()
+    with tarfile.open(archive) as tf:
+        tf.extractall(dest, filter="data")
+    return dest
+
+
+def _worker(pythonpath: Path, n: int, mode: str) -> dict:
+    env = dict(os.environ, PYTHONPATH=str(pythonpath))
+    out = subprocess.run([sys.executable, "-c", _WORKER, str(n), mode], env=env, check=True,
+                         capture_output=True, text=True).stdout
+    res = json.loads(out.strip().splitlines()[-1])
+    if not Path(res["file"]).resolve().is_relative_to(pythonpath.resolve()):
+        raise RuntimeError(f"worker imported {res['file']}, not the tree under {pythonpath}")
+    return res
+
+
+def _side_by_side(quick: bool) -> dict:
+    rounds, n = (1, 3) if quick else (ROUNDS, RACES_PER_ROUND)
+    with tempfile.TemporaryDirectory(prefix="bench-race-base-") as tmp:
+        base = _baseline_tree(tmp)
+        if base is None:
+            return {"race_baseline_available": False}
+        t = {"base": [], "cold": [], "warm": []}
+        speedups = {}
+        for _ in range(rounds):
+            for label, tree, mode in (("base", base, "cold"), ("cold", REPO, "cold"),
+                                      ("warm", REPO, "warm")):
+                res = _worker(tree, n, mode)
+                t[label] += res["times"]
+                speedups[label] = res["figures"]
+    best = {k: min(v) for k, v in t.items()}
+    med = {k: statistics.median(v) for k, v in t.items()}
+    return {
+        "race_baseline_commit": BASELINE,
+        "race_baseline_wall_s": best["base"], "race_baseline_wall_median_s": med["base"],
+        "race_wall_s_no_trace": best["cold"], "race_wall_median_s_no_trace": med["cold"],
+        "race_wall_s_no_trace_warm": best["warm"],
+        "race_speedup_vs_baseline": best["base"] / best["cold"],
+        "race_speedup_vs_baseline_median": med["base"] / med["cold"],
+        "race_speedup_vs_baseline_warm": best["base"] / best["warm"],
+        "race_same_result_as_baseline": speedups["base"] == speedups["cold"],
+        "goals_met": {"race_30x_vs_baseline": best["base"] / best["cold"] >= 30.0},
+    }
+
+
+def _events_per_race() -> int:
+    from reflexsim.race import run_path
+
+    board = BoardParams()
+    return sum(len(run_path(board, path)[2].events) for path in ("reflex", "brain"))
 
 
 def run(quick: bool = False) -> dict:
     reps = 2 if quick else 5
     board = BoardParams()
-    run_race(board, record=False)  # warm caches and imports
-    out = {
-        "race_wall_s_no_trace": best_of(lambda: run_race(board, record=False), reps),
-        "race_wall_s_with_trace": best_of(lambda: run_race(board), reps),
-    }
+    out = _side_by_side(quick)
+    out["race_events"] = _events_per_race()
+    if "race_wall_s_no_trace" in out:
+        out["race_wall_per_event_us"] = 1e6 * out["race_wall_s_no_trace"] / out["race_events"]
     growth = {}
     for d in DURATIONS_S:
         p = replace(board, scenario=replace(board.scenario, duration_s=d))
@@ -35,5 +144,7 @@ def run(quick: bool = False) -> dict:
     out["cost_growth"] = growth
     cold = [growth[f"cold_{d:g}s"]["wall_s"] for d in DURATIONS_S]
     out["cold_20s_over_2s"] = growth["cold_20s"]["wall_s"] / growth["cold_2s"]["wall_s"]
+    out["cold_20s_over_0.5s"] = growth["cold_20s"]["wall_s"] / growth["cold_0.5s"]["wall_s"]
+    out["hot_20s_over_0.5s"] = growth["hot_20s"]["wall_s"] / growth["hot_0.5s"]["wall_s"]
     out["cold_min_max_wall_s"] = (min(cold), max(cold))
     return out

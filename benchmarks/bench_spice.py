@@ -1,14 +1,23 @@
-"""Behavioural engine against ngspice at equal accuracy: the whole-board race, a 555 sweep.
+"""Behavioural engine against ngspice at equal accuracy: the reflex path, whole processes, a
+555 sweep.
 
 How the comparison is made (one run on this machine):
 
-- race: ngspice runs ``netlists/reflex_board.cir`` at a sequence of maximum steps, coarse to
-  fine; the first (loosest) step whose release time is within ``ACCURACY`` (1e-4 relative)
-  of the behavioural one is the reference. Its speed is ngspice's own "Total analysis time"
-  (process start-up and raw-file reading excluded; the wall time with them is reported too)
-  against the wall time of the behavioural reflex run (mean over repetitions, in-process).
-  Both stop once the release is decided: the engine at its ``release.clear`` event, ngspice
-  at ``tb_stop_s``, ``STOP_MARGIN`` past the behavioural release;
+- reference: ngspice runs ``netlists/reflex_board.cir`` once at tight settings
+  (:data:`REFERENCE`); its release time (contact to the gap's clearance crossing) is the one
+  every looser run must reproduce within :data:`ACCURACY` (1e-4 relative);
+- ngspice's loosest step: for each of a few settings (:data:`SETTINGS`: RELTOL, and TSTEP as a
+  fraction of the maximum step TMAX) the maximum steps :data:`MAX_STEPS_S` are tried coarse to
+  fine; the first that reaches the accuracy is that setting's loosest step. The setting whose
+  loosest step has the shortest analysis time wins (ngspice at its own best);
+- reflex path, in-process: the behavioural reflex run up to its release (median of
+  repetitions, wall time, integration cache cleared before each: a cold run) against that
+  winner's "Total analysis time" as ngspice reports it (process start-up and raw-file
+  reading excluded). Both stop once the release is decided: the engine at its
+  ``release.clear`` event, ngspice at ``tb_stop_s``, :data:`STOP_MARGIN` past it;
+- whole process: ``reflexsim race --json`` (both paths, every figure) against ``ngspice -b``
+  on the winner's netlist, each started :data:`PROCESS_REPEATS` times, shortest and median
+  wall times;
 - 555 sweep: 200 (R, C) points, the vectorised engine (:func:`reflexsim.vector.reflex_batch`,
   the whole reflex path of every variant in one call) against ngspice's analysis times of the
   200 testbenches (summed), with the widths' worst relative disagreement.
@@ -17,7 +26,15 @@ How the comparison is made (one run on this machine):
 from __future__ import annotations
 
 import math
+import os
+import re
+import shutil
+import statistics
+import subprocess
+import sys
+import tempfile
 import time
+from pathlib import Path
 
 import numpy as np
 
@@ -29,11 +46,24 @@ from reflexsim.spice.runner import run_cli_timed
 
 SWEEP_POINTS = 200
 SEED = 20240601  # the (R, C) points are drawn log-uniformly with this seed
-ACCURACY = 1e-4  # release-time agreement the ngspice reference must reach
-MAX_STEPS_S = (5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5)  # coarse to fine
+ACCURACY = 1e-4  # release-time agreement the ngspice runs must reach against the reference
+MAX_STEPS_S = (5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4)  # coarse to fine
+#: (label, RELTOL, TSTEP / TMAX): the netlist's own (TSTEP = TMAX/10, ngspice's default
+#: RELTOL 1e-3), TSTEP = TMAX (ngspice may start with larger steps), and a tighter RELTOL.
+SETTINGS = (("netlist", 1e-3, 0.1), ("tstep=tmax", 1e-3, 1.0), ("reltol=1e-4", 1e-4, 0.1))
+#: The reference run: a 20 µs maximum step (a hundredth of the loosest steps that pass) and
+#: RELTOL 1e-6, a thousand times tighter than ngspice's default.
+REFERENCE = ("reference", 1e-6, 0.1, 2e-5)
+#: Behavioural reflex runs timed (median) and ngspice/reflexsim processes started.
+REPEATS, PROCESS_REPEATS = 21, 5
+#: ngspice integrates this far past the behavioural release (relative): both sides then stop
+#: once the release time is decided, as the race does.
+STOP_MARGIN = 2e-3
+
+_TRAN = re.compile(r"^\.tran .*$", re.MULTILINE | re.IGNORECASE)
 
 
-def _brain_actions(board: BoardParams, res) -> dict:
+def _brain_actions(board: BoardParams, res) -> tuple[dict, float]:
     ev = {}
     for e in res.events:
         ev.setdefault(e.kind, e)
@@ -49,49 +79,110 @@ def _brain_actions(board: BoardParams, res) -> dict:
     return over, ev["release.clear"].t_s - board.scenario.contact_s
 
 
-#: ngspice integrates this far past the behavioural release (relative): both sides then stop
-#: once the release time is decided, as the race does.
-STOP_MARGIN = 2e-3
+def _netlist(board: BoardParams, over: dict, reltol: float, tstep_frac: float,
+             tmax: float) -> str:
+    """``reflex_board.cir`` with the given RELTOL, TSTEP = ``tstep_frac``·TMAX and TMAX."""
+    text = render("reflex_board", board, {**over, "tb_max_step": tmax})
+    tran = f".options reltol={reltol:.6g}\n.tran {tstep_frac * tmax:.6g} {over['tb_stop_s']:.9g}" \
+           f" 0 {tmax:.6g}"
+    return _TRAN.sub(tran, text, count=1)
+
+
+def _ngspice_release(board: BoardParams, text: str) -> tuple[float, float, float]:
+    tr, analysis, wall = run_cli_timed(text, "reflex_board.cir")
+    return spice_board_times(board, tr)["release"] - board.scenario.contact_s, analysis, wall
+
+
+def _reflex_in_process(board: BoardParams, reps: int) -> tuple[float, float, object]:
+    """Median wall time (s) of the behavioural reflex run, cold (integration cache cleared)
+    and warm, and the last result."""
+    from reflexsim import nonlinear
+    from reflexsim.race import run_path
+
+    clear = getattr(nonlinear, "clear_cache", lambda: None)
+    run_path(board, "reflex")  # imports
+    cold, warm = [], []
+    for _ in range(reps):
+        clear()
+        t0 = time.perf_counter()
+        _, _, res = run_path(board, "reflex")
+        cold.append(time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        run_path(board, "reflex")
+        warm.append(time.perf_counter() - t0)
+    return statistics.median(cold), statistics.median(warm), res
+
+
+def _wall(cmd: list[str], reps: int, cwd: str, env: dict) -> tuple[float, float]:
+    times = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, check=True)
+        times.append(time.perf_counter() - t0)
+    return min(times), statistics.median(times)
+
+
+def _processes(text: str, reps: int) -> dict:
+    """``reflexsim race --json`` and ``ngspice -b`` on ``text`` as whole processes."""
+    exe = Path(sys.executable).with_name("reflexsim")
+    cli = [str(exe)] if exe.exists() else [sys.executable, "-m", "reflexsim.cli"]
+    with tempfile.TemporaryDirectory(prefix="bench-spice-") as tmp:
+        (Path(tmp) / "reflex_board.cir").write_text(text, encoding="utf-8")
+        env = dict(os.environ)
+        ngspice = shutil.which("ngspice") or "ngspice"
+        ng_min, ng_med = _wall([ngspice, "-b", "reflex_board.cir"], reps, tmp, env)
+        rs_min, rs_med = _wall([*cli, "race", "--json"], reps, tmp, env)
+    return {"process_ngspice_wall_s": ng_min, "process_ngspice_wall_median_s": ng_med,
+            "process_reflexsim_race_wall_s": rs_min,
+            "process_reflexsim_race_wall_median_s": rs_med,
+            "process_speed_ratio": ng_min / rs_min}
 
 
 def _race(quick: bool) -> dict:
-    from reflexsim.race import run_path
-
     board = BoardParams()
-    reps = 3 if quick else 20
-    t0 = time.perf_counter()
-    for _ in range(reps):
-        _, _, res = run_path(board, "reflex")  # the reflex run, up to its release
-    t_beh = (time.perf_counter() - t0) / reps
+    t_cold, t_warm, res = _reflex_in_process(board, 3 if quick else REPEATS)
     over, rel_b = _brain_actions(board, res)
     over["tb_stop_s"] = (rel_b + board.scenario.contact_s) * (1.0 + STOP_MARGIN)
-    tried = []
-    chosen = None
-    for step in (MAX_STEPS_S[-2:-1] if quick else MAX_STEPS_S):
-        tr, analysis, wall = run_cli_timed(render("reflex_board", board,
-                                                  {**over, "tb_max_step": step}),
-                                           "reflex_board.cir")
-        rel_s = spice_board_times(board, tr)["release"] - board.scenario.contact_s
-        err = abs(rel_s - rel_b) / rel_b
-        tried.append({"max_step_s": step, "release_rel_error": err, "analysis_s": analysis,
-                      "wall_s": wall})
-        if err <= ACCURACY:
-            chosen = tried[-1]
-            break
-    out = {"race_behavioural_s": t_beh, "race_release_behavioural_s": rel_b,
+    label, reltol, frac, tmax = REFERENCE
+    rel_ref, a_ref, _ = _ngspice_release(board, _netlist(board, over, reltol, frac,
+                                                         5e-5 if quick else tmax))
+    tried, winners = [], []
+    for label, reltol, frac in (SETTINGS[:1] if quick else SETTINGS):
+        for step in (MAX_STEPS_S[4:6] if quick else MAX_STEPS_S):
+            text = _netlist(board, over, reltol, frac, step)
+            rel_s, analysis, wall = _ngspice_release(board, text)
+            err = abs(rel_s - rel_ref) / rel_ref
+            tried.append({"setting": label, "reltol": reltol, "tstep_over_tmax": frac,
+                          "max_step_s": step, "release_rel_error": err,
+                          "analysis_s": analysis, "wall_s": wall})
+            if err <= ACCURACY:
+                winners.append((analysis, tried[-1], text))
+                break
+    out = {"race_behavioural_s": t_cold, "race_behavioural_warm_s": t_warm,
+           "race_release_behavioural_s": rel_b, "race_release_reference_s": rel_ref,
+           "race_reference_analysis_s": a_ref,
+           "race_behavioural_vs_reference_rel": abs(rel_b - rel_ref) / rel_ref,
            "race_ngspice_steps_tried": tried}
-    if chosen is None:
+    if not winners:
         out["race_ngspice_reached_accuracy"] = False
         return out
+    _, chosen, text = min(winners, key=lambda w: w[0])
     out.update({
         "race_ngspice_reached_accuracy": True,
+        "race_ngspice_setting": chosen["setting"],
+        "race_ngspice_reltol": chosen["reltol"],
+        "race_ngspice_tstep_over_tmax": chosen["tstep_over_tmax"],
         "race_ngspice_max_step_s": chosen["max_step_s"],
         "race_ngspice_analysis_s": chosen["analysis_s"],
         "race_ngspice_wall_s": chosen["wall_s"],
         "race_release_rel_error": chosen["release_rel_error"],
-        "race_speed_ratio_analysis": chosen["analysis_s"] / t_beh,
-        "race_speed_ratio_wall": chosen["wall_s"] / t_beh,
+        "race_speed_ratio_analysis": chosen["analysis_s"] / t_cold,
+        "race_speed_ratio_analysis_warm": chosen["analysis_s"] / t_warm,
+        "race_speed_ratio_wall": chosen["wall_s"] / t_cold,
     })
+    out.update(_processes(text, 2 if quick else PROCESS_REPEATS))
+    out["goals_met"] = {"reflex_in_process_300x": out["race_speed_ratio_analysis"] >= 300.0,
+                        "whole_process_3x": out["process_speed_ratio"] >= 3.0}
     return out
 
 
@@ -138,5 +229,6 @@ def _sweep(quick: bool) -> dict:
 
 
 def run(quick: bool) -> dict:
-    """Both measurements (``quick``: fewer repetitions, one ngspice step, 20 sweep points)."""
+    """Every measurement (``quick``: fewer repetitions, two steps of one setting, 20 sweep
+    points)."""
     return {**_race(quick), **_sweep(quick)}
