@@ -25,18 +25,41 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from typing import Protocol
 
 import numpy as np
 
 from .blocks import comparator as cmp
 from .blocks import thermistor as ntc
-from .engine import Simulator
 from .params import BoardParams
 
-__all__ = ["BehaviouralBrain", "firmware_constants", "firmware_trip_temp_c", "adc_code",
-           "ADC_COUNTS"]
+__all__ = ["BehaviouralBrain", "BoardView", "firmware_constants", "firmware_trip_temp_c",
+           "adc_code", "ADC_COUNTS"]
 
 ADC_COUNTS = 1024
+#: Longest stretch of ticks (up to the next board event) scanned tick by tick from one
+#: prediction call; longer ones are bisected.
+DIRECT_TICKS = 64
+
+
+class BoardView(Protocol):
+    """What the brain reads and drives on the simulated board (the simulator's
+    controller-facing API; the brain does not import the engine)."""
+
+    t_s: float
+
+    def set_pin(self, name: str, level: bool) -> None: ...
+
+    def set_pin_pwm(self, name: str, period_s: float, high_fraction: float,
+                    origin_s: float = 0.0) -> None: ...
+
+    def predict_divider_v(self, times_s) -> np.ndarray: ...
+
+    def predict_temp_c(self, times_s) -> np.ndarray: ...
+
+    def q_level(self) -> bool: ...
+
+    def emit(self, kind: str, source: str = "board", **data) -> object: ...
 
 
 def adc_code(v, ref_v: float):
@@ -129,7 +152,8 @@ def firmware_trip_temp_c(p: BoardParams) -> float | None:
 
 
 class BehaviouralBrain:
-    """The firmware's timing as a :class:`~reflexsim.engine.Controller`.
+    """The firmware's timing as a :class:`~reflexsim.engine.Controller` (of any simulator
+    offering :class:`BoardView`).
 
     Parameters
     ----------
@@ -149,7 +173,7 @@ class BehaviouralBrain:
         self.pending: list[tuple[float, str, object]] = []  # (time, what, payload)
 
     # ---------------------------------------------------------------- Controller
-    def start(self, sim: Simulator) -> None:
+    def start(self, sim: BoardView) -> None:
         """Boot: hold the grip (brake), RESET released."""
         sim.set_pin("cmd1", True)
         sim.set_pin("cmd2", True)
@@ -158,13 +182,15 @@ class BehaviouralBrain:
     def _tick_time(self, k: int) -> float:
         return k * self.b.sample_period_s
 
-    def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
+    def next_action_s(self, sim: BoardView, t_limit_s: float) -> float:
         """Find the first loop tick up to ``t_limit_s`` that changes the brain's state.
 
         Until the next internal event the bead temperature is one exponential, so the ADC
-        codes of successive ticks are monotone, and so is each moving-average condition: the
-        first tick that meets one is found by bisection over tick indices, with O(log n)
-        closed-form evaluations however long the quiet stretch is.
+        codes of successive ticks are monotone, and so is each moving-average condition. Up
+        to :data:`DIRECT_TICKS` ticks (the usual case: the board's PWM edges come every
+        millisecond) the codes are predicted in one call and scanned with a running sum;
+        a longer quiet stretch is bisected over tick indices, with O(log n) closed-form
+        evaluations however long it is.
         """
         b = self.b
         t_pend = min((t for t, _, _ in self.pending), default=math.inf)
@@ -177,25 +203,52 @@ class BehaviouralBrain:
             k1 -= 1
         if k1 < k0:
             return t_pend
-        if not self.window:
-            self._push(self._codes(sim, np.array([k0]))[0])
         q = sim.q_level()
-        i = k0 if q != self.q_seen else self._first_tick(sim, k0, k1)
-        if i is None:
-            self._consume(sim, k1)
-            return t_pend
-        self._consume(sim, i - 1)
-        code = int(self._codes(sim, np.array([i]))[0])
+        if k1 - k0 < DIRECT_TICKS:
+            codes = self._codes(sim, np.arange(k0, k1 + 1)).tolist()
+            if not self.window:
+                self._push(codes[0])
+            j = 0 if q != self.q_seen else self._scan(codes)
+            m = b.averaging
+            if j is None:
+                for c in codes[-m:]:
+                    self._push(c)
+                self.next_tick = k1 + 1
+                return t_pend
+            for c in codes[max(0, j - m):j]:
+                self._push(c)
+            i, code = k0 + j, codes[j]
+        else:
+            if not self.window:
+                self._push(self._codes(sim, np.array([k0]))[0])
+            i = k0 if q != self.q_seen else self._first_tick(sim, k0, k1)
+            if i is None:
+                self._consume(sim, k1)
+                return t_pend
+            self._consume(sim, i - 1)
+            code = int(self._codes(sim, np.array([i]))[0])
         self.next_tick = i + 1
         t_act = self._tick_time(i) + b.conversion_s + b.processing_s
         self.pending.append((t_act, "tick", (code, q)))
         return min(t_act, t_pend)
 
-    def _codes(self, sim: Simulator, ks: np.ndarray) -> np.ndarray:
+    def _scan(self, codes: list[int]) -> int | None:
+        """Index of the first of ``codes`` (the ticks from ``next_tick`` on) after which the
+        window meets a state-changing condition; ``None`` if none does."""
+        old = list(self.window)
+        seq = old + codes
+        total = sum(old)
+        for j, c in enumerate(codes):
+            total += c - seq[j]
+            if self._conditions(total):
+                return j
+        return None
+
+    def _codes(self, sim: BoardView, ks: np.ndarray) -> np.ndarray:
         t_sh = ks * self.b.sample_period_s + self.b.sh_delay_s
         return adc_code(sim.predict_divider_v(t_sh), self.p.supply.logic_v).astype(int)
 
-    def _sums(self, sim: Simulator, k: int, k0: int) -> int:
+    def _sums(self, sim: BoardView, k: int, k0: int) -> int:
         """Sum of the window as it would stand after tick ``k`` (ticks from ``k0`` new)."""
         m = self.b.averaging
         lo = max(k0, k - m + 1)
@@ -210,7 +263,7 @@ class BehaviouralBrain:
             hit = hit or total < k["sum_rearm"]
         return hit
 
-    def _first_tick(self, sim: Simulator, k0: int, k1: int) -> int | None:
+    def _first_tick(self, sim: BoardView, k0: int, k1: int) -> int | None:
         """First tick in ``[k0, k1]`` whose window meets a state-changing condition.
 
         Each condition is monotone in the tick index here (see :meth:`next_action_s`), and
@@ -231,7 +284,7 @@ class BehaviouralBrain:
                 lo = mid
         return hi
 
-    def _consume(self, sim: Simulator, k_last: int) -> None:
+    def _consume(self, sim: BoardView, k_last: int) -> None:
         """Ticks up to ``k_last`` changed nothing: keep only the window they leave."""
         k0 = self.next_tick
         if k_last >= k0:
@@ -246,7 +299,7 @@ class BehaviouralBrain:
         else:
             self.window.append(code)
 
-    def act(self, sim: Simulator) -> None:
+    def act(self, sim: BoardView) -> None:
         """Run every pending action due now."""
         due = [x for x in self.pending if x[0] <= sim.t_s]
         self.pending = [x for x in self.pending if x[0] > sim.t_s]
@@ -254,7 +307,7 @@ class BehaviouralBrain:
             getattr(self, f"_do_{what}")(sim, payload)
 
     # ---------------------------------------------------------------- actions
-    def _do_tick(self, sim: Simulator, payload) -> None:
+    def _do_tick(self, sim: BoardView, payload) -> None:
         code, q = payload
         b, k = self.b, self.k
         if q and not self.q_seen:
@@ -280,11 +333,11 @@ class BehaviouralBrain:
             self.reset_asserted = False
             sim.set_pin("reset_n", True)
 
-    def _do_assert_reset(self, sim: Simulator, _payload) -> None:
+    def _do_assert_reset(self, sim: BoardView, _payload) -> None:
         self.reset_asserted = True
         sim.set_pin("reset_n", False)
 
-    def _do_stop(self, sim: Simulator, _payload) -> None:
+    def _do_stop(self, sim: BoardView, _payload) -> None:
         sim.emit("brain.stop_cmd", source="brain")
         sim.set_pin("cmd1", False)
         sim.set_pin("cmd2", False)
