@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from functools import lru_cache
 from typing import Protocol
 
 import numpy as np
@@ -96,6 +97,9 @@ def _min_sum(m: int, temp_c: float, table: list[int]) -> int:
 def firmware_constants(p: BoardParams) -> dict[str, int | float]:
     """Constants the firmware is built with, all derived from ``p`` (one source of truth).
 
+    Computed once per parameter set (parameters are frozen; every run of a race builds a
+    brain from the same ones); each call returns a fresh dict.
+
     The sketch converts the average of the last ``averaging`` codes to °C through a table
     generated from the same parameters (:mod:`reflexsim.mcu.fwconfig`) and compares
     temperatures; the equivalent thresholds on the sum of codes are given here.
@@ -109,6 +113,11 @@ def firmware_constants(p: BoardParams) -> dict[str, int | float]:
         ``forward_fraction``, ``sample_period_us``, ``open_time_ms``, ``reset_delay_ms``,
         ``averaging``, ``comparator_release_c``.
     """
+    return dict(_firmware_constants(p))
+
+
+@lru_cache(maxsize=256)
+def _firmware_constants(p: BoardParams) -> dict[str, int | float]:
     from .mcu.fwconfig import rearm_temperature_c, temperature_table_cx100
 
     b = p.brain

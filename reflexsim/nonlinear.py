@@ -37,12 +37,10 @@ START_RTOL = 1e-9
 #: tolerance. The gap comes from the time's resolution: at 0.7 s one ulp is 1.1e-16 s, in
 #: which the falling drain (~1e8 V/s) moves ~1e-8 V; the engine snaps onto the level there.
 SHIFT_ATOL_V = ATOL_V
-#: Grid points over the window used to bracket crossings before refining on the dense output.
-WINDOW_POINTS = 400
 #: Integrated turn-ons kept (least recently used dropped first).
 CACHE_SIZE = 64
 
-_CACHE: OrderedDict[Hashable, tuple[object, float]] = OrderedDict()
+_CACHE: OrderedDict[Hashable, tuple] = OrderedDict()
 _STATS = {"hits": 0, "misses": 0}
 
 
@@ -93,7 +91,8 @@ def _integrate(rhs: Callable[[float, float], float], x0: float, window_s: float)
                     rtol=RTOL, atol=ATOL_V, dense_output=True)
     if not sol.success:
         raise FloatingPointError(f"turn-on integration failed: {sol.message}")
-    return sol.sol, float(sol.y[0, -1])
+    return sol.sol, float(sol.y[0, -1]), np.asarray(sol.t, dtype=float), \
+        np.asarray(sol.y[0], dtype=float)
 
 
 class WindowedFlow:
@@ -129,12 +128,12 @@ class WindowedFlow:
         if hit is not None:
             _CACHE.move_to_end(full)
             _STATS["hits"] += 1
-            self._sol, self.x_end = hit
+            self._sol, self.x_end, self._ts, self._ys = hit
             return
-        self._sol, self.x_end = _integrate(rhs, self.x0, self.window_s)
+        self._sol, self.x_end, self._ts, self._ys = _integrate(rhs, self.x0, self.window_s)
         if full is not None:
             _STATS["misses"] += 1
-            _CACHE[full] = (self._sol, self.x_end)
+            _CACHE[full] = (self._sol, self.x_end, self._ts, self._ys)
             while len(_CACHE) > CACHE_SIZE:
                 _CACHE.popitem(last=False)
 
@@ -156,6 +155,32 @@ class WindowedFlow:
     def _dense(self, t):
         return self._sol(np.asarray(t) + self._offset)
 
+    def _point(self, t_abs: float) -> float:
+        """Dense output at ``t_abs`` (s on the integration's own clock)."""
+        return float(self._sol(t_abs)[0])
+
+    def _first_up(self, ts: list[float], ys: list[float], c: float, level: float, d: float,
+                  t_max: float) -> float:
+        """First upward crossing of ``d (c y − level)`` along the bracket points ``ts``
+        (values ``ys``), refined on the dense output; ``inf`` if none before ``t_max``."""
+        def g(t: float) -> float:
+            return d * (c * self._point(t) - level)
+
+        sa = d * (c * ys[0] - level)
+        for j in range(1, len(ts)):
+            if ts[j - 1] >= t_max:
+                break
+            sb = d * (c * ys[j] - level)
+            if sa < 0.0 <= sb:
+                if j < len(ts) - 1:  # a step point: confirm the sign on the dense output
+                    sb = g(ts[j])
+                if sb == 0.0:
+                    return ts[j]
+                if sb > 0.0:
+                    return illinois(g, ts[j - 1], sa, ts[j], sb)
+            sa = sb
+        return math.inf
+
     def shifted(self, offset_s: float) -> WindowedFlow:
         """The same trajectory restarted ``offset_s`` (s) later, without integrating again
         (a re-anchor inside the window, e.g. at a threshold on this very node)."""
@@ -163,7 +188,7 @@ class WindowedFlow:
         new.window_s = max(self.window_s - offset_s, 0.0)
         new.tail = self.tail
         new.x_end = self.x_end
-        new._sol = self._sol
+        new._sol, new._ts, new._ys = self._sol, self._ts, self._ys
         new._offset = self._offset + offset_s
         new.x0 = float(np.asarray(self.at([self.x0], [offset_s]))[0, 0])
         return new
@@ -187,24 +212,22 @@ class WindowedFlow:
         best = (math.inf, -1)
         w = self.window_s
         if t_from < w:
-            grid = np.linspace(t_from, min(t_to, w), WINDOW_POINTS)
-            vals = self.at(x0, grid)[:, 0]
+            # Bracket on the integrator's own steps (no interpolation): its step control
+            # resolves the solution's curvature to RTOL, so a level is not crossed and
+            # re-crossed inside one step short of a tangency. Refine on the dense output.
+            off = self._offset
+            lo, hi = t_from + off, min(t_to, w) + off
+            i0, i1 = np.searchsorted(self._ts, [lo, hi], side="right")
+            ts = [lo, *self._ts[i0:i1].tolist()]
+            ys = [self._point(lo), *self._ys[i0:i1].tolist()]
+            if ts[-1] < hi:
+                ts.append(hi)
+                ys.append(self._point(hi))
             for k, (c, level, direction) in enumerate(thresholds):
-                s = direction * (c[0] * vals - level)
-                idx = np.flatnonzero((s[:-1] < 0) & (s[1:] >= 0))
-                if idx.size:
-                    j = int(idx[0])
-                    if s[j + 1] == 0.0:
-                        t = float(grid[j + 1])
-                    else:
-                        def g(t: float, c0=float(c[0]), lv=float(level), d=float(direction)
-                              ) -> float:
-                            return d * (c0 * float(self._dense(t)[0]) - lv)
-
-                        t = illinois(g, float(grid[j]), float(s[j]), float(grid[j + 1]),
-                                     float(s[j + 1]))
-                    if t < best[0]:
-                        best = (t, k)
+                t = self._first_up(ts, ys, float(c[0]), float(level), float(direction),
+                                   best[0] + off)
+                if t - off < best[0]:
+                    best = (t - off, k)
         if best[1] < 0 and t_to > w:
             t, k = self.tail.first_crossing([self.x_end], thresholds, max(t_from - w, 0.0),
                                             t_to - w)
