@@ -44,6 +44,11 @@ from reflexsim.spice.board_check import spice_board_times
 from reflexsim.spice.metrics import crossing_time
 from reflexsim.spice.runner import run_cli_timed
 
+try:  # issue 11 moves the error classes into one module
+    from reflexsim.errors import SpiceError
+except ImportError:
+    from reflexsim.spice.runner import SpiceError
+
 SWEEP_POINTS = 200
 SEED = 20240601  # the (R, C) points are drawn log-uniformly with this seed
 ACCURACY = 1e-4  # release-time agreement the ngspice runs must reach against the reference
@@ -150,11 +155,16 @@ def _race(quick: bool) -> dict:
     for label, reltol, frac in (SETTINGS[:1] if quick else SETTINGS):
         for step in (MAX_STEPS_S[4:6] if quick else MAX_STEPS_S):
             text = _netlist(board, over, reltol, frac, step)
-            rel_s, analysis, wall = _ngspice_release(board, text)
+            row = {"setting": label, "reltol": reltol, "tstep_over_tmax": frac,
+                   "max_step_s": step}
+            try:
+                rel_s, analysis, wall = _ngspice_release(board, text)
+            except SpiceError as e:  # e.g. "timestep too small" at a coarse TSTEP
+                tried.append({**row, "failed": str(e)})
+                continue
             err = abs(rel_s - rel_ref) / rel_ref
-            tried.append({"setting": label, "reltol": reltol, "tstep_over_tmax": frac,
-                          "max_step_s": step, "release_rel_error": err,
-                          "analysis_s": analysis, "wall_s": wall})
+            tried.append({**row, "release_rel_error": err, "analysis_s": analysis,
+                          "wall_s": wall})
             if err <= ACCURACY:
                 winners.append((analysis, tried[-1], text))
                 break
