@@ -25,6 +25,7 @@ Nothing here imports scipy unless a flow needs the matrix exponential.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Callable, Sequence
 from functools import lru_cache
 
@@ -45,6 +46,7 @@ ZERO_RATE = 1e-9
 #: ``XTOL_S + 4 ε t``, the resolution of a double at ~0.1–20 s of simulated time.
 XTOL_S = 1e-15
 _EPS = float(np.finfo(float).eps)
+_mul = operator.mul
 #: Iterations of :func:`illinois` before it halves the bracket unconditionally (never reached
 #: in practice: the method converges superlinearly, ~10 evaluations to full precision).
 ILLINOIS_MAX_ITER = 100
@@ -87,8 +89,11 @@ def illinois(f: Callable[[float], float], a: float, fa: float, b: float, fb: flo
 
 # ---------------------------------------------------------------------- exponential sums
 def _eval(terms: Sequence[tuple[float, float]], p0: float, p1: float, t: float) -> float:
+    v = p0 + p1 * t
     exp = math.exp
-    return sum(a * exp(mu * t) for a, mu in terms) + p0 + p1 * t
+    for a, mu in terms:
+        v += a * exp(mu * t)
+    return v
 
 
 def _derivative(terms: Sequence[tuple[float, float]], p1: float
@@ -161,6 +166,14 @@ def first_upward_crossing(terms: Sequence[tuple[float, float]], p0: float, p1: f
     terms = [(a, mu) for a, mu in terms if a != 0.0]
     if not terms and p1 == 0.0:
         return math.inf
+    # Modal bound: with every rate <= 0, |a e^{μt}| <= |a| e^{μ t_from} on the window, so g
+    # stays below 0 if the bound does (most armed thresholds are far from their levels).
+    if t_from >= 0.0 and all(mu <= 0.0 for _, mu in terms):
+        exp = math.exp
+        upper = p0 + max(p1 * t_from, p1 * t_to) + sum(abs(a) * exp(mu * t_from)
+                                                         for a, mu in terms)
+        if upper < 0.0:
+            return math.inf
     dterms, dp0, dp1 = _derivative(terms, p1)
     pts = [t_from, *exp_sum_roots(dterms, dp0, dp1, t_from, t_to), t_to]
     ga = _eval(terms, p0, p1, t_from)
@@ -254,14 +267,11 @@ class AffineFlow:
 
     def _modes_l(self, x0) -> tuple[list, list]:
         """:meth:`_modes` in plain Python: ``u`` and ``o`` as lists (``r`` is fixed)."""
-        n = self.n
-        xs = [float(x0[i]) for i in range(n)]
+        xs = x0.tolist() if isinstance(x0, np.ndarray) else [float(x) for x in x0]
         u, o = [], []
-        for j in range(n):
-            row = self._vinv_l[j]
-            z0 = sum(row[i] * xs[i] for i in range(n))
-            bl = self._bl_l[j]
-            if self._zero_l[j]:
+        for row, bl, zero in zip(self._vinv_l, self._bl_l, self._zero_l, strict=True):
+            z0 = sum(map(_mul, row, xs))
+            if zero:
                 u.append(0.0)
                 o.append(z0 - bl)
             else:
@@ -283,13 +293,13 @@ class AffineFlow:
         u, o = self._modes_l(x0)
         if self._complex:
             from cmath import exp as cexp
-            z = [u[j] * cexp(self._lam_l[j] * tau) + o[j] + self._r_l[j] * tau
-                 for j in range(self.n)]
-            return [sum(row[j] * z[j] for j in range(self.n)).real for row in self._v_l]
+            z = [uj * cexp(lj * tau) + oj + rj * tau
+                 for uj, lj, oj, rj in zip(u, self._lam_l, o, self._r_l, strict=True)]
+            return [sum(map(_mul, row, z)).real for row in self._v_l]
         exp = math.exp
-        z = [u[j] * exp(self._lam_l[j] * tau) + o[j] + self._r_l[j] * tau
-             for j in range(self.n)]
-        return [sum(row[j] * z[j] for j in range(self.n)) for row in self._v_l]
+        z = [uj * exp(lj * tau) + oj + rj * tau
+             for uj, lj, oj, rj in zip(u, self._lam_l, o, self._r_l, strict=True)]
+        return [sum(map(_mul, row, z)) for row in self._v_l]
 
     def at1(self, x0: np.ndarray, tau: float) -> np.ndarray:
         """State (shape (n,)) ``tau`` s after starting from ``x0``: :meth:`at` for one time,
@@ -364,12 +374,13 @@ class AffineFlow:
             return self._grid_crossing(np.asarray(x0, dtype=float), thresholds, t_from, t_to)
         u, o = self._modes_l(x0)
         n, lam, r = self.n, self._lam_l, self._r_l
+        zero = self._zero_l
         for i, (c, level, direction) in enumerate(thresholds):
             w = self._weights(c)
             d = float(direction)
-            terms = [(d * w[j] * u[j], lam[j]) for j in range(n) if not self._zero_l[j]]
-            p0 = d * (sum(w[j] * o[j] for j in range(n)) - level)
-            p1 = d * sum(w[j] * r[j] for j in range(n))
+            terms = [(d * w[j] * u[j], lam[j]) for j in range(n) if not zero[j]]
+            p0 = d * (sum(map(_mul, w, o)) - level)
+            p1 = d * sum(map(_mul, w, r))
             t = first_upward_crossing(terms, p0, p1, t_from, min(t_to, best[0]))
             if t < best[0]:
                 best = (t, i)
@@ -377,9 +388,10 @@ class AffineFlow:
 
     def _weights(self, c: Sequence[float]) -> list[float]:
         """``c·V`` (the functional in modal coordinates), cached per functional."""
-        key = tuple(float(x) for x in c)
+        key = c if isinstance(c, tuple) else tuple(float(x) for x in c)
         w = self._w_cache.get(key)
         if w is None:
+            key = tuple(float(x) for x in c)
             w = [sum(key[i] * self._v_l[i][j] for i in range(self.n)) for j in range(self.n)]
             self._w_cache[key] = w
         return w
