@@ -195,10 +195,11 @@ class BehaviouralBrain:
         """Find the first loop tick up to ``t_limit_s`` that changes the brain's state.
 
         Until the next internal event the bead temperature is one exponential, so the ADC
-        codes of successive ticks are monotone, and so is each moving-average condition. Up
-        to :data:`DIRECT_TICKS` ticks (the usual case: the board's PWM edges come every
-        millisecond) the codes are predicted in one call and scanned with a running sum;
-        a longer quiet stretch is bisected over tick indices, with O(log n) closed-form
+        codes of successive ticks are monotone, and so is each moving-average condition once
+        the window holds only codes of this stretch. Up to :data:`DIRECT_TICKS` ticks (the
+        usual case: the board's PWM edges come every millisecond) the codes are predicted in
+        one call and scanned with a running sum; a longer quiet stretch is scanned over its
+        first ``averaging - 1`` ticks and bisected over the rest, with O(log n) closed-form
         evaluations however long it is.
         """
         b = self.b
@@ -213,24 +214,34 @@ class BehaviouralBrain:
         if k1 < k0:
             return t_pend
         q = sim.q_level()
-        if k1 - k0 < DIRECT_TICKS:
-            codes = self._codes(sim, np.arange(k0, k1 + 1)).tolist()
-            if not self.window:
-                self._push(codes[0])
-            j = 0 if q != self.q_seen else self._scan(codes)
-            m = b.averaging
-            if j is None:
+        m = b.averaging
+        if not self.window:
+            self._push(int(self._codes(sim, np.array([k0]))[0]))
+        # Ticks scanned one by one from a single prediction: a short stretch entirely, a long
+        # one over its first m - 1 ticks, whose windows still hold codes from before k0 (a
+        # trajectory that may have turned, e.g. at the end of contact): only past them is
+        # every window's sum monotone and bisection valid.
+        scan_end = k1 if k1 - k0 < DIRECT_TICKS else min(k1, k0 + m - 2)
+        code = None
+        if q != self.q_seen:
+            i = k0
+        elif scan_end >= k0:
+            codes = self._codes(sim, np.arange(k0, scan_end + 1)).tolist()
+            j = self._scan(codes)
+            if j is not None:
+                for c in codes[max(0, j - m):j]:
+                    self._push(c)
+                i, code = k0 + j, codes[j]
+            else:
                 for c in codes[-m:]:
                     self._push(c)
-                self.next_tick = k1 + 1
-                return t_pend
-            for c in codes[max(0, j - m):j]:
-                self._push(c)
-            i, code = k0 + j, codes[j]
+                self.next_tick = scan_end + 1
+                if scan_end == k1:
+                    return t_pend
+                i = self._first_tick(sim, scan_end + 1, k1)
         else:
-            if not self.window:
-                self._push(self._codes(sim, np.array([k0]))[0])
-            i = k0 if q != self.q_seen else self._first_tick(sim, k0, k1)
+            i = self._first_tick(sim, k0, k1)
+        if code is None:
             if i is None:
                 self._consume(sim, k1)
                 return t_pend
@@ -275,8 +286,9 @@ class BehaviouralBrain:
     def _first_tick(self, sim: BoardView, k0: int, k1: int) -> int | None:
         """First tick in ``[k0, k1]`` whose window meets a state-changing condition.
 
-        Each condition is monotone in the tick index here (see :meth:`next_action_s`), and
-        so is their disjunction, which is either a prefix or a suffix of the range.
+        Called once every window from ``k0`` on holds only codes of the current stretch (see
+        :meth:`next_action_s`): each condition is then monotone in the tick index, and, the
+        first tick failing them all, so is their disjunction (a suffix of the range).
         """
         first, last = self._conditions(self._sums(sim, k0, k0)), self._conditions(
             self._sums(sim, k1, k0))
