@@ -6,6 +6,7 @@
   :data:`ROUNDS` rounds so that both see the same machine load; shortest and median times.
   This checkout is timed cold (the turn-on integration cache cleared before every race) and
   warm; the baseline has no such cache;
+- with a trace: the same race recording every signal (this checkout only);
 - per event: the cold race's time over the events both runs of the race simulate;
 - cost growth: one board run (:func:`reflexsim.engine.simulate`, whole duration) for simulated
   durations 0.5 → 20 s, hot (the object triggers the reflex and the brain) and cold (nothing
@@ -128,6 +129,9 @@ def run(quick: bool = False) -> dict:
     reps = 2 if quick else 5
     board = BoardParams()
     out = _side_by_side(quick)
+    from reflexsim.race import run_race
+
+    out["race_wall_s_with_trace"] = best_of(lambda: run_race(board), reps)
     out["race_events"] = _events_per_race()
     if "race_wall_s_no_trace" in out:
         out["race_wall_per_event_us"] = 1e6 * out["race_wall_s_no_trace"] / out["race_events"]
@@ -146,5 +150,6 @@ def run(quick: bool = False) -> dict:
     out["cold_20s_over_2s"] = growth["cold_20s"]["wall_s"] / growth["cold_2s"]["wall_s"]
     out["cold_20s_over_0.5s"] = growth["cold_20s"]["wall_s"] / growth["cold_0.5s"]["wall_s"]
     out["hot_20s_over_0.5s"] = growth["hot_20s"]["wall_s"] / growth["hot_0.5s"]["wall_s"]
+    out["hot_20s_over_2s"] = growth["hot_20s"]["wall_s"] / growth["hot_2s"]["wall_s"]
     out["cold_min_max_wall_s"] = (min(cold), max(cold))
     return out
