@@ -82,6 +82,7 @@ def _baseline_tree(tmp: str) -> Path | None:
 def _worker(pythonpath: Path, n: int, mode: str) -> dict:
     env = dict(os.environ, PYTHONPATH=str(pythonpath))
     out = subprocess.run([sys.executable, "-c", _WORKER, str(n), mode], env=env, check=True,
+                         cwd=pythonpath,  # "-c" puts the working directory first on sys.path
                          capture_output=True, text=True).stdout
     res = json.loads(out.strip().splitlines()[-1])
     if not Path(res["file"]).resolve().is_relative_to(pythonpath.resolve()):
