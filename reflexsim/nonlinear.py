@@ -26,16 +26,20 @@ from .linear import AffineFlow, illinois
 
 __all__ = ["WindowedFlow", "clear_cache", "cache_stats"]
 
-#: Relative and absolute (V) tolerances of the window's integration: 0.1 µV on a 5 V swing
-#: moves the drain's threshold crossings by well under a picosecond.
-RTOL, ATOL_V = 1e-7, 1e-7
+#: Relative and absolute (V) tolerances of the window's integration. Measured on the board's
+#: turn-on against a 1e-12 run (tests/core/test_nonlinear.py checks the bounds below over the
+#: FET's parameter range): the drain within 5e-4 V of it (6.5e-5 V at the defaults, on a
+#: 5 V swing), so its threshold crossings within 5e-4 V over the slope there (4e-14 s at the
+#: defaults), for half the right-hand side evaluations of 1e-7 (172 against 362).
+RTOL, ATOL_V = 1e-5, 1e-5
 #: A windowed flow serves a start value within this (relative, at least 1 V absolute scale)
 #: of the one it was integrated from: far below the integrator's own tolerance (RTOL).
 START_RTOL = 1e-9
 #: A re-anchor inside the window (:meth:`WindowedFlow.shifted`) continues the same solution
 #: from a start this close (V) to the solution's own value: the integrator's own absolute
-#: tolerance. The gap comes from the time's resolution: at 0.7 s one ulp is 1.1e-16 s, in
-#: which the falling drain (~1e8 V/s) moves ~1e-8 V; the engine snaps onto the level there.
+#: tolerance. The gap comes from the time's resolution: one ulp of the simulated time (1.1e-16
+#: s at 0.7 s, 3.6e-15 s at 20 s) moves the falling drain (up to ~1e9 V/s) by 1e-7 to 4e-6 V;
+#: the engine snaps onto the level there.
 SHIFT_ATOL_V = ATOL_V
 #: Integrated turn-ons kept (least recently used dropped first).
 CACHE_SIZE = 64

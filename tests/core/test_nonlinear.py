@@ -13,9 +13,9 @@ from reflexsim import nonlinear
 from reflexsim.linear import flow
 from reflexsim.nonlinear import SHIFT_ATOL_V, WindowedFlow
 
-#: The window is integrated with rtol = atol = 1e-7 (nonlinear.RTOL, ATOL_V); against the
-#: closed form of a linear test equation the error stays within a few times that.
-INTEGRATION_TOL_V = 1e-6
+#: The window is integrated with rtol = atol = 1e-5 (nonlinear.RTOL, ATOL_V); against the
+#: closed form of a linear test equation the error stays within ten times that.
+INTEGRATION_TOL_V = 1e-4
 
 
 def _make_rhs(rate: float, target: float):
@@ -72,3 +72,69 @@ def test_restart_inside_the_window_accepts_the_snapped_level():
     assert not moved.starts_at(0.75 + 3 * SHIFT_ATOL_V)
     np.testing.assert_allclose(moved.at([0.75], [1e-8])[0, 0], wf.at([5.0], [t + 1e-8])[0, 0],
                                rtol=1e-12)
+
+
+#: Bounds the window's tolerances (nonlinear.RTOL, ATOL_V = 1e-5) are chosen to meet, against
+#: a 1e-12 integration of the same equation (solver verification: same ODE, same method):
+#: the drain within 0.5 mV on its 5 V swing, so each crossing of the bridge's input thresholds
+#: within 0.5 mV / |dv/dt| there; at the defaults within 0.1 ps (a ten-millionth of the
+#: bridge's own 1 µs propagation delay). Measured: 6.5e-5 V and 4e-14 s at the defaults,
+#: 1.0e-4 V at the worst draws (1 kΩ pull-up).
+TURN_ON_V_TOL, TURN_ON_T_TOL_S = 5e-4, 1e-13
+
+
+def test_turn_on_window_at_the_defaults():
+    from reflexsim.params import BoardParams
+
+    f = BoardParams().fet
+    worst = _check_turn_on(f.vgs_th_v, f.pullup_ohm, f.load_c_f)
+    assert worst <= TURN_ON_T_TOL_S
+
+
+@given(st.floats(0.8, 3.0), st.floats(1e3, 100e3), st.floats(20e-12, 1e-9))
+@settings(max_examples=10, deadline=None, derandomize=True)
+def test_turn_on_window_meets_its_error_bounds(vgs_th, pullup, load_c):
+    _check_turn_on(vgs_th, pullup, load_c)
+
+
+def _check_turn_on(vgs_th: float, pullup: float, load_c: float) -> float:
+    """The board's FET turn-on (level-1 drain under the 555's closed-form gate edge), over
+    the FET's parameter range, against a tight reference run."""
+    from dataclasses import replace
+
+    from scipy.integrate import solve_ivp
+
+    from reflexsim.blocks import fet_inverter as fet
+    from reflexsim.blocks import timer555 as t555
+    from reflexsim.params import BoardParams
+
+    b = BoardParams()
+    p = replace(b.fet, vgs_th_v=vgs_th, pullup_ohm=pullup, load_c_f=load_c)
+    hi, tau = t555.output_level_v(True, b.timer555), t555.output_tau_s(True, b.timer555)
+    vdd = b.supply.logic_v
+
+    def rhs(t: float, v: float) -> float:
+        return fet.drain_dvdt(float(v), hi + (vgs_th - hi) * math.exp(-t / tau), vdd, p)
+
+    w = 10.0 * tau
+    ta, tb = fet.drain_flow(hi, vdd, p)
+    nonlinear.clear_cache()
+    wf = WindowedFlow(rhs, vdd, w, flow([[ta]], [tb]))
+    ref = solve_ivp(lambda t, y: [rhs(t, y[0])], (0.0, w), [vdd], method="LSODA", rtol=1e-12,
+                    atol=1e-12, dense_output=True)
+    ts = np.linspace(0.0, w, 2001)
+    np.testing.assert_allclose(wf.at([vdd], ts)[:, 0], ref.sol(ts)[0], rtol=0,
+                               atol=TURN_ON_V_TOL)
+    hb = b.hbridge
+    worst = 0.0
+    for level in (hb.v_in_fall_v, hb.v_in_rise_v):
+        t, k = wf.first_crossing([vdd], [((1.0,), level, -1)], 0.0, w)
+        vals = ref.sol(ts)[0]
+        j = int(np.flatnonzero((vals[:-1] > level) & (vals[1:] <= level))[0])
+        from scipy.optimize import brentq
+
+        t_ref = brentq(lambda t, lv=level: ref.sol(t)[0] - lv, ts[j], ts[j + 1], xtol=1e-18)
+        slope = abs(rhs(t_ref, level))
+        assert k == 0 and abs(t - t_ref) * slope <= TURN_ON_V_TOL
+        worst = max(worst, abs(t - t_ref))
+    return worst
