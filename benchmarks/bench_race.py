@@ -16,6 +16,7 @@
 from __future__ import annotations
 
 import json
+import math
 import os
 import statistics
 import subprocess
@@ -64,6 +65,62 @@ print(json.dumps({"times": times, "file": reflexsim.__file__,
 """
 
 
+#: Lean primitives, timed the same way in both trees: the motor's 3-state flow at the
+#: bridge's forward drive (a crossing search over its three armed thresholds, and one
+#: single-time evaluation) and a scalar RC flow (its closed-form crossing).
+_PRIMITIVES = r"""
+import json, sys, time
+import numpy as np
+import reflexsim
+from reflexsim.linear import flow
+from reflexsim.blocks import motor as mot
+from reflexsim.params import BoardParams
+from reflexsim.blocks import gripper as grp
+p = BoardParams()
+j = grp.shaft_inertia_kg_m2(p.gripper, p.motor)
+tc = grp.shaft_coulomb_n_m(p.gripper, p.motor)
+a, b = mot.motor_flow("source", 30.0, 0.5, 1, j, tc, p.motor)
+m3 = flow(a, b)
+x0 = np.zeros(3)  # at rest: the fingers start to open
+th3 = [((0.0, 1.0, 0.0), 0.0, -1), ((0.0, 0.0, 1.0), 5.0, 1), ((0.0, 0.0, 1.0), 0.5, 1)]
+s1 = flow([[-1.0 / 1e-6]], [5.0 / 1e-6])
+th1 = [((1.0,), 2.5, 1)]
+def per_call(fn, n):
+    best = float("inf")
+    for _ in range(5):
+        t = time.perf_counter()
+        for _ in range(n):
+            fn()
+        best = min(best, (time.perf_counter() - t) / n)
+    return best
+out = {
+    "motor_first_crossing_us": 1e6 * per_call(lambda: m3.first_crossing(x0, th3, 0.0, 0.1),
+                                               500),
+    "motor_at1_us": 1e6 * per_call(lambda: m3.at1(x0, 1e-4), 2000),
+    "scalar_first_crossing_us": 1e6 * per_call(
+        lambda: s1.first_crossing(np.array([0.0]), th1, 0.0, 1.0), 2000),
+    "crossing": m3.first_crossing(x0, th3, 0.0, 0.1),
+}
+print(json.dumps({"file": reflexsim.__file__, **out}))
+"""
+
+
+def _primitives(base: Path) -> dict:
+    """Per-call times (µs) of the lean primitives, baseline and this checkout."""
+    out = {}
+    for label, tree in (("baseline", base), ("now", REPO)):
+        env = dict(os.environ, PYTHONPATH=str(tree))
+        res = json.loads(subprocess.run([sys.executable, "-c", _PRIMITIVES], env=env,
+                                        cwd=tree, check=True, capture_output=True,
+                                        text=True).stdout.strip().splitlines()[-1])
+        for k in ("motor_first_crossing_us", "motor_at1_us", "scalar_first_crossing_us"):
+            out[f"{k}_{label}"] = res[k]
+        out[f"crossing_{label}"] = res["crossing"]
+    t_b, t_n = out["crossing_baseline"][0], out["crossing_now"][0]
+    out["crossings_agree_rel"] = abs(t_b - t_n) / t_b if math.isfinite(t_b) else 0.0
+    return out
+
+
 def _baseline_tree(tmp: str) -> Path | None:
     """The baseline commit's files in ``tmp`` (``None`` if git cannot produce them)."""
     archive = Path(tmp) / "base.tar"
@@ -104,9 +161,11 @@ def _side_by_side(quick: bool) -> dict:
                 res = _worker(tree, n, mode)
                 t[label] += res["times"]
                 speedups[label] = res["figures"]
+        prims = _primitives(base)
     best = {k: min(v) for k, v in t.items()}
     med = {k: statistics.median(v) for k, v in t.items()}
     return {
+        "primitives": prims,
         "race_baseline_commit": BASELINE,
         "race_baseline_wall_s": best["base"], "race_baseline_wall_median_s": med["base"],
         "race_wall_s_no_trace": best["cold"], "race_wall_median_s_no_trace": med["cold"],

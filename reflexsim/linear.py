@@ -12,10 +12,10 @@ Threshold crossings of a linear functional ``c·x`` are found without sampling:
 - real modal flows: ``c·x(t)`` is a sum of exponentials plus a ramp, ``g(t) = Σ a_j e^{λ_j t}
   + p0 + p1 t``. Its derivative has one term fewer (after factoring out the slowest
   exponential), so the critical points of ``g`` follow by recursion down to a closed form;
-  ``g`` is monotone between them, and the first bracketed sign change is refined by the
-  Illinois method on the closed form, in plain Python;
+  ``g`` is monotone between them, and the first bracketed sign change is refined by a
+  bracketed Newton iteration on the closed form and its slope, in plain Python;
 - complex (oscillating) and defective flows: a time grid geometric in the flow's own time
-  constants brackets the crossing, refined the same way.
+  constants brackets the crossing, refined by the Illinois method.
 
 Single-time evaluations (:meth:`AffineFlow.at1`, :meth:`AffineFlow.value_at`) use plain
 ``math`` on the modal coefficients; numpy serves the many-time evaluations of recording.
@@ -96,6 +96,42 @@ def _eval(terms: Sequence[tuple[float, float]], p0: float, p1: float, t: float) 
     return v
 
 
+def _slope(terms: Sequence[tuple[float, float]], p1: float, t: float) -> float:
+    v = p1
+    exp = math.exp
+    for a, mu in terms:
+        v += a * mu * exp(mu * t)
+    return v
+
+
+def _refine(terms: Sequence[tuple[float, float]], p0: float, p1: float, a: float, ga: float,
+            b: float, gb: float) -> float:
+    """Root of ``g`` (see :func:`exp_sum_roots`) bracketed by ``ga < 0 <= gb``, ``g``
+    monotone on ``[a, b]``: Newton's method on the closed-form slope, kept inside the
+    bracket, bisecting (geometrically across decades) where a step would leave it or not
+    halve the error. Returns the bracket's end ``b`` (``g >= 0``) within ``XTOL_S + 4 ε b``.
+    """
+    x, gx = (a, ga) if -ga < gb else (b, gb)
+    dx_old = b - a
+    for _ in range(ILLINOIS_MAX_ITER):
+        tol = XTOL_S + 4.0 * _EPS * abs(b)
+        if b - a <= tol:
+            break
+        d = _slope(terms, p1, x)
+        xn = x - gx / d if d != 0.0 else math.nan
+        if not (a < xn < b) or abs(2.0 * gx) > abs(dx_old * d):
+            xn = math.sqrt(a * b) if a > 0.0 and b > 4.0 * a else 0.5 * (a + b)
+        dx_old = abs(xn - x)
+        if dx_old < 0.5 * tol:  # converged from one side: one step across closes the bracket
+            xn = min(max(x + (tol if gx < 0.0 else -tol), a), b)
+        x, gx = xn, _eval(terms, p0, p1, xn)
+        if gx >= 0.0:
+            b, gb = x, gx
+        else:
+            a, ga = x, gx
+    return b
+
+
 def _derivative(terms: Sequence[tuple[float, float]], p1: float
                 ) -> tuple[list[tuple[float, float]], float, float]:
     """Terms of a function with the same zeros as ``g'``, one term fewer than ``g``.
@@ -153,9 +189,11 @@ def exp_sum_roots(terms: Sequence[tuple[float, float]], p0: float, p1: float, lo
         if i > 0 and ga == 0.0:
             out.append(pts[i])
         elif ga * gb < 0.0:
-            s = 1.0 if gb > 0 else -1.0
-            out.append(illinois(lambda t, s=s: s * _eval(terms, p0, p1, t), pts[i], s * ga,
-                                pts[i + 1], s * gb))
+            if gb > 0.0:
+                out.append(_refine(terms, p0, p1, pts[i], ga, pts[i + 1], gb))
+            else:
+                neg = [(-c, mu) for c, mu in terms]
+                out.append(_refine(neg, -p0, -p1, pts[i], -ga, pts[i + 1], -gb))
     return out
 
 
@@ -182,7 +220,7 @@ def first_upward_crossing(terms: Sequence[tuple[float, float]], p0: float, p1: f
         if ga < 0.0 <= gb:
             if gb == 0.0:
                 return pts[i + 1]
-            return illinois(lambda t: _eval(terms, p0, p1, t), pts[i], ga, pts[i + 1], gb)
+            return _refine(terms, p0, p1, pts[i], ga, pts[i + 1], gb)
         ga = gb
     return math.inf
 
