@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 from collections import OrderedDict
 from collections.abc import Callable, Hashable, Sequence
 
@@ -46,12 +47,14 @@ CACHE_SIZE = 64
 
 _CACHE: OrderedDict[Hashable, tuple] = OrderedDict()
 _STATS = {"hits": 0, "misses": 0}
+_LOCK = threading.Lock()  # the cache is shared by threads (e.g. a thread-pool sweep)
 
 
 def clear_cache() -> None:
     """Forget every integrated window (benchmarks time cold runs with it)."""
-    _CACHE.clear()
-    _STATS.update(hits=0, misses=0)
+    with _LOCK:
+        _CACHE.clear()
+        _STATS.update(hits=0, misses=0)
 
 
 def cache_stats() -> dict[str, int]:
@@ -128,18 +131,23 @@ class WindowedFlow:
         self._offset = 0.0
         k = key if key is not None else _rhs_key(rhs)
         full = None if k is None else (k, self.x0, self.window_s)
-        hit = _CACHE.get(full) if full is not None else None
+        hit = None
+        if full is not None:
+            with _LOCK:
+                hit = _CACHE.get(full)
+                if hit is not None:
+                    _CACHE.move_to_end(full)
+                    _STATS["hits"] += 1
         if hit is not None:
-            _CACHE.move_to_end(full)
-            _STATS["hits"] += 1
             self._sol, self.x_end, self._ts, self._ys = hit
             return
         self._sol, self.x_end, self._ts, self._ys = _integrate(rhs, self.x0, self.window_s)
         if full is not None:
-            _STATS["misses"] += 1
-            _CACHE[full] = (self._sol, self.x_end, self._ts, self._ys)
-            while len(_CACHE) > CACHE_SIZE:
-                _CACHE.popitem(last=False)
+            with _LOCK:
+                _STATS["misses"] += 1
+                _CACHE[full] = (self._sol, self.x_end, self._ts, self._ys)
+                while len(_CACHE) > CACHE_SIZE:
+                    _CACHE.popitem(last=False)
 
     @property
     def slowest_tau_s(self) -> float:
