@@ -37,6 +37,9 @@ BASELINE = "96d0e3f"
 #: Rounds of (baseline, this checkout) subprocesses, and races timed in each.
 ROUNDS, RACES_PER_ROUND = 3, 15
 REPO = Path(__file__).resolve().parents[1]
+#: The race's figures (motion speed-up, both release times) agree with the baseline's to
+#: this (relative): a nanosecond on a second, the race's own slack on event times.
+SAME_RESULT_RTOL = 1e-9
 
 _WORKER = r"""
 import json, sys, time
@@ -162,6 +165,8 @@ def _side_by_side(quick: bool) -> dict:
                 t[label] += res["times"]
                 speedups[label] = res["figures"]
         prims = _primitives(base)
+    diff = max(abs(a - b) / abs(b) for a, b in zip(speedups["cold"], speedups["base"],
+                                                   strict=True))
     best = {k: min(v) for k, v in t.items()}
     med = {k: statistics.median(v) for k, v in t.items()}
     return {
@@ -173,7 +178,8 @@ def _side_by_side(quick: bool) -> dict:
         "race_speedup_vs_baseline": best["base"] / best["cold"],
         "race_speedup_vs_baseline_median": med["base"] / med["cold"],
         "race_speedup_vs_baseline_warm": best["base"] / best["warm"],
-        "race_same_result_as_baseline": speedups["base"] == speedups["cold"],
+        "race_figures_rel_diff_vs_baseline": diff,
+        "race_same_result_as_baseline": diff <= SAME_RESULT_RTOL,
         "goals_met": {"race_30x_vs_baseline": best["base"] / best["cold"] >= 30.0},
     }
 
