@@ -115,8 +115,12 @@ def test_illinois_brackets_and_returns_the_crossed_side():
        st.lists(st.floats(0.0, 50.0), min_size=1, max_size=8))
 @settings(max_examples=50, deadline=None)
 def test_scalar_plain_math_matches_numpy(a, b, x0, taus):
-    """The plain-``math`` single-time path and the numpy path of :meth:`AffineFlow.at`."""
+    """The plain-``math`` single-time path and the numpy path of :meth:`AffineFlow.at`: the
+    same closed form ``(x0 + b/a) e^{a t} - b/a``, so equal up to the rounding of its terms
+    (a few ulps of ``|x0| + |b/a|``, which cancel at small ``t``)."""
     fl = flow([[a]], [b])
     via_list = fl.at([x0], list(taus))
     via_array = fl.at(np.array([x0]), np.array(taus))
-    np.testing.assert_allclose(via_list, via_array, rtol=1e-14, atol=1e-14)
+    scale = abs(x0) + abs(b / a)
+    np.testing.assert_allclose(via_list, via_array, rtol=1e-14,
+                               atol=8 * np.finfo(float).eps * scale)
