@@ -58,7 +58,7 @@ def _reference(a, b, x0, c, level, direction, t_to):
 @given(st.lists(st.floats(-2000.0, -0.5), min_size=2, max_size=3, unique=True),
        st.booleans(), st.floats(-1.0, 1.0), st.sampled_from([1, -1]),
        st.integers(0, 2**31 - 1))
-@settings(max_examples=60, deadline=None)
+@settings(max_examples=60, deadline=None, derandomize=True)
 def test_first_crossing_matches_dense_sampling(rates, integrator, level, direction, seed):
     """Real modes (with or without an integrator, as the motor's position) over a window of
     several slow time constants: the first crossing equals the dense reference's."""
@@ -113,7 +113,7 @@ def test_illinois_brackets_and_returns_the_crossed_side():
 
 @given(st.floats(-100.0, -0.01), st.floats(-10.0, 10.0), st.floats(-10.0, 10.0),
        st.lists(st.floats(0.0, 50.0), min_size=1, max_size=8))
-@settings(max_examples=50, deadline=None)
+@settings(max_examples=50, deadline=None, derandomize=True)
 def test_scalar_plain_math_matches_numpy(a, b, x0, taus):
     """The plain-``math`` single-time path and the numpy path of :meth:`AffineFlow.at`: the
     same closed form ``(x0 + b/a) e^{a t} - b/a``, so equal up to the rounding of its terms

@@ -26,7 +26,7 @@ def _make_rhs(rate: float, target: float):
 
 
 @given(st.floats(1.0, 1e4), st.floats(-5.0, 5.0), st.floats(-5.0, 5.0))
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 def test_cache_serves_the_same_trajectory_and_only_the_same(rate, target, x0):
     nonlinear.clear_cache()
     tail = flow([[-rate]], [rate * target])
