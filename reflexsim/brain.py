@@ -25,18 +25,42 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from functools import lru_cache
+from typing import Protocol
 
 import numpy as np
 
 from .blocks import comparator as cmp
 from .blocks import thermistor as ntc
-from .engine import Simulator
 from .params import BoardParams
 
-__all__ = ["BehaviouralBrain", "firmware_constants", "firmware_trip_temp_c", "adc_code",
-           "ADC_COUNTS"]
+__all__ = ["BehaviouralBrain", "BoardView", "firmware_constants", "firmware_trip_temp_c",
+           "adc_code", "ADC_COUNTS"]
 
 ADC_COUNTS = 1024
+#: Longest stretch of ticks (up to the next board event) scanned tick by tick from one
+#: prediction call; longer ones are bisected.
+DIRECT_TICKS = 64
+
+
+class BoardView(Protocol):
+    """What the brain reads and drives on the simulated board (the simulator's
+    controller-facing API; the brain does not import the engine)."""
+
+    t_s: float
+
+    def set_pin(self, name: str, level: bool) -> None: ...
+
+    def set_pin_pwm(self, name: str, period_s: float, high_fraction: float,
+                    origin_s: float = 0.0) -> None: ...
+
+    def predict_divider_v(self, times_s) -> np.ndarray: ...
+
+    def predict_temp_c(self, times_s) -> np.ndarray: ...
+
+    def q_level(self) -> bool: ...
+
+    def emit(self, kind: str, source: str = "board", **data) -> object: ...
 
 
 def adc_code(v, ref_v: float):
@@ -73,6 +97,9 @@ def _min_sum(m: int, temp_c: float, table: list[int]) -> int:
 def firmware_constants(p: BoardParams) -> dict[str, int | float]:
     """Constants the firmware is built with, all derived from ``p`` (one source of truth).
 
+    Computed once per parameter set (parameters are frozen; every run of a race builds a
+    brain from the same ones); each call returns a fresh dict.
+
     The sketch converts the average of the last ``averaging`` codes to °C through a table
     generated from the same parameters (:mod:`reflexsim.mcu.fwconfig`) and compares
     temperatures; the equivalent thresholds on the sum of codes are given here.
@@ -86,6 +113,11 @@ def firmware_constants(p: BoardParams) -> dict[str, int | float]:
         ``forward_fraction``, ``sample_period_us``, ``open_time_ms``, ``reset_delay_ms``,
         ``averaging``, ``comparator_release_c``.
     """
+    return dict(_firmware_constants(p))
+
+
+@lru_cache(maxsize=256)
+def _firmware_constants(p: BoardParams) -> dict[str, int | float]:
     from .firmware_model import rearm_temperature_c, temperature_table_cx100
 
     b = p.brain
@@ -129,7 +161,8 @@ def firmware_trip_temp_c(p: BoardParams) -> float | None:
 
 
 class BehaviouralBrain:
-    """The firmware's timing as a :class:`~reflexsim.engine.Controller`.
+    """The firmware's timing as a :class:`~reflexsim.engine.Controller` (of any simulator
+    offering :class:`BoardView`).
 
     Parameters
     ----------
@@ -149,7 +182,7 @@ class BehaviouralBrain:
         self.pending: list[tuple[float, str, object]] = []  # (time, what, payload)
 
     # ---------------------------------------------------------------- Controller
-    def start(self, sim: Simulator) -> None:
+    def start(self, sim: BoardView) -> None:
         """Boot: hold the grip (brake), RESET released."""
         sim.set_pin("cmd1", True)
         sim.set_pin("cmd2", True)
@@ -158,13 +191,16 @@ class BehaviouralBrain:
     def _tick_time(self, k: int) -> float:
         return k * self.b.sample_period_s
 
-    def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
+    def next_action_s(self, sim: BoardView, t_limit_s: float) -> float:
         """Find the first loop tick up to ``t_limit_s`` that changes the brain's state.
 
         Until the next internal event the bead temperature is one exponential, so the ADC
-        codes of successive ticks are monotone, and so is each moving-average condition: the
-        first tick that meets one is found by bisection over tick indices, with O(log n)
-        closed-form evaluations however long the quiet stretch is.
+        codes of successive ticks are monotone, and so is each moving-average condition once
+        the window holds only codes of this stretch. Up to :data:`DIRECT_TICKS` ticks (the
+        usual case: the board's PWM edges come every millisecond) the codes are predicted in
+        one call and scanned with a running sum; a longer quiet stretch is scanned over its
+        first ``averaging - 1`` ticks and bisected over the rest, with O(log n) closed-form
+        evaluations however long it is.
         """
         b = self.b
         t_pend = min((t for t, _, _ in self.pending), default=math.inf)
@@ -177,25 +213,62 @@ class BehaviouralBrain:
             k1 -= 1
         if k1 < k0:
             return t_pend
-        if not self.window:
-            self._push(self._codes(sim, np.array([k0]))[0])
         q = sim.q_level()
-        i = k0 if q != self.q_seen else self._first_tick(sim, k0, k1)
-        if i is None:
-            self._consume(sim, k1)
-            return t_pend
-        self._consume(sim, i - 1)
-        code = int(self._codes(sim, np.array([i]))[0])
+        m = b.averaging
+        if not self.window:
+            self._push(int(self._codes(sim, np.array([k0]))[0]))
+        # Ticks scanned one by one from a single prediction: a short stretch entirely, a long
+        # one over its first m - 1 ticks, whose windows still hold codes from before k0 (a
+        # trajectory that may have turned, e.g. at the end of contact): only past them is
+        # every window's sum monotone and bisection valid.
+        scan_end = k1 if k1 - k0 < DIRECT_TICKS else min(k1, k0 + m - 2)
+        code = None
+        if q != self.q_seen:
+            i = k0
+        elif scan_end >= k0:
+            codes = self._codes(sim, np.arange(k0, scan_end + 1)).tolist()
+            j = self._scan(codes)
+            if j is not None:
+                for c in codes[max(0, j - m):j]:
+                    self._push(c)
+                i, code = k0 + j, codes[j]
+            else:
+                for c in codes[-m:]:
+                    self._push(c)
+                self.next_tick = scan_end + 1
+                if scan_end == k1:
+                    return t_pend
+                i = self._first_tick(sim, scan_end + 1, k1)
+        else:
+            i = self._first_tick(sim, k0, k1)
+        if code is None:
+            if i is None:
+                self._consume(sim, k1)
+                return t_pend
+            self._consume(sim, i - 1)
+            code = int(self._codes(sim, np.array([i]))[0])
         self.next_tick = i + 1
         t_act = self._tick_time(i) + b.conversion_s + b.processing_s
         self.pending.append((t_act, "tick", (code, q)))
         return min(t_act, t_pend)
 
-    def _codes(self, sim: Simulator, ks: np.ndarray) -> np.ndarray:
+    def _scan(self, codes: list[int]) -> int | None:
+        """Index of the first of ``codes`` (the ticks from ``next_tick`` on) after which the
+        window meets a state-changing condition; ``None`` if none does."""
+        old = list(self.window)
+        seq = old + codes
+        total = sum(old)
+        for j, c in enumerate(codes):
+            total += c - seq[j]
+            if self._conditions(total):
+                return j
+        return None
+
+    def _codes(self, sim: BoardView, ks: np.ndarray) -> np.ndarray:
         t_sh = ks * self.b.sample_period_s + self.b.sh_delay_s
         return adc_code(sim.predict_divider_v(t_sh), self.p.supply.logic_v).astype(int)
 
-    def _sums(self, sim: Simulator, k: int, k0: int) -> int:
+    def _sums(self, sim: BoardView, k: int, k0: int) -> int:
         """Sum of the window as it would stand after tick ``k`` (ticks from ``k0`` new)."""
         m = self.b.averaging
         lo = max(k0, k - m + 1)
@@ -210,11 +283,12 @@ class BehaviouralBrain:
             hit = hit or total < k["sum_rearm"]
         return hit
 
-    def _first_tick(self, sim: Simulator, k0: int, k1: int) -> int | None:
+    def _first_tick(self, sim: BoardView, k0: int, k1: int) -> int | None:
         """First tick in ``[k0, k1]`` whose window meets a state-changing condition.
 
-        Each condition is monotone in the tick index here (see :meth:`next_action_s`), and
-        so is their disjunction, which is either a prefix or a suffix of the range.
+        Called once every window from ``k0`` on holds only codes of the current stretch (see
+        :meth:`next_action_s`): each condition is then monotone in the tick index, and, the
+        first tick failing them all, so is their disjunction (a suffix of the range).
         """
         first, last = self._conditions(self._sums(sim, k0, k0)), self._conditions(
             self._sums(sim, k1, k0))
@@ -231,7 +305,7 @@ class BehaviouralBrain:
                 lo = mid
         return hi
 
-    def _consume(self, sim: Simulator, k_last: int) -> None:
+    def _consume(self, sim: BoardView, k_last: int) -> None:
         """Ticks up to ``k_last`` changed nothing: keep only the window they leave."""
         k0 = self.next_tick
         if k_last >= k0:
@@ -246,7 +320,7 @@ class BehaviouralBrain:
         else:
             self.window.append(code)
 
-    def act(self, sim: Simulator) -> None:
+    def act(self, sim: BoardView) -> None:
         """Run every pending action due now."""
         due = [x for x in self.pending if x[0] <= sim.t_s]
         self.pending = [x for x in self.pending if x[0] > sim.t_s]
@@ -254,7 +328,7 @@ class BehaviouralBrain:
             getattr(self, f"_do_{what}")(sim, payload)
 
     # ---------------------------------------------------------------- actions
-    def _do_tick(self, sim: Simulator, payload) -> None:
+    def _do_tick(self, sim: BoardView, payload) -> None:
         code, q = payload
         b, k = self.b, self.k
         if q and not self.q_seen:
@@ -280,11 +354,11 @@ class BehaviouralBrain:
             self.reset_asserted = False
             sim.set_pin("reset_n", True)
 
-    def _do_assert_reset(self, sim: Simulator, _payload) -> None:
+    def _do_assert_reset(self, sim: BoardView, _payload) -> None:
         self.reset_asserted = True
         sim.set_pin("reset_n", False)
 
-    def _do_stop(self, sim: Simulator, _payload) -> None:
+    def _do_stop(self, sim: BoardView, _payload) -> None:
         sim.emit("brain.stop_cmd", source="brain")
         sim.set_pin("cmd1", False)
         sim.set_pin("cmd2", False)
