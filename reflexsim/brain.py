@@ -223,6 +223,7 @@ class BehaviouralBrain:
         # every window's sum monotone and bisection valid.
         scan_end = k1 if k1 - k0 < DIRECT_TICKS else min(k1, k0 + m - 2)
         code = None
+        i: int | None
         if q != self.q_seen:
             i = k0
         elif scan_end >= k0:
@@ -247,6 +248,7 @@ class BehaviouralBrain:
                 return t_pend
             self._consume(sim, i - 1)
             code = int(self._codes(sim, np.array([i]))[0])
+        assert i is not None  # a code was found at tick i, by the scan or the search
         self.next_tick = i + 1
         t_act = self._tick_time(i) + b.conversion_s + b.processing_s
         self.pending.append((t_act, "tick", (code, q)))

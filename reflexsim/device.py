@@ -208,7 +208,7 @@ class Device:
 
         # A serial port has one user: a second Device on the same tty would steal replies.
         # pyserial's exclusive flag takes an flock on tty paths (URLs ignore it).
-        exclusive = {} if "://" in url else {"exclusive": True}
+        exclusive: dict[str, Any] = {} if "://" in url else {"exclusive": True}
         try:
             port = serial.serial_for_url(url, baudrate=baudrate, timeout=0.05, **exclusive)
         except (serial.SerialException, OSError, ValueError) as exc:
@@ -252,12 +252,15 @@ class Device:
         self.close()
 
     # ------------------------------------------------------------------ reader
-    def _fail(self, exc: BaseException) -> None:
-        self.error = DeviceError(f"serial port {self.url!r} went away: {exc}")
+    def _fail(self, exc: BaseException) -> DeviceError:
+        """Mark the port as gone (waiters wake up) and return the error that says so."""
+        error = DeviceError(f"serial port {self.url!r} went away: {exc}")
+        self.error = error
         self._replies.put(_CLOSED)
         self._events.put(_CLOSED)
         with self._tcond:
             self._tcond.notify_all()
+        return error
 
     def _read_loop(self) -> None:
         import serial
@@ -381,8 +384,7 @@ class Device:
             self._port.write(data)
             self._port.flush()
         except (serial.SerialException, OSError) as exc:
-            self._fail(exc)
-            raise self.error from None
+            raise self._fail(exc) from None
 
     def command(self, text: str, *, timeout_s: float = 1.0) -> Reply:
         """Send one command line and wait for its ``OK`` reply.

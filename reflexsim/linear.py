@@ -28,6 +28,7 @@ import math
 import operator
 from collections.abc import Callable, Sequence
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 
@@ -282,12 +283,13 @@ class AffineFlow:
         self._slowest = float(self._scales[1]) if rates.size else 0.0
         # Plain-Python copies of the modal form for single-time evaluations and crossings.
         self._a0, self._b0 = float(self.a[0, 0]), float(self.b[0])
-        self._lam_l = [complex(x) if self._complex else float(x) for x in np.atleast_1d(lam)]
+        self._lam_l: list[Any] = [complex(x) if self._complex else float(x)
+                                  for x in np.atleast_1d(lam)]
         conv = complex if self._complex else float
         self._v_l = [[conv(x) for x in row] for row in v]
         self._vinv_l = [[conv(x) for x in row] for row in self._vinv]
-        self._bl_l = [conv(x) for x in self._bl]
-        self._r_l = [conv(x) for x in self._r]
+        self._bl_l: list[Any] = [conv(x) for x in self._bl]
+        self._r_l: list[Any] = [conv(x) for x in self._r]
         self._zero_l = [bool(z) for z in self._zero]
         self._w_cache: dict[tuple[float, ...], list] = {}
 

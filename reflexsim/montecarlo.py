@@ -205,11 +205,11 @@ def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
     u = rng.random(n)
     mk = board.motor.k_v_s_per_rad * (1.0 + _spread(rng, n, spec.motor_k_tol, d))
     mr = board.motor.r_ohm * (1.0 + _spread(rng, n, spec.motor_r_tol, d))
-    out = {"r25_ohm": r25, "beta_k": beta, "r_fixed_ohm": rf, "offset_v": vos,
-           "pot_ratio": pot, "r_timing_ohm": rt, "c_timing_f": ct, "motor_k_v_s_per_rad": mk,
-           "motor_r_ohm": mr}
+    out: dict[str, np.ndarray] = {
+        "r25_ohm": r25, "beta_k": beta, "r_fixed_ohm": rf, "offset_v": vos, "pot_ratio": pot,
+        "r_timing_ohm": rt, "c_timing_f": ct, "motor_k_v_s_per_rad": mk, "motor_r_ohm": mr}
     # The divider's law is the part module's, on per-variant fields.
-    p_ntc = SimpleNamespace(r25_ohm=r25, beta_k=beta, model="beta", r_fixed_ohm=rf,
+    p_ntc: Any = SimpleNamespace(r25_ohm=r25, beta_k=beta, model="beta", r_fixed_ohm=rf,
                             adc_input_ohm=tp.adc_input_ohm)
     ib = cp.bias_current_a
     v_trip = pot * v + vos
@@ -223,6 +223,7 @@ def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
         v_amb = ntc.divider_voltage_v(board.scenario.ambient_c, v, ib, p_ntc)
         n_samples = spec.noise_bandwidth_hz * spec.window_s
         margin = v_trip - v_amb
+        p_any: np.ndarray
         if spec.noise_v_rms > 0:
             from scipy.special import log_ndtr  # 0.2 s of import: only when asked for
 
@@ -230,7 +231,7 @@ def sample_chunk(board: BoardParams, spec: MonteCarloSpec, n: int,
             log_p = log_ndtr(-margin / spec.noise_v_rms)
             p_any = -np.expm1(n_samples * np.log1p(-np.exp(log_p)))
         else:
-            p_any = (margin <= 0).astype(float)
+            p_any = (margin <= 0).astype(np.float64)
         p_any = np.where(margin <= 0, 1.0, p_any)
         out["false_trip_prob"], out["false_trip"] = p_any, u < p_any
     if "release" in groups:

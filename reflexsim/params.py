@@ -448,8 +448,9 @@ def dump_toml(board: BoardParams, *, comments: bool = False) -> str:
     for f in fields(board):
         part = getattr(board, f.name)
         lines.append(f"\n[{f.name}]")
-        if comments and type(part).__doc__:
-            lines.append("# " + type(part).__doc__.strip().splitlines()[0])
+        doc = type(part).__doc__
+        if comments and doc:
+            lines.append("# " + doc.strip().splitlines()[0])
         for pf in fields(part):
             spec = spec_of(pf)
             value = f"{pf.name} = {_toml_value(getattr(part, pf.name))}"

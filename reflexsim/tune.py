@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -220,7 +220,7 @@ def tune(board: BoardParams | None = None, *, trip_temp_c: float | None = None,
     if trip_temp_c is not None:
         ratio = trip_to_pot(float(trip_temp_c), board)
     else:
-        ratio = float(pot_ratio)
+        ratio = float(cast(float, pot_ratio))
     tuned = with_value(board, "comparator.pot_ratio", ratio)
     v = tuned.supply.logic_v
     v_trip = cmp.trip_threshold_v(v, tuned.comparator)

@@ -135,12 +135,12 @@ def _getter(board: BoardParams, overrides: dict[str, Any], n: int):
     return get
 
 
-def _part_view(get, section: str, params_cls, **fixed) -> SimpleNamespace:
+def _part_view(get, section: str, params_cls, **fixed) -> Any:
     """The numeric fields of one part as the getter gives them (floats or per-variant
     arrays), for the part module's array-safe physics functions."""
     vals = {f.name: get(f"{section}.{f.name}") for f in fields(params_cls)
             if f.name not in fixed and f.type in ("float", float)}
-    return SimpleNamespace(**vals, **fixed)
+    return SimpleNamespace(**vals, **fixed)  # duck-types the params dataclass
 
 
 def _first_order_cross(y0, y_inf, tau, level):
@@ -197,7 +197,7 @@ def _drain_fall(vdd, v_oh, vth, tau_g, p_fet, level, window):
 @functools.lru_cache(maxsize=64)
 def _drain_fall_one(values: tuple[float, ...], names: tuple[str, ...]) -> tuple[float, float]:
     vdd, v_oh, vth, tau_g, level, window, *fet_values = values
-    p_fet = SimpleNamespace(**dict(zip(names, fet_values, strict=True)))
+    p_fet: Any = SimpleNamespace(**dict(zip(names, fet_values, strict=True)))
     fall, v_end = _drain_fall_rows(vdd, v_oh, vth, tau_g, p_fet, level, window)
     return float(fall[0]), float(v_end[0])
 

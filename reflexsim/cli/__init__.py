@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from typing import NoReturn
 
 from ..errors import ReflexsimError, UserError, exit_code
 from .options import VersionAction, one_line
@@ -40,7 +41,7 @@ COMMAND_MODULES = (
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors (no usage block); subcommand parsers inherit it."""
 
-    def error(self, message: str):  # type: ignore[override]
+    def error(self, message: str) -> NoReturn:
         print(f"{self.prog}: error: {one_line(message)} (see --help)", file=sys.stderr)
         sys.exit(2)
 

@@ -8,6 +8,8 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Sequence
+from typing import Any
 
 from ..plot import plot_overlays
 from .options import (
@@ -40,7 +42,7 @@ def register(subparsers) -> None:
     p.set_defaults(handler=_handle_verify)
 
 
-def table(header: tuple[str, ...], rows: list[tuple[str, ...]], n_pass: int) -> str:
+def table(header: tuple[str, ...], rows: Sequence[tuple[Any, ...]], n_pass: int) -> str:
     """Fixed-width text table with a last line ``n_pass/len(rows) checks pass``."""
     rows = [header, *rows]
     widths = [max(len(r[i]) for r in rows) for i in range(len(header))]

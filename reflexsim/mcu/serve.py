@@ -246,7 +246,7 @@ class EmulatedNano:
                 field = {"object": "object_temp_c", "ambient": "ambient_c",
                          "contact_delay": "contact_delay_s"}[cmd]
                 v = check_scenario_value(field, _number(cmd, args[0]))
-                new = replace(self.scenario, **{field: v})
+                new = replace(self.scenario, **{field: v})  # type: ignore[arg-type]
                 scenario_board(self.board, new)  # cross-part rules, before it is taken
                 self.scenario = new
             elif cmd == "place" and len(args) <= 1:

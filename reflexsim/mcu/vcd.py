@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Mapping
 from pathlib import Path
+from typing import Any, cast
 
 import numpy as np
 
@@ -80,13 +81,13 @@ def write_vcd(path: str | Path, signals: Mapping[str, Iterable[tuple[float, int]
 
     analog = analog or {}
     init = initial or {}
-    changes: list[tuple[int, int, str, object]] = []  # (ps, order, name, value)
+    changes: list[tuple[int, int, str, Any]] = []  # (ps, order, name, value)
     for name in sorted(signals):
         for t, v in signals[name]:
             changes.append((round(t * PS), len(changes), name, 1 if v else 0))
     for name in sorted(analog):
-        t, y = analog[name]
-        ps = np.rint(np.asarray(t, dtype=float) * PS).astype(np.int64)
+        t_s, y = analog[name]
+        ps = np.rint(np.asarray(t_s, dtype=float) * PS).astype(np.int64)
         changes.extend((int(p), len(changes) + i, name, float(v))
                        for i, (p, v) in enumerate(zip(ps, y, strict=True)))
     changes.sort(key=lambda c: (c[0], c[1]))
@@ -110,7 +111,7 @@ def write_vcd(path: str | Path, signals: Mapping[str, Iterable[tuple[float, int]
     return path
 
 
-def write_race_vcd(path: str | Path, runs: Mapping[str, object], end_s: float,
+def write_race_vcd(path: str | Path, runs: Mapping[str, Any], end_s: float,
                    pins: Mapping[str, Mapping[str, list[tuple[float, int]]]] | None = None
                    ) -> Path:
     """The VCD of a race: per run (``{"reflex": SimResult, "brain": SimResult}``) its traced
@@ -157,6 +158,7 @@ def read_vcd(path: str | Path) -> dict[str, list[tuple[int, object]]]:
                 t = int(tok.time_change)
             elif tok.kind in (TokenKind.CHANGE_SCALAR, TokenKind.CHANGE_REAL,
                               TokenKind.CHANGE_VECTOR):
-                for full in ids.get(tok.data.id_code, ()):
-                    out[full].append((t, tok.data.value))
+                data = cast(Any, tok.data)  # a change token's payload (id_code, value)
+                for full in ids.get(data.id_code, ()):
+                    out[full].append((t, data.value))
     return out

@@ -202,7 +202,7 @@ def hbridge_run(style: str, supply_v: float, r_load_ohm: float, l_load_h: float,
     """
     text = (NETLIST_DIR / "device" / "hbridge_discrete.sub").read_text(encoding="utf-8")
     model = ReferenceModel("2n7000", HBRIDGE_SUBCKT[style], "subckt", text,
-                           "netlists/device/hbridge_discrete.sub")  # type: ignore[arg-type]
+                           "netlists/device/hbridge_discrete.sub")
     tau = l_load_h / r_load_ohm
     t_on, t_off = 1e-3, 1e-3 + 50 * tau
     stop = t_off + 10 * tau

@@ -26,9 +26,10 @@ from __future__ import annotations
 import math
 import numbers
 import re
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import fields
 from pathlib import Path
+from typing import Any
 
 from ..blocks import fet_inverter, thermistor
 from ..params import BoardParams
@@ -49,7 +50,8 @@ _PARAM_LINE = re.compile(r"^\.param\s+([A-Za-z_][A-Za-z0-9_]*)\s*=\s*([-+0-9.eE]
                          re.MULTILINE)
 #: Parts whose subcircuits take their parameters from the part module: BoardParams section
 #: → ``spice_params(part) -> {subcircuit parameter: number}``.
-PART_PARAMS = {"thermistor": thermistor.spice_params, "fet": fet_inverter.spice_params}
+PART_PARAMS: dict[str, Callable[[Any], dict[str, float]]] = {
+    "thermistor": thermistor.spice_params, "fet": fet_inverter.spice_params}
 #: Laws written into subcircuits as ``.func`` bodies: name → builder of the expression text
 #: from the ``.func``'s argument names.
 LAWS = {"thermistor.beta_resistance": thermistor.spice_beta_expression,
@@ -207,9 +209,9 @@ def render(netlist: str | Path, board: BoardParams | None = None,
     declared = netlist_params(text)
     values: dict[str, str] = {}
     if board is not None:
-        for k, v in board_values(board).items():
+        for k, bv in board_values(board).items():
             if k in declared:
-                values[k] = format_number(k, v)
+                values[k] = format_number(k, bv)
     for k, v in (overrides or {}).items():
         if not isinstance(k, str) or not PARAM_NAME.match(k) or k not in declared:
             raise ParameterError(str(k), v, f"not a parameter of {path.name}; it declares: "

@@ -305,9 +305,9 @@ def _fet(board: BoardParams, model: ReferenceModel, tol: dict):
                            model.label, _fet_rds_behavioural(vgs, i_d, p), r_ref, "fet.rds_on",
                            tol))
     vg = np.linspace(3.5, 10.0, 66)
-    r_ref = devices.fet_vgs_sweep(model, 0.075, vg)
+    r_sweep = devices.fet_vgs_sweep(model, 0.075, vg)
     r_b = np.array([_fet_rds_behavioural(float(v), 0.075, p) for v in vg])
-    overlays = [ValidationOverlay("2n7000", "R_DS(on) at 75 mA", "ohm", vg, r_b, vg, r_ref,
+    overlays = [ValidationOverlay("2n7000", "R_DS(on) at 75 mA", "ohm", vg, r_b, vg, r_sweep,
                                   "V_GS [V]")]
     return checks, overlays
 
@@ -356,7 +356,8 @@ def _rl_current(t: np.ndarray, i_on: float, mp, v_clamp: float) -> np.ndarray:
     return np.where(after, np.maximum(i_c, 0.0), i)
 
 
-_DEVICE_CHECKS = {"ne555": _ne555, "lm393": _lm393, "2n7000": _fet}
+_DEVICE_CHECKS: dict[devices.Part, Callable[..., tuple[list, list]]] = {
+    "ne555": _ne555, "lm393": _lm393, "2n7000": _fet}
 
 
 def run_validation(board: BoardParams | None = None, *,
@@ -398,7 +399,7 @@ def run_validation(board: BoardParams | None = None, *,
             done(name)
     for part, fn in _DEVICE_CHECKS.items():
         if shipped and want(part):
-            c, o = fn(board, shipped_reference(part), TOL)  # type: ignore[arg-type]
+            c, o = fn(board, shipped_reference(part), TOL)
             checks += c
             overlays += o
             done(part)

@@ -117,7 +117,8 @@ def _comparator(board: BoardParams):
     v_lo, tau_f, tau_r = -b_on / a_on, -1.0 / a_on, -1.0 / a_off
     fall50 = _exp_time(vs, v_lo, vs / 2, tau_f)
     rise50 = _exp_time(v_lo, vs, vs / 2, tau_r)
-    checks, overlays = [], []
+    checks: list[Check] = []
+    overlays: list[Overlay] = []
     # slow ramp (the testbench default: 1 V/s) through trip and release
     ramp = dict(tb_d0=-0.05, tb_t1=1e-3, tb_rise=0.1, tb_d1=0.05, tb_t2=0.15, tb_fall=0.1,
                 tb_d2=-0.05, tb_stop=0.3, tb_max_step=1e-3)
@@ -292,7 +293,7 @@ def _bridge_reference(board: BoardParams, t: np.ndarray, stim: dict) -> np.ndarr
     duty, period = board.brain.drive_duty, 1.0 / board.brain.pwm_hz
     tpd = hp.t_prop_s
 
-    def state_at(tt: float) -> str:
+    def state_at(tt: float) -> hbb.BridgeState:
         tt -= tpd
         q = stim["tb_q_on"] < tt < stim["tb_q_off"]
         cmd1 = tt < stim["tb_coast_on"]
