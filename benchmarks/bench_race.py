@@ -6,7 +6,7 @@ from dataclasses import replace
 
 from _timing import best_of
 
-from reflexsim.engine import simulate
+from reflexsim.simulate import simulate
 from reflexsim.params import BoardParams
 from reflexsim.race import run_race
 

@@ -1,16 +1,18 @@
-"""Hybrid event-driven simulation of the reflex board.
+"""Generic hybrid event-driven solver of a :class:`~reflexsim.hybrid.Board`.
 
-Continuous states are advanced exactly between discrete events (closed-form affine flows,
-:mod:`reflexsim.linear`); threshold crossings are root-found on those trajectories, never
-sampled; scheduled events (response delays, bridge propagation, PWM edges, the scenario's
-contact) are kept in a time-ordered queue. The cost therefore grows with the number of
-events, not with simulated time.
+The solver knows parts, their states, flows, guards and ports, and a time-ordered queue;
+it knows no thermistor or 555. Continuous states are advanced exactly between discrete
+events (closed-form affine flows, :mod:`reflexsim.linear`, or a part's numeric window);
+guard crossings are root-found on those trajectories, never sampled; scheduled calls
+(response delays, propagation, PWM edges, the scenario's own events) wait in the queue. The
+cost therefore grows with the number of events, not with simulated time.
 
 A *controller* (the behavioural brain of :mod:`reflexsim.brain`, or the emulated ATmega328P
-of :mod:`reflexsim.mcu`) drives the MCU pins through :meth:`Simulator.set_pin` and
+of :mod:`reflexsim.mcu`) drives the board's pins through :meth:`Simulator.set_pin` and
 :meth:`Simulator.set_pin_pwm`, reads the ADC input with :meth:`Simulator.divider_v` (or
 :meth:`Simulator.predict_divider_v` for instants up to the next internal event) and the
-Q-sense input with :meth:`Simulator.q_level`.
+Q-sense input with :meth:`Simulator.q_level`. The board names those through its ``pins``
+and ``sensors`` (``adc``, ``temp``, ``q_sense``, ``released``, ``gap``).
 """
 
 from __future__ import annotations
@@ -20,42 +22,17 @@ import itertools
 import math
 from collections.abc import Callable, Collection
 from dataclasses import dataclass
-from typing import Literal, Protocol
+from typing import Any, Literal, Protocol
 
 import numpy as np
 
-from .board import FLOWS, ReflexBoard, Threshold
 from .events import Event, EventLog
+from .hybrid import Board, Guard, Part, build_board
 from .linear import AffineFlow
-from .params import BoardParams
 from .trace import Trace
 
-__all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "simulate", "run",
-           "SIGNALS", "SETTLE_TAUS", "StopReason"]
-
-#: Recorded signals and their units, in trace order.
-SIGNALS: tuple[tuple[str, str], ...] = (
-    ("temp_bead_c", "degC"),
-    ("v_div", "V"),
-    ("v_threshold", "V"),
-    ("v_comp", "V"),
-    ("v_cap", "V"),
-    ("v_q", "V"),
-    ("v_qbar", "V"),
-    ("cmd1", "1"),
-    ("cmd2", "1"),
-    ("reset_n", "1"),
-    ("in1", "1"),
-    ("in2", "1"),
-    ("v_motor", "V"),
-    ("i_motor", "A"),
-    ("omega_out", "rad/s"),
-    ("gap_m", "m"),
-)
-
-#: Block that owns each flow (named in errors).
-_BLOCK_OF_FLOW = {"temp": "thermal", "vcomp": "comparator", "vcap": "timer555",
-                  "vq": "timer555", "vqbar": "fet_inverter", "motor": "motor"}
+__all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "run",
+           "SETTLE_TAUS", "StopReason", "MAX_EVENTS_PER_INSTANT"]
 
 #: Where each recorded segment is sampled, as fractions of its length: geometric near the
 #: start (fast edges right after an event) and uniform over the rest.
@@ -119,8 +96,8 @@ class SimResult:
         Recorded signals (empty when not recorded).
     events : EventLog
         The event stream.
-    params : BoardParams
-        Parameters simulated.
+    params : object
+        Parameters simulated (the board's, e.g. a :class:`~reflexsim.params.BoardParams`).
     stopped_by : {"event", "settled", "duration"}
         Why the run ended (see :func:`run`).
     t_end_s : float
@@ -129,38 +106,106 @@ class SimResult:
 
     trace: Trace
     events: EventLog
-    params: BoardParams
+    params: Any
     stopped_by: StopReason = "duration"
     t_end_s: float = math.nan
 
 
-@dataclass
 class _Anchor:
-    t0: float
-    x0: np.ndarray
-    flow: object
-    thresholds: list[Threshold]
-    best_t: float = math.inf
-    best: Threshold | None = None
-    searched_to: float = -math.inf
+    """A state's flow in force since ``t0``, from ``x0``, with its armed guards."""
+
+    __slots__ = ("t0", "x0", "flow", "guards", "specs", "best_t", "best", "searched_to",
+                 "epoch", "scalar")
+
+    def __init__(self, t0: float, x0: np.ndarray, flow,
+                 guards: list[tuple[Guard, _Scope]], specs: list, epoch: int) -> None:
+        self.t0 = t0
+        self.x0 = x0
+        self.flow = flow
+        self.guards = guards  # each with the scope of the part whose transition it is
+        self.specs = specs
+        self.best_t = math.inf
+        self.best: tuple[Guard, _Scope] | None = None
+        self.searched_to = -math.inf
+        self.epoch = epoch
+        self.scalar = isinstance(flow, AffineFlow)
+
+
+def _same_flow(f, g) -> bool:
+    """Whether two flows are the same trajectory law (shared affine flows are one object;
+    equal matrices count too, whatever a flow cache does)."""
+    if f is g:
+        return True
+    return (isinstance(f, AffineFlow) and isinstance(g, AffineFlow)
+            and np.array_equal(f.a, g.a) and np.array_equal(f.b, g.b))
+
+
+class _Scope:
+    """One part's view of the simulation (:class:`reflexsim.hybrid.Scope`): its own state
+    and port names, resolved to the board's states once."""
+
+    __slots__ = ("_sim", "_part", "_names", "_fan")
+
+    def __init__(self, sim: Simulator, part: Part, names: dict[str, str],
+                 fan: dict[str, list[tuple[Part, str]]]) -> None:
+        self._sim = sim
+        self._part = part
+        self._names = names
+        self._fan = fan
+
+    @property
+    def t_s(self) -> float:
+        return self._sim.t_s
+
+    def value(self, name: str) -> np.ndarray:
+        return self._sim.value(self._names[name])
+
+    def flow(self, name: str):
+        return self._sim._anchors[self._names[name]].flow
+
+    def epoch(self, name: str) -> int:
+        return self._sim._anchors[self._names[name]].epoch
+
+    def reanchor(self, name: str, x: np.ndarray | None = None) -> None:
+        self._sim.reanchor(self._names[name], x)
+
+    def set(self, port: str, value: Any) -> None:
+        io = self._part.io
+        if port in io and io[port] == value:
+            return
+        io[port] = value
+        for dst, dport in self._fan.get(port, ()):
+            self._sim._deliver(dst, dport, value)
+
+    def schedule(self, delay_s: float, then: Callable) -> int:
+        return self._sim.schedule(self._sim.t_s + delay_s, lambda: then(self))
+
+    def cancel(self, token: int | None) -> None:
+        self._sim.cancel(token)
+
+    def emit(self, kind: str, **data: Any) -> None:
+        self._sim.emit(kind, **data)
 
 
 class Simulator:
-    """Steppable simulation of the reflex board.
+    """Steppable simulation of a board.
 
     Parameters
     ----------
-    p : BoardParams
-        Parameters (``hbridge.override_enabled`` connects the reflex).
+    system : Board or parameters
+        The board to simulate, or parameters a board builder is registered for
+        (:func:`reflexsim.hybrid.register_builder`; the paper's board is registered for
+        :class:`~reflexsim.params.BoardParams` by :mod:`reflexsim.board`).
     record : bool
         Record a :class:`~reflexsim.trace.Trace` (off for batch runs that need only events).
     """
 
-    def __init__(self, p: BoardParams, *, record: bool = True) -> None:
-        self.p = p
+    def __init__(self, system, *, record: bool = True) -> None:
+        board: Board = build_board(system)
+        self.board = board
+        self.p = board.params
         self.t_s = 0.0
         self.events = EventLog()
-        self.board = ReflexBoard(p)
         self._queue: list[tuple[float, int, Callable[[], None]]] = []
         self._seq = itertools.count()
         self._cancelled: set[int] = set()
@@ -168,40 +213,118 @@ class Simulator:
         self._anchors: dict[str, _Anchor] = {}
         self._record = record
         #: How far ahead crossing searches look (s); :func:`run` sets it to the end time.
-        self.search_horizon_s = p.scenario.duration_s
+        dur = getattr(getattr(self.p, "scenario", None), "duration_s", None)
+        self.search_horizon_s = float(dur) if dur is not None else 1.0
         self._segments: list[tuple[float, float, dict[str, _Anchor], tuple]] = []
         self._rec_last = 0.0
-        for name, x0 in self.board.initial_state().items():
-            self._anchors[name] = self._make_anchor(name, x0)
-        self.board.bind(self)
+        self._wire(board)
+        for part in board.parts:
+            for local, x0 in part.initial_state().items():
+                g = self._global[(part.name, local)]
+                self._anchors[g] = self._make_anchor(g, x0)
+        for part in board.parts:
+            part.start(self._scopes[part.name])
 
-    # ------------------------------------------------------------------ board services
-    def _make_anchor(self, name: str, x: np.ndarray) -> _Anchor:
-        if not np.all(np.isfinite(x)):
-            raise SimulationError(_BLOCK_OF_FLOW[name], self.t_s,
-                                  f"state {FLOWS[name]} became {x.tolist()}")
+    def _wire(self, board: Board) -> None:
+        """Resolve names once: each state's global name, owner and watchers, each output's
+        fan-out, each part's scope."""
+        count: dict[str, int] = {}
+        for part in board.parts:
+            for local in part.states:
+                count[local] = count.get(local, 0) + 1
+        self._global: dict[tuple[str, str], str] = {}
+        #: global state -> (owning part, its local name, component names)
+        self._owner: dict[str, tuple[Part, str]] = {}
+        for part in board.parts:
+            for local in part.states:
+                g = local if count[local] == 1 else f"{part.name}.{local}"
+                self._global[(part.name, local)] = g
+                self._owner[g] = (part, local)
+        #: global state -> continuous inputs that watch it (part, port), in part order
+        self._watchers: dict[str, list[tuple[Part, str]]] = {g: [] for g in self._owner}
+        fan: dict[str, dict[str, list[tuple[Part, str]]]] = {p.name: {} for p in board.parts}
+        cont_src: dict[tuple[str, str], str] = {}
+        for w in board.wires:
+            if (w.src, w.src_port) in self._global:
+                cont_src[(w.dst, w.dst_port)] = self._global[(w.src, w.src_port)]
+            else:
+                fan[w.src].setdefault(w.src_port, []).append(
+                    (board.by_name[w.dst], w.dst_port))
+        for part in board.parts:  # watchers in part order, whatever the wiring order
+            for port in part.ports:
+                g = cont_src.get((part.name, port.name))
+                if g is not None:
+                    self._watchers[g].append((part, port.name))
+        self._scopes: dict[str, _Scope] = {}
+        for part in board.parts:
+            names = {local: self._global[(part.name, local)] for local in part.states}
+            for port in part.ports:
+                g = cont_src.get((part.name, port.name))
+                if g is not None:
+                    names[port.name] = g
+            self._scopes[part.name] = _Scope(self, part, names, fan[part.name])
+        #: global state -> parts whose flows may follow its trajectory (part, own state, port)
+        self._followers: dict[str, list[tuple[Part, str, str]]] = {g: [] for g in self._owner}
+        for (pname, port), g in cont_src.items():
+            part = board.by_name[pname]
+            for local in part.states:
+                self._followers[g].append((part, local, port))
+        self._pins = board.pins
+        self._sensor = board.sensors
+
+    # ------------------------------------------------------------------ part services
+    def _make_anchor(self, g: str, x: np.ndarray, prev: _Anchor | None = None) -> _Anchor:
+        part, local = self._owner[g]
         x = np.array(x, dtype=float)
-        return _Anchor(self.t_s, x, self.board.flow_for(name, x), self.board.thresholds_for(name))
+        if not np.all(np.isfinite(x)):
+            raise SimulationError(part.name, self.t_s,
+                                  f"state {part.states[local]} became {x.tolist()}")
+        scope = self._scopes[part.name]
+        fl = part.flow(local, scope, x)
+        guards = [(gd, scope) for gd in part.guards(local)]
+        for wpart, port in self._watchers[g]:
+            ws = self._scopes[wpart.name]
+            guards.extend((gd, ws) for gd in wpart.guards(port))
+        epoch = 0 if prev is None else (prev.epoch if _same_flow(prev.flow, fl)
+                                        else prev.epoch + 1)
+        return _Anchor(self.t_s, x, fl, guards, [gd.spec for gd, _ in guards], epoch)
 
     def value(self, name: str, t_s: float | None = None) -> np.ndarray:
-        """State of flow ``name`` at ``t_s`` (default: now), valid until the next event."""
+        """State ``name`` at ``t_s`` (default: now), valid until the next event."""
         a = self._anchors[name]
         t = self.t_s if t_s is None else t_s
         if t == a.t0:
             return a.x0
-        if isinstance(a.flow, AffineFlow):
+        if a.scalar:
             return a.flow.at1(a.x0, t - a.t0)
         return a.flow.at(a.x0, [t - a.t0])[0]
 
     def anchor_flow(self, name: str):
-        """The flow currently in force for ``name``."""
+        """The flow currently in force for state ``name``."""
         return self._anchors[name].flow
 
     def reanchor(self, name: str, x: np.ndarray | None = None) -> None:
-        """Restart flow ``name`` now from ``x`` (default: its current value) in the current
-        discrete state; its thresholds are re-armed."""
+        """Restart state ``name``'s flow now from ``x`` (default: its current value) in the
+        current modes; its guards are re-armed, and flows that follow its trajectory are
+        restarted if its flow changed."""
         x = self.value(name) if x is None else x
-        self._anchors[name] = self._make_anchor(name, x)
+        prev = self._anchors[name]
+        new = self._make_anchor(name, x, prev)
+        self._anchors[name] = new
+        if new.epoch != prev.epoch:
+            for part, local, port in self._followers[name]:
+                if port in part.flow_inputs(local):
+                    self.reanchor(self._global[(part.name, local)])
+
+    def _deliver(self, part: Part, port: str, value: Any) -> None:
+        """A discrete input of ``part`` changed to ``value``."""
+        io = part.io
+        if port in io and io[port] == value:
+            return
+        io[port] = value
+        handler = part.port(port).on_change
+        if handler is not None:
+            handler(self._scopes[part.name], value)
 
     def schedule(self, t_s: float, callback: Callable[[], None]) -> int:
         """Run ``callback`` at ``t_s``; returns a token for :meth:`cancel`."""
@@ -222,13 +345,22 @@ class Simulator:
 
     # ------------------------------------------------------------------ controller API
     def set_pin(self, name: str, level: bool) -> None:
-        """Drive MCU pin ``name`` (``"cmd1"``, ``"cmd2"``, ``"reset_n"``) to ``level`` now;
-        stops a PWM on that pin."""
-        if name not in self.board.pins:
-            raise KeyError(f"unknown MCU pin {name!r}; pins: {', '.join(self.board.pins)}")
+        """Drive pin ``name`` (the board's ``pins``: ``"cmd1"``, ``"cmd2"``, ``"reset_n"`` on
+        the paper's board) to ``level`` now; stops a PWM on that pin."""
+        if name not in self._pins:
+            raise KeyError(f"unknown MCU pin {name!r}; pins: {', '.join(self._pins)}")
         if name in self._pwm:
             self.cancel(self._pwm.pop(name)[3])
-        self.board.set_pin(name, bool(level))
+        self._drive(name, bool(level))
+
+    def _drive(self, name: str, level: bool) -> None:
+        pname, port = self._pins[name]
+        self._deliver(self.board.by_name[pname], port, level)
+
+    def pin_level(self, name: str) -> bool:
+        """Level pin ``name`` is driven at now."""
+        pname, port = self._pins[name]
+        return bool(self.board.by_name[pname].io[port])
 
     def set_pin_pwm(self, name: str, period_s: float, high_fraction: float,
                     origin_s: float = 0.0) -> None:
@@ -236,10 +368,12 @@ class Simulator:
         ``high_fraction·period`` (edges exact). The pin takes the waveform's level now."""
         if not (period_s > 0 and 0.0 <= high_fraction <= 1.0):
             raise ValueError("PWM needs period_s > 0 and 0 <= high_fraction <= 1")
+        if name not in self._pins:
+            raise KeyError(f"unknown MCU pin {name!r}; pins: {', '.join(self._pins)}")
         if name in self._pwm:
             self.cancel(self._pwm.pop(name)[3])
         if high_fraction in (0.0, 1.0):
-            self.board.set_pin(name, high_fraction == 1.0)
+            self._drive(name, high_fraction == 1.0)
             return
         k = math.floor((self.t_s - origin_s) / period_s)
         high = self.t_s - origin_s - k * period_s < high_fraction * period_s
@@ -249,7 +383,7 @@ class Simulator:
                   high: bool) -> None:
         """Set the pin for period ``k``'s high (or low) phase and schedule the next edge;
         edge times come from integer period counts, so they never drift."""
-        self.board.set_pin(name, high)
+        self._drive(name, high)
         if high:
             nxt, k_next = origin + (k + frac) * period, k
         else:
@@ -259,35 +393,55 @@ class Simulator:
                                                      not high))
         self._pwm[name] = (period, frac, origin, token)
 
+    def _sensor_map(self, name: str) -> tuple[str, Callable]:
+        pname, port = self._sensor[name]
+        part = self.board.by_name[pname]
+        local, fn = part.maps[port]
+        return self._global[(pname, local)], fn
+
+    def _sensor_state(self, name: str) -> str:
+        pname, port = self._sensor[name]
+        return self._global[(pname, port)]
+
     def divider_v(self) -> float:
-        """ADC input (V) now."""
-        return float(self.board.divider_v(self.value("temp")[0]))
+        """ADC input (V) now (the board's ``adc`` sensor)."""
+        g, fn = self._sensor_map("adc")
+        return float(fn(self.value(g)))
 
     def predict_divider_v(self, times_s) -> np.ndarray:
         """ADC input (V) at future instants, valid up to the next internal event."""
-        return self.board.divider_v(self.predict_temp_c(times_s))
+        g, fn = self._sensor_map("adc")
+        a = self._anchors[g]
+        return fn(a.flow.at(a.x0, np.asarray(times_s, dtype=float) - a.t0))
 
     def predict_temp_c(self, times_s) -> np.ndarray:
-        """Bead temperature (°C) at future instants, valid up to the next internal event."""
-        a = self._anchors["temp"]
+        """Bead temperature (°C) at future instants, valid up to the next internal event
+        (the board's ``temp`` sensor)."""
+        a = self._anchors[self._sensor_state("temp")]
         return a.flow.at(a.x0, np.asarray(times_s, dtype=float) - a.t0)[:, 0]
 
+    def _level(self, name: str) -> bool:
+        pname, port = self._sensor[name]
+        return bool(self.board.by_name[pname].io[port])
+
     def q_level(self) -> bool:
-        """Digital level the MCU's Q-sense input reads now."""
-        return self.board.q_sense
+        """Digital level the MCU's Q-sense input reads now (the ``q_sense`` sensor)."""
+        return self._level("q_sense")
 
     def gap_m(self) -> float:
-        """Finger gap (m) now."""
-        return float(self.board.gap_m(self.value("motor")[2]))
+        """Finger gap (m) now (the ``gap`` sensor)."""
+        g, fn = self._sensor_map("gap")
+        return float(fn(self.value(g)))
 
     def release_level(self) -> bool:
         """Level of the gripper's release sensor now: high once the fingers have opened past
-        the object width plus the release clearance."""
-        return not self.board.object_present
+        the object width plus the release clearance (the ``released`` sensor)."""
+        return self._level("released")
 
     # ------------------------------------------------------------------ time
-    def _next_crossing(self, horizon: float) -> tuple[float, str | None, Threshold | None]:
-        best_t, best_name, best_thr = math.inf, None, None
+    def _next_crossing(self, horizon: float
+                       ) -> tuple[float, str | None, tuple[Guard, _Scope] | None]:
+        best_t, best_name, best_g = math.inf, None, None
         for name, a in self._anchors.items():
             if a.best_t > horizon and a.searched_to < horizon:
                 # Scalar flows: for ever, analytically. Others: ten times further ahead than
@@ -299,15 +453,16 @@ class Simulator:
                 else:
                     ahead = max(horizon - a.t0, 0.0)
                     until = max(horizon, min(self.search_horizon_s, a.t0 + 10.0 * ahead))
-                tc, k = a.flow.first_crossing(
-                    a.x0, [(t.c, t.level, t.direction) for t in a.thresholds],
-                    max(a.searched_to - a.t0, 0.0), until - a.t0)
-                if k >= 0 and a.t0 + tc < a.best_t:
-                    a.best_t, a.best = a.t0 + tc, a.thresholds[k]
+                if a.specs:
+                    tc, k = a.flow.first_crossing(a.x0, a.specs,
+                                                  max(a.searched_to - a.t0, 0.0),
+                                                  until - a.t0)
+                    if k >= 0 and a.t0 + tc < a.best_t:
+                        a.best_t, a.best = a.t0 + tc, a.guards[k]
                 a.searched_to = until
             if a.best_t < best_t:
-                best_t, best_name, best_thr = a.best_t, name, a.best
-        return best_t, best_name, best_thr
+                best_t, best_name, best_g = a.best_t, name, a.best
+        return best_t, best_name, best_g
 
     def _next_scheduled(self) -> float:
         q = self._queue
@@ -331,7 +486,7 @@ class Simulator:
         same_instant = 0
         while True:
             t_sched = self._next_scheduled()
-            t_cross, name, thr = self._next_crossing(min(t_sched, t_target))
+            t_cross, name, guard = self._next_crossing(min(t_sched, t_target))
             t_next = min(t_sched, t_cross)
             if t_next > t_target:
                 break
@@ -344,21 +499,24 @@ class Simulator:
                 _, token, cb = heapq.heappop(self._queue)
                 cb()
             else:
-                self._fire(name, thr)
+                self._fire(name, guard)
         self._record_to(t_target)
         self.t_s = t_target
 
-    def _fire(self, name: str, thr: Threshold) -> None:
+    def _fire(self, name: str, armed: tuple[Guard, _Scope]) -> None:
         a = self._anchors[name]
+        guard, scope = armed
+        then = guard.then
         # Snap the state onto the level where the functional names a single state component,
         # so that the discrete state and the continuous one agree exactly.
         x = self.value(name).copy()
+        thr = guard.threshold
         nz = [i for i, ci in enumerate(thr.c) if ci != 0.0]
         if len(nz) == 1:
             x[nz[0]] = thr.level / thr.c[nz[0]]
-        snapped = _Anchor(self.t_s, x, a.flow, [])
+        snapped = _Anchor(self.t_s, x, a.flow, [], [], a.epoch)
         self._anchors[name] = snapped
-        self.board.on_threshold(thr, self.t_s)
+        then(scope)
         if self._anchors[name] is snapped:
             self.reanchor(name, x)
 
@@ -368,10 +526,7 @@ class Simulator:
         evaluated in :meth:`finish`, one closed-form call per anchor."""
         if not self._record or (t <= self._rec_last and self._segments):
             return
-        b = self.board
-        levels = (float(b.pins["cmd1"]), float(b.pins["cmd2"]), float(b.pins["reset_n"]),
-                  float(b.in1), float(b.in2), b.v_release if b.comp_low else b.v_trip,
-                  b.elec, b.v_src, b.r_series)
+        levels = tuple(p.levels() for p in self.board.parts)
         self._segments.append((self._rec_last, t, dict(self._anchors), levels))
         self._rec_last = t
 
@@ -382,8 +537,9 @@ class Simulator:
         ts = np.concatenate([t0 + (t1 - t0) * _SEGMENT_PATTERN if t1 > t0 else np.array([t0])
                              for t0, t1, _, _ in segs])
         seg = np.repeat(np.arange(len(segs)), lens)
-        vals = {comp: np.empty(ts.size) for comps in FLOWS.values() for comp in comps}
-        for name, comps in FLOWS.items():
+        vals: dict[str, np.ndarray] = {}
+        for name, (part, local) in self._owner.items():
+            out = np.empty((ts.size, len(part.states[local])))
             groups: dict[int, list[int]] = {}
             anchors = {}
             for j, (_, _, anc, _) in enumerate(segs):
@@ -396,35 +552,28 @@ class Simulator:
                 x = a.flow.at(a.x0, ts[idx] - a.t0)
                 if not np.all(np.isfinite(x)):
                     j = int(np.argwhere(~np.isfinite(x))[0][0])
-                    raise SimulationError(_BLOCK_OF_FLOW[name], float(ts[idx][j]),
-                                          f"state {comps} is not finite")
-                for k, comp in enumerate(comps):
-                    vals[comp][idx] = x[:, k]
-        lv = [self._segments[j][3] for j in seg]
-        cmd1, cmd2, reset_n, in1, in2, v_thr = (np.array([x[i] for x in lv]) for i in range(6))
-        elec = np.array([x[6] for x in lv])
-        v_src = np.array([x[7] for x in lv])
-        r_ser = np.array([x[8] for x in lv])
-        i_m, om = vals["i_motor"], vals["omega_motor"]
-        v_motor = np.where(elec == "open", self.p.motor.k_v_s_per_rad * om, v_src - r_ser * i_m)
-        temp = vals["temp_bead_c"]
-        rows = {
-            "temp_bead_c": temp, "v_div": self.board.divider_v(temp), "v_threshold": v_thr,
-            "v_comp": vals["v_comp"], "v_cap": vals["v_cap"], "v_q": vals["v_q"],
-            "v_qbar": vals["v_qbar"], "cmd1": cmd1, "cmd2": cmd2, "reset_n": reset_n,
-            "in1": in1, "in2": in2, "v_motor": v_motor, "i_motor": i_m,
-            "omega_out": om / self.p.motor.gear_ratio, "gap_m": self.board.gap_m(vals[
-                "theta_motor"]),
-        }
-        return ts, np.vstack([rows[name] for name, _ in SIGNALS])
+                    raise SimulationError(part.name, float(ts[idx][j]),
+                                          f"state {part.states[local]} is not finite")
+                out[idx] = x
+            vals[name] = out
+        rows: dict[str, np.ndarray] = {}
+        for i, part in enumerate(self.board.parts):
+            if not part.signals:
+                continue
+            names = self._scopes[part.name]._names
+            n_lv = len(segs[0][3][i])
+            lv = [np.array([segs[j][3][i][k] for j in seg]) for k in range(n_lv)]
+            rows.update(part.record(lambda n, names=names: vals[names[n]], lv))
+        return ts, np.vstack([rows[name] for name, _ in self.board.trace_signals])
 
     def finish(self, stopped_by: StopReason = "duration") -> SimResult:
         """The trace recorded so far and the event stream."""
+        sig = self.board.trace_signals
         if self._record and self._segments:
             t, d = self._evaluate_segments()
         else:
-            t, d = np.zeros(0), np.zeros((len(SIGNALS), 0))
-        trace = Trace(t, tuple(n for n, _ in SIGNALS), tuple(u for _, u in SIGNALS), d)
+            t, d = np.zeros(0), np.zeros((len(sig), 0))
+        trace = Trace(t, tuple(n for n, _ in sig), tuple(u for _, u in sig), d)
         return SimResult(trace, self.events, self.p, stopped_by, self.t_s)
 
     # ------------------------------------------------------------------ settling
@@ -435,7 +584,6 @@ class Simulator:
     def settle_time_s(self) -> float:
         """:data:`SETTLE_TAUS` times the slowest time constant of the flows in force (s)."""
         return SETTLE_TAUS * max(a.flow.slowest_tau_s for a in self._anchors.values())
-
 
 def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
         stop_kinds: Collection[str] = (), settle: bool = False,
@@ -489,33 +637,3 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
         else:
             sim.advance_to(min(t_int, t_end_s))
     return sim.finish("event" if stopped() else "duration")
-
-
-def simulate(p: BoardParams | None = None, *, brain: bool = True, record: bool = True,
-             until: Literal["settled", "duration"] = "settled") -> SimResult:
-    """Simulate the board with the behavioural brain.
-
-    Parameters
-    ----------
-    p : BoardParams, optional
-        Parameters (defaults if omitted). ``p.hbridge.override_enabled`` connects the reflex.
-    brain : bool
-        Run the behavioural firmware brain; without it the MCU pins hold the grip (brake).
-    record : bool
-        Record the trace.
-    until : {"settled", "duration"}
-        ``"settled"``: stop once nothing can happen any more (see :func:`run`), at the latest
-        at ``p.scenario.duration_s``; ``"duration"``: simulate the whole ``duration_s``.
-
-    Returns
-    -------
-    SimResult
-    """
-    from .brain import BehaviouralBrain
-
-    if until not in ("settled", "duration"):
-        raise ValueError(f"until must be 'settled' or 'duration', not {until!r}")
-    p = p or BoardParams()
-    sim = Simulator(p, record=record)
-    return run(sim, BehaviouralBrain(p) if brain else None, p.scenario.duration_s,
-               settle=until == "settled")

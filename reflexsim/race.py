@@ -18,14 +18,16 @@ its own event stream and are defined by what the hardware does:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 from .blocks.motor import design_rules
-from .board import ReflexBoard
+from .board import ReflexBoard, paper_board
 from .brain import BehaviouralBrain, firmware_trip_temp_c
 from .engine import SimResult, Simulator, run
 from .events import EventLog
+from .hybrid import Board
 from .params import BoardParams, to_flat_dict
 
 __all__ = ["PathTimes", "RaceResult", "Outcome", "run_race", "run_path", "path_times",
@@ -262,13 +264,15 @@ def _run_board(p: BoardParams, override: bool) -> BoardParams:
     return replace(p, hbridge=replace(p.hbridge, override_enabled=override))
 
 
-def run_path(p: BoardParams, path: str, *, record: bool = False
+def run_path(p: BoardParams, path: str, *, record: bool = False,
+             board: Callable[[BoardParams], Board] = paper_board
              ) -> tuple[Simulator, BehaviouralBrain, SimResult]:
     """One run of the race on the behavioural engine, up to its outcome.
 
-    Returns the simulator and brain (to continue the run) and its result.
+    ``board`` builds the board from the run's parameters (default: the paper's). Returns
+    the simulator and brain (to continue the run) and its result.
     """
-    sim = Simulator(_run_board(p, path == "reflex"), record=record)
+    sim = Simulator(board(_run_board(p, path == "reflex")), record=record)
     brain = BehaviouralBrain(sim.p)
     res = run(sim, brain, p.scenario.duration_s, stop_kinds=STOP_KINDS, settle=True)
     return sim, brain, res
@@ -312,7 +316,8 @@ def decide_runs(p: BoardParams, runs: dict[str, tuple[Simulator, Any, SimResult]
     return times, results, t_end
 
 
-def run_race(p: BoardParams | None = None, *, record: bool = True) -> RaceResult:
+def run_race(p: BoardParams | None = None, *, record: bool = True,
+             board: Callable[[BoardParams], Board] = paper_board) -> RaceResult:
     """Run the race on the behavioural engine, each run up to its outcome.
 
     Parameters
@@ -323,9 +328,13 @@ def run_race(p: BoardParams | None = None, *, record: bool = True) -> RaceResult
     record : bool
         Record traces (needed for plots); both runs then go on to a common end a little past
         the later decision (:data:`DISPLAY_TAIL`).
+    board : callable, optional
+        Builds the board from each run's parameters (default: the paper's,
+        :func:`reflexsim.board.paper_board`); a variant's builder races the variant.
     """
     p = p or BoardParams()
-    runs = {path: run_path(p, path, record=record) for path in ("reflex", "brain")}
+    runs = {path: run_path(p, path, record=record, board=board)
+            for path in ("reflex", "brain")}
     times, results, _ = decide_runs(p, runs, record=record)
     warnings = race_warnings(times["reflex"], results["reflex"].events)
     return RaceResult(results["reflex"], results["brain"], times["reflex"], times["brain"], p,

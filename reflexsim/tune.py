@@ -24,7 +24,7 @@ import numpy as np
 from .blocks import comparator as cmp
 from .blocks import thermistor as ntc
 from .brain import ADC_COUNTS, firmware_constants
-from .engine import simulate
+from .simulate import simulate
 from .params import BoardParams, ParameterError, with_value
 
 __all__ = [

@@ -122,3 +122,174 @@ def output_flow(sinking: bool, supply_v: float, p: ComparatorParams) -> tuple[fl
     """
     g = 1.0 / p.pullup_ohm + (1.0 / p.r_sat_ohm if sinking else 0.0)
     return -g / p.load_c_f, supply_v / (p.pullup_ohm * p.load_c_f)
+
+
+def wired_output_flow(n_sinking: int, supply_v: float, p: ComparatorParams
+                      ) -> tuple[float, float]:
+    """Output node shared by open-collector outputs (one pull-up), ``n_sinking`` of them on:
+    ``dv/dt = a v + b`` (1/s, V/s). For 0 or 1 this is :func:`output_flow`."""
+    g = 1.0 / p.pullup_ohm + (n_sinking * (1.0 / p.r_sat_ohm) if n_sinking else 0.0)
+    return -g / p.load_c_f, supply_v / (p.pullup_ohm * p.load_c_f)
+
+
+# ---------------------------------------------------------------------- hybrid declaration
+import numpy as np  # noqa: E402  (the declaration follows the physics)
+
+from ..hybrid import Part, Port, affine, down, up  # noqa: E402
+
+
+class Comparator(Part):
+    """One LM393 half deciding on the bead temperature through its divider.
+
+    Its input stage is the divider (a monotone map), so its guards sit on the bead
+    temperature at the trip and release voltages' temperatures. A crossing starts the
+    response delay (the overdrive integral of :func:`response_delay_s`); the output switches
+    when it has run, unless the input falls back first (the decision is cancelled).
+
+    Parameters
+    ----------
+    name : str
+    p : ComparatorParams
+    supply_v : float
+        Reference supply (V).
+    divider : NtcDivider
+    label : str
+        Suffix of the recorded signal name (``v_threshold{label}``).
+
+    Ports: ``temp`` (continuous in: the bead); ``sink`` (level out: the output transistor
+    on, i.e. the output pulled low).
+    """
+
+    def __init__(self, name: str, p: ComparatorParams, supply_v: float, divider,
+                 label: str = "") -> None:
+        super().__init__(name)
+        self.p = p
+        self.divider = divider
+        self.ports = (Port("temp", "continuous", "in", unit="degC"),
+                      Port("sink", "level", "out"))
+        self.io["sink"] = False
+        self.signals = ((f"v_threshold{label}", "V"),)
+        self.v_trip = trip_threshold_v(supply_v, p)
+        self.v_release = release_threshold_v(supply_v, p)
+        self.t_trip_c = divider.temperature_c(self.v_trip)
+        self.t_release_c = divider.temperature_c(self.v_release)
+        self.low = False
+        self.pending: int | None = None  # token of the scheduled output switch
+        self._trip = (up("comparator.trip", "temp", self.t_trip_c, self._tripped),)
+        self._release = (down("comparator.release", "temp", self.t_release_c,
+                              self._released),)
+        self._cancel_trip = (down("comparator.cancel", "temp", self.t_trip_c, self._cancel),)
+        self._cancel_release = (up("comparator.cancel", "temp", self.t_release_c,
+                                   self._cancel),)
+
+    def guards(self, on):
+        """A decision under way is cancelled if the input falls back; otherwise the next
+        threshold in the output's state."""
+        if self.pending is not None:
+            return self._cancel_release if self.low else self._cancel_trip
+        return self._release if self.low else self._trip
+
+    def start(self, s) -> None:
+        """A bead already past the trip point at power-up trips from the start."""
+        if float(s.value("temp")[0]) >= self.t_trip_c:
+            self._crossed(s, tripping=True)
+
+    def _tripped(self, s) -> None:
+        self._crossed(s, tripping=True)
+
+    def _released(self, s) -> None:
+        self._crossed(s, tripping=False)
+
+    def _crossed(self, s, tripping: bool) -> None:
+        """The input crossed a threshold: schedule the output after the response delay."""
+        fl = s.flow("temp")
+        a, b = float(fl.a[0, 0]), float(fl.b[0])
+        tau, target = -1.0 / a, -b / a
+        t_star = self.t_trip_c if tripping else self.t_release_c
+        slope = self.divider.slope_v_per_k(t_star)
+        overdrive = slope * (target - t_star) * (1.0 if tripping else -1.0)
+        temp0 = float(s.value("temp")[0])
+        if s.t_s == 0.0 and tripping and temp0 >= self.t_trip_c:
+            v0 = float(self.divider.voltage_v(temp0))
+            delay = response_delay_s(max(v0 - self.v_trip, 1e-9), 0.0, self.p)
+        else:
+            delay = response_delay_s(overdrive, tau, self.p)
+        if math.isfinite(delay):
+            self.pending = s.schedule(delay, lambda sc: self._switch(sc, tripping))
+        s.reanchor("temp")
+
+    def _switch(self, s, low: bool) -> None:
+        self.pending = None
+        self.low = low
+        temp = float(s.value("temp")[0])
+        s.emit("comparator.trip" if low else "comparator.release", temp_bead_c=temp,
+               v_div=float(self.divider.voltage_v(temp)))
+        s.reanchor("temp")
+        s.set("sink", low)
+
+    def _cancel(self, s) -> None:
+        s.cancel(self.pending)
+        self.pending = None
+        s.reanchor("temp")
+
+    def levels(self):
+        """The threshold in force (V)."""
+        return (self.v_release if self.low else self.v_trip,)
+
+    def record(self, value, levels):
+        """The threshold in force."""
+        return {self.signals[0][0]: levels[0]}
+
+
+class OpenCollectorNode(Part):
+    """The comparator output node: a pull-up and a load capacitance, pulled low by any of
+    the open-collector outputs tied to it.
+
+    Parameters
+    ----------
+    name : str
+    p : ComparatorParams
+        Pull-up, load and saturation resistance.
+    supply_v : float
+        Pull-up supply (V).
+    inputs : tuple of str
+        Names of the ``level`` inputs (one per output tied to the node).
+
+    Ports: one ``level`` input per tied output; ``vcomp`` (state, V).
+    """
+
+    states = {"vcomp": ("v_comp",)}
+    signals = (("v_comp", "V"),)
+
+    def __init__(self, name: str, p: ComparatorParams, supply_v: float,
+                 inputs: tuple[str, ...] = ("sink",)) -> None:
+        super().__init__(name)
+        self.p = p
+        self.supply_v = supply_v
+        self.inputs = inputs
+        self.ports = tuple(Port(i, "level", "in", on_change=self._changed) for i in inputs)
+        for i in inputs:
+            self.io[i] = False
+
+    def initial_state(self):
+        """Released: at the pull-up supply."""
+        return {"vcomp": np.array([self.supply_v])}
+
+    def flow(self, state, s, x):
+        """RC towards the pull-up, or towards the saturated outputs' level."""
+        n = sum(1 for i in self.inputs if self.io[i])
+        if n <= 1:
+            a, b = output_flow(n == 1, self.supply_v, self.p)
+        else:
+            a, b = wired_output_flow(n, self.supply_v, self.p)
+        return affine([[a]], [b])
+
+    def _changed(self, s, _level: bool) -> None:
+        s.reanchor("vcomp")
+
+    def record(self, value, levels):
+        """The node voltage."""
+        return {"v_comp": value("vcomp")[:, 0]}
+
+
+__all__ += ["wired_output_flow", "Comparator", "OpenCollectorNode"]

@@ -106,3 +106,103 @@ def drain_flow(vgs_v: float, supply_v: float, p: FetInverterParams) -> tuple[flo
     with the FET off, and the small-V_DS limit of :func:`drain_dvdt` with it on."""
     g = 1.0 / p.pullup_ohm + 1.0 / rds_on_ohm(vgs_v, p)
     return -g / p.load_c_f, supply_v / (p.pullup_ohm * p.load_c_f)
+
+
+# ---------------------------------------------------------------------- hybrid declaration
+from ..hybrid import Part, Port, affine, down, up  # noqa: E402  (declaration after physics)
+
+
+class FetInverter(Part):
+    """The 2N7000 inverter: its drain node under the gate's trajectory.
+
+    Off, the drain is an RC towards the supply. On, the level-1 channel current depends on
+    the drain voltage and on the gate's closed-form trajectory, so the turn-on is integrated
+    numerically for ten gate time constants (:class:`~reflexsim.nonlinear.WindowedFlow`),
+    then continues in the affine small-V_DS limit. Re-anchoring the drain while the gate's
+    trajectory is unchanged reuses that solution.
+
+    Parameters
+    ----------
+    name : str
+    p : FetInverterParams
+    supply_v : float
+        Drain supply (V).
+
+    Ports: ``gate`` (continuous in, V); ``vqbar`` (state: the drain, V).
+    """
+
+    states = {"vqbar": ("v_qbar",)}
+    signals = (("v_qbar", "V"),)
+
+    def __init__(self, name: str, p: FetInverterParams, supply_v: float) -> None:
+        super().__init__(name)
+        self.p = p
+        self.supply_v = supply_v
+        self.ports = (Port("gate", "continuous", "in", unit="V"),)
+        self.on = False
+        self._cache = None  # (gate epoch, WindowedFlow, its start time)
+        self._guard = {False: (up("fet.on", "gate", p.vgs_th_v, self._turn_on),),
+                       True: (down("fet.off", "gate", p.vgs_th_v, self._turn_off),)}
+        a, b = drain_flow(0.0, supply_v, p)
+        self._off_flow = affine([[a]], [b])
+
+    def initial_state(self):
+        """Off: the drain at the supply."""
+        return {"vqbar": np.array([self.supply_v])}
+
+    def guards(self, on):
+        """The gate threshold."""
+        return self._guard[self.on] if on == "gate" else ()
+
+    def flow_inputs(self, state):
+        """On, the drain follows the gate."""
+        return ("gate",) if self.on else ()
+
+    def flow(self, state, s, x):
+        """Off: affine; on: the numeric turn-on window, then affine."""
+        if not self.on:
+            return self._off_flow
+        return self._drain_on_flow(s, float(x[0]))
+
+    def _drain_on_flow(self, s, v0: float):
+        from ..nonlinear import WindowedFlow
+
+        gate = s.epoch("gate")
+        cached = self._cache
+        if cached is not None and cached[0] == gate:
+            base, t_base = cached[1], cached[2]
+            moved = base.shifted(s.t_s - t_base)
+            if moved.starts_at(v0):
+                return moved
+        g = s.flow("gate")
+        a, bb = float(g.a[0, 0]), float(g.b[0])
+        target, tau = -bb / a, -1.0 / a
+        vg0 = float(s.value("gate")[0])
+        vdd, p = self.supply_v, self.p
+
+        def rhs(t: float, v: float) -> float:
+            vgs = target + (vg0 - target) * math.exp(-t / tau)
+            return drain_dvdt(float(v), vgs, vdd, p)
+
+        ta, tb = drain_flow(max(target, 0.0), vdd, p)
+        wf = WindowedFlow(rhs, v0, 10.0 * tau, affine([[ta]], [tb]))
+        self._cache = (gate, wf, s.t_s)
+        return wf
+
+    def _turn_on(self, s) -> None:
+        self._switch(s, True)
+
+    def _turn_off(self, s) -> None:
+        self._switch(s, False)
+
+    def _switch(self, s, on: bool) -> None:
+        self.on = on
+        s.reanchor("gate")
+        s.reanchor("vqbar")
+
+    def record(self, value, levels):
+        """The drain."""
+        return {"v_qbar": value("vqbar")[:, 0]}
+
+
+__all__ += ["FetInverter"]

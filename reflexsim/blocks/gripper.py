@@ -58,3 +58,240 @@ def shaft_static_n_m(g: GripperParams, m: MotorParams) -> float:
     """Break-away torque at the shaft (N·m): motor static friction plus the slides' (whose
     static and sliding friction are taken equal)."""
     return m.tau_static_n_m + _slides_n_m(g, m)
+
+
+# ---------------------------------------------------------------------- hybrid declaration
+import math  # noqa: E402  (the declaration follows the physics)
+
+import numpy as np  # noqa: E402
+
+from ..hybrid import Guard, Part, Port, Threshold, affine, down, up  # noqa: E402
+from .motor import motor_flow  # noqa: E402
+
+
+class ObjectContact(Part):
+    """The held object against the finger: contact from ``contact_s``, until released.
+
+    Parameters
+    ----------
+    name : str
+    contact_s : float
+        Contact start (s; at or before 0: from the start).
+    object_temp_c : float
+        Object temperature (°C), reported with ``contact.start``.
+
+    Ports: ``contact`` (level out); ``released`` (level in: the fingers cleared it).
+    """
+
+    def __init__(self, name: str, contact_s: float, object_temp_c: float) -> None:
+        super().__init__(name)
+        self.contact_s = contact_s
+        self.object_temp_c = object_temp_c
+        self.ports = (Port("contact", "level", "out"),
+                      Port("released", "level", "in", on_change=self._released))
+        self.io.update(contact=contact_s <= 0.0, released=False)
+
+    def start(self, s) -> None:
+        """Schedule the contact (or report it at once)."""
+        if self.contact_s > 0.0:
+            s.schedule(self.contact_s, self._touch)
+        else:
+            s.emit("contact.start", object_temp_c=self.object_temp_c)
+
+    def _touch(self, s) -> None:
+        s.emit("contact.start", object_temp_c=self.object_temp_c)
+        s.set("contact", True)
+
+    def _released(self, s, released: bool) -> None:
+        if released:
+            s.emit("contact.end")
+            s.set("contact", False)
+
+
+class GripperDrive(Part):
+    """The gear motor driving the fingers: ``[i, ω, θ]`` per electrical mode (source, diode
+    clamp, open) and mechanical mode (moving either way, stuck by static friction, against
+    a stop), with the release of the object.
+
+    Parameters
+    ----------
+    name : str
+    p_motor : MotorParams
+    p_gripper : GripperParams
+    object_width_m, release_clearance_m : float
+        The object's width and the extra gap that counts as released (m).
+
+    Ports: ``drive`` (value in: what the bridge presents, see
+    :class:`~reflexsim.blocks.hbridge.OverrideBridge`); ``released`` (level out); ``motor``
+    (state); ``gap_m`` (continuous out: the finger gap, m, a map of θ).
+    """
+
+    states = {"motor": ("i_motor", "omega_motor", "theta_motor")}
+    signals = (("v_motor", "V"), ("i_motor", "A"), ("omega_out", "rad/s"), ("gap_m", "m"))
+
+    def __init__(self, name: str, p_motor: MotorParams, p_gripper: GripperParams,
+                 object_width_m: float, release_clearance_m: float) -> None:
+        super().__init__(name)
+        self.p = p_motor
+        self.ports = (Port("drive", "value", "in", on_change=self._drive),
+                      Port("released", "level", "out"),
+                      Port("gap_m", "continuous", "out", unit="m"))
+        self.io["released"] = False
+        self.gpr = gap_per_rad_m(p_gripper, p_motor)
+        self.inertia = shaft_inertia_kg_m2(p_gripper, p_motor)
+        self.coulomb = shaft_coulomb_n_m(p_gripper, p_motor)
+        self.static = shaft_static_n_m(p_gripper, p_motor)
+        self.width = object_width_m
+        self.theta_open = (p_gripper.gap_max_m - object_width_m) / self.gpr
+        self.theta_closed_empty = (p_gripper.gap_min_m - object_width_m) / self.gpr
+        self.theta_release = release_clearance_m / self.gpr
+        self.maps = {"gap_m": ("motor", lambda x: self.gap_m(x[..., 2]))}
+        self.object_present = True
+        self.direction = 0
+        self.held: str | None = "closed"
+        self.elec = "source"
+        self.v_src = self.r_series = math.nan
+        self._guards: dict[tuple, tuple[Guard, ...]] = {}
+
+    def gap_m(self, theta):
+        """Finger gap (m) at motor angle ``theta`` (rad)."""
+        return self.width + self.gpr * np.asarray(theta)
+
+    def initial_state(self):
+        """At rest on the object, in the mode of the bridge's initial drive."""
+        _, self.v_src, self.r_series, _ = self.io["drive"]
+        return {"motor": np.zeros(3)}
+
+    def flow(self, state, s, x):
+        """The affine flow of the mode."""
+        a, b = motor_flow(self.elec, self.v_src, self.r_series, self.direction, self.inertia,
+                          self.coulomb, self.p)
+        return affine(a, b)
+
+    def guards(self, on):
+        """Current zero (clamp), speed zero, stops, release, break-away, by mode."""
+        key = (self.elec == "clamp" and (self.v_src < 0), self.elec == "clamp",
+               self.direction, self.held, self.object_present)
+        g = self._guards.get(key)
+        if g is None:
+            g = self._guards[key] = self._make_guards()
+        return g
+
+    def _make_guards(self) -> tuple[Guard, ...]:
+        k = self.p.k_v_s_per_rad
+        ts = self.static
+        out: list[Guard] = []
+        if self.elec == "clamp":
+            out.append(Guard(Threshold("motor.current_zero", "motor", (1.0, 0.0, 0.0), 0.0,
+                                       -1 if self.v_src < 0 else 1), self._current_zero))
+        if self.direction == 0:
+            if self.held in ("stuck", "closed"):
+                out.append(up("motor.breakaway_pos", "motor", ts, self._breakaway_pos,
+                              (k, 0.0, 0.0)))
+            if self.held in ("stuck", "open"):
+                out.append(down("motor.breakaway_neg", "motor", -ts, self._breakaway_neg,
+                                (k, 0.0, 0.0)))
+            return tuple(out)
+        d = self.direction
+        out.append(Guard(Threshold("motor.speed_zero", "motor", (0.0, 1.0, 0.0), 0.0, -d),
+                         self._speed_zero))
+        if d > 0:
+            out.append(up("motor.stop_open", "motor", self.theta_open, self._stop_open,
+                          (0.0, 0.0, 1.0)))
+            if self.object_present:
+                out.append(up("release.clear", "motor", self.theta_release, self._release,
+                              (0.0, 0.0, 1.0)))
+        else:
+            lvl = 0.0 if self.object_present else self.theta_closed_empty
+            out.append(down("motor.stop_closed", "motor", lvl, self._stop_closed,
+                            (0.0, 0.0, 1.0)))
+        return tuple(out)
+
+    # ------------------------------------------------------------------ transitions
+    def _drive(self, s, drive: tuple) -> None:
+        state, v_src, r_series, v_clamp = drive
+        i_now = float(s.value("motor")[0])
+        if state == "coast":
+            if i_now == 0.0:
+                self.elec = "open"
+            else:
+                self.elec = "clamp"
+                self.v_src = -math.copysign(v_clamp, i_now)
+                self.r_series = 0.0
+        else:
+            self.elec = "source"
+            self.v_src, self.r_series = v_src, r_series
+        s.reanchor("motor")
+
+    def _current_zero(self, s) -> None:
+        x = s.value("motor").copy()
+        self.elec = "open"
+        x[0] = 0.0
+        self._settle(s, x)
+
+    def _release(self, s) -> None:
+        x = s.value("motor").copy()
+        self.object_present = False
+        s.emit("release.clear", gap_m=float(self.gap_m(x[2])))
+        s.set("released", True)
+        self._settle(s, x)
+
+    def _speed_zero(self, s) -> None:
+        x = s.value("motor").copy()
+        x[1] = 0.0
+        torque = self.p.k_v_s_per_rad * x[0]
+        if torque > self.static and self.direction < 0:
+            self.direction = 1
+        elif torque < -self.static and self.direction > 0:
+            self.direction = -1
+        else:
+            self.direction, self.held = 0, "stuck"
+        self._settle(s, x)
+
+    def _stop_open(self, s) -> None:
+        self._stop(s, "open")
+
+    def _stop_closed(self, s) -> None:
+        self._stop(s, "closed")
+
+    def _stop(self, s, where: str) -> None:
+        x = s.value("motor").copy()
+        x[1] = 0.0
+        self.direction = 0
+        self.held = where
+        s.emit("motor.stall", stop=where, gap_m=float(self.gap_m(x[2])))
+        self._settle(s, x)
+
+    def _breakaway_pos(self, s) -> None:
+        self.direction, self.held = 1, None
+        self._settle(s, s.value("motor").copy())
+
+    def _breakaway_neg(self, s) -> None:
+        self.direction, self.held = -1, None
+        self._settle(s, s.value("motor").copy())
+
+    def _settle(self, s, x: np.ndarray) -> None:
+        if self.direction == 0:
+            # Already pushed past break-away when it came to rest: it moves on at once.
+            torque = self.p.k_v_s_per_rad * x[0]
+            if torque > self.static and self.held in ("stuck", "closed"):
+                self.direction, self.held = 1, None
+            elif torque < -self.static and self.held in ("stuck", "open"):
+                self.direction, self.held = -1, None
+        s.reanchor("motor", x)
+
+    def levels(self):
+        """Electrical mode and source."""
+        return (self.elec, self.v_src, self.r_series)
+
+    def record(self, value, levels):
+        """Terminal voltage, current, output speed, gap."""
+        x = value("motor")
+        i_m, om = x[:, 0], x[:, 1]
+        elec, v_src, r_ser = levels
+        v_motor = np.where(elec == "open", self.p.k_v_s_per_rad * om, v_src - r_ser * i_m)
+        return {"v_motor": v_motor, "i_motor": i_m, "omega_out": om / self.p.gear_ratio,
+                "gap_m": self.gap_m(x[:, 2])}
+
+
+__all__ += ["ObjectContact", "GripperDrive"]

@@ -91,3 +91,96 @@ def drive_source(state: BridgeState, supply_v: float, p: HBridgeParams) -> tuple
     if p.style == "mosfet":
         return sign * supply_v, p.r_on_ohm
     return sign * (supply_v - p.v_sat_v), p.r_sat_ohm
+
+
+# ---------------------------------------------------------------------- hybrid declaration
+from ..hybrid import Part, Port  # noqa: E402  (the declaration follows the physics)
+
+
+class OverrideBridge(Part):
+    """The override gates and the bridge: the MCU's commands, forced by Q and Q̄ when the
+    override is connected, reach the bridge ``t_prop_s`` later.
+
+    Parameters
+    ----------
+    name : str
+    p : HBridgeParams
+    motor_v : float
+        Bridge supply (V).
+
+    Ports: ``cmd1``, ``cmd2`` (level in: the MCU's commands); ``q``, ``qbar`` (level in: the
+    reflex); ``temp`` (continuous in: the bead, reported with ``reflex.fired``, the pain
+    label); ``drive`` (value out: ``(state, v_src, r_series, v_clamp)``, the bridge state,
+    its Thevenin source and the diode clamp voltage when coasting).
+    """
+
+    signals = (("cmd1", "1"), ("cmd2", "1"), ("in1", "1"), ("in2", "1"))
+
+    def __init__(self, name: str, p: HBridgeParams, motor_v: float) -> None:
+        super().__init__(name)
+        self.p = p
+        self.motor_v = motor_v
+        self.ports = (Port("cmd1", "level", "in", on_change=self._mux),
+                      Port("cmd2", "level", "in", on_change=self._mux),
+                      Port("q", "level", "in", on_change=self._q),
+                      Port("qbar", "level", "in", on_change=self._mux),
+                      Port("temp", "continuous", "in", unit="degC"),
+                      Port("drive", "value", "out"))
+        self.io.update(cmd1=True, cmd2=True, q=False, qbar=True)
+        self.in1, self.in2 = override_mux(True, True, False, True, p)
+        self.bridge: BridgeState = bridge_state(self.in1, self.in2)
+        self.io["drive"] = self.drive_of(self.bridge)
+        self.override_active = False
+        self.reflex_emitted = False
+
+    def drive_of(self, state: BridgeState) -> tuple:
+        """What the bridge presents to the motor in ``state``."""
+        v_clamp = self.motor_v + 2.0 * self.p.v_diode_v
+        if state == "coast":
+            return (state, None, None, v_clamp)
+        v_src, r_series = drive_source(state, self.motor_v, self.p)
+        return (state, v_src, r_series, v_clamp)
+
+    def _q(self, s, q: bool) -> None:
+        if self.p.override_enabled and q != self.override_active:
+            self.override_active = q
+            s.emit("override.on" if q else "override.off")
+            if q:
+                self.reflex_emitted = False
+        self._mux(s)
+
+    def _mux(self, s, _level: bool | None = None) -> None:
+        io = self.io
+        in1, in2 = override_mux(io["cmd1"], io["cmd2"], io["q"], io["qbar"], self.p)
+        if (in1, in2) != (self.in1, self.in2):
+            self.in1, self.in2 = in1, in2
+            state = bridge_state(in1, in2)
+            s.schedule(self.p.t_prop_s, lambda sc: self._apply(sc, state))
+        if self.override_active and not io["qbar"] and not self.reflex_emitted:
+            # Q and Q-bar now force forward whatever the MCU commands, also when the brain's
+            # PWM already had the bridge forward (no bridge change marks it then).
+            self.reflex_emitted = True
+            s.schedule(self.p.t_prop_s, self._override_applied)
+
+    def _apply(self, s, state: BridgeState) -> None:
+        if state == self.bridge:
+            return
+        self.bridge = state
+        s.emit("bridge.state", state=state)
+        s.set("drive", self.drive_of(state))
+
+    def _override_applied(self, s) -> None:
+        """The full-supply override reaches the bridge (the reflex acts: the pain label)."""
+        s.emit("reflex.fired", temp_bead_c=float(s.value("temp")[0]))
+
+    def levels(self):
+        """Commands and bridge inputs."""
+        io = self.io
+        return (float(io["cmd1"]), float(io["cmd2"]), float(self.in1), float(self.in2))
+
+    def record(self, value, levels):
+        """Commands and bridge inputs."""
+        return dict(zip(("cmd1", "cmd2", "in1", "in2"), levels, strict=True))
+
+
+__all__ += ["OverrideBridge"]

@@ -71,3 +71,74 @@ def crossing_delay_s(t0_c: float, target_c: float, tau_s: float, level_c: float)
     if not lo <= level_c <= hi or level_c == target_c:
         return math.inf
     return tau_s * math.log((t0_c - target_c) / (level_c - target_c))
+
+
+# ---------------------------------------------------------------------- hybrid declaration
+import numpy as np  # noqa: E402  (the declaration follows the physics)
+
+from ..hybrid import Part, Port, affine  # noqa: E402
+
+
+class BeadThermal(Part):
+    """The thermistor bead on a finger: a first-order lag towards the object in contact and
+    towards ambient air otherwise, self-heating included.
+
+    Parameters
+    ----------
+    name : str
+    p : ThermalParams
+    divider : NtcDivider
+        The bead's divider (self-heating, and the ``v_div`` output).
+    object_temp_c, ambient_c : float
+        Object and ambient temperatures (°C).
+    label : str
+        Suffix of the recorded signal names (``temp_bead{label}_c``, ``v_div{label}``).
+
+    Ports: ``contact`` (level in: the finger touches the object); ``temp`` (state, °C);
+    ``v_div`` (continuous out: the divider voltage, a static map of ``temp``).
+    """
+
+    states = {"temp": ("temp_bead_c",)}
+
+    def __init__(self, name: str, p: ThermalParams, divider, object_temp_c: float,
+                 ambient_c: float, label: str = "") -> None:
+        super().__init__(name)
+        self.p = p
+        self.divider = divider
+        self.ambient_c = ambient_c
+        self.ports = (Port("contact", "level", "in", on_change=self._contact_changed),
+                      Port("v_div", "continuous", "out", unit="V"))
+        self.io["contact"] = False
+        self.signals = ((f"temp_bead{label}_c", "degC"), (f"v_div{label}", "V"))
+        self.maps = {"v_div": ("temp", lambda x: divider.voltage_v(x[..., 0]))}
+        self._targets = {c: self._target(object_temp_c if c else ambient_c, divider)
+                         for c in (True, False)}
+        self._flows = {c: affine([[-1.0 / bead_tau_s(c, p)]],
+                                 [self._targets[c] / bead_tau_s(c, p)]) for c in (True, False)}
+
+    def _target(self, env_c: float, divider) -> float:
+        return float(bead_target_c(env_c, divider.self_heating_w(env_c), self.p))
+
+    def bead_target_c(self, contact: bool) -> float:
+        """Temperature (°C) the bead settles at in contact or in air."""
+        return self._targets[contact]
+
+    def initial_state(self):
+        """At ambient."""
+        return {"temp": np.array([self.ambient_c])}
+
+    def flow(self, state, s, x):
+        """Lag towards the object (in contact) or the air."""
+        return self._flows[self.io["contact"]]
+
+    def _contact_changed(self, s, contact: bool) -> None:
+        s.reanchor("temp")
+
+    def record(self, value, levels):
+        """Bead temperature and divider voltage."""
+        temp = value("temp")[:, 0]
+        (t_name, _), (v_name, _) = self.signals
+        return {t_name: temp, v_name: self.divider.voltage_v(temp)}
+
+
+__all__ += ["BeadThermal"]

@@ -137,3 +137,44 @@ def ntc_power_w(temp_c, supply_v: float, bias_current_a: float, p: ThermistorPar
     """Power (W) dissipated in the NTC at ``temp_c`` (°C) (self-heating)."""
     v_ntc = supply_v - divider_voltage_v(temp_c, supply_v, bias_current_a, p)
     return v_ntc**2 / ntc_resistance_ohm(temp_c, p)
+
+
+# ---------------------------------------------------------------------- hybrid declaration
+class NtcDivider:
+    """The divider as a static, monotone map of the bead temperature (no state of its own):
+    what the comparator and the ADC see of the bead.
+
+    Parameters
+    ----------
+    p : ThermistorParams
+    supply_v : float
+        Divider supply (V).
+    bias_current_a : float
+        Comparator input bias current into the node (A).
+    """
+
+    __slots__ = ("p", "supply_v", "bias_current_a")
+
+    def __init__(self, p: ThermistorParams, supply_v: float, bias_current_a: float) -> None:
+        self.p = p
+        self.supply_v = supply_v
+        self.bias_current_a = bias_current_a
+
+    def voltage_v(self, temp_c):
+        """Node voltage (V) at ``temp_c`` (°C): :func:`divider_voltage_v`."""
+        return divider_voltage_v(temp_c, self.supply_v, self.bias_current_a, self.p)
+
+    def temperature_c(self, v) -> float:
+        """Bead temperature (°C) at node voltage ``v`` (V): :func:`divider_temperature_c`."""
+        return float(divider_temperature_c(v, self.supply_v, self.bias_current_a, self.p))
+
+    def slope_v_per_k(self, temp_c) -> float:
+        """dV/dT (V/K) at ``temp_c`` (°C): :func:`divider_slope_v_per_k`."""
+        return float(divider_slope_v_per_k(temp_c, self.supply_v, self.bias_current_a, self.p))
+
+    def self_heating_w(self, temp_c) -> float:
+        """Power (W) in the NTC at ``temp_c`` (°C): :func:`ntc_power_w`."""
+        return float(ntc_power_w(temp_c, self.supply_v, self.bias_current_a, self.p))
+
+
+__all__ += ["NtcDivider"]

@@ -122,3 +122,114 @@ def pulse_width_s(p: Timer555Params, v_start_v: float = 0.0) -> float:
     """
     return p.r_timing_ohm * p.c_timing_f * math.log((p.supply_v - v_start_v)
                                                     / (p.supply_v - threshold_level_v(p)))
+
+
+# ---------------------------------------------------------------------- hybrid declaration
+import numpy as np  # noqa: E402  (the declaration follows the physics)
+
+from ..hybrid import Part, Port, affine, down, up  # noqa: E402
+
+
+class Timer555(Part):
+    """The NE555 as a monostable: TRIG and THRESH comparators on the trigger node and the
+    timing capacitor, the set-dominant latch with RESET, the discharge transistor and the
+    output stage.
+
+    Parameters
+    ----------
+    name : str
+    p : Timer555Params
+
+    Ports: ``trigger`` (continuous in, V); ``reset_n`` (level in, active low); ``vcap`` and
+    ``vq`` (states, V: the timing capacitor and the output).
+    """
+
+    states = {"vcap": ("v_cap",), "vq": ("v_q",)}
+    signals = (("v_cap", "V"), ("v_q", "V"), ("reset_n", "1"))
+
+    def __init__(self, name: str, p: Timer555Params) -> None:
+        super().__init__(name)
+        self.p = p
+        self.ports = (Port("trigger", "continuous", "in", unit="V"),
+                      Port("reset_n", "level", "in", on_change=self._reset))
+        self.io["reset_n"] = True
+        self.trig_low = False
+        self.thresh_high = False
+        self.q = False
+        trig, thresh = trigger_level_v(p), threshold_level_v(p)
+        self._trig_guard = {False: (down("trigger.low", "trigger", trig, self._trigger_low),),
+                            True: (up("trigger.high", "trigger", trig, self._trigger_high),)}
+        self._thresh_guard = {
+            False: (up("threshold.high", "vcap", thresh, self._threshold_high),),
+            True: (down("threshold.low", "vcap", thresh, self._threshold_low),)}
+        self._flows = {
+            ("vcap", q): affine([[a]], [b])
+            for q in (False, True) for a, b in [capacitor_flow(not q, p)]}
+        for q in (False, True):
+            tau = output_tau_s(q, p)
+            self._flows[("vq", q)] = affine([[-1.0 / tau]], [output_level_v(q, p) / tau])
+
+    def initial_state(self):
+        """Capacitor discharged, output low."""
+        return {"vcap": np.array([0.0]), "vq": np.array([output_level_v(False, self.p)])}
+
+    def flow(self, state, s, x):
+        """Capacitor charging (Q high) or held by the discharge transistor; output edge."""
+        return self._flows[(state, self.q)]
+
+    def guards(self, on):
+        """The TRIG comparator on the trigger node, the THRESH one on the capacitor."""
+        if on == "trigger":
+            return self._trig_guard[self.trig_low]
+        if on == "vcap":
+            return self._thresh_guard[self.thresh_high]
+        return ()
+
+    def _trigger_low(self, s) -> None:
+        self._trigger(s, True)
+
+    def _trigger_high(self, s) -> None:
+        self._trigger(s, False)
+
+    def _trigger(self, s, low: bool) -> None:
+        self.trig_low = low
+        s.reanchor("trigger")
+        self._latch(s, "trigger")
+
+    def _threshold_high(self, s) -> None:
+        self._threshold(s, True)
+
+    def _threshold_low(self, s) -> None:
+        self._threshold(s, False)
+
+    def _threshold(self, s, high: bool) -> None:
+        self.thresh_high = high
+        s.reanchor("vcap")
+        self._latch(s, "threshold")
+
+    def _reset(self, s, level: bool) -> None:
+        s.emit("monostable.reset_release" if level else "monostable.reset")
+        self._latch(s, "reset_release" if level else "reset")
+
+    def _latch(self, s, cause: str) -> None:
+        q = latch(self.q, self.trig_low, self.thresh_high, not self.io["reset_n"])
+        if q == self.q:
+            return
+        self.q = q
+        if q:
+            s.emit("monostable.fire", cause=cause)
+        elif cause in ("threshold", "trigger"):  # a reset already said monostable.reset
+            s.emit("monostable.end", cause=cause)
+        s.reanchor("vcap")
+        s.reanchor("vq")  # a flow following the output restarts with it
+
+    def levels(self):
+        """RESET as driven."""
+        return (float(self.io["reset_n"]),)
+
+    def record(self, value, levels):
+        """Capacitor, output, RESET."""
+        return {"v_cap": value("vcap")[:, 0], "v_q": value("vq")[:, 0], "reset_n": levels[0]}
+
+
+__all__ += ["Timer555"]

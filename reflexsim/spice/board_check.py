@@ -1,4 +1,4 @@
-"""Whole-board solver verification: :func:`reflexsim.engine.simulate` against
+"""Whole-board solver verification: :func:`reflexsim.simulate.simulate` against
 ``reflex_board.cir``."""
 
 from __future__ import annotations
@@ -50,7 +50,7 @@ def spice_board_times(board: BoardParams, tr) -> dict[str, float]:
 
 def board_checks(board: BoardParams):
     """Reflex-only race (the brain holds the grip): event times and waveforms."""
-    from ..engine import simulate
+    from ..simulate import simulate
     from .verification import Check, Overlay
 
     res = simulate(board, brain=False, until="duration")

@@ -12,7 +12,8 @@ from reflexsim.blocks import thermal as th
 from reflexsim.blocks import thermistor as ntc
 from reflexsim.blocks.timer555 import pulse_width_s
 from reflexsim.brain import adc_code, firmware_constants
-from reflexsim.engine import SimulationError, Simulator, run, simulate
+from reflexsim.engine import SimulationError, Simulator, run
+from reflexsim.simulate import simulate
 from reflexsim.events import EventLog
 
 from .conftest import with_section

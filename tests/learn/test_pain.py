@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from reflexsim.blocks import thermistor as ntc
-from reflexsim.engine import simulate
+from reflexsim.simulate import simulate
 from reflexsim.learn.pain import BOUNDARY_TOL_K, PainSensor, pain_batch, pain_boundary_c
 from reflexsim.params import BoardParams, ParameterError, with_value
 from reflexsim.tune import pot_to_trip_c, trip_to_pot

@@ -9,7 +9,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
-from reflexsim.engine import simulate
+from reflexsim.simulate import simulate
 from reflexsim.params import ParameterError, with_value
 from reflexsim.race import run_race
 from reflexsim.vector import NAN_REASONS, reflex_batch
