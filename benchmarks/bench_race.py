@@ -6,9 +6,9 @@ from dataclasses import replace
 
 from _timing import best_of
 
-from reflexsim.simulate import simulate
 from reflexsim.params import BoardParams
 from reflexsim.race import run_race
+from reflexsim.simulate import simulate
 
 DURATIONS_S = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
 

@@ -217,6 +217,9 @@ class Simulator:
         self.search_horizon_s = float(dur) if dur is not None else 1.0
         self._segments: list[tuple[float, float, dict[str, _Anchor], tuple]] = []
         self._rec_last = 0.0
+        #: Internal events processed so far: guard crossings and scheduled calls.
+        self.n_crossings = 0
+        self.n_scheduled = 0
         self._wire(board)
         for part in board.parts:
             for local, x0 in part.initial_state().items():
@@ -497,8 +500,10 @@ class Simulator:
             self.t_s = t_next
             if t_sched <= t_cross:
                 _, token, cb = heapq.heappop(self._queue)
+                self.n_scheduled += 1
                 cb()
             else:
+                self.n_crossings += 1
                 self._fire(name, guard)
         self._record_to(t_target)
         self.t_s = t_target

@@ -24,8 +24,8 @@ import numpy as np
 from .blocks import comparator as cmp
 from .blocks import thermistor as ntc
 from .brain import ADC_COUNTS, firmware_constants
-from .simulate import simulate
 from .params import BoardParams, ParameterError, with_value
+from .simulate import simulate
 
 __all__ = [
     "TuneResult",

@@ -13,8 +13,8 @@ from reflexsim.blocks import thermistor as ntc
 from reflexsim.blocks.timer555 import pulse_width_s
 from reflexsim.brain import adc_code, firmware_constants
 from reflexsim.engine import SimulationError, Simulator, run
-from reflexsim.simulate import simulate
 from reflexsim.events import EventLog
+from reflexsim.simulate import simulate
 
 from .conftest import with_section
 
@@ -53,10 +53,11 @@ def test_555_stretches_while_triggered_and_refires_on_reset_release(board):
     assert fire is not None and fire.data["cause"] == "trigger"
     sim.advance_to(fire.t_s + 3 * pulse)
     assert not sim.events.has("monostable.end")  # set-dominant: trigger held low
-    assert sim.board.q_int
+    timer = sim.board.part("timer555")
+    assert timer.q
     sim.set_pin("reset_n", False)
     sim.advance_to(sim.t_s + 1e-3)
-    assert not sim.board.q_int
+    assert not timer.q
     sim.set_pin("reset_n", True)
     t_release = sim.t_s
     sim.advance_to(sim.t_s + 1e-3)
@@ -135,14 +136,6 @@ def test_cost_grows_with_events_not_simulated_time(board):
     sims = []
     for p in (short, long):
         sim = Simulator(p, record=False)
-        calls = {"n": 0}
-        orig = sim.board.on_threshold
-
-        def counting(thr, t, orig=orig, calls=calls):
-            calls["n"] += 1
-            orig(thr, t)
-
-        sim.board.on_threshold = counting
         from reflexsim.brain import BehaviouralBrain
 
         brain = BehaviouralBrain(p)
@@ -155,7 +148,7 @@ def test_cost_grows_with_events_not_simulated_time(board):
 
         brain.next_action_s = counting_next
         run(sim, brain, p.scenario.duration_s)
-        sims.append((calls["n"], steps["n"]))
+        sims.append((sim.n_crossings, steps["n"]))
     # The same events and (batched) controller steps, whether the hold lasts 2 s or 20 s.
     assert sims[0] == sims[1]
 

@@ -9,9 +9,9 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import minimize_scalar
 
-from reflexsim.simulate import simulate
 from reflexsim.params import ParameterError, with_value
 from reflexsim.race import run_race
+from reflexsim.simulate import simulate
 from reflexsim.vector import NAN_REASONS, reflex_batch
 
 #: Agreement of event times (relative). Both sides solve the same closed forms to double
