@@ -264,17 +264,18 @@ class LogicInput(Part):
         super().__init__(name)
         self.ports = (Port("in", "continuous", "in", unit="V"), Port("out", "level", "out"))
         self.io["out"] = high
+        self._high = high
         self._rise = (up(f"{name}.high", "in", rise_v, self._went_high),)
         self._fall = (down(f"{name}.low", "in", fall_v, self._went_low),)
 
     @property
     def high(self) -> bool:
         """Output level now."""
-        return self.io["out"]
+        return self._high
 
     def guards(self, on: str) -> Sequence[Guard]:
         """The one level the input can cross next."""
-        return self._fall if self.io["out"] else self._rise
+        return self._fall if self._high else self._rise
 
     def _went_high(self, s: Scope) -> None:
         self._switch(s, True)
@@ -283,7 +284,8 @@ class LogicInput(Part):
         self._switch(s, False)
 
     def _switch(self, s: Scope, level: bool) -> None:
-        s.reanchor("in")  # re-arm on the other level first: outputs may re-anchor it again
+        self._high = level
+        s.reanchor("in")  # re-arm on the other level before the output acts
         s.set("out", level)
 
 
