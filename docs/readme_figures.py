@@ -15,7 +15,8 @@ not show on a rendered page). ``SOURCE`` names what produces it:
 ``KEY`` is a dotted path into the source's JSON (plus the derived keys below; ``.min`` and
 ``.max`` of a list give its range), ``FORMAT`` a Python format spec. A block
 ``<!--run:ARGS-->``, a fenced block, ``<!--/run-->`` holds the whole standard output of
-``reflexsim ARGS`` (deterministic commands only). ``--check`` exits 1 listing every figure or
+``reflexsim ARGS`` (deterministic commands only; ``python SCRIPT ARGS`` runs a script of the
+checkout, such as an example, with this Python). ``--check`` exits 1 listing every figure or
 block that differs; ``--write`` rewrites them in place.
 
     python docs/readme_figures.py --check
@@ -110,10 +111,14 @@ def _run_output(args: str) -> str:
     import shlex
     import subprocess
 
-    proc = subprocess.run([sys.executable, "-m", "reflexsim.cli", *shlex.split(args)],
-                          capture_output=True, text=True, timeout=600, cwd=ROOT)
+    words = shlex.split(args)
+    if words[:1] == ["python"]:  # a script of the checkout (an example)
+        cmd, shown = [sys.executable, *words[1:]], args
+    else:
+        cmd, shown = [sys.executable, "-m", "reflexsim.cli", *words], f"reflexsim {args}"
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=600, cwd=ROOT)
     if proc.returncode != 0:
-        raise SystemExit(f"README command `reflexsim {args}` failed: {proc.stderr.strip()}")
+        raise SystemExit(f"README command `{shown}` failed: {proc.stderr.strip()}")
     return proc.stdout
 
 

@@ -111,6 +111,13 @@ def drain_flow(vgs_v: float, supply_v: float, p: FetInverterParams) -> tuple[flo
 # ---------------------------------------------------------------------- hybrid declaration
 from ..hybrid import Part, Port, affine, down, up  # noqa: E402  (declaration after physics)
 
+#: A re-anchor of the drain inside its turn-on window reuses the integrated trajectory when
+#: the start it asks for is within this of the trajectory's own value there (V): the
+#: integrator's absolute tolerance (0.1 µV, :data:`reflexsim.nonlinear.ATOL_V`), far above
+#: the tens of nV a crossing snapped onto its level, or a start time rounded on the
+#: absolute clock, leave.
+REUSE_ATOL_V = 1e-7
+
 
 class FetInverter(Part):
     """The 2N7000 inverter: its drain node under the gate's trajectory.
@@ -172,7 +179,8 @@ class FetInverter(Part):
         if cached is not None and cached[0] == gate:
             base, t_base = cached[1], cached[2]
             moved = base.shifted(s.t_s - t_base)
-            if moved.starts_at(v0):
+            if abs(moved.x0 - v0) <= REUSE_ATOL_V:
+                moved.x0 = v0  # the same trajectory, started from the snapped value
                 return moved
         g = s.flow("gate")
         a, bb = float(g.a[0, 0]), float(g.b[0])
@@ -205,4 +213,4 @@ class FetInverter(Part):
         return {"v_qbar": value("vqbar")[:, 0]}
 
 
-__all__ += ["FetInverter"]
+__all__ += ["FetInverter", "REUSE_ATOL_V"]

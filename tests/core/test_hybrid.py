@@ -1,0 +1,116 @@
+"""The part vocabulary and the board composition: wiring checks, layering of the modules."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+import pytest
+
+from reflexsim.blocks.comparator import OpenCollectorNode
+from reflexsim.board import PINS, SENSORS, WIRES, ReflexBoard, paper_board
+from reflexsim.engine import Simulator
+from reflexsim.hybrid import Board, LogicInput, build_board
+from reflexsim.params import BoardParams
+
+PKG = Path(__file__).resolve().parents[2] / "reflexsim"
+
+
+def _parts(p):
+    b = ReflexBoard(p)
+    return list(b.parts)
+
+
+def test_wiring_a_state_to_a_level_input_is_refused(board):
+    parts = _parts(board)
+    with pytest.raises(ValueError, match="cannot wire 'timer555.vq' .continuous. to "
+                                         "'hbridge.cmd1' .level."):
+        Board(parts, [("timer555.vq", "hbridge.cmd1")])
+
+
+def test_an_input_driven_twice_is_refused(board):
+    parts = _parts(board)
+    with pytest.raises(ValueError, match="driven by two outputs"):
+        Board(parts, [("q_in.out", "hbridge.q"), ("qbar_in.out", "hbridge.q")])
+
+
+def test_unknown_parts_and_ports_are_named(board):
+    parts = _parts(board)
+    with pytest.raises(ValueError, match="no part named 'nope'"):
+        Board(parts, [("nope.out", "hbridge.q")])
+    with pytest.raises(KeyError, match="part 'hbridge' has no port 'x'"):
+        Board(parts, [("q_in.out", "hbridge.x")])
+    with pytest.raises(ValueError, match="is an input, not an output"):
+        Board(parts, [("hbridge.cmd1", "hbridge.q")])
+
+
+def test_a_part_name_is_unique(board):
+    with pytest.raises(ValueError, match="two parts are named 'q_in'"):
+        Board([LogicInput("q_in", 1.0, 0.5), LogicInput("q_in", 1.0, 0.5)], [])
+
+
+def test_the_paper_board_is_a_wiring_of_its_parts(board):
+    b = paper_board(board)
+    assert {f"{w.src}.{w.src_port}" for w in b.wires} | {f"{w.dst}.{w.dst_port}"
+                                                          for w in b.wires} == {
+        e for w in WIRES for e in w}
+    assert set(b.pins) == set(PINS) and set(b.sensors) == set(SENSORS)
+    assert build_board(b) is b
+    assert isinstance(build_board(board), ReflexBoard)  # registered for BoardParams
+    with pytest.raises(TypeError, match="no board is registered for int"):
+        build_board(3)
+
+
+def test_inputs_start_at_their_sources_levels(board):
+    b = paper_board(board)
+    assert b.part("hbridge").io["qbar"] is True and b.part("hbridge").io["q"] is False
+    assert b.part("thermal").io["contact"] == (board.scenario.contact_s <= 0.0)
+
+
+def test_a_replaced_part_keeps_its_place_and_the_solver_names_shared_states(board):
+    node = OpenCollectorNode("node", board.comparator, board.supply.logic_v,
+                             inputs=("sink", "sink2"))
+    b = ReflexBoard(board, extra_parts=[node])
+    assert b.parts[3] is node
+    sim = Simulator(b, record=False)
+    assert list(sim._anchors) == ["temp", "vcomp", "vcap", "vq", "vqbar", "motor"]
+
+
+def _imports(path: Path) -> set[str]:
+    """Every reflexsim module ``path`` imports, at any level (function-level and
+    TYPE_CHECKING imports included), as dotted names relative to the package."""
+    tree = ast.parse(path.read_text(encoding="utf-8"))
+    rel = path.relative_to(PKG).with_suffix("").parts
+    here = rel[:-1]
+    out = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = list(here[: len(here) - node.level + 1])
+                mod = ".".join(base + ([node.module] if node.module else []))
+            elif (node.module or "").startswith("reflexsim"):
+                mod = node.module.removeprefix("reflexsim").lstrip(".")
+            else:
+                continue
+            out.add(mod)
+            if node.module is None:
+                out.update(f"{mod}.{a.name}".lstrip(".") for a in node.names)
+        elif isinstance(node, ast.Import):
+            out.update(a.name.removeprefix("reflexsim.") for a in node.names
+                       if a.name.startswith("reflexsim."))
+    return out
+
+
+@pytest.mark.parametrize("module, forbidden", [
+    ("engine.py", {"board", "brain", "race", "simulate", "params", "blocks", "mcu", "spice"}),
+    ("hybrid.py", {"board", "brain", "engine", "race", "simulate", "params", "blocks"}),
+    ("board.py", {"engine", "brain", "race", "simulate", "mcu", "spice"}),
+    *[(f"blocks/{p.name}", {"board", "engine", "brain", "race", "simulate", "mcu", "spice"})
+      for p in sorted((PKG / "blocks").glob("*.py"))],
+], ids=lambda x: x if isinstance(x, str) else "")
+def test_modules_depend_only_downwards(module, forbidden):
+    got = {m.split(".")[0] if not m.startswith("blocks") else "blocks" for m in
+           _imports(PKG / module)}
+    if module.startswith("blocks/"):
+        got.discard("blocks")
+    assert not got & forbidden, got & forbidden
