@@ -11,7 +11,6 @@ from reflexsim.blocks.comparator import OpenCollectorNode
 from reflexsim.board import PINS, SENSORS, WIRES, ReflexBoard, paper_board
 from reflexsim.engine import Simulator
 from reflexsim.hybrid import Board, LogicInput, build_board
-from reflexsim.params import BoardParams
 
 PKG = Path(__file__).resolve().parents[2] / "reflexsim"
 
