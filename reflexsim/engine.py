@@ -279,7 +279,7 @@ class Simulator:
     def _make_anchor(self, g: str, x: np.ndarray, prev: _Anchor | None = None) -> _Anchor:
         part, local = self._owner[g]
         x = np.array(x, dtype=float)
-        if not np.all(np.isfinite(x)):
+        if not all(map(math.isfinite, x.tolist())):
             raise SimulationError(part.name, self.t_s,
                                   f"state {part.states[local]} became {x.tolist()}")
         scope = self._scopes[part.name]
@@ -288,8 +288,14 @@ class Simulator:
         for wpart, port in self._watchers[g]:
             ws = self._scopes[wpart.name]
             guards.extend((gd, ws) for gd in wpart.guards(port))
-        epoch = 0 if prev is None else (prev.epoch if _same_flow(prev.flow, fl)
-                                        else prev.epoch + 1)
+        if prev is None:
+            epoch = 0
+        elif prev.flow is fl:
+            epoch = prev.epoch
+        elif self._followers[g]:  # someone follows this trajectory: compare the laws
+            epoch = prev.epoch if _same_flow(prev.flow, fl) else prev.epoch + 1
+        else:
+            epoch = prev.epoch + 1
         return _Anchor(self.t_s, x, fl, guards, [gd.spec for gd, _ in guards], epoch)
 
     def value(self, name: str, t_s: float | None = None) -> np.ndarray:
@@ -613,10 +619,14 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
     sim.search_horizon_s = max(t_end_s, sim.search_horizon_s if not start else t_end_s)
     if controller is not None and start:
         controller.start(sim)
-    stops = frozenset(stop_kinds)
+    stops = tuple(frozenset(stop_kinds))
+    has = sim.events.has
 
     def stopped() -> bool:
-        return any(sim.events.has(k) for k in stops)
+        for k in stops:
+            if has(k):
+                return True
+        return False
 
     while sim.t_s < t_end_s:
         if stopped():

@@ -68,6 +68,10 @@ import numpy as np  # noqa: E402
 from ..hybrid import Guard, Part, Port, Threshold, affine, down, up  # noqa: E402
 from .motor import motor_flow  # noqa: E402
 
+#: Flows a gripper drive keeps, one per mode it met (modes recur: forward and brake under a
+#: PWM, either direction of motion); more than this many distinct ones start afresh.
+MAX_MODE_FLOWS = 64
+
 
 class ObjectContact(Part):
     """The held object against the finger: contact from ``contact_s``, until released.
@@ -152,6 +156,7 @@ class GripperDrive(Part):
         self.elec = "source"
         self.v_src = self.r_series = math.nan
         self._guards: dict[tuple, tuple[Guard, ...]] = {}
+        self._flows: dict[tuple, object] = {}  # modes recur (PWM): one flow each
 
     def gap_m(self, theta):
         """Finger gap (m) at motor angle ``theta`` (rad)."""
@@ -164,9 +169,15 @@ class GripperDrive(Part):
 
     def flow(self, state, s, x):
         """The affine flow of the mode."""
-        a, b = motor_flow(self.elec, self.v_src, self.r_series, self.direction, self.inertia,
-                          self.coulomb, self.p)
-        return affine(a, b)
+        key = (self.elec, self.v_src, self.r_series, self.direction)
+        f = self._flows.get(key)
+        if f is None:
+            if len(self._flows) >= MAX_MODE_FLOWS:
+                self._flows.clear()
+            a, b = motor_flow(self.elec, self.v_src, self.r_series, self.direction,
+                              self.inertia, self.coulomb, self.p)
+            f = self._flows[key] = affine(a, b)
+        return f
 
     def guards(self, on):
         """Current zero (clamp), speed zero, stops, release, break-away, by mode."""
@@ -294,4 +305,4 @@ class GripperDrive(Part):
                 "gap_m": self.gap_m(x[:, 2])}
 
 
-__all__ += ["ObjectContact", "GripperDrive"]
+__all__ += ["ObjectContact", "GripperDrive", "MAX_MODE_FLOWS"]
