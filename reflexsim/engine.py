@@ -274,6 +274,8 @@ class Simulator:
                 self._followers[g].append((part, local, port))
         self._pins = board.pins
         self._sensor = board.sensors
+        #: Parts that record signals (their levels are noted per segment).
+        self._level_parts = [p for p in board.parts if p.signals]
 
     # ------------------------------------------------------------------ part services
     def _make_anchor(self, g: str, x: np.ndarray, prev: _Anchor | None = None) -> _Anchor:
@@ -537,29 +539,40 @@ class Simulator:
         evaluated in :meth:`finish`, one closed-form call per anchor."""
         if not self._record or (t <= self._rec_last and self._segments):
             return
-        levels = tuple(p.levels() for p in self.board.parts)
+        levels = tuple([p.levels() for p in self._level_parts])
         self._segments.append((self._rec_last, t, dict(self._anchors), levels))
         self._rec_last = t
 
     def _evaluate_segments(self) -> tuple[np.ndarray, np.ndarray]:
         segs = self._segments
-        lens = np.array([_SEGMENT_PATTERN.size if t1 > t0 else 1 for t0, t1, _, _ in segs])
-        offs = np.concatenate(([0], np.cumsum(lens)))
-        ts = np.concatenate([t0 + (t1 - t0) * _SEGMENT_PATTERN if t1 > t0 else np.array([t0])
-                             for t0, t1, _, _ in segs])
-        seg = np.repeat(np.arange(len(segs)), lens)
+        n_seg = len(segs)
+        t0s = np.array([sg[0] for sg in segs])
+        t1s = np.array([sg[1] for sg in segs])
+        lens = np.where(t1s > t0s, _SEGMENT_PATTERN.size, 1)
+        seg = np.repeat(np.arange(n_seg), lens)
+        # Sample j of a segment sits at pattern position j (a point segment at 0).
+        pos = np.arange(seg.size) - np.repeat(np.cumsum(lens) - lens, lens)
+        ts = t0s[seg] + (t1s - t0s)[seg] * _SEGMENT_PATTERN[pos]
         vals: dict[str, np.ndarray] = {}
         for name, (part, local) in self._owner.items():
             out = np.empty((ts.size, len(part.states[local])))
-            groups: dict[int, list[int]] = {}
-            anchors = {}
-            for j, (_, _, anc, _) in enumerate(segs):
-                a = anc[name]
-                groups.setdefault(id(a), []).append(j)
-                anchors[id(a)] = a
-            for key, members in groups.items():
-                a = anchors[key]
-                idx = np.concatenate([np.arange(offs[j], offs[j + 1]) for j in members])
+            # Label each segment with its anchor, then each sample with its segment's label;
+            # one closed-form evaluation per anchor over all its samples.
+            label: dict[int, int] = {}
+            anchors: list[_Anchor] = []
+            seg_label = np.empty(n_seg, dtype=np.intp)
+            for j, sg in enumerate(segs):
+                a = sg[2][name]
+                k = label.get(id(a))
+                if k is None:
+                    k = label[id(a)] = len(anchors)
+                    anchors.append(a)
+                seg_label[j] = k
+            sample_label = seg_label[seg]
+            order = np.argsort(sample_label, kind="stable")
+            bounds = np.searchsorted(sample_label[order], np.arange(len(anchors) + 1))
+            for k, a in enumerate(anchors):
+                idx = order[bounds[k]:bounds[k + 1]]
                 x = a.flow.at(a.x0, ts[idx] - a.t0)
                 if not np.all(np.isfinite(x)):
                     j = int(np.argwhere(~np.isfinite(x))[0][0])
@@ -568,12 +581,10 @@ class Simulator:
                 out[idx] = x
             vals[name] = out
         rows: dict[str, np.ndarray] = {}
-        for i, part in enumerate(self.board.parts):
-            if not part.signals:
-                continue
+        for i, part in enumerate(self._level_parts):
             names = self._scopes[part.name]._names
             n_lv = len(segs[0][3][i])
-            lv = [np.array([segs[j][3][i][k] for j in seg]) for k in range(n_lv)]
+            lv = [np.array([sg[3][i][k] for sg in segs])[seg] for k in range(n_lv)]
             rows.update(part.record(lambda n, names=names: vals[names[n]], lv))
         return ts, np.vstack([rows[name] for name, _ in self.board.trace_signals])
 
