@@ -217,6 +217,10 @@ class Simulator:
         self.search_horizon_s = float(dur) if dur is not None else 1.0
         self._segments: list[tuple[float, float, dict[str, _Anchor], tuple]] = []
         self._rec_last = 0.0
+        #: Bumped whenever an anchor is replaced: the next-crossing scan's result is reused
+        #: while it and the horizons it was made for hold.
+        self._version = 0
+        self._xcache: tuple | None = None
         #: Internal events processed so far: guard crossings and scheduled calls.
         self.n_crossings = 0
         self.n_scheduled = 0
@@ -225,6 +229,7 @@ class Simulator:
             for local, x0 in part.initial_state().items():
                 g = self._global[(part.name, local)]
                 self._anchors[g] = self._make_anchor(g, x0)
+                self._version += 1
         for part in board.parts:
             part.start(self._scopes[part.name])
 
@@ -322,6 +327,7 @@ class Simulator:
         prev = self._anchors[name]
         new = self._make_anchor(name, x, prev)
         self._anchors[name] = new
+        self._version += 1
         if new.epoch != prev.epoch:
             for part, local, port in self._followers[name]:
                 if port in part.flow_inputs(local):
@@ -452,6 +458,12 @@ class Simulator:
     # ------------------------------------------------------------------ time
     def _next_crossing(self, horizon: float
                        ) -> tuple[float, str | None, tuple[Guard, _Scope] | None]:
+        c = self._xcache
+        # Nothing re-anchored since a scan at least this far ahead: that scan's answer holds
+        # (no flow needs searching again for a nearer horizon).
+        if (c is not None and c[0] == self._version and c[1] >= horizon
+                and c[2] == self.search_horizon_s):
+            return c[3]
         best_t, best_name, best_g = math.inf, None, None
         for name, a in self._anchors.items():
             if a.best_t > horizon and a.searched_to < horizon:
@@ -473,7 +485,9 @@ class Simulator:
                 a.searched_to = until
             if a.best_t < best_t:
                 best_t, best_name, best_g = a.best_t, name, a.best
-        return best_t, best_name, best_g
+        result = (best_t, best_name, best_g)
+        self._xcache = (self._version, horizon, self.search_horizon_s, result)
+        return result
 
     def _next_scheduled(self) -> float:
         q = self._queue
@@ -529,6 +543,7 @@ class Simulator:
             x[nz[0]] = thr.level / thr.c[nz[0]]
         snapped = _Anchor(self.t_s, x, a.flow, [], [], a.epoch)
         self._anchors[name] = snapped
+        self._version += 1
         then(scope)
         if self._anchors[name] is snapped:
             self.reanchor(name, x)
