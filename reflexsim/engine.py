@@ -29,15 +29,11 @@ import numpy as np
 from .events import Event, EventLog
 from .hybrid import Board, Guard, Part, build_board
 from .linear import AffineFlow
+from .recorder import evaluate_segments
 from .trace import Trace
 
 __all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "run",
            "SETTLE_TAUS", "StopReason", "MAX_EVENTS_PER_INSTANT"]
-
-#: Where each recorded segment is sampled, as fractions of its length: geometric near the
-#: start (fast edges right after an event) and uniform over the rest.
-_SEGMENT_PATTERN = np.unique(np.concatenate(([0.0], np.geomspace(1e-4, 1.0, 8),
-                                             np.linspace(0.0, 1.0, 6))))
 
 #: Events allowed at one instant before the run is declared stuck (a Zeno loop).
 MAX_EVENTS_PER_INSTANT = 10_000
@@ -558,56 +554,14 @@ class Simulator:
         self._segments.append((self._rec_last, t, dict(self._anchors), levels))
         self._rec_last = t
 
-    def _evaluate_segments(self) -> tuple[np.ndarray, np.ndarray]:
-        segs = self._segments
-        n_seg = len(segs)
-        t0s = np.array([sg[0] for sg in segs])
-        t1s = np.array([sg[1] for sg in segs])
-        lens = np.where(t1s > t0s, _SEGMENT_PATTERN.size, 1)
-        seg = np.repeat(np.arange(n_seg), lens)
-        # Sample j of a segment sits at pattern position j (a point segment at 0).
-        pos = np.arange(seg.size) - np.repeat(np.cumsum(lens) - lens, lens)
-        ts = t0s[seg] + (t1s - t0s)[seg] * _SEGMENT_PATTERN[pos]
-        vals: dict[str, np.ndarray] = {}
-        for name, (part, local) in self._owner.items():
-            out = np.empty((ts.size, len(part.states[local])))
-            # Label each segment with its anchor, then each sample with its segment's label;
-            # one closed-form evaluation per anchor over all its samples.
-            label: dict[int, int] = {}
-            anchors: list[_Anchor] = []
-            seg_label = np.empty(n_seg, dtype=np.intp)
-            for j, sg in enumerate(segs):
-                a = sg[2][name]
-                k = label.get(id(a))
-                if k is None:
-                    k = label[id(a)] = len(anchors)
-                    anchors.append(a)
-                seg_label[j] = k
-            sample_label = seg_label[seg]
-            order = np.argsort(sample_label, kind="stable")
-            bounds = np.searchsorted(sample_label[order], np.arange(len(anchors) + 1))
-            for k, a in enumerate(anchors):
-                idx = order[bounds[k]:bounds[k + 1]]
-                x = a.flow.at(a.x0, ts[idx] - a.t0)
-                if not np.all(np.isfinite(x)):
-                    j = int(np.argwhere(~np.isfinite(x))[0][0])
-                    raise SimulationError(part.name, float(ts[idx][j]),
-                                          f"state {part.states[local]} is not finite")
-                out[idx] = x
-            vals[name] = out
-        rows: dict[str, np.ndarray] = {}
-        for i, part in enumerate(self._level_parts):
-            names = self._scopes[part.name]._names
-            n_lv = len(segs[0][3][i])
-            lv = [np.array([sg[3][i][k] for sg in segs])[seg] for k in range(n_lv)]
-            rows.update(part.record(lambda n, names=names: vals[names[n]], lv))
-        return ts, np.vstack([rows[name] for name, _ in self.board.trace_signals])
-
     def finish(self, stopped_by: StopReason = "duration") -> SimResult:
         """The trace recorded so far and the event stream."""
         sig = self.board.trace_signals
         if self._record and self._segments:
-            t, d = self._evaluate_segments()
+            t, d = evaluate_segments(
+                self._segments, self._owner, self._level_parts,
+                {p.name: self._scopes[p.name]._names for p in self._level_parts},
+                self.board.trace_signals, SimulationError)
         else:
             t, d = np.zeros(0), np.zeros((len(sig), 0))
         trace = Trace(t, tuple(n for n, _ in sig), tuple(u for _, u in sig), d)
