@@ -134,8 +134,9 @@ class Port:
     name : str
         Port name, unique within the part.
     kind : {"level", "value", "continuous"}
-        Logic level, any discrete value, or a continuous state (inputs only: a part's
-        states are its continuous outputs).
+        Logic level, any discrete value, or continuous. A part's states are its continuous
+        outputs without being declared; a declared continuous output is a static map of one
+        of them (:attr:`Part.maps`), read by a controller as a sensor.
     direction : {"in", "out"}
     on_change : callable, optional
         For discrete inputs: ``on_change(scope, value)``, the transition a change causes.
@@ -200,6 +201,9 @@ class Part:
     states: Mapping[str, tuple[str, ...]] = {}
     #: Recorded signals and their units (filled by subclasses).
     signals: tuple[tuple[str, str], ...] = ()
+    #: Static continuous outputs: port name → (own state, ``f(x)`` of its value, shape
+    #: (..., n) → (...)), e.g. a divider voltage as a function of the bead temperature.
+    maps: Mapping[str, tuple[str, Callable[[np.ndarray], Any]]] = {}
 
     def __init__(self, name: str) -> None:
         self.name = name
@@ -367,6 +371,9 @@ class Board:
         s_kind = ("continuous" if sport in self.by_name[src].states
                   else self.by_name[src].port(sport).kind)
         d_kind = self.by_name[dst].port(dport).kind
+        if s_kind == "continuous" and sport not in self.by_name[src].states:
+            raise ValueError(f"cannot wire {a!r}: a static map is read by a controller, wire "
+                             "its state instead")
         if (s_kind == "continuous") != (d_kind == "continuous"):
             raise ValueError(f"cannot wire {a!r} ({s_kind}) to {b!r} ({d_kind})")
         return _Wire(src, sport, dst, dport)

@@ -27,6 +27,11 @@ def test_wiring_a_state_to_a_level_input_is_refused(board):
         Board(parts, [("timer555.vq", "hbridge.cmd1")])
 
 
+def test_a_static_map_is_not_wired_as_a_state(board):
+    with pytest.raises(ValueError, match="cannot wire 'thermal.v_div': a static map"):
+        Board(_parts(board), [("thermal.v_div", "comparator.temp")])
+
+
 def test_an_input_driven_twice_is_refused(board):
     parts = _parts(board)
     with pytest.raises(ValueError, match="driven by two outputs"):
