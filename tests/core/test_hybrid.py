@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import ast
+import math
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from reflexsim.blocks.comparator import OpenCollectorNode
 from reflexsim.board import PINS, SENSORS, WIRES, ReflexBoard, paper_board
 from reflexsim.engine import Simulator
-from reflexsim.hybrid import Board, LogicInput, build_board
+from reflexsim.hybrid import Board, LogicInput, Part, Port, affine, build_board
 
 PKG = Path(__file__).resolve().parents[2] / "reflexsim"
 
@@ -118,3 +120,71 @@ def test_modules_depend_only_downwards(module, forbidden):
     if module.startswith("blocks/"):
         got.discard("blocks")
     assert not got & forbidden, got & forbidden
+
+
+class _RcNode(Part):
+    """An RC node charging towards ``v_s`` while ``on``, discharging otherwise (test part)."""
+
+    states = {"v": ("v_node",)}
+    signals = (("v_node", "V"),)
+
+    def __init__(self, name, r_ohm, c_f, v_s):
+        super().__init__(name)
+        self.ports = (Port("on", "level", "in", on_change=self._switched),)
+        self.io["on"] = False
+        self.tau, self.v_s = r_ohm * c_f, v_s
+
+    def initial_state(self):
+        return {"v": np.array([0.0])}
+
+    def flow(self, state, s, x):
+        return affine([[-1.0 / self.tau]], [(self.v_s if self.io["on"] else 0.0) / self.tau])
+
+    def _switched(self, s, on):
+        s.emit("x.rc.on" if on else "x.rc.off")
+        s.reanchor("v")
+
+    def record(self, value, levels):
+        return {"v_node": value("v")[:, 0]}
+
+
+class _DelayedInverter(Part):
+    """Its input inverted, ``delay_s`` later (test part)."""
+
+    def __init__(self, name, delay_s):
+        super().__init__(name)
+        self.ports = (Port("in", "level", "in", on_change=self._changed),
+                      Port("out", "level", "out"))
+        self.io.update({"in": False, "out": True})
+        self.delay_s = delay_s
+
+    def _changed(self, s, level):
+        s.schedule(self.delay_s, lambda sc: sc.set("out", not level))
+
+
+def test_the_engine_solves_a_board_it_was_never_told_about():
+    """An RC node, a Schmitt input and a delay fed back to the node: a relaxation
+    oscillator. Its edges are the closed-form RC crossings plus the delay."""
+    r, c, vs, hi, lo, d = 1e3, 1e-6, 5.0, 3.0, 1.0, 1e-4
+    board = Board([_RcNode("rc", r, c, vs), LogicInput("schmitt", hi, lo),
+                   _DelayedInverter("inv", d)],
+                  [("rc.v", "schmitt.in"), ("schmitt.out", "inv.in"), ("inv.out", "rc.on")],
+                  sensors={"temp": "rc.v"})
+    sim = Simulator(board)  # the inverter's output starts high: the node charges
+    sim.advance_to(0.02)
+    tau = r * c
+    ev = sim.events
+    on, off = ev.of_kind("x.rc.on"), ev.of_kind("x.rc.off")
+    # Charging from 0 V: the input reaches `hi` at -tau ln(1 - hi/vs), the node stops
+    # charging `d` later; it then decays from that value, crosses `lo`, and so on.
+    v_top = vs + (hi - vs) * math.exp(-d / tau)
+    t_up = -tau * math.log(1.0 - hi / vs)
+    t_down = tau * math.log(v_top / lo)
+    assert off[0].t_s == pytest.approx(t_up + d, abs=1e-12)
+    assert on[0].t_s == pytest.approx(t_up + d + t_down + d, abs=1e-12)
+    v_bottom = lo * math.exp(-d / tau)
+    period = tau * math.log((vs - v_bottom) / (vs - hi)) + d + t_down + d
+    assert off[2].t_s - off[1].t_s == pytest.approx(period, abs=1e-12)
+    res = sim.finish()
+    assert res.trace.names == ("v_node",) and res.trace["v_node"].max() <= v_top + 1e-12
+    np.testing.assert_allclose(sim.predict_temp_c([sim.t_s]), sim.value("v"), rtol=1e-15)
