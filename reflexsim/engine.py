@@ -273,6 +273,9 @@ class Simulator:
             part = board.by_name[pname]
             for local in part.states:
                 self._followers[g].append((part, local, port))
+        #: (part name, discrete input) -> the transition its change causes
+        self._handlers = {(part.name, port.name): port.on_change for part in board.parts
+                          for port in part.ports if port.direction == "in"}
         self._pins = board.pins
         self._sensor = board.sensors
         #: Parts that record signals (their levels are noted per segment).
@@ -335,7 +338,7 @@ class Simulator:
         if port in io and io[port] == value:
             return
         io[port] = value
-        handler = part.port(port).on_change
+        handler = self._handlers[(part.name, port)]
         if handler is not None:
             handler(self._scopes[part.name], value)
 
