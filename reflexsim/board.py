@@ -31,7 +31,7 @@ from .blocks import hbridge as hb
 from .blocks import thermal as th
 from .blocks import thermistor as ntc
 from .blocks import timer555 as t555
-from .hybrid import Board, LogicInput, Threshold, register_builder
+from .hybrid import Board, LogicInput, Part, Threshold, register_builder
 from .params import BoardParams
 
 __all__ = ["ReflexBoard", "paper_board", "Threshold", "SIGNALS", "WIRES", "PINS", "SENSORS"]
@@ -101,11 +101,15 @@ class ReflexBoard(Board):
         s, sc = p.supply, p.scenario
         self.v_logic = s.logic_v
         self.divider = ntc.NtcDivider(p.thermistor, s.logic_v, p.comparator.bias_current_a)
-        parts = {
+        thermal = th.BeadThermal("thermal", p.thermal, self.divider, sc.object_temp_c,
+                                 sc.ambient_c)
+        comp = cmp.Comparator("comparator", p.comparator, s.logic_v, self.divider)
+        motor = grp.GripperDrive("motor", p.motor, p.gripper, sc.object_width_m,
+                                 sc.release_clearance_m)
+        parts: dict[str, Part] = {
             "contact": grp.ObjectContact("contact", sc.contact_s, sc.object_temp_c),
-            "thermal": th.BeadThermal("thermal", p.thermal, self.divider, sc.object_temp_c,
-                                      sc.ambient_c),
-            "comparator": cmp.Comparator("comparator", p.comparator, s.logic_v, self.divider),
+            "thermal": thermal,
+            "comparator": comp,
             "node": cmp.OpenCollectorNode("node", p.comparator, s.logic_v),
             "timer555": t555.Timer555("timer555", p.timer555),
             "fet_inverter": fet.FetInverter("fet_inverter", p.fet, s.logic_v),
@@ -115,20 +119,18 @@ class ReflexBoard(Board):
             "q_sense": LogicInput("q_sense", p.brain.input_rise_v, p.brain.input_fall_v,
                                   False),
             "hbridge": hb.OverrideBridge("hbridge", p.hbridge, s.motor_v),
-            "motor": grp.GripperDrive("motor", p.motor, p.gripper, sc.object_width_m,
-                                      sc.release_clearance_m),
+            "motor": motor,
         }
         for part in extra_parts:
             parts[part.name] = part
         dropped = set(drop_wires)
         wires = [w for w in WIRES if w not in dropped] + list(extra_wires)
         order = list(parts.values())
-        comp = parts["comparator"]
         self.v_trip, self.v_release = comp.v_trip, comp.v_release
         self.t_trip_c, self.t_release_c = comp.t_trip_c, comp.t_release_c
-        self.thermal = parts["thermal"]
-        self.gpr = parts["motor"].gpr
-        self._motor = parts["motor"]
+        self.thermal = thermal
+        self.gpr = motor.gpr
+        self._motor = motor
         if trace is None:
             known = {n for n, _ in SIGNALS}
             trace = [n for n, _ in SIGNALS] + [n for part in order for n, _ in part.signals

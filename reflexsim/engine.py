@@ -255,24 +255,24 @@ class Simulator:
                 fan[w.src].setdefault(w.src_port, []).append(
                     (board.by_name[w.dst], w.dst_port))
         for part in board.parts:  # watchers in part order, whatever the wiring order
-            for port in part.ports:
-                g = cont_src.get((part.name, port.name))
-                if g is not None:
-                    self._watchers[g].append((part, port.name))
+            for decl in part.ports:
+                src = cont_src.get((part.name, decl.name))
+                if src is not None:
+                    self._watchers[src].append((part, decl.name))
         self._scopes: dict[str, _Scope] = {}
         for part in board.parts:
             names = {local: self._global[(part.name, local)] for local in part.states}
-            for port in part.ports:
-                g = cont_src.get((part.name, port.name))
-                if g is not None:
-                    names[port.name] = g
+            for decl in part.ports:
+                src = cont_src.get((part.name, decl.name))
+                if src is not None:
+                    names[decl.name] = src
             self._scopes[part.name] = _Scope(self, part, names, fan[part.name])
         #: global state -> parts whose flows may follow its trajectory (part, own state, port)
         self._followers: dict[str, list[tuple[Part, str, str]]] = {g: [] for g in self._owner}
-        for (pname, port), g in cont_src.items():
+        for (pname, pport), src in cont_src.items():
             part = board.by_name[pname]
             for local in part.states:
-                self._followers[g].append((part, local, port))
+                self._followers[src].append((part, local, pport))
         #: (part name, discrete input) -> the transition its change causes
         self._handlers = {(part.name, port.name): port.on_change for part in board.parts
                           for port in part.ports if port.direction == "in"}
@@ -524,6 +524,7 @@ class Simulator:
                 self.n_scheduled += 1
                 cb()
             else:
+                assert name is not None and guard is not None  # a finite crossing has both
                 self.n_crossings += 1
                 self._fire(name, guard)
         self._record_to(t_target)
@@ -624,6 +625,7 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
                     sim.advance_to(quiet_to)
                     return sim.finish("settled")
                 sim.advance_to(max(t_ctl, sim.t_s))
+                assert controller is not None  # a finite action time comes from one
                 controller.act(sim)
                 continue
         else:
@@ -631,6 +633,7 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
         t_ctl = controller.next_action_s(sim, min(t_int, t_end_s)) if controller else math.inf
         if t_ctl <= min(t_int, t_end_s):
             sim.advance_to(max(t_ctl, sim.t_s))
+            assert controller is not None
             controller.act(sim)
         else:
             sim.advance_to(min(t_int, t_end_s))

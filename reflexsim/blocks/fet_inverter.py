@@ -147,7 +147,7 @@ class FetInverter(Part):
         self.supply_v = supply_v
         self.ports = (Port("gate", "continuous", "in", unit="V"),)
         self.on = False
-        self._cache = None  # (gate epoch, WindowedFlow, its start time)
+        self._cache: tuple | None = None  # (gate epoch, WindowedFlow, its start time)
         self._guard = {False: (up("fet.on", "gate", p.vgs_th_v, self._turn_on),),
                        True: (down("fet.off", "gate", p.vgs_th_v, self._turn_off),)}
         a, b = drain_flow(0.0, supply_v, p)
