@@ -180,6 +180,9 @@ class _Scope:
         self._sim.cancel(token)
 
     def emit(self, kind: str, **data: Any) -> None:
+        if kind not in self._part.emits:
+            raise SimulationError(self._part.name, self._sim.t_s,
+                                  f"emits {kind!r}, which it does not declare")
         self._sim.emit(kind, **data)
 
 

@@ -201,6 +201,8 @@ class Part:
     states: Mapping[str, tuple[str, ...]] = {}
     #: Recorded signals and their units (filled by subclasses).
     signals: tuple[tuple[str, str], ...] = ()
+    #: Event kinds the part emits (the solver refuses any other).
+    emits: tuple[str, ...] = ()
     #: Static continuous outputs: port name → (own state, ``f(x)`` of its value, shape
     #: (..., n) → (...)), e.g. a divider voltage as a function of the bead temperature.
     maps: Mapping[str, tuple[str, Callable[[np.ndarray], Any]]] = {}
@@ -381,6 +383,11 @@ class Board:
     def part(self, name: str) -> Part:
         """The part named ``name``."""
         return self.by_name[name]
+
+    @property
+    def emits(self) -> frozenset[str]:
+        """Every event kind the board's parts declare."""
+        return frozenset(k for p in self.parts for k in p.emits)
 
 
 #: Builders of a board from a parameter object, by the parameters' type (see

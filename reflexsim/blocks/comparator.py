@@ -167,6 +167,7 @@ class Comparator(Part):
         self.divider = divider
         self.ports = (Port("temp", "continuous", "in", unit="degC"),
                       Port("sink", "level", "out"))
+        self.emits = ("comparator.trip", "comparator.release")
         self.io["sink"] = False
         self.signals = ((f"v_threshold{label}", "V"),)
         self.v_trip = trip_threshold_v(supply_v, p)

@@ -91,6 +91,7 @@ class ObjectContact(Part):
         super().__init__(name)
         self.contact_s = contact_s
         self.object_temp_c = object_temp_c
+        self.emits = ("contact.start", "contact.end")
         self.ports = (Port("contact", "level", "out"),
                       Port("released", "level", "in", on_change=self._released))
         self.io.update(contact=contact_s <= 0.0, released=False)
@@ -137,6 +138,7 @@ class GripperDrive(Part):
                  object_width_m: float, release_clearance_m: float) -> None:
         super().__init__(name)
         self.p = p_motor
+        self.emits = ("release.clear", "motor.stall")
         self.ports = (Port("drive", "value", "in", on_change=self._drive),
                       Port("released", "level", "out"),
                       Port("gap_m", "continuous", "out", unit="m"))

@@ -115,6 +115,7 @@ class OverrideBridge(Part):
     """
 
     signals = (("cmd1", "1"), ("cmd2", "1"), ("in1", "1"), ("in2", "1"))
+    emits = ("override.on", "override.off", "bridge.state", "reflex.fired")
 
     def __init__(self, name: str, p: HBridgeParams, motor_v: float) -> None:
         super().__init__(name)

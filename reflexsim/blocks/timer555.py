@@ -146,6 +146,7 @@ class Timer555(Part):
 
     states = {"vcap": ("v_cap",), "vq": ("v_q",)}
     signals = (("v_cap", "V"), ("v_q", "V"), ("reset_n", "1"))
+    emits = ("monostable.fire", "monostable.end", "monostable.reset", "monostable.reset_release")
 
     def __init__(self, name: str, p: Timer555Params) -> None:
         super().__init__(name)

@@ -11,7 +11,7 @@ import pytest
 
 from reflexsim.blocks.comparator import OpenCollectorNode
 from reflexsim.board import PINS, SENSORS, WIRES, ReflexBoard, paper_board
-from reflexsim.engine import Simulator
+from reflexsim.engine import SimulationError, Simulator
 from reflexsim.hybrid import Board, LogicInput, Part, Port, affine, build_board
 
 PKG = Path(__file__).resolve().parents[2] / "reflexsim"
@@ -127,6 +127,7 @@ class _RcNode(Part):
 
     states = {"v": ("v_node",)}
     signals = (("v_node", "V"),)
+    emits = ("x.rc.on", "x.rc.off")
 
     def __init__(self, name, r_ohm, c_f, v_s):
         super().__init__(name)
@@ -160,6 +161,19 @@ class _DelayedInverter(Part):
 
     def _changed(self, s, level):
         s.schedule(self.delay_s, lambda sc: sc.set("out", not level))
+
+
+def test_a_part_emits_only_what_it_declares(board):
+    sim = Simulator(paper_board(board), record=False)
+    with pytest.raises(SimulationError, match="timer555 at t = 0 s: emits 'comparator.trip', "
+                                              "which it does not declare"):
+        sim._scopes["timer555"].emit("comparator.trip")
+
+
+def test_the_boards_events_are_the_ones_its_parts_declare(race):
+    declared = paper_board(race.params).emits
+    for res in (race.reflex_run, race.brain_run):
+        assert {e.kind for e in res.events if e.source == "board"} <= declared
 
 
 def test_the_engine_solves_a_board_it_was_never_told_about():
