@@ -24,9 +24,9 @@ import numpy as np
 from .blocks import comparator as cmp
 from .blocks import thermistor as ntc
 from .brain import ADC_COUNTS, firmware_constants
-from .engine import simulate
 from .errors import UserError
 from .params import BoardParams, ParameterError, field_spec, with_value
+from .simulate import simulate
 
 __all__ = [
     "TuneResult",

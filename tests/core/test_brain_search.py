@@ -9,7 +9,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from reflexsim import brain
-from reflexsim.engine import simulate
+from reflexsim.simulate import simulate
 from reflexsim.params import BoardParams, ParameterError, with_value
 
 

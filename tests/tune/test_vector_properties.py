@@ -9,7 +9,7 @@ import numpy as np
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from reflexsim.engine import simulate
+from reflexsim.simulate import simulate
 from reflexsim.params import BoardParams, with_value
 from reflexsim.vector import reflex_batch
 
