@@ -196,7 +196,6 @@ def run(quick: bool = False) -> dict:
     reps = 2 if quick else 5
     board = BoardParams()
     out = _side_by_side(quick)
-    from reflexsim.race import run_race
 
     out["race_wall_s_with_trace"] = best_of(lambda: run_race(board), reps)
     out["race_events"] = _events_per_race()

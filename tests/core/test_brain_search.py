@@ -9,8 +9,8 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from reflexsim import brain
-from reflexsim.simulate import simulate
 from reflexsim.params import BoardParams, ParameterError, with_value
+from reflexsim.simulate import simulate
 
 
 def _events(p: BoardParams) -> list[tuple[float, str]]:
