@@ -3,13 +3,18 @@
 - ``learn_30_configs_s``: one 30-configuration run of Algorithm 1 (fastest, median, max);
 - ``heatmap_s``: one 15×15 thought experiment from a loaded model (``heatmap --model``):
   median of the seeds' (goal: ≤ 2 s);
-- per seed set (``seeds_0_9`` were used while choosing the settings; ``seeds_10_19`` and
-  ``seeds_20_29`` were not; 1 seed when quick):
+- per seed set (``seeds_0_9`` were used while choosing the settings; ``seeds_100_109`` and
+  ``seeds_1000_1009`` were not; 1 seed when quick):
   ``latter_half_perfect`` per seed and how many reach 14 of 15 (goal: ≥ 9 of 10);
   heatmap IoU and hot/other plate means and how many have IoU ≥ 0.7 with
   ``off_mean < on_mean`` (goal: ≥ 9 of 10); the learned boundary minus the board's simulated
   trip temperature at the grasp duration, and how many are within 5 K (goal: all);
-  the agreement with the board on held-out grasps.
+  the agreement with the board on held-out grasps;
+- per seed set, what the goals ask of any detector (ideal references, no training): the IoU of
+  :class:`~reflexsim.learn.evaluate.IdealDetector` on the same test scene and how many reach
+  the heatmap goal; the test scene's plate nearest the board's boundary (K from it); how
+  many seeds reach 14 of 15 with the board's own verdict moved by ±1 K and ±2 K
+  (:func:`~reflexsim.learn.evaluate.ideal_latter_half`, the worse of the two signs).
 """
 
 from __future__ import annotations
@@ -20,8 +25,14 @@ import time
 from pathlib import Path
 
 from reflexsim.learn.classifier import ThinDetector
-from reflexsim.learn.cli import evaluate_heatmap, train
-from reflexsim.learn.evaluate import agreement, held_out_scenes, learned_boundary_c
+from reflexsim.learn.cli import evaluate_heatmap, test_scene, train
+from reflexsim.learn.evaluate import (
+    IdealDetector,
+    agreement,
+    held_out_scenes,
+    ideal_latter_half,
+    learned_boundary_c,
+)
 from reflexsim.learn.pain import PainSensor
 
 CONFIGS = 30
@@ -30,6 +41,29 @@ IOU_GOAL = 0.7
 BOUNDARY_GOAL_K = 5.0
 SEEDS_GOAL = 9  # of 10
 HEATMAP_S_GOAL = 2.0
+#: Boundary shifts (K) of the ideal verdicts of the latter-half reference.
+IDEAL_SHIFTS_K = (1.0, 2.0)
+
+
+def _ideal_block(seeds, out: dict, key: str, sensor: PainSensor) -> None:
+    truth = sensor.boundary_c()
+    ious, ok, margins = [], 0, []
+    for seed in seeds:
+        scene = test_scene(seed, 0, sensor)
+        _, _, score, _ = evaluate_heatmap(IdealDetector(scene, sensor), seed, sensor)
+        ious.append(round(score["iou"], 3))
+        ok += score["iou"] >= IOU_GOAL and score["off_mean"] < score["on_mean"]
+        margins.append(round(min(abs(p.temp_c - truth) for p in scene.plates), 2))
+    out[f"ideal_heatmap_iou_{key}"] = ious
+    out[f"seeds_ideal_heatmap_ok_{key}"] = f"{ok}/{len(ious)}"
+    out[f"test_plate_margin_k_{key}"] = margins
+    shifts = [s * d for d in IDEAL_SHIFTS_K for s in (1.0, -1.0)]
+    per_seed = [ideal_latter_half(seed, sensor, shifts, CONFIGS) for seed in seeds]
+    for j, d in enumerate(IDEAL_SHIFTS_K):
+        worst = [min(v[2 * j], v[2 * j + 1]) for v in per_seed]
+        n = sum(w >= LATTER_GOAL for w in worst)
+        out[f"ideal_latter_half_shift_{d:g}k_{key}"] = worst
+        out[f"seeds_ideal_latter_half_ge_14_shift_{d:g}k_{key}"] = f"{n}/{len(worst)}"
 
 
 def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor) -> dict:
@@ -71,11 +105,13 @@ def run(quick: bool) -> dict:
     sensor = PainSensor()
     out: dict = {"board_boundary_c": round(sensor.boundary_c(), 3), "grasp_s": sensor.grasp_s}
     timing: dict = {"learn": [], "heatmap": []}
-    blocks = {"seed_10": range(10, 11)} if quick else {
-        "seeds_0_9": range(10), "seeds_10_19": range(10, 20), "seeds_20_29": range(20, 30)}
+    blocks = {"seed_100": range(100, 101)} if quick else {
+        "seeds_0_9": range(10), "seeds_100_109": range(100, 110),
+        "seeds_1000_1009": range(1000, 1010)}
     verdicts = {}
     for key, seeds in blocks.items():
         v = _seed_block(seeds, out, key, timing, sensor)
+        _ideal_block(seeds, out, key, sensor)
         need = SEEDS_GOAL * v["n"] // 10
         verdicts[f"{key}_latter_half_ge_14_on_9_of_10"] = v["latter"] >= need
         verdicts[f"{key}_heatmap_iou_ge_0.7_on_9_of_10"] = v["heat"] >= need

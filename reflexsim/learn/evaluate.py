@@ -9,6 +9,18 @@ grasp of each object would do and compares with the detector's belief.
   standing on plates crosses :data:`HOT_PROBABILITY`, everything else in the pictures held
   fixed (:func:`~.scenes.rerender`): the boundary the classifier learned, to compare with
   the board's :func:`~.pain.pain_boundary_c`.
+
+What the goals can ask of any detector, measured with ideal ones that read the ground truth
+(references for the goals, independent of the learned model):
+
+- :class:`IdealDetector`: a :class:`~.classifier.HotDetector` whose belief in a marker is 1
+  exactly when its grasp point lies on a plate that hurts (0 otherwise); run through
+  :func:`~.heatmap.thought_experiment` and :func:`~.heatmap.score_heatmap`, it gives the IoU
+  a belief that is right at every paste point reaches through the 15×15 grid's smoothing and
+  threshold.
+- :func:`ideal_latter_half`: the latter-half score (configurations assessed perfectly) of a
+  verdict that is the board's own with its boundary moved by ``shift_k``: how precisely the
+  boundary must be learned for the 14-of-15 goal, given the temperatures the scenes draw.
 """
 
 from __future__ import annotations
@@ -17,13 +29,15 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .classifier import ThinDetector
-from .detect import detect_markers
+from .classifier import HotDetection, ThinDetector, TrainingImage
+from .detect import detect_markers, enlarge
+from .features import BOX_SCALE
 from .pain import PainSensor
 from .scenes import Scene, SceneSpec, generate_scene, rerender
 
 __all__ = ["HOT_PROBABILITY", "HELD_OUT_BASE", "held_out_scenes", "agreement",
-           "belief_curve", "learned_boundary_c", "BOUNDARY_PROBE_TOL_K"]
+           "belief_curve", "learned_boundary_c", "BOUNDARY_PROBE_TOL_K", "IdealDetector",
+           "ideal_latter_half"]
 
 #: Belief at which the detector calls an object hot (a classifier's even odds).
 HOT_PROBABILITY = 0.5
@@ -122,3 +136,72 @@ def learned_boundary_c(detector: ThinDetector, scenes: Sequence[Scene], *,
         else:
             lo = mid
     return 0.5 * (lo + hi)
+
+
+class IdealDetector:
+    """A detector that knows one scene's plates and which of them hurt (a reference).
+
+    Parameters
+    ----------
+    scene : Scene
+        The scene whose plates are judged (the heatmap's test scene).
+    sensor : PainSensor
+        The board: a plate hurts iff a grasp of an object at its temperature does.
+
+    Every green marker in an image is reported, with confidence 1 if its grasp point (the
+    marker's centre, px) lies on a plate that hurts and 0 otherwise. It is never trained.
+    """
+
+    def __init__(self, scene: Scene, sensor: PainSensor) -> None:
+        hurts = sensor.pain([p.temp_c for p in scene.plates])
+        self._hot = [p for p, h in zip(scene.plates, hurts, strict=True) if h]
+
+    @property
+    def trained(self) -> bool:
+        return True
+
+    def belief(self, x: float, y: float) -> float:
+        """1.0 if the point ``(x, y)`` px lies on a plate that hurts, else 0.0."""
+        return float(any(np.hypot(x - p.cx, y - p.cy) <= p.radius_px for p in self._hot))
+
+    def detect(self, images: Sequence[np.ndarray]) -> list[list[HotDetection]]:
+        return [[HotDetection(enlarge(m.box, BOX_SCALE), self.belief(m.grasp_x, m.grasp_y))
+                 for m in detect_markers(img)] for img in images]
+
+    def fit(self, dataset: Sequence[TrainingImage], *, seed: int):
+        raise TypeError("an IdealDetector reads the ground truth; it is not trained")
+
+    def state(self):
+        return None
+
+    def load_state(self, state) -> None:
+        return None
+
+
+def ideal_latter_half(seed: int, sensor: PainSensor, shifts_k: Sequence[float],
+                      configs: int = 30) -> list[int]:
+    """Per shift (K) of ``shifts_k``: configurations of the latter half of a run with ``seed``
+    that the verdict "hot iff the grasp of an object ``shift`` K cooler would hurt" (the
+    board's boundary moved up by ``shift``; negative: down) assesses perfectly, i.e. agrees
+    with the board on every detected object.
+
+    The scenes are those :func:`~.loop.run_learning` draws for ``seed``; a detected marker
+    that holds no block counts as a grasp at the ambient (as :class:`~.loop.Robot` does).
+    """
+    from .loop import scene_seed
+
+    half = configs // 2
+    temps, owner = [], []
+    for k in range(half, configs):
+        scene = generate_scene(scene_seed(seed, k))
+        for m in detect_markers(scene.image):
+            o = scene.object_at(m.grasp_x, m.grasp_y)
+            temps.append(o.temp_c if o is not None else scene.spec.ambient_c)
+            owner.append(k)
+    hurts = np.asarray(sensor.pain(temps), dtype=bool)
+    owner_a = np.asarray(owner, dtype=int)
+    out = []
+    for d in shifts_k:
+        believed = np.asarray(sensor.pain([t - float(d) for t in temps]), dtype=bool)
+        out.append((configs - half) - len(set(owner_a[hurts != believed].tolist())))
+    return out
