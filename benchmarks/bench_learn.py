@@ -8,11 +8,13 @@
   ``latter_half_perfect`` per seed and how many reach 14 of 15 (goal: ≥ 9 of 10);
   heatmap IoU and hot/other plate means and how many have IoU ≥ 0.7 with
   ``off_mean < on_mean`` (goal: ≥ 9 of 10); the learned boundary minus the board's simulated
-  trip temperature at the grasp duration, and how many are within 5 K (goal: all);
-  the agreement with the board on held-out grasps;
+  trip temperature at the grasp duration, and how many are within 5 K (goal: all) and
+  within 1 K (what the ideal references below ask for); the agreement with the board on
+  held-out grasps;
 - per seed set, what the goals ask of any detector (ideal references, no training): the IoU of
   :class:`~reflexsim.learn.evaluate.IdealDetector` on the same test scene and how many reach
-  the heatmap goal; the test scene's plate nearest the board's boundary (K from it); how
+  the heatmap goal; the test scene's plate nearest the board's boundary (K from it) and how
+  many test scenes have one within 2 K; how
   many seeds reach 14 of 15 with the board's own verdict moved by ±1 K and ±2 K
   (:func:`~reflexsim.learn.evaluate.ideal_latter_half`, the worse of the two signs).
 """
@@ -43,6 +45,11 @@ SEEDS_GOAL = 9  # of 10
 HEATMAP_S_GOAL = 2.0
 #: Boundary shifts (K) of the ideal verdicts of the latter-half reference.
 IDEAL_SHIFTS_K = (1.0, 2.0)
+#: A test-scene plate this close to the board's boundary (K) is within the reach of a
+#: learned boundary's error (the ideal verdicts above lose configurations at 1-2 K).
+NEAR_BOUNDARY_K = 2.0
+#: The boundary precision the ideal references ask for (K).
+PRECISE_K = 1.0
 
 
 def _ideal_block(seeds, out: dict, key: str, sensor: PainSensor) -> None:
@@ -57,6 +64,8 @@ def _ideal_block(seeds, out: dict, key: str, sensor: PainSensor) -> None:
     out[f"ideal_heatmap_iou_{key}"] = ious
     out[f"seeds_ideal_heatmap_ok_{key}"] = f"{ok}/{len(ious)}"
     out[f"test_plate_margin_k_{key}"] = margins
+    near = sum(m < NEAR_BOUNDARY_K for m in margins)
+    out[f"test_scenes_plate_within_{NEAR_BOUNDARY_K:g}k_{key}"] = f"{near}/{len(margins)}"
     shifts = [s * d for d in IDEAL_SHIFTS_K for s in (1.0, -1.0)]
     per_seed = [ideal_latter_half(seed, sensor, shifts, CONFIGS) for seed in seeds]
     for j, d in enumerate(IDEAL_SHIFTS_K):
@@ -97,6 +106,8 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor) ->
     out[f"seeds_heatmap_ok_{key}"] = f"{n_heat}/{len(ious)}"
     out[f"boundary_error_k_{key}"] = edges
     out[f"seeds_boundary_within_5k_{key}"] = f"{n_edge}/{len(edges)}"
+    n_fine = sum(e is not None and abs(e) <= PRECISE_K for e in edges)
+    out[f"seeds_boundary_within_{PRECISE_K:g}k_{key}"] = f"{n_fine}/{len(edges)}"
     out[f"agreement_{key}"] = agree
     return {"latter": n_latter, "heat": n_heat, "edge": n_edge, "n": len(perfect)}
 
