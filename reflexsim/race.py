@@ -160,8 +160,9 @@ def path_times(result: SimResult, path: str, *, gap_end_m: float | None = None) 
                   f"at the {p.scenario.ambient_c:g} °C ambient")
     elif release is not None:
         outcome = "released"
-        reason = (f"released at {release.t_s:.6f} s, {actor} first "
-                  f"({(release.t_s - drive) * 1e3:.2f} ms after the first opening drive)")
+        after = (f" ({(release.t_s - drive) * 1e3:.2f} ms after the first opening drive)"
+                 if drive is not None else "")
+        reason = f"released at {release.t_s:.6f} s, {actor} first{after}"
     elif drive is None and trip is None and not events.has("brain.detect"):
         if result.stopped_by == "settled":
             outcome, reason = "no_trip", _settle_reason(p, path)
@@ -245,11 +246,14 @@ def race_summary(reflex: PathTimes, brain: PathTimes, params: BoardParams, engin
     ``speedup_total`` the same from contact; both are defined whenever both runs released.
     """
     motion = total = None
-    if reflex.outcome == "released" and brain.outcome == "released":
-        motion = _ratio(brain.release_s - brain.drive_s, reflex.release_s - reflex.drive_s)
+    b_rel, r_rel, b_drv, r_drv = brain.release_s, reflex.release_s, brain.drive_s, reflex.drive_s
+    if (reflex.outcome == "released" and brain.outcome == "released" and None not in
+            (b_rel, r_rel, b_drv, r_drv)):  # a release always follows an opening drive
+        assert b_rel is not None and r_rel is not None  # (for the type checker)
+        assert b_drv is not None and r_drv is not None
+        motion = _ratio(b_rel - b_drv, r_rel - r_drv)
         if reflex.contact_s is not None and brain.contact_s is not None:
-            total = _ratio(brain.release_s - brain.contact_s,
-                           reflex.release_s - reflex.contact_s)
+            total = _ratio(b_rel - brain.contact_s, r_rel - reflex.contact_s)
     return {
         "engine": engine,
         "reflex": reflex.to_dict(),

@@ -87,9 +87,9 @@ def drain_current_a(vgs_v, vds_v, p: FetInverterParams):
             and isinstance(p.vgs_th_v, float)):  # the ODE solver's hot path
         vov, vds = max(vgs_v - p.vgs_th_v, 0.0), max(vds_v, 0.0)
         return float(_channel_current(vov, vds, beta, rs))
-    vov = np.maximum(np.asarray(vgs_v, dtype=float) - p.vgs_th_v, 0.0)
-    vds = np.maximum(np.asarray(vds_v, dtype=float), 0.0)
-    return _channel_current(vov, vds, beta, rs)
+    vov_a = np.maximum(np.asarray(vgs_v, dtype=float) - p.vgs_th_v, 0.0)
+    vds_a = np.maximum(np.asarray(vds_v, dtype=float), 0.0)
+    return _channel_current(vov_a, vds_a, beta, rs)
 
 
 def drain_dvdt(v, vgs_v, supply_v: float, p: FetInverterParams):

@@ -154,12 +154,12 @@ class ThinDetector:
 
     params: ThinParams = field(default_factory=ThinParams)
     seed: int = 0
-    _w: _Weights | None = None
-    _cols: np.ndarray | None = None
+    _w: _Weights = field(init=False, repr=False)
+    _cols: np.ndarray = field(init=False, repr=False)
     _trained: bool = False
     _cache: dict[int, _Cached] = field(default_factory=dict)
-    _mu: np.ndarray | None = None
-    _sd: np.ndarray | None = None
+    _mu: np.ndarray = field(init=False, repr=False)
+    _sd: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x7A1]))
@@ -264,8 +264,8 @@ class ThinDetector:
         meta = {"format": MODEL_FORMAT, "params": asdict(self.params), "seed": self.seed,
                 "trained": self._trained, "features": feature_names()}
         with path.open("wb") as fh:
-            np.savez(fh, meta=np.array(json.dumps(meta)),
-                     **{f"w{k}": a for k, a in enumerate(self.state()[1])})
+            arrays: dict[str, Any] = {f"w{k}": a for k, a in enumerate(self.state()[1])}
+            np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
         return path
 
     @classmethod

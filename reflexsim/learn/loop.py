@@ -51,6 +51,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from ..validation import ParameterError, check_fields, choice, param
 from .augment import Augmentation, AugmentParams, apply_augmentation, draw_augmentation
@@ -115,14 +116,13 @@ def _pick_value(p: np.ndarray, q: QTable) -> np.ndarray:
     return p * q.hot() + (1.0 - p) * q.cold()
 
 
-def predicted_reward(a: Sequence[int], p: Sequence[float], q: QTable) -> float:
+def predicted_reward(a: ArrayLike, p: ArrayLike, q: QTable) -> float:
     """Eq. (1): ``R_pred = sum_i r(a_i, p_i, Q)``, ``r = p q_hot + (1 - p) q_cold`` if picked."""
-    a = np.asarray(a, dtype=bool)
-    p = np.asarray(p, dtype=float)
-    return float(np.sum(np.where(a, _pick_value(p, q), 0.0)))
+    picked = np.asarray(a, dtype=bool)
+    return float(np.sum(np.where(picked, _pick_value(np.asarray(p, dtype=float), q), 0.0)))
 
 
-def optimal_actions(p: Sequence[float], q: QTable) -> np.ndarray:
+def optimal_actions(p: ArrayLike, q: QTable) -> np.ndarray:
     """Eq. (2): the reward is a sum over objects, so pick iff ``r(1, p_i) >= r(0, p_i) = 0``."""
     return (_pick_value(np.asarray(p, dtype=float), q) >= 0.0).astype(int)
 
@@ -132,12 +132,12 @@ def epsilon(n: int, gamma: float) -> float:
     return math.exp(-gamma * n)
 
 
-def epsilon_greedy(a_opt: Sequence[int], eps: float, rng: np.random.Generator) -> np.ndarray:
+def epsilon_greedy(a_opt: ArrayLike, eps: float, rng: np.random.Generator) -> np.ndarray:
     """Eq. (3): per object the optimal action with probability 1 - eps, else a random one."""
-    a_opt = np.asarray(a_opt, dtype=int)
-    explore = rng.random(a_opt.size) < eps
-    random_a = rng.integers(0, 2, a_opt.size)
-    return np.where(explore, random_a, a_opt)
+    best = np.asarray(a_opt, dtype=int)
+    explore = rng.random(best.size) < eps
+    random_a = rng.integers(0, 2, best.size)
+    return np.where(explore, random_a, best)
 
 
 def scene_seed(seed: int, k: int) -> int:

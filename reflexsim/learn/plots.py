@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from matplotlib.figure import Figure
@@ -73,7 +74,7 @@ def plot_learning(run: LearningRun, path: str | Path) -> Path:
     return path
 
 
-def _overlay(ax, scene: Scene, heat: Heatmap, title: str, plate_hot) -> object:
+def _overlay(ax, scene: Scene, heat: Heatmap, title: str, plate_hot) -> Any:
     ax.imshow(scene.image)
     im = ax.imshow(heat.pixels, cmap="inferno", alpha=0.55, vmin=0.0, vmax=1.0)
     ax.contour(heat.pixels, levels=[HEAT_THRESHOLD], colors="cyan", linewidths=0.8)
@@ -105,7 +106,8 @@ def plot_heatmaps(items: Sequence[tuple[Scene, Heatmap, str]], path: str | Path,
         ax.set_axis_off()
     fig.tight_layout(rect=(0.0, 0.06, 0.92, 1.0))
     cax = fig.add_axes((0.93, 0.15, 0.015, 0.7))
-    fig.colorbar(im, cax=cax, label="belief P(hot)")
+    if im is not None:
+        fig.colorbar(im, cax=cax, label="belief P(hot)")
     handles = [Line2D([], [], color="grey", lw=1.2, ls="-", label="plate: grasp hurts (board)"),
                Line2D([], [], color="grey", lw=1.2, ls="--", label="plate: grasp does not hurt"),
                Line2D([], [], color="cyan", lw=1.2,

@@ -34,7 +34,7 @@ from __future__ import annotations
 import bisect
 import math
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 from ..engine import SimResult, Simulator, run
 from ..params import BoardParams, McuParams
@@ -42,6 +42,9 @@ from .build import build_firmware
 from .schedule import adc_schedule
 from .shim import STOP_PIN, STOP_SAMPLE
 from .simavr import ADMUX_ADDR, Mcu, PinChange, simavr_millivolts
+
+if TYPE_CHECKING:
+    from ..board import ReflexBoard
 
 __all__ = ["FirmwareBrain", "simulate_cosim", "cosim_path", "PIN_MAP", "FIRMWARE_KINDS",
            "recorded_stimulus", "replay_free_running"]
@@ -267,7 +270,7 @@ class FirmwareBrain:
             # applied: the board's trajectory there is known.
             t_s = cycle / self.f
             temp = float(sim.predict_temp_c([t_s])[0])
-            self._raise_adc(t_s, temp, float(sim.board.divider_v(temp)))
+            self._raise_adc(t_s, temp, float(cast("ReflexBoard", sim.board).divider_v(temp)))
         else:  # an edge or a board event comes first: the engine must get there first
             self._push(cycle, "adc", 0)
 

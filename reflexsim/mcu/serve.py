@@ -29,7 +29,7 @@ import time
 import tty
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import IO
+from typing import IO, TYPE_CHECKING, cast
 
 import numpy as np
 
@@ -41,6 +41,9 @@ from ..validation import ParameterError
 from .control import CONTROL_HELP
 from .cosim import FirmwareBrain
 from .simavr import pin_id
+
+if TYPE_CHECKING:
+    from ..board import ReflexBoard
 
 __all__ = ["Scenario", "EmulatedNano", "PtyPort", "TcpPort", "serve", "CONTROL_HELP",
            "SLICE_S", "SCENARIO_FIELDS", "check_scenario_value", "scenario_board",
@@ -144,7 +147,7 @@ class EmulatedNano:
         if old is not None:
             self.board_events.extend(old.events)
             temp = float(old.value("temp")[0])
-            if temp < sim.board.t_trip_c - TRIP_GUARD_K:
+            if temp < cast("ReflexBoard", sim.board).t_trip_c - TRIP_GUARD_K:
                 sim.reanchor("temp", np.array([temp]))
             for pin, name in self.brain.pin_map.items():
                 sim.set_pin(name, self._pin_now(pin))

@@ -133,3 +133,22 @@ def test_arrows_point_down(importers, forbidden, why):
     bad = sorted(f"{m} -> {t}" for m, targets in g.items() if _under(m, importers)
                  and not _under(m, ("reflexsim.cli",)) for t in targets if _under(t, forbidden))
     assert bad == [], why
+
+
+def test_public_api_is_lazy_and_complete():
+    """``import reflexsim`` pulls in no numpy (the CLI's start-up depends on it), every name
+    of ``__all__`` resolves, and ``__all__`` lists exactly the names the module maps."""
+    import subprocess
+    import sys
+
+    code = ("import sys, reflexsim; heavy = [m for m in ('numpy', 'scipy', 'matplotlib') "
+            "if m in sys.modules]; print(heavy); "
+            "[getattr(reflexsim, n) for n in reflexsim.__all__]; print('ok')")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.split("\n")
+    assert out[0] == "[]" and out[1] == "ok"
+    import reflexsim
+
+    assert set(reflexsim.__all__) == set(reflexsim._API) | {"__version__"}
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        reflexsim.nope  # noqa: B018
