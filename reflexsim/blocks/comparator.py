@@ -21,8 +21,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from scipy.optimize import brentq
-
 from ..validation import check_fields, param
 
 __all__ = [
@@ -33,6 +31,12 @@ __all__ = [
     "response_delay_s",
     "output_flow",
 ]
+
+#: Newton iterations of the delay's charge equation (quadratic convergence from a start on the
+#: convex side: a dozen reach the rounding level; the cap only guards against a NaN input).
+NEWTON_MAX_ITER = 100
+#: Relative step at which the delay is taken as converged (a few ulps of the delay).
+DELAY_RTOL = 1e-15
 
 
 @dataclass(frozen=True, slots=True)
@@ -102,12 +106,17 @@ def response_delay_s(final_overdrive_v: float, tau_in_s: float, p: ComparatorPar
     if tau_in_s <= 0.0:
         return p.t_prop_s + q / final_overdrive_v
     vf, tau = final_overdrive_v, tau_in_s
-
-    def charge(t: float) -> float:
-        return vf * (t - tau * -math.expm1(-t / tau)) - q
-
-    hi = q / vf + tau
-    return p.t_prop_s + brentq(charge, 0.0, hi, xtol=1e-15, rtol=1e-12)
+    # The charge g(t) = V_f (t - τ (1 - e^(-t/τ))) - q is increasing and convex, and positive
+    # at q/V_f + τ: Newton's method from there descends monotonically onto the root, with no
+    # bracket and no overshoot (and no scipy on the race's start-up path).
+    t = q / vf + tau
+    for _ in range(NEWTON_MAX_ITER):
+        rise = -math.expm1(-t / tau)
+        step = (vf * (t - tau * rise) - q) / (vf * rise)
+        t -= step
+        if step <= DELAY_RTOL * t:
+            break
+    return p.t_prop_s + t
 
 
 def output_flow(sinking: bool, supply_v: float, p: ComparatorParams) -> tuple[float, float]:

@@ -78,6 +78,18 @@ def _channel_current(vov, vds, beta: float, rs: float):
     return np.where(vds - i_sat * rs < vov, beta * (vov * u - 0.5 * u * u), i_sat)
 
 
+def _channel_current_scalar(vov: float, vds: float, beta: float, rs: float) -> float:
+    """:func:`_channel_current` for floats, in plain ``math`` (the ODE solver's hot path calls
+    it some 200 times per turn-on; numpy on single floats costs 5 µs a call). A test holds it
+    equal to the array form."""
+    i_sat = 0.5 * beta * vov * vov
+    if vds - i_sat * rs >= vov:
+        return i_sat
+    bb = beta * rs * vov + 1.0
+    u = min(2.0 * vds / (bb + math.sqrt(max(bb * bb - 2.0 * beta * rs * vds, 0.0))), vov)
+    return beta * (vov * u - 0.5 * u * u)
+
+
 def drain_current_a(vgs_v, vds_v, p: FetInverterParams):
     """Drain current (A): 0 below threshold; the level-1 channel behind ``r_series_ohm``,
     linear region ``β(V_ov u − u²/2)`` at the channel voltage ``u``, ``β/2 · V_ov²`` in
@@ -86,7 +98,7 @@ def drain_current_a(vgs_v, vds_v, p: FetInverterParams):
     if (isinstance(vgs_v, float) and isinstance(vds_v, float)
             and isinstance(p.vgs_th_v, float)):  # the ODE solver's hot path
         vov, vds = max(vgs_v - p.vgs_th_v, 0.0), max(vds_v, 0.0)
-        return float(_channel_current(vov, vds, beta, rs))
+        return _channel_current_scalar(vov, vds, beta, rs)
     vov_a = np.maximum(np.asarray(vgs_v, dtype=float) - p.vgs_th_v, 0.0)
     vds_a = np.maximum(np.asarray(vds_v, dtype=float), 0.0)
     return _channel_current(vov_a, vds_a, beta, rs)
