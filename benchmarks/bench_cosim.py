@@ -31,6 +31,7 @@ import math
 import time
 from dataclasses import replace
 
+from reflexsim.board import paper_board
 from reflexsim.engine import Simulator
 from reflexsim.engine import run as run_engine
 from reflexsim.mcu.build import build_firmware
@@ -76,7 +77,7 @@ GOAL_COSIM_VS_FREE = 0.9
 def _cosim_host(p: BoardParams, elf) -> FirmwareBrain:
     """The co-simulation with every ADC sample served by the host."""
     brain = FirmwareBrain(elf, p, serve_in_c=False)
-    run_engine(Simulator(p, record=False), brain, p.scenario.duration_s)
+    run_engine(Simulator(paper_board(p), record=False), brain, p.scenario.duration_s)
     return brain
 
 
@@ -101,8 +102,8 @@ def run(quick: bool) -> dict:
         faithful &= m.pin_changes == brain.pin_log and m.replay_left == 0
         cosim.append(_wall(lambda: simulate_cosim(p, elf=elf, record=False,
                                                   until="duration"))[:2])
-        board.append(_wall(lambda: run_engine(Simulator(p, record=False), _EdgeReplay(edges),
-                                              t_sim))[:2])
+        board.append(_wall(lambda: run_engine(Simulator(paper_board(p), record=False),
+                                              _EdgeReplay(edges), t_sim))[:2])
         idle.append(_wall(lambda: Mcu(elf, vcc_v=p.supply.logic_v).run_until(t_sim))[:2])
         host.append(_wall(lambda: _cosim_host(p, elf))[:2])
     f, c, b, i, h = (min(x[0] for x in v) for v in (free, cosim, board, idle, host))

@@ -36,6 +36,7 @@ import math
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
+from ..board import paper_board
 from ..engine import SimResult, Simulator, run
 from ..params import BoardParams, McuParams
 from .build import build_firmware
@@ -413,7 +414,7 @@ def cosim_path(p: BoardParams, *, elf: str | Path | None = None, record: bool = 
     if until not in ("settled", "duration"):
         raise ValueError(f"until must be 'settled' or 'duration', not {until!r}")
     elf = elf or build_firmware(p).elf
-    sim = Simulator(p, record=record)
+    sim = Simulator(paper_board(p), record=record)
     brain = FirmwareBrain(elf, p)
     result = run(sim, brain, p.scenario.duration_s, stop_kinds=stop_kinds,
                  settle=until == "settled")

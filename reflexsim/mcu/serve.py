@@ -33,6 +33,7 @@ from typing import IO, TYPE_CHECKING, cast
 
 import numpy as np
 
+from ..board import paper_board
 from ..device import ProtocolError, parse_event_body, unframe
 from ..engine import Simulator
 from ..events import EventLog
@@ -43,7 +44,7 @@ from .cosim import FirmwareBrain
 from .simavr import pin_id
 
 if TYPE_CHECKING:
-    from ..board import ReflexBoard
+    from ..board import ReflexBoard  # noqa: F401  (the board paper_board builds)
 
 __all__ = ["Scenario", "EmulatedNano", "PtyPort", "TcpPort", "serve", "CONTROL_HELP",
            "SLICE_S", "SCENARIO_FIELDS", "check_scenario_value", "scenario_board",
@@ -139,8 +140,9 @@ class EmulatedNano:
         """A new board at the current time; ``None``: no object (ambient-temperature)."""
         old = getattr(self, "sim", None)
         now = old.t_s if old is not None else 0.0
-        sim = Simulator(scenario_board(self.board, self.scenario, contact_at_s=contact_at_s,
-                                       now_s=now), record=False)
+        sim = Simulator(paper_board(scenario_board(self.board, self.scenario,
+                                                   contact_at_s=contact_at_s, now_s=now)),
+                        record=False)
         sim.search_horizon_s = now + 1.0
         if now > 0.0:
             sim.advance_to(now)
