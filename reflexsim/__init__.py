@@ -25,14 +25,7 @@ Errors
 from __future__ import annotations
 
 import importlib
-from importlib.metadata import PackageNotFoundError
-from importlib.metadata import version as _dist_version
 from typing import TYPE_CHECKING, Any
-
-try:  # pyproject.toml is the only place the version is written
-    __version__ = _dist_version("reflexsim")
-except PackageNotFoundError:  # pragma: no cover - a source tree that was never installed
-    __version__ = "0+unknown"
 
 #: Public name → the module that defines it.
 _API: dict[str, str] = {
@@ -63,7 +56,19 @@ __all__ = [
 ]
 
 
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:  # pyproject.toml is the only place the version is written
+        return version("reflexsim")
+    except PackageNotFoundError:  # pragma: no cover - a source tree that was never installed
+        return "0+unknown"
+
+
 def __getattr__(name: str) -> Any:
+    if name == "__version__":  # read from the installed metadata on first use (23 ms)
+        globals()[name] = value = _version()
+        return value
     try:
         module = _API[name]
     except KeyError:
@@ -78,6 +83,7 @@ def __dir__() -> list[str]:
 
 
 if TYPE_CHECKING:  # what the names are, for type checkers and readers
+    __version__: str
     from .board import ReflexBoard, paper_board
     from .engine import SimResult, Simulator
     from .errors import (
