@@ -8,7 +8,7 @@
   warm; the baseline has no such cache;
 - with a trace: the same race recording every signal (this checkout only);
 - per event: the cold race's time over the events both runs of the race simulate;
-- cost growth: one board run (:func:`reflexsim.simulate.simulate`, whole duration) for simulated
+- cost growth: one board run (:func:`reflexsim.simulation.simulate`, whole duration) for simulated
   durations 0.5 → 20 s, hot (the object triggers the reflex and the brain) and cold (nothing
   happens): an exact event-driven engine costs the same however long the quiet stretch.
 """
@@ -30,7 +30,7 @@ from _timing import best_of
 
 from reflexsim.params import BoardParams
 from reflexsim.race import run_race
-from reflexsim.simulate import simulate
+from reflexsim.simulation import simulate
 
 DURATIONS_S = (0.5, 1.0, 2.0, 5.0, 10.0, 20.0)
 #: Main at the start of issue 11 (the "before" of its closing note).

@@ -36,11 +36,11 @@ _API: dict[str, str] = {
     **dict.fromkeys(["Board", "Part", "Port", "Threshold"], "reflexsim.hybrid"),
     **dict.fromkeys(["paper_board", "ReflexBoard"], "reflexsim.board"),
     **dict.fromkeys(["Simulator", "SimResult"], "reflexsim.engine"),
-    "simulate": "reflexsim.simulate",
+    "simulate": "reflexsim.simulation",
     "Trace": "reflexsim.trace",
     **dict.fromkeys(["Event", "EventLog"], "reflexsim.events"),
     **dict.fromkeys(["run_race", "RaceResult", "PathTimes"], "reflexsim.race"),
-    **dict.fromkeys(["tune", "TuneResult"], "reflexsim.tune"),
+    **dict.fromkeys(["tune", "TuneResult"], "reflexsim.tuning"),
     **dict.fromkeys(["run_montecarlo", "MonteCarloSpec", "MonteCarloResult"],
                     "reflexsim.montecarlo"),
     "reflex_batch": "reflexsim.vector",
@@ -110,7 +110,7 @@ if TYPE_CHECKING:  # what the names are, for type checkers and readers
         with_value,
     )
     from .race import PathTimes, RaceResult, run_race
-    from .simulate import simulate
+    from .simulation import simulate
     from .trace import Trace
-    from .tune import TuneResult, tune
+    from .tuning import TuneResult, tune
     from .vector import reflex_batch

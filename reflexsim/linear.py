@@ -47,6 +47,9 @@ ZERO_RATE = 1e-9
 #: ``XTOL_S + 4 ε t``, the resolution of a double at ~0.1–20 s of simulated time.
 XTOL_S = 1e-15
 _EPS = float(np.finfo(float).eps)
+#: Rounding margin of the window bounds of :func:`first_upward_crossing`, in ulps of the
+#: largest term: the sums behind each bound round to a few ulps each.
+BOUND_ULPS = 16.0
 _mul = operator.mul
 #: Iterations of :func:`illinois` before it halves the bracket unconditionally (never reached
 #: in practice: the method converges superlinearly, ~10 evaluations to full precision).
@@ -120,11 +123,16 @@ def _refine(terms: Sequence[tuple[float, float]], p0: float, p1: float, a: float
             break
         d = _slope(terms, p1, x)
         xn = x - gx / d if d != 0.0 else math.nan
-        if not (a < xn < b) or abs(2.0 * gx) > abs(dx_old * d):
-            xn = math.sqrt(a * b) if a > 0.0 and b > 4.0 * a else 0.5 * (a + b)
-        dx_old = abs(xn - x)
-        if dx_old < 0.5 * tol:  # converged from one side: one step across closes the bracket
+        if abs(xn - x) < 0.5 * tol:
+            # Converged from one side (the Newton step may even round back onto x): one step
+            # across closes the bracket.
             xn = min(max(x + (tol if gx < 0.0 else -tol), a), b)
+            dx_old = tol
+        elif not (a < xn < b) or abs(2.0 * gx) > abs(dx_old * d):
+            xn = math.sqrt(a * b) if a > 0.0 and b > 4.0 * a else 0.5 * (a + b)
+            dx_old = abs(xn - x)
+        else:
+            dx_old = abs(xn - x)
         x, gx = xn, _eval(terms, p0, p1, xn)
         if gx >= 0.0:
             b, gb = x, gx
@@ -209,9 +217,22 @@ def first_upward_crossing(terms: Sequence[tuple[float, float]], p0: float, p1: f
     # stays below 0 if the bound does (most armed thresholds are far from their levels).
     if t_from >= 0.0 and all(mu <= 0.0 for _, mu in terms):
         exp = math.exp
-        upper = p0 + max(p1 * t_from, p1 * t_to) + sum(abs(a) * exp(mu * t_from)
-                                                         for a, mu in terms)
+        decay = [exp(mu * t_from) for _, mu in terms]
+        upper = p0 + max(p1 * t_from, p1 * t_to) + sum(abs(a) * e for (a, _), e
+                                                         in zip(terms, decay, strict=True))
         if upper < 0.0:
+            return math.inf
+        # Slope bound over a short window (a PWM period, say): |g'| <= |p1| + Σ|a μ| e^{μ t}
+        # <= |p1| + Σ|a μ| e^{μ t_from}, so g stays below g(t_from) + (t_to - t_from) times
+        # that; a margin of a few ulps of the terms covers the rounding of the sums.
+        g0 = p0 + p1 * t_from
+        slope = abs(p1)
+        scale = abs(p0) + abs(p1 * t_from)
+        for (a, mu), e in zip(terms, decay, strict=True):
+            g0 += a * e
+            slope += abs(a * mu) * e
+            scale += abs(a) * e
+        if g0 + (t_to - t_from) * slope < -BOUND_ULPS * _EPS * scale:
             return math.inf
     dterms, dp0, dp1 = _derivative(terms, p1)
     pts = [t_from, *exp_sum_roots(dterms, dp0, dp1, t_from, t_to), t_to]

@@ -19,13 +19,13 @@ def _fmt(x, spec: str) -> str:
 
 def _tune(args: argparse.Namespace) -> int:
     from ..errors import UserError
-    from ..tune import check_tune_target, tune
+    from ..tuning import check_tune_target, tune
 
     if (args.trip_temp is None) == (args.pot_ratio is None):
         raise UserError("give exactly one of --trip-temp C and --pot-ratio R")
     board = board_from_args(args)
     if args.trip_temp is not None:
-        from ..tune import trip_to_pot
+        from ..tuning import trip_to_pot
 
         trip_to_pot(args.trip_temp, board)  # the board's reach first: "trips between ..."
         check_tune_target(board, args.trip_temp, "--trip-temp")

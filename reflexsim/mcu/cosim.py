@@ -391,7 +391,7 @@ def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None, record: boo
                    ) -> tuple[SimResult, FirmwareBrain]:
     """Simulate ``p`` with the real firmware as the brain, up to ``p.scenario.duration_s``.
 
-    ``until`` is as for :func:`reflexsim.simulate.simulate` (``"settled"`` stops once nothing
+    ``until`` is as for :func:`reflexsim.simulation.simulate` (``"settled"`` stops once nothing
     can happen any more, ``"duration"`` runs the whole ``duration_s``); ``stop_kinds`` stops
     right after the first event of one of those kinds.
 

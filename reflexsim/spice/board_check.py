@@ -1,4 +1,4 @@
-"""Whole-board solver verification: :func:`reflexsim.simulate.simulate` against
+"""Whole-board solver verification: :func:`reflexsim.simulation.simulate` against
 ``reflex_board.cir``."""
 
 from __future__ import annotations
@@ -51,7 +51,7 @@ def spice_board_times(board: BoardParams, tr) -> dict[str, float]:
 
 def board_checks(board: BoardParams):
     """Reflex-only race (the brain holds the grip): event times and waveforms."""
-    from ..simulate import simulate
+    from ..simulation import simulate
 
     res = simulate(board, brain=False, until="duration")
     beh = board_event_times(res.events)

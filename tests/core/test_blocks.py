@@ -202,7 +202,7 @@ def test_board_inverter_turn_on_follows_the_level1_drain(board):
     from scipy.integrate import solve_ivp
 
     from reflexsim.blocks import fet_inverter as fet
-    from reflexsim.simulate import simulate
+    from reflexsim.simulation import simulate
 
     res = simulate(board, brain=False)
     fire = res.events.first("monostable.fire").t_s

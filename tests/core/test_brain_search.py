@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 
 from reflexsim import brain
 from reflexsim.params import BoardParams, ParameterError, with_value
-from reflexsim.simulate import simulate
+from reflexsim.simulation import simulate
 
 
 def _events(p: BoardParams) -> list[tuple[float, str]]:

@@ -14,7 +14,7 @@ from reflexsim.blocks.timer555 import pulse_width_s
 from reflexsim.brain import adc_code, firmware_constants
 from reflexsim.engine import SimulationError, Simulator, run
 from reflexsim.events import EventLog
-from reflexsim.simulate import simulate
+from reflexsim.simulation import simulate
 
 from .conftest import with_section
 

@@ -121,7 +121,7 @@ RULES = [
     (("reflexsim.brain",), ("reflexsim.engine", "reflexsim.mcu", "reflexsim.race"),
      "the brain talks to the engine through a protocol"),
     (("reflexsim.spice", "reflexsim.mcu"),
-     ("reflexsim.race", "reflexsim.tune", "reflexsim.sweep", "reflexsim.montecarlo",
+     ("reflexsim.race", "reflexsim.tuning", "reflexsim.sweep", "reflexsim.montecarlo",
       "reflexsim.learn", "reflexsim.cli"),
      "the external-program wrappers depend only downward"),
 ]
@@ -152,3 +152,18 @@ def test_public_api_is_lazy_and_complete():
     assert set(reflexsim.__all__) == set(reflexsim._API) | {"__version__"}
     with pytest.raises(AttributeError, match="no attribute 'nope'"):
         reflexsim.nope  # noqa: B018
+
+
+def test_public_names_survive_their_modules_being_imported():
+    """A public function named like a submodule would be replaced by the module the moment
+    the submodule is imported; none is (``simulate`` lives in ``simulation``, ``tune`` in
+    ``tuning``)."""
+    import importlib
+
+    import reflexsim
+
+    for mod in {m for m in reflexsim._API.values()}:
+        importlib.import_module(mod)
+    for name in reflexsim._API:
+        obj = getattr(reflexsim, name)
+        assert not isinstance(obj, type(reflexsim)), f"reflexsim.{name} is a module"

@@ -21,7 +21,7 @@ from reflexsim.blocks import thermistor as ntc
 from reflexsim.board import ReflexBoard
 from reflexsim.params import BoardParams
 from reflexsim.race import run_race
-from reflexsim.simulate import simulate
+from reflexsim.simulation import simulate
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLE = ROOT / "examples" / "two_thermistors.py"

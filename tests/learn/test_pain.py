@@ -12,8 +12,8 @@ from hypothesis import strategies as st
 from reflexsim.blocks import thermistor as ntc
 from reflexsim.learn.pain import BOUNDARY_TOL_K, PainSensor, pain_batch, pain_boundary_c
 from reflexsim.params import BoardParams, ParameterError, with_value
-from reflexsim.simulate import simulate
-from reflexsim.tune import pot_to_trip_c, trip_to_pot
+from reflexsim.simulation import simulate
+from reflexsim.tuning import pot_to_trip_c, trip_to_pot
 
 #: After the bead crosses the trip temperature the 555, FET and bridge switch within 200 µs
 #: (the vector engine reports ≤ 90 µs with the comparator included on fast curves).

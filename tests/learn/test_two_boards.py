@@ -10,7 +10,7 @@ from reflexsim.learn.evaluate import agreement, held_out_scenes, learned_boundar
 from reflexsim.learn.loop import LoopParams, run_learning
 from reflexsim.learn.pain import PainSensor
 from reflexsim.params import BoardParams, with_value
-from reflexsim.tune import tune
+from reflexsim.tuning import tune
 
 TRIPS_C = (40.0, 60.0)
 #: The issue's figure: each classifier agrees with its own board on this share of held-out

@@ -9,7 +9,7 @@ import sys
 import pytest
 
 #: Modules above ``mcu/`` (they may use it; it must not import them).
-ABOVE_MCU = ("reflexsim.race", "reflexsim.cli", "reflexsim.tune", "reflexsim.montecarlo",
+ABOVE_MCU = ("reflexsim.race", "reflexsim.cli", "reflexsim.tuning", "reflexsim.montecarlo",
              "reflexsim.sweep", "reflexsim.plot", "reflexsim.learn", "reflexsim.spice")
 
 

@@ -17,7 +17,7 @@ from reflexsim.blocks.timer555 import pulse_width_s
 from reflexsim.cli import main
 from reflexsim.montecarlo import CHUNK, MonteCarloSpec, load_spec, run_montecarlo, write_csv
 from reflexsim.params import ParameterError
-from reflexsim.tune import pot_to_trip_c
+from reflexsim.tuning import pot_to_trip_c
 
 N = 40_000
 #: Acceptance band in standard errors: a correct estimator falls outside ±4 SE with

@@ -5,7 +5,7 @@ from __future__ import annotations
 import csv
 
 from reflexsim.cli import main
-from reflexsim.tune import pot_to_trip_c
+from reflexsim.tuning import pot_to_trip_c
 
 
 def test_sweep_pot_ratio_csv(tmp_path, board):

@@ -11,7 +11,13 @@ from reflexsim.blocks import thermistor as ntc
 from reflexsim.brain import firmware_constants
 from reflexsim.cli import main
 from reflexsim.params import ParameterError, with_value
-from reflexsim.tune import pot_to_trip_c, reachable_trip_range_c, simulate_trip_c, trip_to_pot, tune
+from reflexsim.tuning import (
+    pot_to_trip_c,
+    reachable_trip_range_c,
+    simulate_trip_c,
+    trip_to_pot,
+    tune,
+)
 
 #: Issue 6 acceptance: the tuned potentiometer, simulated, trips within 0.2 °C.
 SIM_TRIP_TOL_K = 0.2

@@ -11,7 +11,7 @@ from scipy.optimize import minimize_scalar
 
 from reflexsim.params import ParameterError, with_value
 from reflexsim.race import run_race
-from reflexsim.simulate import simulate
+from reflexsim.simulation import simulate
 from reflexsim.vector import NAN_REASONS, reflex_batch
 
 #: Agreement of event times (relative). Both sides solve the same closed forms to double

@@ -10,7 +10,7 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from reflexsim.params import BoardParams, with_value
-from reflexsim.simulate import simulate
+from reflexsim.simulation import simulate
 from reflexsim.vector import reflex_batch
 
 #: As in test_vector.py: both sides solve the same closed forms to double precision; the

@@ -26,7 +26,7 @@ from .blocks import thermistor as ntc
 from .brain import ADC_COUNTS, firmware_constants
 from .errors import UserError
 from .params import BoardParams, ParameterError, field_spec, with_value
-from .simulate import simulate
+from .simulation import simulate
 
 __all__ = [
     "TuneResult",
