@@ -261,7 +261,8 @@ class AffineFlow:
 
     __slots__ = ("a", "b", "n", "lam", "_v", "_vinv", "_beta", "_zero", "_use_expm",
                  "_complex", "_scales", "_nz", "_zf", "_bl", "_r", "_slowest", "_lam_l",
-                 "_v_l", "_vinv_l", "_bl_l", "_r_l", "_zero_l", "_a0", "_b0", "_w_cache")
+                 "_v_l", "_vinv_l", "_bl_l", "_r_l", "_zero_l", "_a0", "_b0", "_w_cache",
+                 "_modes_memo")
 
     def __init__(self, a, b) -> None:
         self.a = np.atleast_2d(np.asarray(a, dtype=float))
@@ -308,6 +309,8 @@ class AffineFlow:
                                   for x in np.atleast_1d(lam)]
         conv = complex if self._complex else float
         self._v_l = [[conv(x) for x in row] for row in v]
+        #: The last start state's modal coordinates (start, u, o), read-only lists.
+        self._modes_memo: tuple[list[float], list, list] | None = None
         self._vinv_l = [[conv(x) for x in row] for row in self._vinv]
         self._bl_l: list[Any] = [conv(x) for x in self._bl]
         self._r_l: list[Any] = [conv(x) for x in self._r]
@@ -329,6 +332,9 @@ class AffineFlow:
     def _modes_l(self, x0) -> tuple[list, list]:
         """:meth:`_modes` in plain Python: ``u`` and ``o`` as lists (``r`` is fixed)."""
         xs = x0.tolist() if isinstance(x0, np.ndarray) else [float(x) for x in x0]
+        hit = self._modes_memo
+        if hit is not None and hit[0] == xs:  # the engine asks again for the same anchor
+            return hit[1], hit[2]
         u, o = [], []
         for row, bl, zero in zip(self._vinv_l, self._bl_l, self._zero_l, strict=True):
             z0 = sum(map(_mul, row, xs))
@@ -338,6 +344,7 @@ class AffineFlow:
             else:
                 u.append(z0 + bl)
                 o.append(-bl)
+        self._modes_memo = (xs, u, o)
         return u, o
 
     def value_at(self, x0, tau: float) -> list[float]:
