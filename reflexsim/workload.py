@@ -19,10 +19,11 @@ MC_PILOT = 512
 SWEEP_ROW_BYTES = 8192
 
 
-def estimate_montecarlo(board, n: int, spec) -> tuple[float, float]:
-    """``(seconds, bytes)`` a Monte Carlo run of ``n`` variants needs, scaled from a pilot
-    run of :data:`MC_PILOT` variants on this machine (wall time in this process; peak memory
-    as twice the result columns: the chunks and their concatenation).
+def estimate_montecarlo(board, n: int, spec, outputs=None) -> tuple[float, float]:
+    """``(seconds, bytes)`` a Monte Carlo run of ``n`` variants needs, from two pilot runs on
+    this machine (:data:`MC_PILOT` and four times as many variants): their difference is the
+    cost per variant, without the fixed cost of a call. Peak memory is twice the result
+    columns (the chunks and their concatenation).
 
     Parameters
     ----------
@@ -32,14 +33,22 @@ def estimate_montecarlo(board, n: int, spec) -> tuple[float, float]:
         Variants wanted.
     spec : MonteCarloSpec or None
         Tolerances and yield spec (``None``: the defaults).
+    outputs : str or sequence of str, optional
+        Output groups evaluated (as :func:`~reflexsim.montecarlo.run_montecarlo`).
     """
     from .montecarlo import run_montecarlo
 
-    t0 = time.perf_counter()
-    pilot = run_montecarlo(board, MC_PILOT, seed=0, spec=spec)
-    dt = time.perf_counter() - t0
-    per_variant = sum(c.nbytes for c in pilot.columns.values()) / MC_PILOT
-    return dt * n / MC_PILOT, 2.0 * per_variant * n
+    def pilot(m: int):
+        t0 = time.perf_counter()
+        res = run_montecarlo(board, m, seed=0, spec=spec, outputs=outputs)
+        return time.perf_counter() - t0, res
+
+    pilot(MC_PILOT)  # first-call costs (imports, caches) out of the way
+    t1, _ = pilot(MC_PILOT)
+    t4, res = pilot(4 * MC_PILOT)
+    per_variant_s = max(t4 - t1, 0.25 * t4) / (3 * MC_PILOT)
+    per_variant = sum(c.nbytes for c in res.columns.values()) / (4 * MC_PILOT)
+    return t1 + per_variant_s * n, 2.0 * per_variant * n
 
 
 def estimate_sweep_seconds(base, axes: Sequence, points: int) -> float:

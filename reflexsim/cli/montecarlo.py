@@ -39,7 +39,7 @@ def _montecarlo(args: argparse.Namespace) -> int:
     if args.plot_dir:
         check_writable_dir(args.plot_dir, "--plot-dir")
     if args.n >= MC_ESTIMATE_FROM:
-        secs, nbytes = estimate_montecarlo(board, args.n, spec)
+        secs, nbytes = estimate_montecarlo(board, args.n, spec, args.outputs)
         secs /= max(1, args.jobs or os.cpu_count() or 1)
         check_work(f"montecarlo --n {args.n}", secs, nbytes, max_seconds=MC_MAX_SECONDS,
                    max_bytes=memory_limit_bytes())

@@ -314,3 +314,16 @@ def _sub(p, mask):
 
     return SimpleNamespace(**{k: v[mask] if isinstance(v, np.ndarray) else v
                               for k, v in vars(p).items()})
+
+
+def test_estimate_follows_the_outputs_asked_for(board):
+    """The work estimate runs the pilot with the same outputs: a trip/pulse-only run keeps
+    fewer columns per variant, and memory scales with n (bytes are exact, seconds are not
+    asserted: they are this machine's)."""
+    from reflexsim.workload import estimate_montecarlo
+
+    s_full, b_full = estimate_montecarlo(board, 10**6, None)
+    s_tp, b_tp = estimate_montecarlo(board, 10**6, None, "trip,pulse")
+    _, b_tp2 = estimate_montecarlo(board, 2 * 10**6, None, "trip,pulse")
+    assert b_tp < b_full and b_tp2 == pytest.approx(2 * b_tp)
+    assert s_full > 0.0 and s_tp > 0.0
