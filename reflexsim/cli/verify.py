@@ -63,7 +63,8 @@ def format_table(result) -> str:
 
 def _handle_verify(args) -> int:
     from ..errors import UserError
-    from ..spice.verification import PART_CHECKS, VerificationResult, run_verification
+    from ..spice.checks import Report
+    from ..spice.verification import DESCRIPTION, KIND, PART_CHECKS, run_verification
     from .checks import check_writable_dir
     from .progress import progress
 
@@ -84,7 +85,7 @@ def _handle_verify(args) -> int:
             checks += part.checks
             overlays += part.overlays
             bar.update(1)
-    result = VerificationResult(tuple(checks), tuple(overlays))
+    result = Report(tuple(checks), tuple(overlays), KIND, DESCRIPTION)
     if args.plot_dir:
         for p in plot_overlays(result, args.plot_dir):
             print(f"wrote {p}", file=sys.stderr)

@@ -33,10 +33,11 @@ from ..blocks import thermistor as ntcb
 from ..blocks import timer555 as t555
 from ..params import BoardParams
 from . import devices
+from .checks import Report
 from .devices import ReferenceModel, shipped_reference
 from .template import NETLIST_DIR
 
-__all__ = ["ValidationCheck", "ValidationOverlay", "ValidationResult", "run_validation", "TOL",
+__all__ = ["ValidationCheck", "ValidationOverlay", "run_validation", "TOL",
            "VENDOR_TOL", "read_ntc_table", "read_motor_table", "KG_CM_N_M"]
 
 KG_CM_N_M = 0.0980665  # one kg·cm in N·m
@@ -116,21 +117,6 @@ class ValidationOverlay:
     t_spice: np.ndarray
     spice: np.ndarray
     x_label: str = "t [s]"
-
-
-@dataclass(frozen=True, slots=True)
-class ValidationResult:
-    """All validation checks and overlays."""
-
-    checks: tuple[ValidationCheck, ...]
-    overlays: tuple[ValidationOverlay, ...]
-
-    @property
-    def all_pass(self) -> bool:
-        return all(c.passed for c in self.checks)
-
-    def to_dict(self) -> dict:
-        return {"checks": [c.to_dict() for c in self.checks], "all_pass": self.all_pass}
 
 
 def _rel(part: str, metric: str, ref: str, b: float, r: float, key: str,
@@ -364,7 +350,7 @@ def run_validation(board: BoardParams | None = None, *,
                    vendor_models: Sequence[ReferenceModel] = (),
                    parts: Sequence[str] | None = None,
                    shipped: bool = True,
-                   on_part: Callable[[str], None] | None = None) -> ValidationResult:
+                   on_part: Callable[[str], None] | None = None) -> Report:
     """Validate the behavioural part models of ``board`` (defaults).
 
     Parameters
@@ -408,4 +394,4 @@ def run_validation(board: BoardParams | None = None, *,
         checks += c
         overlays += [replace(ov, block=f"{ov.block}_vendor_{model.name.lower()}") for ov in o]
         done(f"{model.part} ({model.name})")
-    return ValidationResult(tuple(checks), tuple(overlays))
+    return Report(tuple(checks), tuple(overlays))

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 
@@ -31,10 +31,10 @@ from ..blocks import timer555 as t555
 from ..params import BoardParams, with_value
 from . import run_netlist
 from .board_check import board_checks
-from .checks import Check, Overlay
+from .checks import Check, Overlay, Report
 from .metrics import crossing_time, nrms_error, rel_error
 
-__all__ = ["Check", "Overlay", "VerificationResult", "run_verification", "PART_CHECKS", "TOL",
+__all__ = ["Check", "Overlay", "run_verification", "PART_CHECKS", "TOL",
            "KIND", "DESCRIPTION"]
 
 #: What this comparison is (the JSON's ``kind``), and what it proves.
@@ -81,22 +81,6 @@ TOL = {
     # Whole board times after the contact: the target 1 %.
     "board.time": 0.01,
 }
-
-
-@dataclass(frozen=True, slots=True)
-class VerificationResult:
-    """All checks and overlays."""
-
-    checks: tuple[Check, ...]
-    overlays: tuple[Overlay, ...]
-
-    @property
-    def all_pass(self) -> bool:
-        return all(c.passed for c in self.checks)
-
-    def to_dict(self) -> dict:
-        return {"kind": KIND, "description": DESCRIPTION,
-                "checks": [c.to_dict() for c in self.checks], "all_pass": self.all_pass}
 
 
 def _rel(block: str, metric: str, b: float, s: float, tol_key: str, unit: str) -> Check:
@@ -446,7 +430,7 @@ VERIFY_WINDOW_S = 1.5
 
 
 def run_verification(board: BoardParams | None = None, *, board_level: bool = True,
-                     blocks: tuple[str, ...] | None = None) -> VerificationResult:
+                     blocks: tuple[str, ...] | None = None) -> Report:
     """Solver verification of every part (and the whole board) on ``board`` (defaults)."""
 
     board = board or BoardParams()
@@ -466,4 +450,4 @@ def run_verification(board: BoardParams | None = None, *, board_level: bool = Tr
         c, o = board_checks(board)
         checks += c
         overlays += o
-    return VerificationResult(tuple(checks), tuple(overlays))
+    return Report(tuple(checks), tuple(overlays), KIND, DESCRIPTION)
