@@ -162,7 +162,8 @@ def check_outputs(outputs) -> frozenset[str]:
     names = frozenset(outputs)
     bad = sorted(str(x) for x in names - set(OUTPUT_GROUPS))
     if bad or not names:
-        raise ParameterError("outputs", ",".join(bad) or "(none)",
+        shown = ",".join(b for b in bad if b) or ("(an empty name)" if bad else "(none)")
+        raise ParameterError("outputs", shown,
                              "choose one or more of " + ", ".join(OUTPUT_GROUPS))
     return names
 
@@ -267,7 +268,7 @@ class MonteCarloResult:
     @property
     def n(self) -> int:
         """Number of variants."""
-        return int(self.columns["trip_temp_c"].size)
+        return int(self.columns["r25_ohm"].size)  # a drawn input: there in every run
 
     def nominal(self) -> dict[str, float]:
         """Metrics of the nominal board (zero tolerances)."""

@@ -70,13 +70,12 @@ def _montecarlo(args: argparse.Namespace) -> int:
     if "false_trips" in summary:
         print(f"  false trips            {summary['false_trips']} "
               f"({summary['false_trip_rate']:.3%})")
+    if "never_trips" in summary:
+        print(f"  never trip             {summary['never_trips']}")
     if "never_releases" in summary:
-        print(f"  never trip / release   {summary['never_trips']} / "
-              f"{summary['never_releases']}")
+        print(f"  never release          {summary['never_releases']}")
         for why, count in summary["no_release_reasons"].items():
             print(f"    {count} without a release: {why}")
-    elif "never_trips" in summary:
-        print(f"  never trip             {summary['never_trips']}")
     if "yield" in summary:
         print(f"  yield                  {summary['yield']:.3%}")
     else:

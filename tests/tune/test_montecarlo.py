@@ -327,3 +327,24 @@ def test_estimate_follows_the_outputs_asked_for(board):
     _, b_tp2 = estimate_montecarlo(board, 2 * 10**6, None, "trip,pulse")
     assert b_tp < b_full and b_tp2 == pytest.approx(2 * b_tp)
     assert s_full > 0.0 and s_tp > 0.0
+
+
+@pytest.mark.parametrize("groups", [",".join(c) for k in range(1, 5) for c in
+                                    __import__("itertools").combinations(
+                                        ("trip", "pulse", "false_trip", "release"), k)])
+def test_every_output_subset_summarises_prints_and_plots(groups, tmp_path, capsys):
+    """Any subset of the output groups runs end to end: the text summary, the JSON one and
+    the histograms show exactly what was evaluated, and only a full run claims a yield."""
+    base = ["montecarlo", "--n", "40", "-q", "--outputs", groups]
+    assert main(base + ["--plot-dir", str(tmp_path)]) == 0
+    text = capsys.readouterr().out
+    assert main(base + ["--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    full = groups.count(",") == 3
+    assert ("yield" in summary) == full and ("  yield " in text) == full
+    assert ("never_trips" in summary) == ("trip" in groups.split(","))
+    assert ("never_releases" in summary) == ("release" in groups.split(","))
+    assert summary["n"] == 40
+    drawn = {"trip_temp_c", "pulse_width_s", "override_s", "release_latency_s",
+             "i_peak_overdrive_a", "winding_rise_k"} & set(summary["metrics"])
+    assert {p.name for p in tmp_path.iterdir()} == {f"mc_{k}.png" for k in drawn}
