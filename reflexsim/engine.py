@@ -93,7 +93,7 @@ class _Anchor:
     """A state's flow in force since ``t0``, from ``x0``, with its armed guards."""
 
     __slots__ = ("t0", "x0", "flow", "guards", "specs", "best_t", "best", "searched_to",
-                 "epoch", "scalar")
+                 "epoch", "scalar", "quiet_to")
 
     def __init__(self, t0: float, x0: np.ndarray, flow,
                  guards: list[tuple[Guard, _Scope]], specs: list, epoch: int) -> None:
@@ -107,6 +107,8 @@ class _Anchor:
         self.searched_to = -math.inf
         self.epoch = epoch
         self.scalar = isinstance(flow, AffineFlow)
+        #: Before this time (s) no guard can be crossed (multi-state flows; None: not asked).
+        self.quiet_to: float | None = None
 
 
 def _same_flow(f, g) -> bool:
@@ -457,6 +459,11 @@ class Simulator:
                 # search a logarithmic number of times.
                 if a.flow.n == 1:
                     until = math.inf
+                elif horizon <= self._quiet_to(a):
+                    a.searched_to = self._quiet_to(a)  # no guard can be crossed before it
+                    if a.best_t < best_t:
+                        best_t, best_name, best_g = a.best_t, name, a.best
+                    continue
                 else:
                     ahead = max(horizon - a.t0, 0.0)
                     until = max(horizon, min(self.search_horizon_s, a.t0 + 10.0 * ahead))
@@ -472,6 +479,16 @@ class Simulator:
         result = (best_t, best_name, best_g)
         self._xcache = (self._version, horizon, self.search_horizon_s, result)
         return result
+
+    @staticmethod
+    def _quiet_to(a: _Anchor) -> float:
+        """Time (s) before which anchor ``a``'s guards cannot be crossed (its start if its
+        flow gives no bound)."""
+        if a.quiet_to is None:
+            bound = getattr(a.flow, "quiet_for", None)
+            a.quiet_to = a.t0 + (bound(a.x0, a.specs) if bound is not None and a.specs
+                                 else 0.0)
+        return a.quiet_to
 
     def _next_scheduled(self) -> float:
         q = self._queue

@@ -50,6 +50,9 @@ _EPS = float(np.finfo(float).eps)
 #: Rounding margin of the window bounds of :func:`first_upward_crossing`, in ulps of the
 #: largest term: the sums behind each bound round to a few ulps each.
 BOUND_ULPS = 16.0
+#: Newton steps of :meth:`AffineFlow.quiet_for` (each a valid, tighter bound; one, the slope
+#: bound itself, measured fastest: more cost more than the searches they save).
+QUIET_NEWTON_STEPS = 1
 _mul = operator.mul
 #: Iterations of :func:`illinois` before it halves the bracket unconditionally (never reached
 #: in practice: the method converges superlinearly, ~10 evaluations to full precision).
@@ -453,6 +456,53 @@ class AffineFlow:
             if t < best[0]:
                 best = (t, i)
         return best
+
+    def quiet_for(self, x0, thresholds: Sequence[tuple[Sequence[float], float, int]]) -> float:
+        """Time (s after the start from ``x0``) before which none of ``thresholds`` can be
+        crossed; 0 where no bound applies.
+
+        With real, non-positive rates, the functional ``g(t) = g(0) + p1 t + Σ a_j (e^{μ_j t}
+        - 1)`` stays below ``F(t) = g(0) + |p1| t + Σ |a_j| (1 - e^{μ_j t})``, which is
+        increasing and concave. Newton's method on ``F`` from ``t = 0`` climbs towards its root
+        from below (each tangent lies above a concave function), so every iterate is a time
+        before which ``g`` cannot reach 0. A flow re-anchored at every PWM edge then needs no
+        search while its next crossing is further away than the next edge.
+        """
+        if self.n == 1 or self._use_expm or self._complex or not thresholds:
+            return 0.0
+        lam, r, zero = self._lam_l, self._r_l, self._zero_l
+        if any(mu > 0.0 for mu, z in zip(lam, zero, strict=True) if not z):
+            return 0.0
+        u, _o = self._modes_l(x0)
+        xs = x0.tolist() if isinstance(x0, np.ndarray) else [float(x) for x in x0]
+        exp = math.exp
+        quiet = math.inf
+        for c, level, direction in thresholds:
+            w = self._weights(c)
+            d = float(direction)
+            value = sum(map(_mul, c, xs))
+            g0 = d * (value - level)
+            ramp = abs(sum(map(_mul, w, r)))
+            terms = [(abs(w[j] * u[j]), lam[j]) for j in range(self.n) if not zero[j]]
+            margin = BOUND_ULPS * _EPS * (abs(value) + abs(level) + sum(a for a, _ in terms))
+            if g0 >= -margin:
+                return 0.0
+            t = 0.0
+            for _ in range(QUIET_NEWTON_STEPS):
+                f = g0 + ramp * t + sum(a * -math.expm1(mu * t) for a, mu in terms)
+                slope = ramp + sum(a * -mu * exp(mu * t) for a, mu in terms)
+                if f >= -margin or slope <= 0.0:
+                    break
+                t_next = t - f / slope
+                f_next = g0 + ramp * t_next + sum(a * -math.expm1(mu * t_next)
+                                                  for a, mu in terms)
+                if f_next >= -margin:  # rounding at the root: keep the last safe time
+                    break
+                t = t_next
+            if t == 0.0 and ramp == 0.0 and not any(a * mu for a, mu in terms):
+                t = math.inf  # a functional that cannot move never reaches its level
+            quiet = min(quiet, t)
+        return quiet
 
     def _weights(self, c: Sequence[float]) -> list[float]:
         """``c·V`` (the functional in modal coordinates), cached per functional."""

@@ -124,3 +124,31 @@ def test_scalar_plain_math_matches_numpy(a, b, x0, taus):
     scale = abs(x0) + abs(b / a)
     np.testing.assert_allclose(via_list, via_array, rtol=1e-14,
                                atol=8 * np.finfo(float).eps * scale)
+
+
+@given(st.lists(st.floats(-2000.0, -0.5), min_size=2, max_size=3, unique=True),
+       st.booleans(), st.floats(-1.0, 1.0), st.sampled_from([1, -1]),
+       st.integers(0, 2**31 - 1))
+@settings(max_examples=60, deadline=None, derandomize=True)
+def test_quiet_time_never_passes_a_crossing(rates, integrator, level, direction, seed):
+    """The time before which ``quiet_for`` says no threshold can be crossed is never later
+    than the first crossing the dense reference finds, and it is positive whenever the
+    functional starts clearly below its level."""
+    rng = np.random.default_rng(seed)
+    n = len(rates) + (1 if integrator else 0)
+    q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    d = np.array(list(rates) + ([0.0] if integrator else []))
+    a = q @ np.diag(d) @ np.linalg.inv(q)
+    b = rng.normal(size=n)
+    x0 = rng.normal(size=n)
+    c = rng.normal(size=n)
+    t_to = 5.0 / min(abs(r) for r in rates)
+    fl = flow(a, b)
+    quiet = fl.quiet_for(x0, [(c, level, direction)])
+    assert quiet >= 0.0
+    ref = _reference(a, b, x0, c, level, direction, t_to)
+    if math.isfinite(ref):
+        assert quiet <= ref
+    # Tighter than nothing whenever the state starts clearly below its level.
+    if direction * (x0 @ c - level) < -1e-3:
+        assert quiet > 0.0
