@@ -120,7 +120,7 @@ def overlay_figure(block: str, items, prefix: str = "verify") -> Figure:
         Block or part name (the title).
     items : sequence of overlays
         Objects with ``t_behavioural``, ``behavioural``, ``t_spice``, ``spice``, ``signal``,
-        ``unit`` and optionally ``x_label`` (those of a verification or validation result).
+        ``unit`` and ``x_label`` (:class:`reflexsim.spice.checks.Overlay`).
     prefix : {"verify", "validate"}
         Which comparison it is (titles and the reference's label).
     """
@@ -133,7 +133,7 @@ def overlay_figure(block: str, items, prefix: str = "verify") -> Figure:
         ax.plot(o.t_behavioural, o.behavioural, label="behavioural", lw=1.6)
         ax.plot(o.t_spice, o.spice, "--", label=other, lw=1.2)
         ax.set_ylabel(f"{o.signal} [{o.unit}]")
-        ax.set_xlabel(getattr(o, "x_label", "t [s]"))
+        ax.set_xlabel(o.x_label)
         ax.legend(loc="best")
     fig.suptitle(f"{'solver verification' if prefix == 'verify' else 'validation'}: {block}")
     fig.tight_layout()

@@ -3,12 +3,9 @@
 
 from __future__ import annotations
 
-import json
-import sys
-
 from ..plot import plot_overlays
 from .options import add_json_option, add_plot_dir_option, board_from_args, common
-from .verify import table
+from .verify import report, table
 
 __all__ = ["register", "format_validation_table", "plot_overlays", "VALIDATED_PARTS"]
 
@@ -68,11 +65,4 @@ def _handle_validate(args) -> int:
             bar.update(1)
 
         result = run_validation(board, vendor_models=models, parts=parts, on_part=tick)
-    if args.plot_dir:
-        for p in plot_overlays(result, args.plot_dir, prefix="validate"):
-            print(f"wrote {p}", file=sys.stderr)
-    if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
-    else:
-        print(format_validation_table(result))
-    return 0 if result.all_pass else 1
+    return report(result, args, format_validation_table(result), "validate")

@@ -20,7 +20,7 @@ from .options import (
     common,
 )
 
-__all__ = ["register", "format_table", "table", "plot_overlays"]
+__all__ = ["register", "format_table", "table", "report", "plot_overlays"]
 
 
 def register(subparsers) -> None:
@@ -86,11 +86,14 @@ def _handle_verify(args) -> int:
             overlays += part.overlays
             bar.update(1)
     result = Report(tuple(checks), tuple(overlays), KIND, DESCRIPTION)
+    return report(result, args, format_table(result), "verify")
+
+
+def report(result, args, text: str, prefix: str) -> int:
+    """Print a verification or validation :class:`~reflexsim.spice.checks.Report` (its
+    overlays to ``--plot-dir``, then JSON or ``text``); exit code 0 if every check passes."""
     if args.plot_dir:
-        for p in plot_overlays(result, args.plot_dir):
+        for p in plot_overlays(result, args.plot_dir, prefix=prefix):
             print(f"wrote {p}", file=sys.stderr)
-    if args.json:
-        print(json.dumps(result.to_dict(), indent=2))
-    else:
-        print(format_table(result))
+    print(json.dumps(result.to_dict(), indent=2) if args.json else text)
     return 0 if result.all_pass else 1

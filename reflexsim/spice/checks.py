@@ -40,7 +40,8 @@ class Check:
 
 @dataclass(frozen=True, slots=True)
 class Overlay:
-    """A behavioural and a SPICE waveform of one signal, for plots."""
+    """A behavioural curve and its reference (ngspice, a device-level netlist or a published
+    table), for plots; ``x`` is time unless ``x_label`` says otherwise."""
 
     block: str
     signal: str
@@ -49,6 +50,7 @@ class Overlay:
     behavioural: np.ndarray
     t_spice: np.ndarray
     spice: np.ndarray
+    x_label: str = "t [s]"
 
 
 @dataclass(frozen=True, slots=True)

@@ -33,11 +33,11 @@ from ..blocks import thermistor as ntcb
 from ..blocks import timer555 as t555
 from ..params import BoardParams
 from . import devices
-from .checks import Report
+from .checks import Overlay, Report
 from .devices import ReferenceModel, shipped_reference
 from .template import NETLIST_DIR
 
-__all__ = ["ValidationCheck", "ValidationOverlay", "run_validation", "TOL",
+__all__ = ["ValidationCheck", "run_validation", "TOL",
            "VENDOR_TOL", "read_ntc_table", "read_motor_table", "KG_CM_N_M"]
 
 KG_CM_N_M = 0.0980665  # one kg·cm in N·m
@@ -105,20 +105,6 @@ class ValidationCheck:
                 "pass": self.passed}
 
 
-@dataclass(frozen=True, slots=True)
-class ValidationOverlay:
-    """A behavioural curve and its reference, for plots (``x`` need not be time)."""
-
-    block: str
-    signal: str
-    unit: str
-    t_behavioural: np.ndarray
-    behavioural: np.ndarray
-    t_spice: np.ndarray
-    spice: np.ndarray
-    x_label: str = "t [s]"
-
-
 def _rel(part: str, metric: str, ref: str, b: float, r: float, key: str,
          tol: dict) -> ValidationCheck:
     value, unit, why = tol[key]
@@ -182,7 +168,7 @@ def _ntc(board: BoardParams):
                            float(t_table(1.0 / g_ntc)), "ntc.table"))
         if model == board.thermistor.model:
             tt = np.linspace(0.0, 100.0, 201)
-            overlays.append(ValidationOverlay("ntc", f"R_ntc ({model})", "ohm", tt,
+            overlays.append(Overlay("ntc", f"R_ntc ({model})", "ohm", tt,
                                               ntcb.ntc_resistance_ohm(tt, p), t_tab, r_tab,
                                               "T [degC]"))
     return checks, overlays
@@ -215,7 +201,7 @@ def _motor(board: BoardParams):
     # speed-torque line of the model against the two published end points
     tq = np.linspace(0.0, torque, 50)
     spd = rpm * (1.0 - tq / torque)
-    overlays = [ValidationOverlay("motor", "output speed at 12 V", "rpm", tq / KG_CM_N_M, spd,
+    overlays = [Overlay("motor", "output speed at 12 V", "rpm", tq / KG_CM_N_M, spd,
                                   np.array([0.0, fig["stall_torque"][0]]),
                                   np.array([fig["no_load_speed"][0], 0.0]), "torque [kg*cm]")]
     return checks, overlays
@@ -238,7 +224,7 @@ def _ne555(board: BoardParams, model: ReferenceModel, tol: dict):
             tb = np.linspace(0.0, width_b, 300)
             vb = -b / a + (v_start + b / a) * np.exp(a * tb)
             t_on = 10.01e-3  # the testbench's trigger edge
-            overlays.append(ValidationOverlay("ne555", "v_cap (5 V)", "V", tb + t_on, vb,
+            overlays.append(Overlay("ne555", "v_cap (5 V)", "V", tb + t_on, vb,
                                               tr.t_s, tr["cap"]))
     return checks, overlays
 
@@ -262,7 +248,7 @@ def _lm393(board: BoardParams, model: ReferenceModel, tol: dict):
             t_move = cmpb.response_delay_s(od, 0.0, p)
             vb = np.where(tb < t_move, vs, v_lo + (vs - v_lo) * np.exp(-(tb - t_move) / tau_f))
             win = (tr.t_s >= 1.5e-6) & (tr.t_s <= 5e-6)  # around the input step at 2 us
-            overlays.append(ValidationOverlay("lm393", "output (20 mV overdrive)", "V",
+            overlays.append(Overlay("lm393", "output (20 mV overdrive)", "V",
                                               tb + 2e-6, vb, tr.t_s[win], tr["out"][win]))
     return checks, overlays
 
@@ -293,7 +279,7 @@ def _fet(board: BoardParams, model: ReferenceModel, tol: dict):
     vg = np.linspace(3.5, 10.0, 66)
     r_sweep = devices.fet_vgs_sweep(model, 0.075, vg)
     r_b = np.array([_fet_rds_behavioural(float(v), 0.075, p) for v in vg])
-    overlays = [ValidationOverlay("2n7000", "R_DS(on) at 75 mA", "ohm", vg, r_b, vg, r_sweep,
+    overlays = [Overlay("2n7000", "R_DS(on) at 75 mA", "ohm", vg, r_b, vg, r_sweep,
                                   "V_GS [V]")]
     return checks, overlays
 
@@ -326,7 +312,7 @@ def _hbridge(board: BoardParams):
             checks.append(_rel("hbridge", f"mosfet: total drop at {i1:.3g} A (V)", ref,
                                hp.r_on_ohm * i1, drop1, "hbridge.drop_mosfet", TOL))
         if style == "l298":
-            overlays.append(ValidationOverlay("hbridge", "load current (l298)", "A", tr.t_s,
+            overlays.append(Overlay("hbridge", "load current (l298)", "A", tr.t_s,
                                               _rl_current(tr.t_s, i_b, mp, v_cl), tr.t_s,
                                               tr["i(vsense)"]))
     return checks, overlays
@@ -368,7 +354,7 @@ def run_validation(board: BoardParams | None = None, *,
     """
     board = board or BoardParams()
     checks: list[ValidationCheck] = []
-    overlays: list[ValidationOverlay] = []
+    overlays: list[Overlay] = []
 
     def want(part: str) -> bool:
         return parts is None or part in parts

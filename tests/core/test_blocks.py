@@ -90,6 +90,38 @@ def test_comparator_output_rc_edge_and_response_time(board):
     assert math.isinf(cmp.response_delay_s(0.0, 1.0, p))
 
 
+#: The delay's charge equation loses relative precision where the approach is slow against
+#: the delay (t << τ: ``t - τ(1 - e^{-t/τ})`` cancels to ``t²/2τ``): ε·2τ/t reaches 1e-10 over
+#: the drawn range, whatever solver finds the root.
+DELAY_RTOL = 1e-9
+
+
+@given(st.floats(1e-6, 10.0), st.floats(1e-9, 1e3), st.floats(1e-12, 1e-6))
+@settings(max_examples=200, deadline=None, derandomize=True)
+def test_response_delay_solves_its_charge_equation(vf, tau_in, charge):
+    """Over the whole range of overdrives, input time constants and overdrive charges, the
+    delay (Newton's method from the convex side) is the root of its charge equation, as an
+    independent bracketing solver (scipy's brentq) finds it."""
+    from dataclasses import replace
+
+    from scipy.optimize import brentq
+
+    from reflexsim.params import BoardParams
+
+    p = replace(BoardParams().comparator, overdrive_charge_v_s=charge)
+
+    def g(t: float) -> float:
+        return vf * (t - tau_in * -math.expm1(-t / tau_in)) - charge
+
+    hi = charge / vf + tau_in
+    got = cmp.response_delay_s(vf, tau_in, p) - p.t_prop_s
+    if g(hi) <= 0.0:  # e^{-hi/τ} underflows: the root is hi to the last bit
+        assert got == pytest.approx(hi, rel=DELAY_RTOL)
+        return
+    ref = brentq(g, 0.0, hi, xtol=1e-300, rtol=1e-15, maxiter=500)
+    assert got == pytest.approx(ref, rel=DELAY_RTOL)
+
+
 @pytest.mark.parametrize("volts", [12.0, 30.0], ids=["12V", "30V"])
 def test_motor_steady_state_speed_and_current(board, volts):
     m, g = board.motor, board.gripper

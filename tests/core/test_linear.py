@@ -55,6 +55,18 @@ def _reference(a, b, x0, c, level, direction, t_to):
     return brentq(lambda t: direction * (x(t) @ c - level), ts[j], ts[j + 1], xtol=1e-14)
 
 
+def _random_system(rates, integrator: bool, seed: int):
+    """A flow with the given real rates (and an integrator, as the motor's position) in a
+    random basis, a start, a functional and a window of five slow time constants."""
+    rng = np.random.default_rng(seed)
+    n = len(rates) + (1 if integrator else 0)
+    q, _ = np.linalg.qr(rng.normal(size=(n, n)))
+    d = np.array(list(rates) + ([0.0] if integrator else []))
+    a = q @ np.diag(d) @ np.linalg.inv(q)
+    b = rng.normal(size=n)
+    return a, b, rng.normal(size=n), rng.normal(size=n), 5.0 / min(abs(r) for r in rates)
+
+
 @given(st.lists(st.floats(-2000.0, -0.5), min_size=2, max_size=3, unique=True),
        st.booleans(), st.floats(-1.0, 1.0), st.sampled_from([1, -1]),
        st.integers(0, 2**31 - 1))
@@ -62,15 +74,7 @@ def _reference(a, b, x0, c, level, direction, t_to):
 def test_first_crossing_matches_dense_sampling(rates, integrator, level, direction, seed):
     """Real modes (with or without an integrator, as the motor's position) over a window of
     several slow time constants: the first crossing equals the dense reference's."""
-    rng = np.random.default_rng(seed)
-    n = len(rates) + (1 if integrator else 0)
-    q, _ = np.linalg.qr(rng.normal(size=(n, n)))
-    d = np.array(list(rates) + ([0.0] if integrator else []))
-    a = q @ np.diag(d) @ np.linalg.inv(q)
-    b = rng.normal(size=n)
-    x0 = rng.normal(size=n)
-    c = rng.normal(size=n)
-    t_to = 5.0 / min(abs(r) for r in rates)
+    a, b, x0, c, t_to = _random_system(rates, integrator, seed)
     fl = flow(a, b)
     t, k = fl.first_crossing(x0, [(c, level, direction)], 0.0, t_to)
     ref = _reference(a, b, x0, c, level, direction, t_to)
@@ -134,15 +138,7 @@ def test_quiet_time_never_passes_a_crossing(rates, integrator, level, direction,
     """The time before which ``quiet_for`` says no threshold can be crossed is never later
     than the first crossing the dense reference finds, and it is positive whenever the
     functional starts clearly below its level."""
-    rng = np.random.default_rng(seed)
-    n = len(rates) + (1 if integrator else 0)
-    q, _ = np.linalg.qr(rng.normal(size=(n, n)))
-    d = np.array(list(rates) + ([0.0] if integrator else []))
-    a = q @ np.diag(d) @ np.linalg.inv(q)
-    b = rng.normal(size=n)
-    x0 = rng.normal(size=n)
-    c = rng.normal(size=n)
-    t_to = 5.0 / min(abs(r) for r in rates)
+    a, b, x0, c, t_to = _random_system(rates, integrator, seed)
     fl = flow(a, b)
     quiet = fl.quiet_for(x0, [(c, level, direction)])
     assert quiet >= 0.0
