@@ -2,15 +2,17 @@
 
 While the 2N7000 turns on, its drain current depends nonlinearly on the drain voltage and on
 a gate voltage that is still rising, so the drain has no closed form. :class:`WindowedFlow`
-integrates it numerically (``solve_ivp``, dense output, tight tolerances) over a short window
-and continues with an exact :class:`~reflexsim.linear.AffineFlow` afterwards. It offers the
-same ``at`` and ``first_crossing`` as an affine flow, so the engine treats both alike.
+integrates it numerically (:mod:`reflexsim.rosenbrock`: a stiff Rodas3 integrator in plain
+Python with a dense output, tight tolerances) over a short window and continues with an exact
+:class:`~reflexsim.linear.AffineFlow` afterwards. It offers the same ``at`` and
+``first_crossing`` as an affine flow, so the engine treats both alike.
 
-The integration is the expensive part of a reflex run, so it is done once per trajectory: a
-module-level cache (:data:`CACHE_SIZE` entries) keyed by the right-hand side's identity (an
-explicit ``key``, or the function's code and immutable closure values), the start value and
-the window serves the same turn-on again, e.g. in the second run of a race. scipy is imported
-on the first integration only.
+The integration is the expensive part of a cold reflex run, so it is done once per
+trajectory: a module-level cache (:data:`CACHE_SIZE` entries) keyed by the right-hand side's
+identity (an explicit ``key``, or the function's code and immutable closure values), the
+start value and the window serves the same turn-on again, e.g. in the second run of a race.
+Nothing here imports scipy (its import alone would cost the race's start-up a third of a
+second).
 """
 
 from __future__ import annotations
@@ -23,15 +25,17 @@ from collections.abc import Callable, Hashable, Sequence
 
 import numpy as np
 
+from . import rosenbrock
 from .linear import AffineFlow, illinois
 
 __all__ = ["WindowedFlow", "clear_cache", "cache_stats"]
 
-#: Relative and absolute (V) tolerances of the window's integration. Measured on the board's
-#: turn-on against a 1e-12 run (tests/core/test_nonlinear.py checks the bounds below over the
-#: FET's parameter range): the drain within 5e-4 V of it (6.5e-5 V at the defaults, on a
-#: 5 V swing), so its threshold crossings within 5e-4 V over the slope there (4e-14 s at the
-#: defaults), for half the right-hand side evaluations of 1e-7 (172 against 362).
+#: Relative and absolute (V) tolerances of the window's integration (per step, on the
+#: embedded error estimate and on the dense output's midpoint defect). Measured on the board's
+#: turn-on against a 1e-12 run (tests/core/test_nonlinear.py and test_rosenbrock.py check the
+#: bounds below over the FET's parameter range): the drain within 5e-4 V of it (1.2e-5 V at
+#: the defaults, on a 5 V swing; scipy's LSODA at these tolerances, used before: 6.5e-5 V), so
+#: its threshold crossings within 5e-4 V over the slope there (1.4e-14 s at the defaults).
 RTOL, ATOL_V = 1e-5, 1e-5
 #: A windowed flow serves a start value within this (relative, at least 1 V absolute scale)
 #: of the one it was integrated from: far below the integrator's own tolerance (RTOL).
@@ -92,14 +96,9 @@ def _rhs_key(rhs: Callable) -> Hashable | None:
 
 
 def _integrate(rhs: Callable[[float, float], float], x0: float, window_s: float):
-    from scipy.integrate import solve_ivp  # the first turn-on pays the import
-
-    sol = solve_ivp(lambda t, y: [rhs(t, y[0])], (0.0, window_s), [x0], method="LSODA",
-                    rtol=RTOL, atol=ATOL_V, dense_output=True)
-    if not sol.success:
-        raise FloatingPointError(f"turn-on integration failed: {sol.message}")
-    return sol.sol, float(sol.y[0, -1]), np.asarray(sol.t, dtype=float), \
-        np.asarray(sol.y[0], dtype=float)
+    """The window's solution: its dense output, end value, step times and values."""
+    sol = rosenbrock.integrate(rhs, x0, window_s, rtol=RTOL, atol=ATOL_V)
+    return sol, float(sol.x[-1]), sol.t, sol.x
 
 
 class WindowedFlow:
@@ -164,12 +163,12 @@ class WindowedFlow:
             tol = max(tol, SHIFT_ATOL_V)
         return abs(x0 - self.x0) <= tol
 
-    def _dense(self, t):
-        return self._sol(np.asarray(t) + self._offset)
+    def _dense(self, t) -> np.ndarray:
+        return self._sol.values(np.asarray(t) + self._offset)
 
     def _point(self, t_abs: float) -> float:
         """Dense output at ``t_abs`` (s on the integration's own clock)."""
-        return float(self._sol(t_abs)[0])
+        return self._sol(t_abs)
 
     def _first_up(self, ts: list[float], ys: list[float], c: float, level: float, d: float,
                   t_max: float) -> float:
@@ -213,7 +212,7 @@ class WindowedFlow:
         out = np.empty(tau.size)
         inside = tau <= self.window_s
         if inside.any():
-            out[inside] = self._dense(tau[inside])[0]
+            out[inside] = self._dense(tau[inside])
         if (~inside).any():
             out[~inside] = self.tail.at([self.x_end], tau[~inside] - self.window_s)[:, 0]
         return out[:, None]

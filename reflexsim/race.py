@@ -291,7 +291,8 @@ def display_end_s(p: BoardParams, t_decided_s: float) -> float:
 
 
 def decide_runs(p: BoardParams, runs: dict[str, tuple[Simulator, Any, SimResult]], *,
-                record: bool) -> tuple[dict[str, PathTimes], dict[str, SimResult], float]:
+                record: bool, continued: tuple[str, ...] | None = None
+                ) -> tuple[dict[str, PathTimes], dict[str, SimResult], float]:
     """Each run's figures from where it stopped; with ``record``, both runs then go on (same
     controller) to a common end past the later decision (:func:`display_end_s`).
 
@@ -302,6 +303,9 @@ def decide_runs(p: BoardParams, runs: dict[str, tuple[Simulator, Any, SimResult]
         ``{"reflex" | "brain": (simulator, controller, result)}`` as each run stopped.
     record : bool
         Continue the runs for the traces.
+    continued : tuple of str, optional
+        With ``record``, only these runs go on (default: all); the others end at their
+        decisions.
 
     Returns
     -------
@@ -315,14 +319,15 @@ def decide_runs(p: BoardParams, runs: dict[str, tuple[Simulator, Any, SimResult]
     if record:
         t_end = display_end_s(p, t_end)
         for path, (sim, controller, res) in runs.items():
-            if res.t_end_s < t_end:
+            if res.t_end_s < t_end and (continued is None or path in continued):
                 more = run(sim, controller, t_end, start=False)
                 results[path] = replace(more, stopped_by=res.stopped_by, t_end_s=res.t_end_s)
     return times, results, t_end
 
 
 def run_race(p: BoardParams | None = None, *, record: bool = True,
-             board: Callable[[BoardParams], Board] = paper_board) -> RaceResult:
+             board: Callable[[BoardParams], Board] = paper_board,
+             traced: tuple[str, ...] = ("reflex", "brain")) -> RaceResult:
     """Run the race on the behavioural engine, each run up to its outcome.
 
     Parameters
@@ -336,11 +341,16 @@ def run_race(p: BoardParams | None = None, *, record: bool = True,
     board : callable, optional
         Builds the board from each run's parameters (default: the paper's,
         :func:`reflexsim.board.paper_board`); a variant's builder races the variant.
+    traced : tuple of str
+        With ``record``, the runs (``"reflex"``, ``"brain"``) that are recorded and go on;
+        the others stop at their decisions with an empty trace. The race JSON
+        (:meth:`RaceResult.to_dict`) needs only the reflex run's trace (its design rules),
+        so ``("reflex",)`` gives the same JSON for less work (``reflexsim race --json``).
     """
     p = p or BoardParams()
-    runs = {path: run_path(p, path, record=record, board=board)
+    runs = {path: run_path(p, path, record=record and path in traced, board=board)
             for path in ("reflex", "brain")}
-    times, results, _ = decide_runs(p, runs, record=record)
+    times, results, _ = decide_runs(p, runs, record=record, continued=traced)
     warnings = race_warnings(times["reflex"], results["reflex"].events)
     return RaceResult(results["reflex"], results["brain"], times["reflex"], times["brain"], p,
                       warnings=tuple(warnings))

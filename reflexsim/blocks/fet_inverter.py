@@ -22,6 +22,7 @@ This module is the one place the law lives: the scalar engine, the vectorised re
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -29,7 +30,7 @@ import numpy as np
 from ..validation import ParameterError, check_fields, param
 
 __all__ = ["FetInverterParams", "beta_a_per_v2", "drain_current_a", "drain_dvdt",
-           "rds_on_ohm", "drain_flow", "spice_params"]
+           "rds_on_ohm", "drain_flow", "spice_params", "turn_on_dvdt"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -93,15 +94,24 @@ def _channel_current_scalar(vov: float, vds: float, beta: float, rs: float) -> f
 def drain_current_a(vgs_v, vds_v, p: FetInverterParams):
     """Drain current (A): 0 below threshold; the level-1 channel behind ``r_series_ohm``,
     linear region ``β(V_ov u − u²/2)`` at the channel voltage ``u``, ``β/2 · V_ov²`` in
-    saturation (no channel-length modulation)."""
+    saturation (no channel-length modulation).
+
+    Below 0 V the channel conducts backwards, ``I(V_GS, V_DS) = −I(V_GS, −V_DS)``: to first
+    order in ``V_DS`` the symmetric level-1 channel (ngspice's ``LEVEL=1``, whose overdrive
+    would grow by ``|V_DS|``). The board's drain never gets there (at 0 V its pull-up charges
+    it), but an integrator's trial stage may, and the law stays smooth (continuous slope)
+    through 0 V.
+    """
     beta, rs = beta_a_per_v2(p), p.r_series_ohm
     if (isinstance(vgs_v, float) and isinstance(vds_v, float)
             and isinstance(p.vgs_th_v, float)):  # the ODE solver's hot path
-        vov, vds = max(vgs_v - p.vgs_th_v, 0.0), max(vds_v, 0.0)
-        return _channel_current_scalar(vov, vds, beta, rs)
+        vov = max(vgs_v - p.vgs_th_v, 0.0)
+        if vds_v < 0.0:
+            return -_channel_current_scalar(vov, -vds_v, beta, rs)
+        return _channel_current_scalar(vov, vds_v, beta, rs)
     vov_a = np.maximum(np.asarray(vgs_v, dtype=float) - p.vgs_th_v, 0.0)
-    vds_a = np.maximum(np.asarray(vds_v, dtype=float), 0.0)
-    return _channel_current(vov_a, vds_a, beta, rs)
+    vds_a = np.asarray(vds_v, dtype=float)
+    return np.sign(vds_a) * _channel_current(vov_a, np.abs(vds_a), beta, rs)
 
 
 def drain_dvdt(v, vgs_v, supply_v: float, p: FetInverterParams):
@@ -109,6 +119,42 @@ def drain_dvdt(v, vgs_v, supply_v: float, p: FetInverterParams):
     if not isinstance(v, float):
         v = np.asarray(v, dtype=float)
     return ((supply_v - v) / p.pullup_ohm - drain_current_a(vgs_v, v, p)) / p.load_c_f
+
+
+def turn_on_dvdt(p: FetInverterParams, supply_v: float, vg0_v: float, vg_final_v: float,
+                 tau_s: float) -> Callable[[float, float], float]:
+    """:func:`drain_dvdt` under a first-order gate edge, as ``f(t, v)`` on floats.
+
+    The gate follows ``vg_final_v + (vg0_v - vg_final_v) exp(-t / tau_s)`` (V, t in s from
+    the edge's start). The closure holds only floats (so the integration cache can key it by
+    value) and computes :func:`drain_dvdt`'s arithmetic, operation for operation, without
+    its type dispatch: the turn-on integration calls it a few hundred times (a test holds
+    it equal to :func:`drain_dvdt`, bit for bit).
+
+    Parameters
+    ----------
+    p : FetInverterParams
+        Scalar fields.
+    supply_v : float
+        Pull-up supply (V).
+    vg0_v, vg_final_v : float
+        Gate voltage at the start and its final value (V).
+    tau_s : float
+        Gate time constant (s, > 0).
+    """
+    beta, rs, vth = beta_a_per_v2(p), float(p.r_series_ohm), float(p.vgs_th_v)
+    r_pu, c, vdd = float(p.pullup_ohm), float(p.load_c_f), float(supply_v)
+    target, step, tau = float(vg_final_v), float(vg0_v) - float(vg_final_v), float(tau_s)
+
+    def rhs(t: float, v: float) -> float:
+        vov = target + step * math.exp(-t / tau) - vth
+        if vov < 0.0:
+            vov = 0.0
+        if v < 0.0:
+            return ((vdd - v) / r_pu + _channel_current_scalar(vov, -v, beta, rs)) / c
+        return ((vdd - v) / r_pu - _channel_current_scalar(vov, v, beta, rs)) / c
+
+    return rhs
 
 
 def rds_on_ohm(vgs_v, p: FetInverterParams):
@@ -148,8 +194,8 @@ def spice_params(p: FetInverterParams) -> dict[str, float]:
 from ..hybrid import Part, Port, affine, down, up  # noqa: E402  (declaration after physics)
 
 #: A re-anchor of the drain inside its turn-on window reuses the integrated trajectory when
-#: the start it asks for is within this of the trajectory's own value there (V): the
-#: integrator's absolute tolerance (0.1 µV, :data:`reflexsim.nonlinear.ATOL_V`), far above
+#: the start it asks for is within this of the trajectory's own value there (V): 0.1 µV, a
+#: hundredth of the integrator's absolute tolerance (:data:`reflexsim.nonlinear.ATOL_V`), far above
 #: the tens of nV a crossing snapped onto its level, or a start time rounded on the
 #: absolute clock, leave.
 REUSE_ATOL_V = 1e-7
@@ -223,11 +269,7 @@ class FetInverter(Part):
         target, tau = -bb / a, -1.0 / a
         vg0 = float(s.value("gate")[0])
         vdd, p = self.supply_v, self.p
-
-        def rhs(t: float, v: float) -> float:
-            vgs = target + (vg0 - target) * math.exp(-t / tau)
-            return drain_dvdt(float(v), vgs, vdd, p)
-
+        rhs = turn_on_dvdt(p, vdd, vg0, target, tau)
         ta, tb = drain_flow(max(target, 0.0), vdd, p)
         wf = WindowedFlow(rhs, v0, 10.0 * tau, affine([[ta]], [tb]))
         self._cache = (gate, wf, s.t_s)

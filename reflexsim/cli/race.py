@@ -79,7 +79,11 @@ def _race(args: argparse.Namespace) -> int:
                             "simavr)")
         from ..race import run_race
 
-        race = run_race(board, record=True)  # the trace also feeds the motor design rules
+        # The reflex run's trace feeds the motor design rules; the brain run's only the
+        # outputs drawn or written from traces.
+        traced = ("reflex", "brain") if args.plot or args.trace or args.events or args.vcd \
+            else ("reflex",)
+        race = run_race(board, record=True, traced=traced)
         summary = race.to_dict()
         for rule in summary["design_rules"] or ():
             if rule["exceeded"]:

@@ -78,8 +78,9 @@ def test_restart_inside_the_window_accepts_the_snapped_level():
 #: a 1e-12 integration of the same equation (solver verification: same ODE, same method):
 #: the drain within 0.5 mV on its 5 V swing, so each crossing of the bridge's input thresholds
 #: within 0.5 mV / |dv/dt| there; at the defaults within 0.1 ps (a ten-millionth of the
-#: bridge's own 1 µs propagation delay). Measured: 6.5e-5 V and 4e-14 s at the defaults,
-#: 1.0e-4 V at the worst draws (1 kΩ pull-up).
+#: bridge's own 1 µs propagation delay). Measured (reflexsim.rosenbrock): 1.2e-5 V and
+#: 1.4e-14 s at the defaults, 5.3e-5 V at the worst of 16 draws (scipy's LSODA, used before:
+#: 6.5e-5 V and 4e-14 s, 1.0e-4 V).
 TURN_ON_V_TOL, TURN_ON_T_TOL_S = 5e-4, 1e-13
 
 
