@@ -14,10 +14,14 @@ How the comparison is made (one run on this machine):
   repetitions, wall time, integration cache cleared before each: a cold run) against that
   winner's "Total analysis time" as ngspice reports it (process start-up and raw-file
   reading excluded). Both stop once the release is decided: the engine at its
-  ``release.clear`` event, ngspice at ``tb_stop_s``, :data:`STOP_MARGIN` past it;
+  ``release.clear`` event, ngspice at ``tb_stop_s``, :data:`STOP_MARGIN` past it. Beside it,
+  interleaved, the same cold run with the turn-on integrated as before (scipy's LSODA,
+  ``_before_race.py``; scipy's import not timed) and a warm run (turn-on cached);
 - whole process: ``reflexsim race --json`` (both paths, every figure) against ``ngspice -b``
   on the winner's netlist, each started :data:`PROCESS_REPEATS` times, shortest and median
-  wall times;
+  wall times; interleaved with them the race as before (``_before_race.py race --json``:
+  LSODA, scipy imported, the brain run traced) and the floors of any Python process (the
+  interpreter alone, and importing numpy);
 - 555 sweep: 200 (R, C) points, the vectorised engine (:func:`reflexsim.vector.reflex_batch`,
   the whole reflex path of every variant in one call) against ngspice's analysis times of the
   200 testbenches (summed), with the widths' worst relative disagreement.
@@ -98,54 +102,84 @@ def _ngspice_release(board: BoardParams, text: str) -> tuple[float, float, float
     return spice_board_times(board, tr)["release"] - board.scenario.contact_s, analysis, wall
 
 
-def _reflex_in_process(board: BoardParams, reps: int) -> tuple[float, float, object]:
-    """Median wall time (s) of the behavioural reflex run, cold (integration cache cleared)
-    and warm, and the last result."""
+def _reflex_in_process(board: BoardParams, reps: int) -> tuple[float, float, float, object]:
+    """Median wall time (s) of the behavioural reflex run, cold (integration cache cleared),
+    cold with the turn-on integrated as before (scipy's LSODA, :mod:`_before_race`) and warm,
+    interleaved, and the last result."""
+    import _before_race
+
     from reflexsim import nonlinear
     from reflexsim.race import run_path
 
     clear = getattr(nonlinear, "clear_cache", lambda: None)
+    ours = nonlinear._integrate
     run_path(board, "reflex")  # imports
-    cold, warm = [], []
-    for _ in range(reps):
+    nonlinear._integrate = _before_race.lsoda_integrate
+    clear()
+    run_path(board, "reflex")  # scipy's import, outside the timing (as before)
+    cold, before, warm = [], [], []
+    try:
+        for _ in range(reps):
+            nonlinear._integrate = _before_race.lsoda_integrate
+            clear()
+            t0 = time.perf_counter()
+            run_path(board, "reflex")
+            before.append(time.perf_counter() - t0)
+            nonlinear._integrate = ours
+            clear()
+            t0 = time.perf_counter()
+            _, _, res = run_path(board, "reflex")
+            cold.append(time.perf_counter() - t0)
+            t0 = time.perf_counter()
+            run_path(board, "reflex")
+            warm.append(time.perf_counter() - t0)
+    finally:
+        nonlinear._integrate = ours
         clear()
-        t0 = time.perf_counter()
-        _, _, res = run_path(board, "reflex")
-        cold.append(time.perf_counter() - t0)
-        t0 = time.perf_counter()
-        run_path(board, "reflex")
-        warm.append(time.perf_counter() - t0)
-    return statistics.median(cold), statistics.median(warm), res
-
-
-def _wall(cmd: list[str], reps: int, cwd: str, env: dict) -> tuple[float, float]:
-    times = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, check=True)
-        times.append(time.perf_counter() - t0)
-    return min(times), statistics.median(times)
+    return statistics.median(cold), statistics.median(before), statistics.median(warm), res
 
 
 def _processes(text: str, reps: int) -> dict:
-    """``reflexsim race --json`` and ``ngspice -b`` on ``text`` as whole processes."""
+    """``reflexsim race --json``, the same race as before (:mod:`_before_race`: scipy's LSODA
+    turn-on, the brain run traced) and ``ngspice -b`` on ``text`` as whole processes, with
+    the floors an interpreter sets (Python alone, Python importing numpy), each started
+    ``reps`` times, interleaved (shortest and median wall times)."""
     exe = Path(sys.executable).with_name("reflexsim")
     cli = [str(exe)] if exe.exists() else [sys.executable, "-m", "reflexsim.cli"]
+    before = [sys.executable, str(Path(__file__).with_name("_before_race.py"))]
+    cmds = {"ngspice": [shutil.which("ngspice") or "ngspice", "-b", "reflex_board.cir"],
+            "reflexsim_race": [*cli, "race", "--json"],
+            "before_race": [*before, "race", "--json"],
+            "python": [sys.executable, "-c", "pass"],
+            "python_numpy": [sys.executable, "-c", "import numpy"]}
+    times: dict[str, list[float]] = {k: [] for k in cmds}
     with tempfile.TemporaryDirectory(prefix="bench-spice-") as tmp:
         (Path(tmp) / "reflex_board.cir").write_text(text, encoding="utf-8")
         env = dict(os.environ)
-        ngspice = shutil.which("ngspice") or "ngspice"
-        ng_min, ng_med = _wall([ngspice, "-b", "reflex_board.cir"], reps, tmp, env)
-        rs_min, rs_med = _wall([*cli, "race", "--json"], reps, tmp, env)
-    return {"process_ngspice_wall_s": ng_min, "process_ngspice_wall_median_s": ng_med,
-            "process_reflexsim_race_wall_s": rs_min,
-            "process_reflexsim_race_wall_median_s": rs_med,
-            "process_speed_ratio": ng_min / rs_min}
+        for _ in range(reps):
+            for k, cmd in cmds.items():
+                t0 = time.perf_counter()
+                subprocess.run(cmd, cwd=tmp, env=env, capture_output=True, check=True)
+                times[k].append(time.perf_counter() - t0)
+    ng, rs, bf = (min(times[k]) for k in ("ngspice", "reflexsim_race", "before_race"))
+    return {"process_ngspice_wall_s": ng,
+            "process_ngspice_wall_median_s": statistics.median(times["ngspice"]),
+            "process_reflexsim_race_wall_s": rs,
+            "process_reflexsim_race_wall_median_s": statistics.median(times["reflexsim_race"]),
+            "process_speed_ratio": ng / rs,
+            "process_before_race_wall_s": bf,
+            "process_before_race_wall_median_s": statistics.median(times["before_race"]),
+            "process_speed_ratio_before": ng / bf,
+            "process_speedup_vs_before": bf / rs,
+            "process_python_wall_s": min(times["python"]),
+            "process_python_numpy_wall_s": min(times["python_numpy"]),
+            # the best any Python process importing numpy could do against ngspice -b
+            "process_speed_ratio_numpy_floor": ng / min(times["python_numpy"])}
 
 
 def _race(quick: bool) -> dict:
     board = BoardParams()
-    t_cold, t_warm, res = _reflex_in_process(board, 3 if quick else REPEATS)
+    t_cold, t_before, t_warm, res = _reflex_in_process(board, 3 if quick else REPEATS)
     over, rel_b = _brain_actions(board, res)
     over["tb_stop_s"] = (rel_b + board.scenario.contact_s) * (1.0 + STOP_MARGIN)
     label, reltol, frac, tmax = REFERENCE
@@ -169,6 +203,7 @@ def _race(quick: bool) -> dict:
                 winners.append((analysis, tried[-1], text))
                 break
     out = {"race_behavioural_s": t_cold, "race_behavioural_warm_s": t_warm,
+           "race_behavioural_before_s": t_before,
            "race_release_behavioural_s": rel_b, "race_release_reference_s": rel_ref,
            "race_reference_analysis_s": a_ref,
            "race_behavioural_vs_reference_rel": abs(rel_b - rel_ref) / rel_ref,
@@ -188,6 +223,7 @@ def _race(quick: bool) -> dict:
         "race_release_rel_error": chosen["release_rel_error"],
         "race_speed_ratio_analysis": chosen["analysis_s"] / t_cold,
         "race_speed_ratio_analysis_warm": chosen["analysis_s"] / t_warm,
+        "race_speed_ratio_analysis_before": chosen["analysis_s"] / t_before,
         "race_speed_ratio_wall": chosen["wall_s"] / t_cold,
     })
     out.update(_processes(text, 2 if quick else PROCESS_REPEATS))
