@@ -81,13 +81,18 @@ def _channel_current(vov, vds, beta: float, rs: float):
 
 def _channel_current_scalar(vov: float, vds: float, beta: float, rs: float) -> float:
     """:func:`_channel_current` for floats, in plain ``math`` (the ODE solver's hot path calls
-    it some 200 times per turn-on; numpy on single floats costs 5 µs a call). A test holds it
+    it some 600 times per turn-on; numpy on single floats costs 5 µs a call). A test holds it
     equal to the array form."""
     i_sat = 0.5 * beta * vov * vov
     if vds - i_sat * rs >= vov:
         return i_sat
     bb = beta * rs * vov + 1.0
-    u = min(2.0 * vds / (bb + math.sqrt(max(bb * bb - 2.0 * beta * rs * vds, 0.0))), vov)
+    disc = bb * bb - 2.0 * beta * rs * vds
+    if disc < 0.0:  # max(disc, 0) and min(u, vov) without the calls (the hot path)
+        disc = 0.0
+    u = 2.0 * vds / (bb + math.sqrt(disc))
+    if u > vov:
+        u = vov
     return beta * (vov * u - 0.5 * u * u)
 
 
