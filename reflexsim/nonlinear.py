@@ -209,6 +209,8 @@ class WindowedFlow:
         if not self.starts_at(float(np.asarray(x0).ravel()[0])):
             raise ValueError("a windowed flow is evaluated from the start it was built for")
         tau = np.atleast_1d(np.asarray(tau, dtype=float))
+        if tau.size == 1 and tau[0] <= self.window_s:  # the engine's re-anchors: one time,
+            return np.array([[self._point(float(tau[0]) + self._offset)]])  # in plain floats
         out = np.empty(tau.size)
         inside = tau <= self.window_s
         if inside.any():

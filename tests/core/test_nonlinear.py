@@ -139,3 +139,19 @@ def _check_turn_on(vgs_th: float, pullup: float, load_c: float) -> float:
         assert k == 0 and abs(t - t_ref) * slope <= TURN_ON_V_TOL
         worst = max(worst, abs(t - t_ref))
     return worst
+
+
+@given(st.floats(1.0, 1e4), st.floats(-5.0, 5.0), st.floats(0.0, 1.2))
+@settings(max_examples=25, deadline=None, derandomize=True)
+def test_one_time_and_many_times_agree_exactly(rate, x0, frac):
+    """``at`` with one time (the engine's re-anchors, evaluated in plain floats) returns what
+    the vectorised evaluation of many returns, to the bit, inside and past the window."""
+    tail = flow([[-rate]], [rate])
+    w = 3.0 / rate
+    wf = WindowedFlow(_make_rhs(rate, 1.0), x0, w, tail)
+    t = frac * w
+    one = wf.at([x0], [t])
+    many = wf.at([x0], [t, 0.5 * w, 2.0 * w])
+    assert one.shape == (1, 1) and one[0, 0] == many[0, 0]
+    moved = wf.shifted(0.25 * w)
+    assert moved.at([moved.x0], [t * 0.5])[0, 0] == moved.at([moved.x0], [t * 0.5, w])[0, 0]
