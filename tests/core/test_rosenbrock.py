@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from hypothesis import assume, given, settings
+from hypothesis import assume, example, given, settings
 from hypothesis import strategies as st
 
 from reflexsim import rosenbrock
@@ -134,7 +134,26 @@ def fets(draw):
 TURN_ON_V_TOL = 5e-4
 
 
+#: Two corners that once failed. A drain pulled onto a few tens of nanovolts by a 0.02 Ω
+#: channel against 1.9 MΩ: the law used to stop the current at 0 V, so trial stages that
+#: overshot below 0 V saw another equation, and the steps chattered around 0 V for ever. A
+#: drain that falls in a few picoseconds (2 pF, 2.3 MΩ): a stiff step jumped over the fall
+#: and the cubic between its right end points was 0.05 V off (the dense output's defect
+#: control now rejects such a step).
+_CHATTER = (FetInverterParams(vgs_th_v=2.2887, rds_on_ref_ohm=0.017507, r_series_ohm=0.009717,
+                              rds_on_ref_vgs_v=7.6147, pullup_ohm=1.8963e6,
+                              load_c_f=2.4282e-12), 11.633, 4.0763e-7, 5.0)
+_JUMP = (FetInverterParams(vgs_th_v=0.81563, rds_on_ref_ohm=0.04858, r_series_ohm=0.0082175,
+                           rds_on_ref_vgs_v=11.557, pullup_ohm=2.2921e6, load_c_f=2.1669e-12),
+         1.5870, 8.3786e-7, 5.0)
+#: Steps of a turn-on (measured: at most 353 over 200 random draws of this space, 98 at the
+#: board's defaults); the chatter above took more than 100,000.
+MAX_TURN_ON_STEPS = 1000
+
+
 @given(fets())
+@example(_CHATTER)
+@example(_JUMP)
 @settings(max_examples=12, deadline=None, derandomize=True)
 def test_turn_on_against_scipy_over_the_parameter_space(case):
     """The integrator the windowed flow uses, at the flow's tolerances, against scipy's Radau
@@ -155,6 +174,7 @@ def test_turn_on_against_scipy_over_the_parameter_space(case):
     ts = np.linspace(0.0, w, 2001)
     np.testing.assert_allclose(sol.values(ts), ref.sol(ts)[0], rtol=0, atol=TURN_ON_V_TOL)
     np.testing.assert_allclose(sol.x[-1], ref.y[0, -1], rtol=0, atol=TURN_ON_V_TOL)
+    assert sol.t.size <= MAX_TURN_ON_STEPS
 
 
 @given(fets(), st.floats(0.0, 1.0), st.floats(-1.0, 16.0))
