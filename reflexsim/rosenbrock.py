@@ -13,7 +13,10 @@ fast decaying mode to zero, so the step follows the accuracy the solution needs,
 fastest time constant). The Jacobian ``∂f/∂x`` and ``∂f/∂t`` are forward differences at the
 start of each step (two evaluations of ``f``; a rejected step keeps them). Each accepted step
 keeps its end value and slope; between them the dense output is the cubic Hermite
-interpolant, third order like the method, continuous with a continuous slope.
+interpolant, third order like the method, continuous with a continuous slope. A stiff step
+can land on the right value beyond a fast transient it jumped over, with a cubic between its
+ends that is far off, so a step is accepted only when the interpolant's error estimated from
+its defect at the midpoint (one more evaluation) is within the tolerance too.
 """
 
 from __future__ import annotations
@@ -133,8 +136,9 @@ def integrate(f: Callable[[float, float], float], x0: float, t_end: float, *, rt
     t_end : float
         End of the interval (> 0, the unit of ``t``).
     rtol, atol : float
-        Per-step tolerances on the embedded error estimate: ``|err| <= atol + rtol |x|``
-        (``atol`` in the unit of ``x``).
+        Per-step tolerances, on the embedded error estimate and on the dense output's
+        midpoint error estimate: ``|err| <= atol + rtol |x|`` (``atol`` in the unit of
+        ``x``).
     h0 : float, optional
         First step; default a thousandth of the interval.
     max_steps : int

@@ -62,6 +62,20 @@ def test_one_step_orders_are_not_higher_than_claimed():
     assert math.log2(out[0][1] / out[1][1]) == pytest.approx(3.0, abs=0.3)
 
 
+def test_stability_function_is_l_stable():
+    """One step of ``x' = z x`` from 1 (h = 1) is the method's stability function ``R(z)``:
+    within the unit circle on the imaginary axis (A-stable; rounding aside) and going to 0
+    as z → −∞ (L-stable: Rodas3 is stiffly accurate, ``R(z) ≈ −8/(3z)``), and e^z to third
+    order near 0."""
+    def r(z: complex) -> complex:
+        return rosenbrock.step(lambda t, x: z * x, 0.0, 1.0 + 0j, z, z, 0.0, 1.0)[0]
+
+    assert max(abs(r(1j * y)) for y in np.logspace(-3.0, 6.0, 400)) <= 1.0 + 1e-12
+    assert abs(r(complex(-1e8))) <= 3e-8
+    for z in (0.01, -0.01, 0.01j):
+        assert abs(r(z) - np.exp(z)) <= abs(z) ** 4  # local error O(z⁴)
+
+
 #: Tolerances of the closed-form runs (relative and absolute).
 TOL = 1e-6
 #: The tolerance holds per step, not globally: where the equation hardly damps what earlier
