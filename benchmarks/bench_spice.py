@@ -21,7 +21,8 @@ How the comparison is made (one run on this machine):
   on the winner's netlist, each started :data:`PROCESS_REPEATS` times, shortest and median
   wall times; interleaved with them the race as before (``_before_race.py race --json``:
   LSODA, scipy imported, the brain run traced) and the floors of any Python process (the
-  interpreter alone, and importing numpy);
+  interpreter alone, and importing numpy); Python's compiled modules cached (as after an
+  install), each command started once untimed first;
 - 555 sweep: 200 (R, C) points, the vectorised engine (:func:`reflexsim.vector.reflex_batch`,
   the whole reflex path of every variant in one call) against ngspice's analysis times of the
   200 testbenches (summed), with the widths' worst relative disagreement.
@@ -151,15 +152,25 @@ def _processes(text: str, reps: int) -> dict:
             "reflexsim_race": [*cli, "race", "--json"],
             "before_race": [*before, "race", "--json"],
             "python": [sys.executable, "-c", "pass"],
-            "python_numpy": [sys.executable, "-c", "import numpy"]}
+            "python_numpy": [sys.executable, "-c", "import numpy"],
+            "reflexsim_race_no_bytecode": [*cli, "race", "--json"]}
     times: dict[str, list[float]] = {k: [] for k in cmds}
     with tempfile.TemporaryDirectory(prefix="bench-spice-") as tmp:
         (Path(tmp) / "reflex_board.cir").write_text(text, encoding="utf-8")
-        env = dict(os.environ)
+        # Python's compiled modules cached, as after any install (pip compiles them), in a
+        # private cache warmed by one untimed start of each command; an environment that
+        # forbids writing them (PYTHONDONTWRITEBYTECODE) compiles every module of the
+        # package on each start, timed apart ("_no_bytecode").
+        env = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        env["PYTHONPYCACHEPREFIX"] = str(Path(tmp) / "pycache")
+        envs = {k: env for k in cmds}
+        envs["reflexsim_race_no_bytecode"] = {**os.environ, "PYTHONDONTWRITEBYTECODE": "1"}
+        for k, cmd in cmds.items():  # warm-up: caches, and ngspice's files read once
+            subprocess.run(cmd, cwd=tmp, env=envs[k], capture_output=True, check=True)
         for _ in range(reps):
             for k, cmd in cmds.items():
                 t0 = time.perf_counter()
-                subprocess.run(cmd, cwd=tmp, env=env, capture_output=True, check=True)
+                subprocess.run(cmd, cwd=tmp, env=envs[k], capture_output=True, check=True)
                 times[k].append(time.perf_counter() - t0)
     ng, rs, bf = (min(times[k]) for k in ("ngspice", "reflexsim_race", "before_race"))
     return {"process_ngspice_wall_s": ng,
@@ -171,6 +182,7 @@ def _processes(text: str, reps: int) -> dict:
             "process_before_race_wall_median_s": statistics.median(times["before_race"]),
             "process_speed_ratio_before": ng / bf,
             "process_speedup_vs_before": bf / rs,
+            "process_reflexsim_race_no_bytecode_wall_s": min(times["reflexsim_race_no_bytecode"]),
             "process_python_wall_s": min(times["python"]),
             "process_python_numpy_wall_s": min(times["python_numpy"]),
             # the best any Python process importing numpy could do against ngspice -b
