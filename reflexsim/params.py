@@ -484,8 +484,13 @@ def field_spec(dotted: str):
     section, _, name = dotted.partition(".")
     cls = _SECTIONS.get(section)
     f = next((f for f in fields(cls) if f.name == name), None) if cls else None
+    if cls is None:
+        raise ParameterError(dotted or "(empty name)", None,
+                             "unknown parameter; PART.FIELD with PART one of "
+                             + ", ".join(_SECTIONS))
     if f is None:
-        raise ParameterError(dotted, None, "unknown parameter")
+        raise ParameterError(dotted, None, f"unknown parameter; {section} has: "
+                             + ", ".join(g.name for g in fields(cls)))
     return spec_of(f)
 
 
@@ -588,11 +593,20 @@ def parse_assignment(item: str) -> tuple[str, str]:
 def apply_sets(board: BoardParams, items: Iterable[str] | None) -> BoardParams:
     """``board`` with every ``"part.field=value"`` of ``items`` applied, validated like a TOML
     table (engineering notation allowed). All items are applied together (a later item for the
-    same field wins), so rules across fields see the final values: swapping two pins works."""
+    same field is refused), so rules across fields see the final values: swapping two pins
+    works.
+
+    Raises
+    ------
+    ParameterError
+        A malformed item, an unknown name, a bad value, or one field given twice."""
     data: dict[str, dict[str, str]] = {}
     for item in items or ():
         dotted, text = parse_assignment(item)
         section, _, name = dotted.partition(".")
+        if name in data.get(section, {}):
+            raise ParameterError("--set", item, f"{dotted} is given twice (first "
+                                 f"{data[section][name]!r}); give each field once")
         data.setdefault(section, {})[name] = text
     return from_dict(data, base=board) if data else board
 

@@ -7,7 +7,9 @@ handler that needs them, so ``reflexsim --help`` stays fast.
 
 Errors are mapped in one place (:func:`main`): every :class:`~reflexsim.errors.ReflexsimError`
 prints one line and exits with :func:`reflexsim.errors.exit_code` (2 for input the user can
-fix), never a traceback.
+fix), never a traceback; a :class:`~reflexsim.errors.BuildError` prints its first line and
+then the compiler's diagnostics as one indented block (:func:`~reflexsim.cli.options.error_block`);
+an :class:`OSError` no check foresaw prints one line naming the file (exit 2).
 """
 
 from __future__ import annotations
@@ -17,8 +19,8 @@ import importlib
 import sys
 from typing import NoReturn
 
-from ..errors import ReflexsimError, UserError, exit_code
-from .options import VersionAction, one_line
+from ..errors import EXIT_USAGE, BuildError, ReflexsimError, UserError, exit_code
+from .options import VersionAction, error_block, one_line, os_error_text
 
 __all__ = ["main", "build_parser", "UserError", "COMMAND_MODULES"]
 
@@ -69,9 +71,15 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     try:
         return int(args.handler(args) or 0)
+    except BuildError as exc:  # the compiler's own words, as the block it printed
+        print(error_block(str(exc)), file=sys.stderr)
+        return exit_code(exc)
     except ReflexsimError as exc:
         print(f"reflexsim: error: {one_line(str(exc))}", file=sys.stderr)
         return exit_code(exc)
+    except OSError as exc:  # a file the checks could not foresee (disk full, a race on a path)
+        print(f"reflexsim: error: {one_line(os_error_text(exc))}", file=sys.stderr)
+        return EXIT_USAGE
     except KeyboardInterrupt:
         print("reflexsim: interrupted", file=sys.stderr)
         return 130

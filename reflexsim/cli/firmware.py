@@ -9,7 +9,7 @@ import shutil
 import sys
 from pathlib import Path
 
-from .options import add_json_option, board_from_args, common
+from .options import add_json_option, board_from_args, common, path_text
 
 __all__ = ["register", "add_firmware_options", "firmware_for", "elf_for"]
 
@@ -24,10 +24,10 @@ def _board(args: argparse.Namespace):
 def add_firmware_options(p: argparse.ArgumentParser) -> None:
     """``--sketch DIR`` / ``--elf FILE``: the brain's firmware instead of the project's."""
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--sketch", metavar="DIR",
+    g.add_argument("--sketch", metavar="DIR", type=path_text,
                    help="an Arduino sketch folder to build and run as the brain (any .ino "
                         "name; its pins are the [mcu] table of the parameters)")
-    g.add_argument("--elf", metavar="FILE",
+    g.add_argument("--elf", metavar="FILE", type=path_text,
                    help="a firmware ELF already built for the ATmega328P (16 MHz) to run")
 
 
@@ -54,6 +54,10 @@ def _build(args: argparse.Namespace) -> int:
     from ..params import BoardParams
 
     board = _board(args)
+    if args.output_dir:
+        from .checks import check_writable_dir
+
+        check_writable_dir(args.output_dir, "--output-dir")  # before the build
     if board is None and args.sketch:
         board = BoardParams()  # another sketch gets the generated header of the defaults
     res = firmware_for(args, board)
@@ -95,6 +99,8 @@ def _config(args: argparse.Namespace) -> int:
     text = render_config_header(_board(args) or BoardParams())
     target = Path(args.output) if args.output else CONFIG_HEADER
     if args.check:
+        if target.is_dir():
+            raise UserError(f"--output {target}: is a directory, expected the header file")
         current = target.read_text(encoding="utf-8") if target.is_file() else ""
         if current != text:
             raise UserError(f"{target} is out of date; run `reflexsim firmware config --write`")
@@ -126,7 +132,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     common(b, params_help="board TOML; generates the config header from it instead of the "
                           "committed one")
     add_firmware_options(b)
-    b.add_argument("--output-dir", metavar="DIR", help="also copy the ELF and HEX into DIR")
+    b.add_argument("--output-dir", metavar="DIR", type=path_text,
+                   help="also copy the ELF and HEX into DIR")
     b.add_argument("--port", default="/dev/ttyUSB0",
                    help="serial port in the printed avrdude command (default /dev/ttyUSB0)")
     b.add_argument("--force", action="store_true", help="rebuild even if cached")
@@ -139,5 +146,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     g = c.add_mutually_exclusive_group()
     g.add_argument("--write", action="store_true", help="write the header into the sketch")
     g.add_argument("--check", action="store_true", help="fail if the header is out of date")
-    c.add_argument("--output", metavar="FILE", help="header path (default: the sketch's)")
+    c.add_argument("--output", metavar="FILE", type=path_text,
+                   help="header path (default: the sketch's)")
     c.set_defaults(handler=_config)

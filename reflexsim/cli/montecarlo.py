@@ -14,6 +14,7 @@ from .options import (
     add_renamed_option,
     board_from_args,
     common,
+    path_text,
 )
 
 __all__ = ["register", "MC_MAX_SECONDS", "MC_ESTIMATE_FROM"]
@@ -92,7 +93,8 @@ def register(sub) -> None:
                                    "tolerances, with the yield against a spec; same seed, "
                                    "same numbers.")
     common(m, quiet=())
-    m.add_argument("--spec", metavar="FILE", help="tolerances and yield spec (TOML)")
+    m.add_argument("--spec", metavar="FILE", type=path_text,
+                   help="tolerances and yield spec (TOML)")
     m.add_argument("--n", type=number("variants", 1, 10**12, integer=True), default=10_000,
                    help="number of variants (default 10000)")
     m.add_argument("--seed", type=number("", 0, SEED_MAX, integer=True), default=0,
@@ -105,7 +107,7 @@ def register(sub) -> None:
                         "false_trip, release (default: all; the yield needs all). "
                         "--outputs trip,pulse is the fastest")
     add_json_option(m, "print the summary as JSON")
-    m.add_argument("--csv", metavar="FILE", help="write every variant to CSV")
+    m.add_argument("--csv", metavar="FILE", type=path_text, help="write every variant to CSV")
     add_plot_dir_option(m, "write histograms (PNG, one per metric) into DIR")
     add_renamed_option(m, "--plot", "montecarlo draws one histogram per metric: use "
                                     "--plot-dir DIR")

@@ -17,6 +17,10 @@ __all__ = [
     "SET_HELP",
     "VersionAction",
     "one_line",
+    "error_block",
+    "os_error_text",
+    "BLOCK_MAX_LINES",
+    "path_text",
     "add_board_options",
     "board_from_args",
     "add_json_option",
@@ -38,6 +42,37 @@ def one_line(text: str) -> str:
     """``text`` with line breaks and other unprintable characters shown as escapes (a path
     or an argument may hold them)."""
     return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
+
+
+#: Lines of a tool's diagnostics an error block shows (the rest are counted, not printed).
+BLOCK_MAX_LINES = 40
+
+
+def error_block(message: str, max_lines: int = BLOCK_MAX_LINES) -> str:
+    """``reflexsim: error: FIRST LINE`` and the rest of ``message`` (a compiler's diagnostics)
+    indented below it, each line printable, at most ``max_lines`` of them."""
+    first, *rest = message.strip().splitlines() or [""]
+    out = [f"reflexsim: error: {one_line(first)}"]
+    out += ["  | " + one_line(line.expandtabs(4)) for line in rest[:max_lines]]
+    if len(rest) > max_lines:
+        out.append(f"  | ... {len(rest) - max_lines} more lines")
+    return "\n".join(out)
+
+
+def os_error_text(exc: OSError) -> str:
+    """One line for an :class:`OSError`: the file, then what the system said."""
+    what = exc.strerror or str(exc) or type(exc).__name__
+    if exc.filename is not None:
+        return f"{exc.filename}: {what}"
+    return what
+
+
+def path_text(text: str) -> str:
+    """``argparse`` ``type=`` of a path option: any text but the empty string (which
+    would otherwise mean "not given" or the current folder)."""
+    if text == "":
+        raise argparse.ArgumentTypeError("needs a path, got an empty string")
+    return text
 
 
 def _version() -> str:
@@ -65,7 +100,7 @@ class VersionAction(argparse.Action):
 def add_board_options(p: argparse.ArgumentParser,
                       params_help: str = "board parameters (TOML)") -> None:
     """``--params FILE`` and the repeatable ``--set PART.FIELD=VALUE``."""
-    p.add_argument("--params", metavar="FILE", help=params_help)
+    p.add_argument("--params", metavar="FILE", type=path_text, help=params_help)
     p.add_argument("--set", action="append", default=[], metavar="PART.FIELD=VALUE",
                    help=SET_HELP)
 
@@ -100,12 +135,13 @@ def add_quiet_option(p: argparse.ArgumentParser, *aliases: str) -> None:
 def add_plot_option(p: argparse.ArgumentParser, help: str, *aliases: str) -> None:
     """``--plot FILE`` (and ``aliases``): the command's one figure, PNG (``.png`` added to a
     name without a suffix)."""
-    p.add_argument("--plot", *aliases, dest="plot", metavar="FILE.png", help=help)
+    p.add_argument("--plot", *aliases, dest="plot", metavar="FILE.png", type=path_text,
+                   help=help)
 
 
 def add_plot_dir_option(p: argparse.ArgumentParser, help: str) -> None:
     """``--plot-dir DIR``: the command's several figures, one PNG each (DIR made)."""
-    p.add_argument("--plot-dir", metavar="DIR", help=help)
+    p.add_argument("--plot-dir", metavar="DIR", type=path_text, help=help)
 
 
 class _Renamed(argparse.Action):

@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from .options import board_from_args, common
+from .options import board_from_args, common, path_text
 
 __all__ = ["register", "params_table"]
 
@@ -38,6 +38,10 @@ def _params(args: argparse.Namespace) -> int:
     from ..params import dump_toml
 
     board = board_from_args(args)
+    if args.toml not in (None, "-"):
+        from .checks import check_writable
+
+        check_writable(args.toml, "--toml")
     if args.toml is not None:
         text = dump_toml(board, comments=True)
         if args.toml == "-":
@@ -70,7 +74,7 @@ def register(sub) -> None:
                                    "identically.")
     common(p)
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--toml", nargs="?", const="-", metavar="FILE",
+    g.add_argument("--toml", nargs="?", const="-", metavar="FILE", type=path_text,
                    help="write the commented TOML to FILE (default: stdout)")
     g.add_argument("--json", action="store_true", help="print the table as JSON")
     p.set_defaults(handler=_params)

@@ -6,7 +6,15 @@ import argparse
 import json
 import sys
 
-from .options import add_json_option, add_plot_option, board_from_args, common, png, wrote
+from .options import (
+    add_json_option,
+    add_plot_option,
+    board_from_args,
+    common,
+    path_text,
+    png,
+    wrote,
+)
 
 __all__ = ["register", "scenario_overrides", "load_board"]
 
@@ -139,9 +147,11 @@ def register(sub) -> None:
                    help="brain model: behavioural timing model or the real firmware in simavr")
     add_json_option(p)
     add_plot_option(p, "draw Fig. 4 into this file")
-    p.add_argument("--trace", metavar="PREFIX", help="write both traces as PREFIX.*.csv")
-    p.add_argument("--events", metavar="PREFIX", help="write both event streams as JSON Lines")
-    p.add_argument("--vcd", metavar="FILE",
+    p.add_argument("--trace", metavar="PREFIX", type=path_text,
+                   help="write both traces as PREFIX.*.csv")
+    p.add_argument("--events", metavar="PREFIX", type=path_text,
+                   help="write both event streams as JSON Lines")
+    p.add_argument("--vcd", metavar="FILE", type=path_text,
                    help="write both runs as VCD: board logic levels and (cosim) MCU pins as "
                         "wires, v_div, v_cap, i_motor, ... as real variables")
     from .firmware import add_firmware_options

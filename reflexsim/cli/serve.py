@@ -7,9 +7,24 @@ import sys
 
 from ..errors import ParameterError, UserError
 from .checks import PORT_MAX, number
-from .options import board_from_args, common
+from .options import board_from_args, common, path_text
 
 __all__ = ["register"]
+
+
+def _check_host(host: str) -> None:
+    """``--host`` is an address this machine can listen on, checked before the firmware is
+    built (an empty host would silently mean every interface)."""
+    import socket
+
+    if not host.strip():
+        raise UserError(f"--host {host!r}: give an address to listen on (127.0.0.1 for this "
+                        "machine only, 0.0.0.0 for every interface)")
+    try:
+        socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
+    except (OSError, UnicodeError, ValueError) as exc:
+        raise UserError(f"--host {host!r}: not an address to listen on "
+                        f"({getattr(exc, 'strerror', None) or exc})") from None
 
 
 def _serve(args: argparse.Namespace) -> int:
@@ -25,6 +40,8 @@ def _serve(args: argparse.Namespace) -> int:
     from .checks import check_writable
     from .firmware import elf_for
 
+    if args.tcp is not None:
+        _check_host(args.host)
     board = board_from_args(args)
     sc = board.scenario
     flags = {"object_temp_c": "--object-temp", "ambient_c": "--ambient",
@@ -95,7 +112,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--no-grip-places", action="store_true",
                    help="GRIP does not place the object (use the 'place' control line)")
     p.add_argument("--place-now", action="store_true", help="place an object at start")
-    p.add_argument("--events", metavar="FILE.jsonl",
+    p.add_argument("--events", metavar="FILE.jsonl", type=path_text,
                    help="on exit, write the board's and firmware's events (all sessions)")
     p.add_argument("--no-control", action="store_true", help="do not read control lines "
                                                              "from stdin")

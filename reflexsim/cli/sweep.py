@@ -8,7 +8,7 @@ import sys
 from pathlib import Path
 
 from .checks import check_work, check_writable
-from .options import add_plot_option, board_from_args, common, png, wrote
+from .options import add_plot_option, board_from_args, common, path_text, png, wrote
 
 __all__ = ["register", "SWEEP_MAX_POINTS", "SWEEP_ESTIMATE_FROM", "SWEEP_MAX_SECONDS"]
 
@@ -42,6 +42,11 @@ def _sweep(args: argparse.Namespace) -> int:
     from .progress import progress
 
     axes = [parse_axis(a) for a in args.axes]
+    names = [a.name for a in axes]
+    twice = next((n for i, n in enumerate(names) if n in names[:i]), None)
+    if twice is not None:
+        raise UserError(f"sweep: {twice} is given as two axes; give each field one "
+                        "START:STOP:N")
     base = board_from_args(args)
     if args.csv:
         check_writable(args.csv, "--csv")
@@ -97,7 +102,7 @@ def register(sub) -> None:
     w.add_argument("axes", nargs="+", metavar="FIELD=START:STOP:N",
                    help="e.g. comparator.pot_ratio=0.5:0.8:7")
     common(w, quiet=())
-    w.add_argument("--csv", metavar="FILE", help="output CSV (default: stdout)")
+    w.add_argument("--csv", metavar="FILE", type=path_text, help="output CSV (default: stdout)")
     add_plot_option(w, "draw trip temperature, release latency and motion speed-up against "
                        "the first axis into FILE.png (an existing folder is refused: "
                        "--plot DIR/sweep.png is what --plot DIR wrote before)")

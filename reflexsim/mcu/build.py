@@ -50,6 +50,7 @@ __all__ = [
     "find_sketch",
     "avrdude_command",
     "prebuilt_firmware",
+    "TOOL_TIMEOUT_S",
 ]
 
 #: Debian's arduino-core-avr tree.
@@ -61,6 +62,11 @@ NANO_RAM_BYTES = 2048
 MCU = "atmega328p"
 F_CPU = 16_000_000
 SKETCH = "reflex_gripper"
+
+#: Longest one compiler, linker or objcopy call may take (s). A sketch file compiles in a few
+#: seconds even on a loaded machine; a sketch that makes the compiler loop (an #include of a
+#: device, runaway template recursion) is stopped with a BuildError instead of hanging.
+TOOL_TIMEOUT_S = 300.0
 
 INSTALL_HINT = ("install it with: sudo apt-get install gcc-avr avr-libc binutils-avr "
                 "arduino-core-avr (or `make system-packages`)")
@@ -182,8 +188,22 @@ def find_sketch(sketch_dir: str | Path) -> str:
 
 def _sketch_files(sketch_dir: Path, board: BoardParams | None) -> tuple[str, dict[str, bytes]]:
     main = find_sketch(sketch_dir)
-    files = {p.name: p.read_bytes() for p in sorted(sketch_dir.iterdir())
-             if p.suffix in (".ino", ".h", ".cpp", ".c") and p.is_file()}
+    files = {}
+    for p in sorted(sketch_dir.iterdir()):
+        if p.suffix in (".ino", ".h", ".cpp", ".c") and p.is_file():
+            try:
+                files[p.name] = data = p.read_bytes()
+            except OSError as exc:
+                raise BuildError(f"sketch file {p}: cannot read it "
+                                 f"({exc.strerror or exc})") from None
+            try:
+                data.decode("utf-8")
+            except UnicodeDecodeError as exc:
+                raise BuildError(f"sketch file {p}: not UTF-8 text (byte {exc.start} is "
+                                 f"{data[exc.start]:#04x}); a sketch is C++ source") from None
+    if not files[main].strip():
+        raise BuildError(f"sketch file {sketch_dir / main}: is empty; a sketch defines "
+                         "setup() and loop()")
     if board is not None:
         files["reflex_config.h"] = render_config_header(board).encode()
     return main, files
@@ -235,7 +255,13 @@ def _compile_cmd(tc: Toolchain, src: Path, obj: Path, includes: list[Path],
 
 def _run(cmd: list[str], what: str) -> str:
     """Run a tool; its stderr (diagnostics) on success, :class:`BuildError` on failure."""
-    proc = subprocess.run(cmd, capture_output=True, text=True)
+    try:  # stdin closed: an #include of /dev/stdin cannot wait on the user's terminal
+        proc = subprocess.run(cmd, capture_output=True, text=True, errors="replace",
+                              stdin=subprocess.DEVNULL, timeout=TOOL_TIMEOUT_S)
+    except subprocess.TimeoutExpired:
+        raise BuildError(f"{Path(cmd[0]).name} on {what} took more than {TOOL_TIMEOUT_S:g} s; "
+                         "stopped (does the sketch include a device or recurse without "
+                         "end?)") from None
     if proc.returncode != 0:
         raise BuildError(f"{Path(cmd[0]).name} failed on {what}:\n{proc.stderr.strip()}")
     return proc.stderr
@@ -358,9 +384,15 @@ def prebuilt_firmware(elf: str | Path, *, cache: Path | None = None) -> BuildRes
         The file is missing, not an AVR ELF, or too big for the Nano.
     """
     elf = Path(elf)
+    if elf.is_dir():
+        raise BuildError(f"--elf {elf}: is a directory, expected an ELF file")
     if not elf.is_file():
         raise BuildError(f"--elf {elf}: file not found")
-    head = elf.read_bytes()[:20]
+    try:
+        with elf.open("rb") as fh:
+            head = fh.read(20)
+    except OSError as exc:
+        raise BuildError(f"--elf {elf}: cannot read it ({exc.strerror or exc})") from None
     # ELF magic, and e_machine 83 = EM_AVR (little-endian half-word at offset 18).
     if head[:4] != b"\x7fELF" or int.from_bytes(head[18:20], "little") != 83:
         raise BuildError(f"--elf {elf}: not an AVR ELF file (build it for the ATmega328P)")

@@ -49,7 +49,8 @@ def _alarm(signum, frame):
 def run_cli(argv: list[str], *, bad: bool) -> Outcome:
     """Run ``reflexsim argv`` in this process and classify it.
 
-    ``bad``: the input is invalid (it must be refused with a one-line error, exit 2).
+    ``bad``: the input is invalid (it must be refused with a one-line error, exit 2; a
+    failed build may add the compiler's diagnostics as an indented block below that line).
     """
     err, out = io.StringIO(), io.StringIO()
     old = signal.signal(signal.SIGALRM, _alarm)
@@ -70,7 +71,7 @@ def run_cli(argv: list[str], *, bad: bool) -> Outcome:
     else:
         text = err.getvalue().strip()
         lines = text.splitlines()
-        if rc == 2 and len(lines) == 1 and "Traceback" not in text:
+        if rc == 2 and "Traceback" not in text and (len(lines) == 1 or _is_block(lines)):
             kind = "clear_error"
         elif rc == 0 and bad:
             kind = "silent_accept"
@@ -85,6 +86,12 @@ def run_cli(argv: list[str], *, bad: bool) -> Outcome:
     o = Outcome(kind, rc, err.getvalue(), detail)
     record(o.kind, " ".join(argv)[:120] + (f" -> {detail}" if detail else ""))
     return o
+
+
+def _is_block(lines: list[str]) -> bool:
+    """An error line and a tool's diagnostics under it (what a failed build prints)."""
+    return lines[0].startswith("reflexsim: error: ") and all(
+        ln.startswith("  | ") for ln in lines[1:])
 
 
 def record(kind: str, what: str = "") -> None:

@@ -1,0 +1,245 @@
+"""Hostile inputs found in the audit after the CLI package landed (issue 14): each was a
+traceback, a hang, a silent accept or an unreadable message before its fix. One test per
+finding, then hypothesis over the classes they belong to.
+
+The sketch cases build with the real avr-gcc (into a fresh cache folder); everything else
+is refused before any work, so the file runs in seconds.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from reflexsim.cli.options import BLOCK_MAX_LINES, error_block, os_error_text
+from reflexsim.errors import BuildError
+from reflexsim.mcu import build
+from reflexsim.mcu.build import build_firmware, prebuilt_firmware
+
+from .tally import run_cli
+
+#: Path options and a command line that reaches each (a wrongly accepted one stays short).
+PATH_OPTIONS = [
+    (["params"], "--params"), (["params"], "--toml"), (["race"], "--plot"),
+    (["race"], "--trace"), (["race"], "--events"), (["race"], "--vcd"),
+    (["race", "--engine", "cosim"], "--sketch"), (["race", "--engine", "cosim"], "--elf"),
+    (["firmware", "build"], "--sketch"), (["firmware", "build"], "--elf"),
+    (["firmware", "build"], "--output-dir"), (["firmware", "config"], "--output"),
+    (["montecarlo", "--n", "8"], "--spec"), (["montecarlo", "--n", "8"], "--csv"),
+    (["montecarlo", "--n", "8"], "--plot-dir"),
+    (["sweep", "comparator.pot_ratio=0.6:0.7:2"], "--csv"),
+    (["sweep", "comparator.pot_ratio=0.6:0.7:2"], "--plot"),
+    (["verify", "--block", "divider"], "--plot-dir"), (["validate", "--part", "ntc"], "--plot-dir"),
+    (["serve", "--pty", "--no-control", "--duration", "0.01"], "--events"),
+    (["serve", "--pty", "--no-control", "--duration", "0.01"], "--params"),
+    (["tune", "--no-sim", "--trip-temp", "45"], "--params"),
+    (["learn", "--configs", "1", "-q"], "--params"), (["learn", "--configs", "1", "-q"], "--plot"),
+]
+
+
+@pytest.mark.parametrize("prefix,option", PATH_OPTIONS, ids=lambda v: str(v))
+def test_an_empty_path_is_refused_not_taken_for_no_path(prefix, option):
+    """Before: ``--params ''`` ran on the defaults, ``firmware config --output ''`` printed the
+    header, ``--sketch ''`` built the project's sketch (an empty string read as "not given").
+    After: one line naming the option."""
+    for form in ([f"{option}="], [option, ""]):
+        o = run_cli([*prefix, *form], bad=True)
+        assert o.kind == "clear_error", (form, o)
+        assert option in o.stderr and "empty" in o.stderr, o.stderr
+
+
+@pytest.mark.parametrize("kind", ["no_dir", "under_file", "is_dir"])
+def test_params_toml_output_checked(tmp_path, kind):
+    """Before: ``params --toml`` into a missing folder or onto a folder was a traceback
+    (FileNotFoundError, IsADirectoryError)."""
+    (tmp_path / "file").write_text("x")
+    bad = {"no_dir": tmp_path / "missing" / "b.toml", "under_file": tmp_path / "file" / "b.toml",
+           "is_dir": tmp_path}[kind]
+    o = run_cli(["params", "--toml", str(bad)], bad=True)
+    assert o.kind == "clear_error" and "--toml" in o.stderr, o
+
+
+def test_params_toml_to_a_good_path_loads_back(tmp_path):
+    o = run_cli(["params", "--set", "comparator.pot_ratio=0.61", "--toml",
+                 str(tmp_path / "b.toml")], bad=False)
+    assert o.kind == "accepted_valid", o
+    o = run_cli(["params", "--params", str(tmp_path / "b.toml"), "--json"], bad=False)
+    assert o.kind == "accepted_valid", o
+
+
+@pytest.mark.parametrize("kind", ["is_file", "under_file"])
+def test_firmware_output_dir_checked_before_the_build(tmp_path, kind):
+    """Before: ``firmware build --output-dir`` onto a file (FileExistsError) or below one
+    (NotADirectoryError) was a traceback, after the whole build."""
+    (tmp_path / "file").write_text("x")
+    bad = tmp_path / "file" if kind == "is_file" else tmp_path / "file" / "out"
+    o = run_cli(["firmware", "build", "--output-dir", str(bad)], bad=True)
+    assert o.kind == "clear_error" and "--output-dir" in o.stderr, o
+
+
+def test_firmware_config_check_of_a_folder_says_so(tmp_path):
+    """Before: ``config --check --output DIR`` said DIR "is out of date"."""
+    o = run_cli(["firmware", "config", "--check", "--output", str(tmp_path)], bad=True)
+    assert o.kind == "clear_error" and "is a directory" in o.stderr, o
+
+
+def test_a_field_set_twice_is_refused():
+    """Before: ``--set f=1 --set f=2`` silently used 2."""
+    o = run_cli(["params", "--set", "scenario.ambient_c=20", "--set", "scenario.ambient_c=30"],
+                bad=True)
+    assert o.kind == "clear_error" and "twice" in o.stderr and "scenario.ambient_c" in o.stderr
+    o = run_cli(["params", "--set", "mcu.cmd1_pin=5", "--set", "mcu.cmd2_pin=6"], bad=False)
+    assert o.kind in ("accepted_valid", "clear_error"), o  # two fields: not "twice"
+    assert "twice" not in o.stderr
+
+
+def test_sweep_axis_twice_and_unknown_part_named():
+    """Before: the same field as two axes ran the grid with the second overriding the first
+    (rows that lie about their first column); ``=0:1:2`` said `` = None: unknown parameter``."""
+    o = run_cli(["sweep", "comparator.pot_ratio=0.6:0.7:2", "comparator.pot_ratio=0.6:0.7:2"],
+                bad=True)
+    assert o.kind == "clear_error" and "two axes" in o.stderr, o
+    for axis in ("=0:1:2", "engine.x=0:1:2", ".x=0:1:2"):
+        o = run_cli(["sweep", axis], bad=True)
+        assert o.kind == "clear_error" and "PART one of" in o.stderr and "scenario" in o.stderr
+    o = run_cli(["sweep", "scenario.x=0:1:2"], bad=True)
+    assert o.kind == "clear_error" and "ambient_c" in o.stderr, o
+
+
+@pytest.mark.parametrize("host", ["", " "])
+def test_serve_empty_host_is_not_every_interface(host):
+    """Before: ``serve --tcp 0 --host ''`` listened on every interface (the socket API's
+    meaning of an empty host), widening the 127.0.0.1 default without a word."""
+    o = run_cli(["serve", "--tcp", "0", "--host", host, "--no-control", "--fast",
+                 "--duration", "0.01"], bad=True)
+    assert o.kind == "clear_error" and "--host" in o.stderr, o
+
+
+# ------------------------------------------------------------------------------ sketches
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("fw-cache")
+
+
+def _sketch(root: Path, name: str, data: bytes) -> Path:
+    d = root / name
+    d.mkdir()
+    (d / f"{name}.ino").write_bytes(data)
+    return d
+
+
+@pytest.mark.parametrize("name,data,words", [
+    ("binary", bytes(range(256)) * 4, "not UTF-8"),
+    ("latin1", b"void setup() {}\nvoid loop() {} // \xe9t\xe9\n", "not UTF-8"),
+    ("empty", b"", "is empty"),
+    ("blank", b"\n \t\n", "is empty"),
+])
+def test_sketch_that_is_not_source_is_one_line(tmp_path, monkeypatch, cache, name, data, words):
+    """Before: a binary sketch was a UnicodeDecodeError traceback; an empty one the linker's
+    "undefined reference to setup" from inside the Arduino core."""
+    monkeypatch.setenv("REFLEXSIM_CACHE", str(cache))
+    d = _sketch(tmp_path, name, data)
+    o = run_cli(["firmware", "build", "--sketch", str(d)], bad=True)
+    assert o.kind == "clear_error" and words in o.stderr and str(d) in o.stderr, o
+
+
+def test_compiler_errors_reach_the_user_as_one_readable_block(tmp_path, monkeypatch, cache):
+    """Before: the diagnostics were squeezed into one line with literal ``\\n`` escapes.
+    After: a first line, then the compiler's lines (file:line:col, the source line, the caret)
+    indented as one block; exit 2, no traceback."""
+    monkeypatch.setenv("REFLEXSIM_CACHE", str(cache))
+    d = _sketch(tmp_path, "broken", b"void setup() { undefined_call(1); }\nvoid loop() {\n")
+    o = run_cli(["firmware", "build", "--sketch", str(d)], bad=False)
+    lines = o.stderr.rstrip("\n").splitlines()
+    assert o.rc == 2 and "Traceback" not in o.stderr, o
+    assert lines[0].startswith("reflexsim: error: ") and "\\n" not in o.stderr, lines
+    assert len(lines) >= 3 and all(ln.startswith("  | ") for ln in lines[1:]), lines
+    assert any(f"{d / 'broken.ino'}:1:" in ln and "undefined_call" in ln for ln in lines), lines
+
+
+def test_a_compiler_that_does_not_finish_is_stopped(tmp_path, monkeypatch, cache):
+    """A tool call past :data:`~reflexsim.mcu.build.TOOL_TIMEOUT_S` is a BuildError naming
+    the limit, not a hang (the limit lowered so that the real avr-g++ cannot make it)."""
+    monkeypatch.setattr(build, "TOOL_TIMEOUT_S", 0.001)
+    d = _sketch(tmp_path, "slow", b"void setup() {}\nvoid loop() {}\n")
+    with pytest.raises(BuildError, match=r"took more than 0\.001 s"):
+        build_firmware(None, cache=cache, sketch_dir=d, force=True)
+
+
+def test_elf_that_is_a_folder_says_so(tmp_path):
+    with pytest.raises(BuildError, match="is a directory"):
+        prebuilt_firmware(tmp_path)
+
+
+# ------------------------------------------------------------------------ error rendering
+@settings(max_examples=200, deadline=None, derandomize=True, database=None)
+@given(st.text(max_size=400), st.integers(1, 60))
+def test_error_block_is_printable_and_bounded(message, max_lines):
+    """Any message (control characters, carriage returns, thousands of lines) renders as a
+    first line plus at most ``max_lines`` indented lines and one "more lines" count."""
+    out = error_block(message, max_lines).split("\n")
+    assert out[0].startswith("reflexsim: error: ")
+    assert all(line.isprintable() for line in out)
+    assert all(line.startswith("  | ") for line in out[1:])
+    assert len(out) <= max_lines + 2
+    n_rest = max(len(message.strip().splitlines()) - 1, 0)
+    assert len(out) - 1 == min(n_rest, max_lines) + (n_rest > max_lines)
+
+
+def test_error_block_default_keeps_the_first_lines():
+    msg = "avr-g++ failed\n" + "\n".join(f"line {i}" for i in range(100))
+    out = error_block(msg).split("\n")
+    assert out[1] == "  | line 0" and out[BLOCK_MAX_LINES] == f"  | line {BLOCK_MAX_LINES - 1}"
+    assert out[-1] == f"  | ... {100 - BLOCK_MAX_LINES} more lines"
+
+
+def test_os_error_names_the_file(tmp_path):
+    try:
+        open(tmp_path / "missing" / "x")  # noqa: SIM115 - the real error is the point
+    except OSError as exc:
+        text = os_error_text(exc)
+    assert str(tmp_path / "missing" / "x") in text and "No such file" in text
+
+
+# --------------------------------------------------------------------------- properties
+_FIELDS = ["scenario.ambient_c", "scenario.object_temp_c", "comparator.pot_ratio",
+           "brain.averaging", "mcu.cmd1_pin"]
+
+
+@settings(max_examples=60, deadline=None, derandomize=True, database=None)
+@given(st.lists(st.tuples(st.sampled_from(_FIELDS),
+                          st.sampled_from(["", "=", "0.5", "30", "1k", "nan", "-1", "7", "é"])),
+                min_size=1, max_size=4))
+def test_any_set_list_is_a_board_or_one_line(items):
+    """Any ``--set`` list: a board, or one line; a field given twice is always refused."""
+    o = run_cli(["params", "--json", *(f"--set={f}={v}" for f, v in items)], bad=False)
+    assert o.kind in ("accepted_valid", "clear_error"), o
+    names = [f for f, _ in items]
+    if len(set(names)) < len(names):
+        assert o.kind == "clear_error", o
+
+
+@pytest.mark.parametrize("host", ["é", "999.999.1.1", "a b", "x\x00y", "-", "." * 300])
+def test_a_host_that_is_no_address_is_refused_before_the_firmware(host):
+    """Before: a bad ``--host`` surfaced only after the firmware was built and loaded."""
+    o = run_cli(["serve", "--tcp", "0", "--host", host, "--elf", "/nonexistent.elf",
+                 "--no-control", "--fast", "--duration", "0.01"], bad=True)
+    assert o.kind == "clear_error" and "--host" in o.stderr and "--elf" not in o.stderr, o
+
+
+def test_exit_codes_in_a_real_process(tmp_path):
+    """The console entry point, not just :func:`main`: exit 2 and one line, no traceback."""
+    cases = [["params", "--toml", str(tmp_path / "missing" / "x.toml")],
+             ["params", "--params="], ["params", "--set", "scenario.ambient_c=1",
+                                      "--set", "scenario.ambient_c=2"]]
+    for argv in cases:
+        p = subprocess.run([sys.executable, "-m", "reflexsim.cli", *argv], capture_output=True,
+                           text=True, timeout=120, env={**os.environ, "COLUMNS": "80"})
+        assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, (argv, p.stderr)
+        assert "Traceback" not in p.stderr
