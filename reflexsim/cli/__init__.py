@@ -77,9 +77,6 @@ def main(argv: list[str] | None = None) -> int:
     except ReflexsimError as exc:
         print(f"reflexsim: error: {one_line(str(exc))}", file=sys.stderr)
         return exit_code(exc)
-    except OSError as exc:  # a file the checks could not foresee (disk full, a race on a path)
-        print(f"reflexsim: error: {one_line(os_error_text(exc))}", file=sys.stderr)
-        return EXIT_USAGE
     except KeyboardInterrupt:
         print("reflexsim: interrupted", file=sys.stderr)
         return 130
@@ -91,3 +88,6 @@ def main(argv: list[str] | None = None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
+    except OSError as exc:  # a file the checks could not foresee (disk full, a race on a path)
+        print(f"reflexsim: error: {one_line(os_error_text(exc))}", file=sys.stderr)
+        return EXIT_USAGE

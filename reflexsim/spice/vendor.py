@@ -28,7 +28,11 @@ from ..errors import VendorModelError
 from .devices import ReferenceModel
 
 __all__ = ["VendorModelError", "VendorSpec", "parse_model_option", "load_vendor_model",
-           "PARTS", "PIN_ORDER"]
+           "PARTS", "PIN_ORDER", "MAX_MODEL_BYTES"]
+
+#: Largest model file read (bytes). Vendor libraries of hundreds of parts are a few MiB; the
+#: whole file is read, checked and handed to ngspice, so a bigger one is refused up front.
+MAX_MODEL_BYTES = 64 * 2**20
 
 #: Pin order reflexsim instantiates each part's subcircuit with.
 PIN_ORDER: dict[str, tuple[str, ...]] = {
@@ -60,6 +64,7 @@ _REFUSED: tuple[tuple[re.Pattern[str], str], ...] = (
      "analog elements or B-sources"),
 )
 _SUBCKT = re.compile(r"^\s*\.subckt\s+(\S+)(.*)$", re.I)
+_ENDS = re.compile(r"^\s*\.ends\b", re.I)
 _MODEL = re.compile(r"^\s*\.model\s+(\S+)\s+([A-Za-z]+)", re.I)
 _NAME = re.compile(r"[A-Za-z0-9_.$\-+#]+\Z")
 
@@ -122,13 +127,21 @@ def load_vendor_model(spec: VendorSpec) -> ReferenceModel:
     """
     path, part = spec.path, spec.part
     try:
+        size = path.stat().st_size
+        if path.is_file() and size > MAX_MODEL_BYTES:
+            raise VendorModelError(f"{path}: {size / 2**20:.0f} MiB, more than the "
+                                   f"{MAX_MODEL_BYTES // 2**20} MiB a model file may have; "
+                                   "copy the one model you need into a file of its own")
         raw = path.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
         raise VendorModelError(f"{path}: cannot read the model file ({exc.strerror})") from None
+    if "\x00" in raw:
+        raise VendorModelError(f"{path}: not a SPICE text file (it holds NUL bytes)")
     lines = _logical_lines(raw)
     kept = raw.splitlines()  # physical lines, so ngspice's complaints map to file lines
     subckts: dict[str, tuple[int, list[str]]] = {}
     models: dict[str, tuple[int, str]] = {}
+    open_subckts: list[tuple[int, str]] = []  # (line, name) of each .subckt not yet ended
     for n, last, line in lines:
         body = line.split(";", 1)[0] if not line.lstrip().startswith("*") else ""
         drop = bool(re.match(r"^\s*\.end\s*$", body, re.I))  # the testbench ends the deck
@@ -144,10 +157,22 @@ def load_vendor_model(spec: VendorSpec) -> ReferenceModel:
                 raise VendorModelError(f"{path}:{n}: {line.strip()[:60]!r}: {hint}")
         m = _SUBCKT.match(body)
         if m:
+            open_subckts.append((n, m.group(1)))  # ngspice allows nested definitions
             subckts[m.group(1).lower()] = (n, _pins(m.group(2)))
+        elif _ENDS.match(body):
+            if not open_subckts:
+                raise VendorModelError(f"{path}:{n}: .ends without a .subckt before it; "
+                                       "remove it or add the subcircuit's .subckt line")
+            open_subckts.pop()
         m = _MODEL.match(body)
         if m:
             models[m.group(1).lower()] = (n, m.group(2).lower())
+    if open_subckts:
+        n, name = open_subckts[-1]
+        raise VendorModelError(f"{path}:{n}: .subckt {name} has no .ends; end it with .ends")
+    if not subckts and not models:
+        raise VendorModelError(f"{path}: defines no .subckt and no .model; give the vendor's "
+                               "SPICE model file (.lib, .mod, .sub, .cir)")
     want = len(PIN_ORDER[part])
     order = " ".join(PIN_ORDER[part])
     fitting = [k for k, (_, pins) in subckts.items() if len(pins) == want]
@@ -155,7 +180,10 @@ def load_vendor_model(spec: VendorSpec) -> ReferenceModel:
         fitting += [k for k, (_, kind) in models.items() if kind in ("nmos", "vdmos")]
     if spec.name is None:
         if len(fitting) != 1:
-            found = ", ".join(sorted(set(subckts) | set(models))) or "none"
+            found = ", ".join(sorted([f"{k} (.subckt, {len(p)} pins)" for k, (_, p)
+                                      in subckts.items()]
+                                     + [f"{k} (.model {t.upper()})" for k, (_, t)
+                                        in models.items()])) or "none"
             raise VendorModelError(
                 f"{path}: {'several' if fitting else 'no'} {part} candidates "
                 f"({', '.join(sorted(fitting)) or 'none with the right pins'}); models in the "
