@@ -19,7 +19,8 @@ from pathlib import Path
 from typing import Any
 
 try:
-    from reflexsim.cli.checks import check_writable
+    from reflexsim.cli.checks import check_writable, number
+    from reflexsim.cli.options import one_line
     from reflexsim.device import Device, DeviceError
     from reflexsim.errors import UserError
 except ModuleNotFoundError as _exc:  # run by a Python that does not have reflexsim installed
@@ -27,8 +28,8 @@ except ModuleNotFoundError as _exc:  # run by a Python that does not have reflex
              "with the project's virtualenv: `make setup`, then `source .venv/bin/activate` "
              "(or call .venv/bin/python bench/...), or `pip install` reflexsim")
 
-__all__ = ["base_parser", "CsvLog", "summarize", "wait_ready", "run_main", "plot_columns",
-           "fmt"]
+__all__ = ["base_parser", "BenchParser", "CsvLog", "summarize", "wait_ready", "run_main",
+           "plot_columns", "fmt", "number", "SECONDS", "TRIALS", "TEMP_C", "HZ"]
 
 #: Exit codes: interrupted by Ctrl-C (the shell's 128 + SIGINT) and lost device.
 EXIT_INTERRUPTED = 130
@@ -36,9 +37,27 @@ EXIT_DEVICE = 1
 EXIT_USAGE = 2
 
 
+#: A wait (s): positive and finite (a NaN deadline would never pass: the script would hang).
+SECONDS = number("s", 0.0, 1e6, lo_open=True)
+#: A number of trials.
+TRIALS = number("trials", 1, 1_000_000, integer=True)
+#: A temperature the firmware can hold (°C; its table's range, RG_THRESHOLD_MIN/MAX_CX100).
+TEMP_C = number("degC", -40.0, 150.0)
+#: A telemetry rate the firmware accepts (``STREAM`` 1..1000 Hz).
+HZ = number("Hz", 1, 1000, integer=True)
+
+
+class BenchParser(argparse.ArgumentParser):
+    """argparse whose errors are one line (no usage block), exit 2."""
+
+    def error(self, message: str):  # type: ignore[override]
+        print(f"{self.prog}: error: {one_line(message)} (see --help)", file=sys.stderr)
+        sys.exit(EXIT_USAGE)
+
+
 def base_parser(description: str, default_out: str) -> argparse.ArgumentParser:
     """Options every bench script shares."""
-    p = argparse.ArgumentParser(description=description)
+    p = BenchParser(description=description)
     p.add_argument("--port", required=True, metavar="URL",
                    help="pyserial URL: /dev/ttyUSB0, /dev/pts/N, socket://HOST:PORT")
     p.add_argument("--out", default=default_out, metavar="FILE.csv",
@@ -46,9 +65,9 @@ def base_parser(description: str, default_out: str) -> argparse.ArgumentParser:
     p.add_argument("--plot", metavar="FILE.png", help="plot file (default: next to --out)")
     p.add_argument("--no-plot", action="store_true", help="skip the plot")
     p.add_argument("--summary", metavar="FILE.json", help="also write the summary as JSON")
-    p.add_argument("--timeout", type=float, default=30.0, metavar="S",
+    p.add_argument("--timeout", type=SECONDS, default=30.0, metavar="S",
                    help="longest wait for one step of a trial (s)")
-    p.add_argument("--boot-timeout", type=float, default=5.0, metavar="S",
+    p.add_argument("--boot-timeout", type=SECONDS, default=5.0, metavar="S",
                    help="wait this long for the device to answer after opening (s)")
     p.add_argument("--no-progress", "--quiet", action="store_true", help="no progress bar")
     return p
@@ -190,18 +209,30 @@ def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Seq
     except UserError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    log = CsvLog(args.out, columns)
-    code = 0
-    dev: Device | None = None
-    try:
+    try:  # the device before the CSV: a wrong --port neither writes nor truncates --out
         dev = Device.open(args.port, boot_timeout_s=args.boot_timeout)
+    except DeviceError as exc:
+        print(f"error: --port {one_line(str(args.port))}: {one_line(str(exc))}",
+              file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("interrupted before the first trial; nothing written", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    try:
+        log = CsvLog(args.out, columns)
+    except OSError as exc:
+        dev.close()
+        print(f"error: --out {args.out}: {exc.strerror or exc}", file=sys.stderr)
+        return EXIT_USAGE
+    code = 0
+    try:
         body(dev, log)
         if finish is not None:
             finish(dev)
     except KeyboardInterrupt:
         print(f"interrupted: {len(log.rows)} rows kept in {log.path}", file=sys.stderr)
         code = EXIT_INTERRUPTED
-        if dev is not None and finish is not None:
+        if finish is not None:
             try:
                 finish(dev)
             except (DeviceError, KeyboardInterrupt):
@@ -211,8 +242,7 @@ def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Seq
         code = EXIT_DEVICE
     finally:
         log.close()
-        if dev is not None:
-            dev.close()
+        dev.close()
     summary = summarize(log.rows, summary_cols)
     print_summary(summary, unit_ms=[c for c in summary_cols if c.endswith("_s")])
     if args.summary:

@@ -20,7 +20,15 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from benchlib import base_parser, plot_columns, run_main, wait_ready  # noqa: E402
+from benchlib import (  # noqa: E402
+    HZ,
+    TEMP_C,
+    TRIALS,
+    base_parser,
+    plot_columns,
+    run_main,
+    wait_ready,
+)
 from tqdm import tqdm  # noqa: E402
 
 from reflexsim.device import Device, DeviceError  # noqa: E402
@@ -72,15 +80,13 @@ def one_trial(dev: Device, trial: int, threshold_c: float, timeout_s: float) -> 
 
 def main(argv: list[str] | None = None) -> int:
     p = base_parser(__doc__.splitlines()[0], "host_brain.csv")
-    p.add_argument("--trials", type=int, default=10, help="number of trials")
-    p.add_argument("--hz", type=int, default=200, help="telemetry rate (1..1000 Hz)")
-    p.add_argument("--threshold-c", type=float,
+    p.add_argument("--trials", type=TRIALS, default=10, help="number of trials")
+    p.add_argument("--hz", type=HZ, default=200, help="telemetry rate (1..1000 Hz)")
+    p.add_argument("--threshold-c", type=TEMP_C,
                    help="host threshold (default: the device's rearm temperature, which lies "
                         "below the reflex's trip, so the host acts before the reflex "
                         "releases the object)")
     args = p.parse_args(argv)
-    if args.trials < 1 or not 1 <= args.hz <= 1000:
-        p.error("--trials must be >= 1 and --hz within 1..1000")
     saved: dict[str, int] = {}
 
     def body(dev: Device, log) -> None:

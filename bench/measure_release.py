@@ -25,7 +25,16 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from benchlib import base_parser, plot_columns, run_main, wait_ready  # noqa: E402
+from benchlib import (  # noqa: E402
+    SECONDS,
+    TEMP_C,
+    TRIALS,
+    base_parser,
+    number,
+    plot_columns,
+    run_main,
+    wait_ready,
+)
 from tqdm import tqdm  # noqa: E402
 
 from reflexsim.device import Device, DeviceError  # noqa: E402
@@ -83,23 +92,16 @@ def one_trial(dev: Device, trial: int, timeout_s: float, ready_temp_c: float,
 
 def main(argv: list[str] | None = None) -> int:
     p = base_parser(__doc__.splitlines()[0], "release.csv")
-    p.add_argument("--trials", type=int, default=10, help="number of trials")
-    p.add_argument("--ready-temp", type=float, metavar="C",
+    p.add_argument("--trials", type=TRIALS, default=10, help="number of trials")
+    p.add_argument("--ready-temp", type=TEMP_C, metavar="C",
                    help="start a trial only once the firmware reads below this (°C; default: "
                         "the temperature read at the start plus --ready-margin)")
-    p.add_argument("--ready-margin", type=float, default=1.0, metavar="K",
+    p.add_argument("--ready-margin", type=number("K", 0.0, 100.0, lo_open=True), default=1.0,
+                   metavar="K",
                    help="default --ready-temp above the starting temperature (K; default 1)")
-    p.add_argument("--ready-timeout", type=float, default=600.0, metavar="S",
+    p.add_argument("--ready-timeout", type=SECONDS, default=600.0, metavar="S",
                    help="longest wait for the bead to cool before a trial (s; default 600)")
     args = p.parse_args(argv)
-    if args.trials < 1:
-        p.error("--trials must be >= 1")
-    for name in ("ready_margin", "ready_timeout"):
-        v = getattr(args, name)
-        if not (v > 0 and v < float("inf")):
-            p.error(f"--{name.replace('_', '-')} must be a positive number, not {v!r}")
-    if args.ready_temp is not None and not -40.0 <= args.ready_temp <= 150.0:
-        p.error(f"--ready-temp must lie in [-40, 150] °C, not {args.ready_temp!r}")
 
     def body(dev: Device, log) -> None:
         ready = args.ready_temp

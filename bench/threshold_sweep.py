@@ -18,7 +18,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from benchlib import base_parser, run_main, wait_ready  # noqa: E402
+from benchlib import HZ, TEMP_C, TRIALS, base_parser, run_main, wait_ready  # noqa: E402
 from tqdm import tqdm  # noqa: E402
 
 from reflexsim.device import Device, DeviceError  # noqa: E402
@@ -72,13 +72,11 @@ def one_trial(dev: Device, timeout_s: float) -> dict:
 
 def main(argv: list[str] | None = None) -> int:
     p = base_parser(__doc__.splitlines()[0], "threshold_sweep.csv")
-    p.add_argument("--thresholds", type=float, nargs="+", default=[36.0, 38.0, 40.0, 42.0],
+    p.add_argument("--thresholds", type=TEMP_C, nargs="+", default=[36.0, 38.0, 40.0, 42.0],
                    metavar="DEGC", help="thresholds to try (degC)")
-    p.add_argument("--trials", type=int, default=2, help="grips per threshold")
-    p.add_argument("--hz", type=int, default=200, help="telemetry rate (Hz)")
+    p.add_argument("--trials", type=TRIALS, default=2, help="grips per threshold")
+    p.add_argument("--hz", type=HZ, default=200, help="telemetry rate (1..1000 Hz)")
     args = p.parse_args(argv)
-    if args.trials < 1:
-        p.error("--trials must be >= 1")
     saved: dict[str, int] = {}
 
     def body(dev: Device, log) -> None:
