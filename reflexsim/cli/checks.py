@@ -110,6 +110,9 @@ def check_writable(path: str | os.PathLike, option: str) -> Path:
         raise UserError(f"{option} {str(path)!r}: needs a file name")
     if p.is_dir():
         raise UserError(f"{option} {p}: is a directory, expected a file name")
+    if p.is_symlink() and not p.exists():
+        raise UserError(f"{option} {p}: is a symbolic link to {os.readlink(p)}, which does "
+                        "not exist")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
         raise UserError(f"{option} {p}: directory {parent} does not exist")

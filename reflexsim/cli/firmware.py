@@ -134,7 +134,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_firmware_options(b)
     b.add_argument("--output-dir", metavar="DIR", type=path_text,
                    help="also copy the ELF and HEX into DIR")
-    b.add_argument("--port", default="/dev/ttyUSB0",
+    b.add_argument("--port", default="/dev/ttyUSB0", type=path_text,
                    help="serial port in the printed avrdude command (default /dev/ttyUSB0)")
     b.add_argument("--force", action="store_true", help="rebuild even if cached")
     add_json_option(b, "print the report as JSON")

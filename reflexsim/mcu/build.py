@@ -222,9 +222,14 @@ def _sketch_source(sketch_dir: Path, main: str, files: dict[str, bytes]) -> str:
 def avrdude_command(hex_path: str | Path, port: str = "/dev/ttyUSB0",
                     baud: int = 115200) -> str:
     """The avrdude command that flashes ``hex_path`` onto a Nano through its bootloader
-    (``-c arduino``; 115200 Bd for the Optiboot bootloader, 57600 for the old one)."""
-    return (f"avrdude -p {MCU} -c arduino -P {port} -b {baud} -D "
-            f"-U flash:w:{hex_path}:i")
+    (``-c arduino``; 115200 Bd for the Optiboot bootloader, 57600 for the old one).
+
+    The port and the path are shell-quoted: the line is meant to be pasted into a shell, and
+    ``--port 'x; rm -rf ~'`` must stay one argument."""
+    import shlex
+
+    return (f"avrdude -p {MCU} -c arduino -P {shlex.quote(str(port))} -b {int(baud)} -D "
+            f"-U {shlex.quote(f'flash:w:{hex_path}:i')}")
 
 
 def _core_sources(tc: Toolchain) -> list[Path]:

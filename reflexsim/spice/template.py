@@ -96,7 +96,11 @@ def format_number(name: str, value: object) -> str:
     """
     if isinstance(value, bool) or not isinstance(value, numbers.Real):
         raise ParameterError(name, value, "netlist parameters must be finite numbers")
-    v = float(value)
+    try:
+        v = float(value)
+    except (OverflowError, ValueError, TypeError):  # an int of hundreds of digits
+        raise ParameterError(name, f"<{type(value).__name__} beyond the float range>",
+                             "netlist parameters must be finite numbers") from None
     if not math.isfinite(v):
         raise ParameterError(name, value, "netlist parameters must be finite numbers")
     return repr(v)  # digits, '.', 'e', '-' only: nothing ngspice could read as a command

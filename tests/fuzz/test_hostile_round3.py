@@ -243,3 +243,50 @@ def test_exit_codes_in_a_real_process(tmp_path):
                            text=True, timeout=120, env={**os.environ, "COLUMNS": "80"})
         assert p.returncode == 2 and len(p.stderr.strip().splitlines()) == 1, (argv, p.stderr)
         assert "Traceback" not in p.stderr
+
+
+@settings(max_examples=100, deadline=None, derandomize=True, database=None)
+@given(st.text(st.characters(codec="utf-8", exclude_categories=["Cs", "Cc"]), min_size=1,
+               max_size=30), st.text(st.characters(codec="utf-8", exclude_categories=["Cs",
+                                                                                      "Cc"]),
+                                     min_size=1, max_size=30))
+def test_avrdude_line_keeps_port_and_path_one_argument_each(port, path):
+    """Before: ``firmware build --port 'x; rm -rf ~'`` printed a flash command that a pasting
+    user's shell would split at the ``;``. After: each is one shell word."""
+    import shlex
+
+    from reflexsim.mcu.build import avrdude_command
+
+    words = shlex.split(avrdude_command(path, port))
+    assert words[words.index("-P") + 1] == port
+    assert words[words.index("-U") + 1] == f"flash:w:{path}:i"
+
+
+def test_firmware_build_refuses_an_empty_port():
+    o = run_cli(["firmware", "build", "--port", ""], bad=True)
+    assert o.kind == "clear_error" and "--port" in o.stderr, o
+
+
+def test_a_dangling_symlink_output_is_refused(tmp_path):
+    """Before: ``firmware config --output LINK`` (LINK pointing into a missing folder) passed
+    the writability check and failed in ``write_text`` with a FileNotFoundError traceback."""
+    link = tmp_path / "link.h"
+    link.symlink_to(tmp_path / "missing" / "x.h")
+    for argv in (["firmware", "config", "--output", str(link)],
+                 ["params", "--toml", str(link)], ["race", "--vcd", str(link)]):
+        o = run_cli(argv, bad=True)
+        assert o.kind == "clear_error" and "symbolic link" in o.stderr, o
+
+
+def test_an_os_error_no_check_foresaw_is_one_line(monkeypatch, tmp_path):
+    """The net in :func:`reflexsim.cli.main`: a real OSError raised inside a handler (here
+    ``params``' handler replaced by one that opens a missing file) prints one line naming
+    the file and exits 2."""
+    from reflexsim.cli import params as params_cli
+
+    def handler(args):
+        open(tmp_path / "gone" / "f.txt")  # noqa: SIM115
+
+    monkeypatch.setattr(params_cli, "_params", handler)
+    o = run_cli(["params"], bad=True)
+    assert o.kind == "clear_error" and str(tmp_path / "gone") in o.stderr, o

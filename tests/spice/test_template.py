@@ -60,3 +60,11 @@ def test_board_values_reach_the_netlist():
 def test_unknown_netlist_is_a_parameter_error():
     with pytest.raises(ParameterError, match="shipped"):
         render("no_such_part")
+
+
+@settings(max_examples=100, deadline=None, derandomize=True, database=None)
+@given(value=st.integers(min_value=2**1024, max_value=10**600).map(lambda v: v * (-1) ** v))
+def test_integers_beyond_the_float_range_are_a_parameter_error(value):
+    """Round 3 audit. Before: ``float(10**400)`` escaped as an OverflowError."""
+    with pytest.raises(ParameterError, match="finite numbers"):
+        render("ne555", BoardParams(), {"tb_stop": value})
