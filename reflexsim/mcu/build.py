@@ -391,6 +391,8 @@ def prebuilt_firmware(elf: str | Path, *, cache: Path | None = None) -> BuildRes
     elf = Path(elf)
     if elf.is_dir():
         raise BuildError(f"--elf {elf}: is a directory, expected an ELF file")
+    if elf.exists() and not elf.is_file():
+        raise BuildError(f"--elf {elf}: not a regular file (a FIFO, socket or device)")
     if not elf.is_file():
         raise BuildError(f"--elf {elf}: file not found")
     try:

@@ -20,7 +20,9 @@ with the wrong number of pins names the order reflexsim needs.
 
 from __future__ import annotations
 
+import os
 import re
+import stat
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -127,12 +129,18 @@ def load_vendor_model(spec: VendorSpec) -> ReferenceModel:
     """
     path, part = spec.path, spec.part
     try:
-        size = path.stat().st_size
-        if path.is_file() and size > MAX_MODEL_BYTES:
-            raise VendorModelError(f"{path}: {size / 2**20:.0f} MiB, more than the "
+        st = os.stat(path)
+        if stat.S_ISDIR(st.st_mode):
+            raise VendorModelError(f"{path}: is a directory, expected a model file")
+        if not stat.S_ISREG(st.st_mode):  # /dev/zero would never end, a FIFO never open
+            raise VendorModelError(f"{path}: not a regular file (a FIFO, socket or device)")
+        if st.st_size > MAX_MODEL_BYTES:
+            raise VendorModelError(f"{path}: {st.st_size / 2**20:.0f} MiB, more than the "
                                    f"{MAX_MODEL_BYTES // 2**20} MiB a model file may have; "
                                    "copy the one model you need into a file of its own")
-        raw = path.read_text(encoding="utf-8", errors="replace")
+        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # never wait (raced into a FIFO)
+        with os.fdopen(fd, "rb") as fh:
+            raw = fh.read(MAX_MODEL_BYTES + 1).decode("utf-8", errors="replace")
     except OSError as exc:
         raise VendorModelError(f"{path}: cannot read the model file ({exc.strerror})") from None
     if "\x00" in raw:

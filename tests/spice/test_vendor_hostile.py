@@ -8,6 +8,8 @@ model it refused, and an unbalanced ``.subckt`` surfaced as ngspice's "Mismatch 
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -90,3 +92,16 @@ def test_any_arrangement_loads_or_is_one_clear_error(tmp_path_factory, lines):
         assert "\n" not in str(exc)
     else:
         assert balanced, lines
+
+
+@pytest.mark.parametrize("kind", ["device", "fifo", "dir"])
+def test_not_a_regular_file_is_refused_before_any_read(tmp_path, kind):
+    """Before: ``--model 2n7000=/dev/zero`` read without end (memory until killed), a FIFO
+    waited for a writer forever."""
+    import os
+
+    path = {"device": "/dev/zero", "fifo": tmp_path / "m.lib", "dir": tmp_path}[kind]
+    if kind == "fifo":
+        os.mkfifo(path)
+    with pytest.raises(VendorModelError, match="not a regular file|is a directory"):
+        load_vendor_model(VendorSpec("2n7000", Path(path), None))
