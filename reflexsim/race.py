@@ -112,6 +112,12 @@ def _settle_reason(p: BoardParams, path: str) -> str:
     fw = firmware_trip_temp_c(p)
     fw_text = ("the firmware never trips" if fw is None
                else f"the firmware trips at {fw:.1f} °C")
+    if path == "brain" and fw is not None and settle > fw:
+        # Only a firmware of its own (cosim with --sketch/--elf) gets here: the parameters'
+        # firmware would have detected it.
+        return (f"bead settles at {settle:.1f} °C, above the {fw:.1f} °C the parameters' "
+                "firmware trips at, yet the brain never detected it (a sketch that does not "
+                "follow brain.threshold_c or the [mcu] pin map, or never reports)")
     if path == "brain":
         return f"bead settles at {settle:.1f} °C, {fw_text}"
     return f"bead settles at {settle:.1f} °C, trip is {board.t_trip_c:.1f} °C, {fw_text}"

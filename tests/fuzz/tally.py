@@ -36,6 +36,7 @@ class Outcome:
     rc: int | None
     stderr: str
     detail: str = ""
+    stdout: str = ""
 
 
 class _Hang(Exception):
@@ -83,7 +84,7 @@ def run_cli(argv: list[str], *, bad: bool) -> Outcome:
     finally:
         signal.alarm(0)
         signal.signal(signal.SIGALRM, old)
-    o = Outcome(kind, rc, err.getvalue(), detail)
+    o = Outcome(kind, rc, err.getvalue(), detail, out.getvalue())
     record(o.kind, " ".join(argv)[:120] + (f" -> {detail}" if detail else ""))
     return o
 

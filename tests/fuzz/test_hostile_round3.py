@@ -290,3 +290,20 @@ def test_an_os_error_no_check_foresaw_is_one_line(monkeypatch, tmp_path):
     monkeypatch.setattr(params_cli, "_params", handler)
     o = run_cli(["params"], bad=True)
     assert o.kind == "clear_error" and str(tmp_path / "gone") in o.stderr, o
+
+
+def test_a_sketch_that_loops_forever_ends_and_says_why(tmp_path, monkeypatch, cache):
+    """A sketch whose setup() never returns (so it never reads, reports or drives) on
+    ``race --engine cosim``: the race ends (the bead settles; no hang) and the brain's reason
+    says the firmware never detected a bead above its threshold. Before: "bead settles at
+    60.0 °C, the firmware trips at 40.0 °C" as if that explained a no_trip."""
+    import json
+
+    monkeypatch.setenv("REFLEXSIM_CACHE", str(cache))
+    d = _sketch(tmp_path, "forever", b"void setup() { for (;;) { } }\nvoid loop() {}\n")
+    o = run_cli(["race", "--engine", "cosim", "--sketch", str(d), "--json"], bad=False)
+    assert o.kind == "accepted_valid", o
+    race = json.loads(o.stdout)
+    assert race["brain"]["outcome"] == "no_trip", race["brain"]
+    assert "never detected" in race["brain"]["reason"], race["brain"]
+    assert race["reflex"]["outcome"] == "released"  # the analog reflex does not need it
