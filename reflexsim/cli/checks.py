@@ -120,7 +120,22 @@ def check_writable(path: str | os.PathLike, option: str) -> Path:
         raise UserError(f"{option} {p}: not writable")
     if p.exists() and not stat.S_ISREG(p.stat().st_mode) and not _is_std_stream(p):
         raise UserError(f"{option} {p}: not a regular file")
+    _try_open(p, option)
     return p
+
+
+def _try_open(p: Path, option: str) -> None:
+    """Open ``p`` for writing the way the system will (permission bits say nothing for root,
+    read-only mounts, /proc or /sys): an existing file without truncating it, a new one
+    created and removed again."""
+    created = not p.exists()
+    try:
+        fd = os.open(p, os.O_WRONLY | (os.O_CREAT | os.O_EXCL if created else 0), 0o644)
+        os.close(fd)
+        if created:
+            os.unlink(p)
+    except OSError as exc:
+        raise UserError(f"{option} {p}: cannot write it: {exc.strerror or exc}") from None
 
 
 def _is_std_stream(p: Path) -> bool:
@@ -142,6 +157,15 @@ def check_writable_dir(path: str | os.PathLike, option: str) -> Path:
         p.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise UserError(f"{option} {p}: cannot create it: {exc.strerror or exc}") from None
+    try:  # a file in it, as the command will write (root, read-only mounts, /proc)
+        import tempfile
+
+        fd, probe = tempfile.mkstemp(dir=p, prefix=".reflexsim-probe-")
+        os.close(fd)
+        os.unlink(probe)
+    except OSError as exc:
+        raise UserError(f"{option} {p}: cannot write files into it: "
+                        f"{exc.strerror or exc}") from None
     return p
 
 

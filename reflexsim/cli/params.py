@@ -47,7 +47,12 @@ def _params(args: argparse.Namespace) -> int:
         if args.toml == "-":
             sys.stdout.write(text)
         else:
-            Path(args.toml).write_text(text, encoding="utf-8")
+            try:
+                Path(args.toml).write_text(text, encoding="utf-8")
+            except OSError as exc:  # past the checks: a file system that refuses the data
+                from ..errors import UserError
+
+                raise UserError(f"--toml {args.toml}: {exc.strerror or exc}") from None
             print(f"wrote {args.toml}", file=sys.stderr)
         return 0
     rows = params_table(board)

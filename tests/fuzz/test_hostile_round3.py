@@ -307,3 +307,50 @@ def test_a_sketch_that_loops_forever_ends_and_says_why(tmp_path, monkeypatch, ca
     assert race["brain"]["outcome"] == "no_trip", race["brain"]
     assert "never detected" in race["brain"]["reason"], race["brain"]
     assert race["reflex"]["outcome"] == "released"  # the analog reflex does not need it
+
+
+#: Places no process may write, whatever its permission bits say (root included): procfs and
+#: sysfs refuse new files.
+READ_ONLY = [("/proc/reflexsim-x.toml", "file"), ("/sys/reflexsim-x.csv", "file"),
+             ("/sys/kernel", "dir")]
+
+
+@pytest.mark.skipif(not os.path.isdir("/sys/kernel"), reason="needs Linux procfs and sysfs")
+@pytest.mark.parametrize("path,kind", READ_ONLY)
+def test_read_only_locations_are_refused_before_work(path, kind):
+    """Before: as root, ``montecarlo --csv /sys/x.csv`` ran every variant, then died with a
+    PermissionError traceback (the permission bits said writable)."""
+    cmds = ([["params", "--toml", path], ["montecarlo", "--n", "8", "--csv", path],
+             ["race", "--vcd", path]] if kind == "file"
+            else [["montecarlo", "--n", "8", "--plot-dir", path],
+                  ["verify", "--block", "divider", "--plot-dir", path]])
+    for argv in cmds:
+        o = run_cli(argv, bad=True)
+        assert o.kind == "clear_error" and path in o.stderr and "variant" not in o.stderr, o
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into a read-only folder")
+def test_a_read_only_folder_is_refused(tmp_path):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(0o500)
+    try:
+        for argv in (["params", "--toml", str(ro / "b.toml")],
+                     ["montecarlo", "--n", "8", "--plot-dir", str(ro / "plots")]):
+            o = run_cli(argv, bad=True)
+            assert o.kind == "clear_error" and str(ro) in o.stderr, o
+    finally:
+        ro.chmod(0o700)
+
+
+def test_the_writability_probe_leaves_nothing_behind(tmp_path):
+    """The checks open each output as the command will; a run refused after them (here the
+    work estimate of a huge Monte Carlo) leaves no new file and no changed one behind."""
+    old = tmp_path / "old.csv"
+    old.write_text("kept")
+    for csv in (tmp_path / "new.csv", old):
+        o = run_cli(["montecarlo", "--n", "100000000000", "--csv", str(csv), "--plot-dir",
+                     str(tmp_path / "plots")], bad=True)
+        assert o.kind == "clear_error" and "estimated" in o.stderr, o
+    assert sorted(p.name for p in tmp_path.rglob("*")) == ["old.csv", "plots"]
+    assert old.read_text() == "kept"
