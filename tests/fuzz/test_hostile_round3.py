@@ -354,3 +354,28 @@ def test_the_writability_probe_leaves_nothing_behind(tmp_path):
         assert o.kind == "clear_error" and "estimated" in o.stderr, o
     assert sorted(p.name for p in tmp_path.rglob("*")) == ["old.csv", "plots"]
     assert old.read_text() == "kept"
+
+
+_WORDS = st.one_of(
+    st.text(st.characters(codec="utf-8", exclude_categories=["Cs"]), max_size=12),
+    st.sampled_from(["--set", "--params", "--toml", "--json", "--csv", "--plot-dir", "--n",
+                     "--seed", "--output", "--check", "--write", "--outputs", "=", "", "-",
+                     "--", "nan", "scenario.ambient_c=", "--set=a.b=1", "/", "/dev/zero"]))
+
+
+@settings(max_examples=40, deadline=None, derandomize=True, database=None)
+@given(st.lists(_WORDS, max_size=5))
+def test_arbitrary_words_after_more_commands(tmp_path_factory, argv):
+    """Random words (options of other commands among them) after ``params``, ``firmware
+    config`` and a small ``montecarlo``: one clear line, or a valid run; never a traceback, a
+    hang, or a file written outside the test's folder."""
+    here = os.getcwd()
+    os.chdir(tmp_path_factory.mktemp("cwd"))  # a relative output name lands in there
+    try:
+        for cmd in (["params"], ["firmware", "config"], ["montecarlo", "--n", "8", "-q"]):
+            if cmd[0] == "firmware" and "--write" in argv and "--output" not in argv:
+                continue  # a valid --write would rewrite the project's header
+            o = run_cli([*cmd, *argv], bad=False)
+            assert o.kind in ("clear_error", "accepted_valid"), (cmd, argv, o)
+    finally:
+        os.chdir(here)
