@@ -22,7 +22,7 @@ def _check_host(host: str) -> None:
                         "machine only, 0.0.0.0 for every interface)")
     try:
         socket.getaddrinfo(host, None, type=socket.SOCK_STREAM)
-    except (OSError, UnicodeError, ValueError) as exc:
+    except (OSError, UnicodeError, ValueError, TypeError) as exc:
         raise UserError(f"--host {host!r}: not an address to listen on "
                         f"({getattr(exc, 'strerror', None) or exc})") from None
 

@@ -225,9 +225,12 @@ def test_any_set_list_is_a_board_or_one_line(items):
         assert o.kind == "clear_error", o
 
 
-@pytest.mark.parametrize("host", ["é", "999.999.1.1", "a b", "x\x00y", "-", "." * 300])
+@pytest.mark.parametrize("host", ["é", "999.999.1.1", "a b", "x\x00y", "-", "." * 300,
+                                  "é" * 70, "a" * 300])
 def test_a_host_that_is_no_address_is_refused_before_the_firmware(host):
-    """Before: a bad ``--host`` surfaced only after the firmware was built and loaded."""
+    """Before: a bad ``--host`` surfaced only after the firmware was built and loaded, and
+    a NUL byte (TypeError) or an overlong name (UnicodeError from the idna codec) escaped the
+    port's OSError handler as a traceback."""
     o = run_cli(["serve", "--tcp", "0", "--host", host, "--elf", "/nonexistent.elf",
                  "--no-control", "--fast", "--duration", "0.01"], bad=True)
     assert o.kind == "clear_error" and "--host" in o.stderr and "--elf" not in o.stderr, o
