@@ -382,3 +382,27 @@ def test_arbitrary_words_after_more_commands(tmp_path_factory, argv):
             assert o.kind in ("clear_error", "accepted_valid"), (cmd, argv, o)
     finally:
         os.chdir(here)
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root reads a chmod 000 file")
+def test_unreadable_inputs_are_one_line(tmp_path):
+    """chmod 000 on a parameter file, a Monte Carlo spec, a vendor model and a sketch file:
+    one line naming the file (the read's PermissionError never escapes)."""
+    toml = tmp_path / "b.toml"
+    toml.write_text("[scenario]\nambient_c = 20.0\n")
+    lib = tmp_path / "m.lib"
+    lib.write_text(".model 2N7000 NMOS(VTO=2.1 KP=0.1)\n")
+    sk = _sketch(tmp_path, "sk", b"void setup() {}\nvoid loop() {}\n")
+    ino = sk / "sk.ino"
+    for f in (toml, lib, ino):
+        f.chmod(0)
+    try:
+        for argv, name in ((["params", "--params", str(toml)], toml),
+                           (["montecarlo", "--n", "8", "--spec", str(toml)], toml),
+                           (["validate", "-q", "--model", f"2n7000={lib}"], lib),
+                           (["firmware", "build", "--sketch", str(sk)], ino)):
+            o = run_cli(argv, bad=True)
+            assert o.kind == "clear_error" and str(name) in o.stderr, (argv, o)
+    finally:
+        for f in (toml, lib, ino):
+            f.chmod(0o644)
