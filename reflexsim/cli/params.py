@@ -7,7 +7,7 @@ import json
 import sys
 from pathlib import Path
 
-from .options import board_from_args, common
+from .options import board_from_args, common, path_text
 
 __all__ = ["register", "params_table"]
 
@@ -38,12 +38,21 @@ def _params(args: argparse.Namespace) -> int:
     from ..params import dump_toml
 
     board = board_from_args(args)
+    if args.toml not in (None, "-"):
+        from .checks import check_writable
+
+        check_writable(args.toml, "--toml")
     if args.toml is not None:
         text = dump_toml(board, comments=True)
         if args.toml == "-":
             sys.stdout.write(text)
         else:
-            Path(args.toml).write_text(text, encoding="utf-8")
+            try:
+                Path(args.toml).write_text(text, encoding="utf-8")
+            except OSError as exc:  # past the checks: a file system that refuses the data
+                from ..errors import UserError
+
+                raise UserError(f"--toml {args.toml}: {exc.strerror or exc}") from None
             print(f"wrote {args.toml}", file=sys.stderr)
         return 0
     rows = params_table(board)
@@ -70,7 +79,7 @@ def register(sub) -> None:
                                    "identically.")
     common(p)
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--toml", nargs="?", const="-", metavar="FILE",
+    g.add_argument("--toml", nargs="?", const="-", metavar="FILE", type=path_text,
                    help="write the commented TOML to FILE (default: stdout)")
     g.add_argument("--json", action="store_true", help="print the table as JSON")
     p.set_defaults(handler=_params)
