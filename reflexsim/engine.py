@@ -34,10 +34,14 @@ from .recorder import evaluate_segments
 from .trace import Trace
 
 __all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "run",
-           "SETTLE_TAUS", "StopReason", "MAX_EVENTS_PER_INSTANT"]
+           "SETTLE_TAUS", "StopReason", "MAX_EVENTS_PER_INSTANT", "LAZY_GROWTH"]
 
 #: Events allowed at one instant before the run is declared stuck (a Zeno loop).
 MAX_EVENTS_PER_INSTANT = 10_000
+#: Growth of the lazily searched window of a multi-state flow, from its start
+#: (:meth:`Simulator.next_event_or_bound_s`): a flow left alone is searched a logarithmic
+#: number of times.
+LAZY_GROWTH = 10.0
 
 
 class Controller(Protocol):
@@ -93,7 +97,7 @@ class _Anchor:
     """A state's flow in force since ``t0``, from ``x0``, with its armed guards."""
 
     __slots__ = ("t0", "x0", "flow", "guards", "specs", "best_t", "best", "searched_to",
-                 "epoch", "scalar", "quiet_to")
+                 "epoch", "scalar", "quiet_to", "quiet_capped", "offered_to")
 
     def __init__(self, t0: float, x0: np.ndarray, flow,
                  guards: list[tuple[Guard, _Scope]], specs: list, epoch: int) -> None:
@@ -109,6 +113,9 @@ class _Anchor:
         self.scalar = isinstance(flow, AffineFlow)
         #: Before this time (s) no guard can be crossed (multi-state flows; None: not asked).
         self.quiet_to: float | None = None
+        self.quiet_capped = False
+        #: Up to this time (s) a caller was told no guard is crossed (lazy bounds).
+        self.offered_to = -math.inf
 
 
 def _same_flow(f, g) -> bool:
@@ -459,8 +466,8 @@ class Simulator:
                 # search a logarithmic number of times.
                 if a.flow.n == 1:
                     until = math.inf
-                elif horizon <= self._quiet_to(a):
-                    a.searched_to = self._quiet_to(a)  # no guard can be crossed before it
+                elif horizon <= self._quiet_to(a, horizon):
+                    a.searched_to = a.quiet_to  # no guard can be crossed before it
                     if a.best_t < best_t:
                         best_t, best_name, best_g = a.best_t, name, a.best
                     continue
@@ -481,14 +488,18 @@ class Simulator:
         return result
 
     @staticmethod
-    def _quiet_to(a: _Anchor) -> float:
+    def _quiet_to(a: _Anchor, horizon: float) -> float:
         """Time (s) before which anchor ``a``'s guards cannot be crossed (its start if its
-        flow gives no bound)."""
-        if a.quiet_to is None:
+        flow gives no bound); refined no further than ``horizon`` (s) needs."""
+        q = a.quiet_to
+        if q is None or (a.quiet_capped and q < horizon):
             bound = getattr(a.flow, "quiet_for", None)
-            a.quiet_to = a.t0 + (bound(a.x0, a.specs) if bound is not None and a.specs
-                                 else 0.0)
-        return a.quiet_to
+            q = a.t0 + (bound(a.x0, a.specs, horizon - a.t0) if bound is not None and a.specs
+                        else 0.0)
+            a.quiet_to = q
+            # Newton stopped once past the horizon: a further horizon may refine it.
+            a.quiet_capped = q >= horizon and math.isfinite(q)
+        return q
 
     def _next_scheduled(self) -> float:
         q = self._queue
@@ -504,6 +515,60 @@ class Simulator:
             h = max(self.search_horizon_s, self.t_s)
         t_cross, _, _ = self._next_crossing(h)
         return min(t_sched, t_cross)
+
+    def next_event_or_bound_s(self, horizon_s: float = math.inf) -> tuple[float, bool]:
+        """The board's next own event, or a time before which none can happen, whichever
+        costs less to know.
+
+        A multi-state flow re-anchored at every PWM edge of a controller would be searched
+        far ahead at every edge (where its next crossing is, say, the release a second
+        later) only to be re-anchored a millisecond on. Here such a flow is first bounded
+        (:meth:`~reflexsim.linear.AffineFlow.quiet_for`, no search), then searched over
+        windows growing :data:`LAZY_GROWTH` times from its start; the caller asks again
+        (without advancing) when the bound came first.
+
+        Returns
+        -------
+        (float, bool)
+            ``(t, True)``: ``t`` is what :meth:`next_internal_event_s` returns for
+            ``horizon_s``; ``(t, False)``: no internal event happens before ``t`` (s), which
+            is earlier than that, and later than now.
+        """
+        t_sched = self._next_scheduled()
+        h = min(t_sched, horizon_s)
+        if not math.isfinite(h):
+            h = max(self.search_horizon_s, self.t_s)
+        c = self._xcache
+        if (c is not None and c[0] == self._version and c[1] >= h
+                and c[2] == self.search_horizon_s):
+            return min(t_sched, c[3][0]), True
+        now = self.t_s
+        step = h
+        lazy = []
+        for a in self._anchors.values():
+            # Affine multi-state flows only (a scalar one is searched for ever at once).
+            if not a.scalar or a.flow.n == 1 or not a.specs or a.best_t <= h \
+                    or a.searched_to >= h:
+                continue
+            q = self._quiet_to(a, h)
+            offered = max(a.offered_to, now)  # the caller knows the board up to here
+            if q > offered:
+                cand = q
+            elif offered > a.t0:
+                cand = a.t0 + LAZY_GROWTH * (offered - a.t0)
+            else:
+                return self.next_internal_event_s(horizon_s), True
+            if cand < step:
+                step = cand
+            lazy.append(a)
+        if step >= h:
+            return min(t_sched, self._next_crossing(h)[0]), True
+        t_cross = self._next_crossing(step)[0]
+        if t_cross <= step:
+            return min(t_sched, t_cross), True
+        for a in lazy:
+            a.offered_to = step
+        return step, False
 
     def advance_to(self, t_target: float) -> None:
         """Process every internal event up to ``t_target`` (s) and stop there."""
@@ -630,8 +695,25 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
                 assert controller is not None  # a finite action time comes from one
                 controller.act(sim)
                 continue
+        elif controller is None:
+            sim.advance_to(min(sim.next_internal_event_s(t_end_s), t_end_s))
+            continue
         else:
-            t_int = sim.next_internal_event_s(t_end_s)
+            t_int, exact = sim.next_event_or_bound_s(t_end_s)
+            # The controller acts before a bound on the board's next event (a PWM edge of
+            # the MCU, usually): no need to know that event; else know it better and ask
+            # again (the controller goes on from where it stopped).
+            while True:
+                t_ctl = controller.next_action_s(sim, min(t_int, t_end_s))
+                if exact or t_ctl <= min(t_int, t_end_s) or t_int >= t_end_s:
+                    break
+                t_int, exact = sim.next_event_or_bound_s(t_end_s)
+            if t_ctl <= min(t_int, t_end_s):
+                sim.advance_to(max(t_ctl, sim.t_s))
+                controller.act(sim)
+            else:
+                sim.advance_to(min(t_int, t_end_s))
+            continue
         t_ctl = controller.next_action_s(sim, min(t_int, t_end_s)) if controller else math.inf
         if t_ctl <= min(t_int, t_end_s):
             sim.advance_to(max(t_ctl, sim.t_s))

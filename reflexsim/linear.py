@@ -50,9 +50,11 @@ _EPS = float(np.finfo(float).eps)
 #: Rounding margin of the window bounds of :func:`first_upward_crossing`, in ulps of the
 #: largest term: the sums behind each bound round to a few ulps each.
 BOUND_ULPS = 16.0
-#: Newton steps of :meth:`AffineFlow.quiet_for` (each a valid, tighter bound; one, the slope
-#: bound itself, measured fastest: more cost more than the searches they save).
-QUIET_NEWTON_STEPS = 1
+#: Most Newton steps of :meth:`AffineFlow.quiet_for` after its piecewise-linear start (each
+#: a valid, tighter bound; it stops earlier once past the caller's horizon, or once a step
+#: gains less than :data:`QUIET_RTOL` of the bound).
+QUIET_NEWTON_STEPS = 6
+QUIET_RTOL = 1e-3
 _mul = operator.mul
 #: Iterations of :func:`illinois` before it halves the bracket unconditionally (never reached
 #: in practice: the method converges superlinearly, ~10 evaluations to full precision).
@@ -265,7 +267,7 @@ class AffineFlow:
     __slots__ = ("a", "b", "n", "lam", "_v", "_vinv", "_beta", "_zero", "_use_expm",
                  "_complex", "_scales", "_nz", "_zf", "_bl", "_r", "_slowest", "_lam_l",
                  "_v_l", "_vinv_l", "_bl_l", "_r_l", "_zero_l", "_a0", "_b0", "_w_cache",
-                 "_modes_memo")
+                 "_modes_memo", "_growing", "_fast_first")
 
     def __init__(self, a, b) -> None:
         self.a = np.atleast_2d(np.asarray(a, dtype=float))
@@ -319,6 +321,11 @@ class AffineFlow:
         self._r_l: list[Any] = [conv(x) for x in self._r]
         self._zero_l = [bool(z) for z in self._zero]
         self._w_cache: dict[tuple[float, ...], list] = {}
+        #: A mode grows (a positive rate): no quiet bound. Decaying modes, fastest first.
+        self._growing = any(mu > 0.0 for mu, z in zip(self._lam_l, self._zero_l, strict=True)
+                            if not z) if not self._complex else True
+        self._fast_first = sorted((j for j in range(self.n) if not self._zero_l[j]),
+                                  key=lambda j: -abs(self._lam_l[j]))
 
     @property
     def slowest_tau_s(self) -> float:
@@ -457,51 +464,106 @@ class AffineFlow:
                 best = (t, i)
         return best
 
-    def quiet_for(self, x0, thresholds: Sequence[tuple[Sequence[float], float, int]]) -> float:
+    def quiet_for(self, x0, thresholds: Sequence[tuple[Sequence[float], float, int]],
+                  horizon: float = math.inf) -> float:
         """Time (s after the start from ``x0``) before which none of ``thresholds`` can be
         crossed; 0 where no bound applies.
 
-        With real, non-positive rates, the functional ``g(t) = g(0) + p1 t + Σ a_j (e^{μ_j t}
-        - 1)`` stays below ``F(t) = g(0) + |p1| t + Σ |a_j| (1 - e^{μ_j t})``, which is
-        increasing and concave. Newton's method on ``F`` from ``t = 0`` climbs towards its root
-        from below (each tangent lies above a concave function), so every iterate is a time
-        before which ``g`` cannot reach 0. A flow re-anchored at every PWM edge then needs no
-        search while its next crossing is further away than the next edge.
+        With real, non-positive rates, the functional ``g(t) = g(0) + p1 t + Σ a_j
+        (e^{μ_j t} - 1)`` stays below ``F(t) = g(0) + max(p1, 0) t + Σ_{a_j < 0} |a_j|
+        (1 - e^{μ_j t})`` (the terms that can only lower ``g`` are dropped), which is
+        increasing and concave, and equal to ``g`` when every term raises it (a decelerating
+        motor). ``F`` in turn stays below the piecewise-linear ``G(t) = g(0) + max(p1, 0) t +
+        Σ |a_j| min(1, |μ_j| t)``, whose root is closed-form; Newton's method on ``F`` from
+        there climbs towards ``F``'s root from below (each tangent lies above a concave
+        function), so every iterate is a time before which ``g`` cannot reach 0.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            Start state.
+        thresholds : sequence of (c, level, direction)
+            As for :meth:`first_crossing`.
+        horizon : float
+            Time (s after the start) the caller needs: a threshold's bound is not refined
+            past it (the bound returned may then be any time at or after it).
         """
-        if self.n == 1 or self._use_expm or self._complex or not thresholds:
+        if self.n == 1 or self._use_expm or self._complex or not thresholds \
+                or self._growing:
             return 0.0
-        lam, r, zero = self._lam_l, self._r_l, self._zero_l
-        if any(mu > 0.0 for mu, z in zip(lam, zero, strict=True) if not z):
-            return 0.0
+        lam, r = self._lam_l, self._r_l
         u, _o = self._modes_l(x0)
         xs = x0.tolist() if isinstance(x0, np.ndarray) else [float(x) for x in x0]
         exp = math.exp
+        order = self._fast_first
         quiet = math.inf
         for c, level, direction in thresholds:
             w = self._weights(c)
             d = float(direction)
-            value = sum(map(_mul, c, xs))
+            value = 0.0
+            for ci, xi in zip(c, xs, strict=True):
+                value += ci * xi
             g0 = d * (value - level)
-            ramp = abs(sum(map(_mul, w, r)))
-            terms = [(abs(w[j] * u[j]), lam[j]) for j in range(self.n) if not zero[j]]
-            margin = BOUND_ULPS * _EPS * (abs(value) + abs(level) + sum(a for a, _ in terms))
+            ramp = 0.0
+            for wj, rj in zip(w, r, strict=True):
+                ramp += wj * rj
+            ramp = max(d * ramp, 0.0)
+            scale = abs(value) + abs(level)
+            harm: list[tuple[float, float]] = []  # (|a_j|, -mu_j), fastest first
+            for j in order:
+                a = d * w[j] * u[j]
+                scale += abs(a)
+                if a < 0.0:
+                    harm.append((-a, -lam[j]))
+            margin = BOUND_ULPS * _EPS * scale
             if g0 >= -margin:
                 return 0.0
-            t = 0.0
-            for _ in range(QUIET_NEWTON_STEPS):
-                f = g0 + ramp * t + sum(a * -math.expm1(mu * t) for a, mu in terms)
-                slope = ramp + sum(a * -mu * exp(mu * t) for a, mu in terms)
-                if f >= -margin or slope <= 0.0:
+            sat = g0
+            for a, _k in harm:
+                sat += a
+            if ramp == 0.0 and sat < -margin:
+                continue  # F never reaches its level: neither does g
+            # Root of G at -2 margin (so that F <= G stays below -margin there): walk the
+            # breakpoints 1/k, fastest mode first.
+            t, gl = 0.0, g0 + 2.0 * margin
+            slope = ramp
+            for a, k in harm:
+                slope += a * k
+            t_root = math.inf
+            for a, k in harm:
+                b = 1.0 / k
+                g_b = gl + slope * (b - t)
+                if g_b >= 0.0:
                     break
-                t_next = t - f / slope
-                f_next = g0 + ramp * t_next + sum(a * -math.expm1(mu * t_next)
-                                                  for a, mu in terms)
+                t, gl = b, g_b
+                slope -= a * k
+            if slope > 0.0:
+                t_root = max(t - gl / slope, 0.0)
+            if not math.isfinite(t_root):
+                continue
+            t = t_root
+            for _ in range(QUIET_NEWTON_STEPS):
+                if t >= horizon:
+                    break
+                f, fs = g0 + ramp * t, ramp
+                for a, k in harm:
+                    e = exp(-k * t)
+                    f += a * (1.0 - e)
+                    fs += a * k * e
+                if f >= -margin or fs <= 0.0:
+                    break
+                t_next = t - f / fs
+                f_next = g0 + ramp * t_next
+                for a, k in harm:
+                    f_next -= a * math.expm1(-k * t_next)
                 if f_next >= -margin:  # rounding at the root: keep the last safe time
                     break
+                converged = t_next - t <= QUIET_RTOL * t_next
                 t = t_next
-            if t == 0.0 and ramp == 0.0 and not any(a * mu for a, mu in terms):
-                t = math.inf  # a functional that cannot move never reaches its level
-            quiet = min(quiet, t)
+                if converged:
+                    break
+            if t < quiet:
+                quiet = t
         return quiet
 
     def _weights(self, c: Sequence[float]) -> list[float]:
