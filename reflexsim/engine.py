@@ -97,7 +97,8 @@ class _Anchor:
     """A state's flow in force since ``t0``, from ``x0``, with its armed guards."""
 
     __slots__ = ("t0", "x0", "flow", "guards", "specs", "best_t", "best", "searched_to",
-                 "epoch", "scalar", "quiet_to", "quiet_capped", "offered_to")
+                 "epoch", "scalar", "quiet_to", "quiet_capped", "offered_to", "memo_t",
+                 "memo_x")
 
     def __init__(self, t0: float, x0: np.ndarray, flow,
                  guards: list[tuple[Guard, _Scope]], specs: list, epoch: int) -> None:
@@ -116,6 +117,9 @@ class _Anchor:
         self.quiet_capped = False
         #: Up to this time (s) a caller was told no guard is crossed (lazy bounds).
         self.offered_to = -math.inf
+        #: The last single-time value (s, list of floats).
+        self.memo_t = math.nan
+        self.memo_x: list[float] = []
 
 
 def _same_flow(f, g) -> bool:
@@ -214,6 +218,8 @@ class Simulator:
         #: Internal events processed so far: guard crossings and scheduled calls.
         self.n_crossings = 0
         self.n_scheduled = 0
+        #: Per state, the guard tuples last armed and the list built from them.
+        self._guard_memo: dict[str, tuple] = {}
         self._wire(board)
         for part in board.parts:
             for local, x0 in part.initial_state().items():
@@ -284,10 +290,21 @@ class Simulator:
                                   f"state {part.states[local]} became {x.tolist()}")
         scope = self._scopes[part.name]
         fl = part.flow(local, scope, x)
-        guards = [(gd, scope) for gd in part.guards(local)]
-        for wpart, port in self._watchers[g]:
-            ws = self._scopes[wpart.name]
-            guards.extend((gd, ws) for gd in wpart.guards(port))
+        own = part.guards(local)
+        watched = [wpart.guards(port) for wpart, port in self._watchers[g]]
+        memo = self._guard_memo.get(g)
+        # Parts hand out the same guard tuples while their mode recurs (a PWM): the armed
+        # list is then the one built last time (anchors only read it; a tuple cannot change).
+        if memo is not None and memo[0] is own and type(own) is tuple and all(
+                m is w and type(w) is tuple for m, w in zip(memo[1], watched, strict=True)):
+            guards, specs = memo[2], memo[3]
+        else:
+            guards = [(gd, scope) for gd in own]
+            for (wpart, _port), wg in zip(self._watchers[g], watched, strict=True):
+                ws = self._scopes[wpart.name]
+                guards.extend((gd, ws) for gd in wg)
+            specs = [gd.spec for gd, _ in guards]
+            self._guard_memo[g] = (own, watched, guards, specs)
         if prev is None:
             epoch = 0
         elif prev.flow is fl:
@@ -296,7 +313,7 @@ class Simulator:
             epoch = prev.epoch if _same_flow(prev.flow, fl) else prev.epoch + 1
         else:
             epoch = prev.epoch + 1
-        return _Anchor(self.t_s, x, fl, guards, [gd.spec for gd, _ in guards], epoch)
+        return _Anchor(self.t_s, x, fl, guards, specs, epoch)
 
     def value(self, name: str, t_s: float | None = None) -> np.ndarray:
         """State ``name`` at ``t_s`` (default: now), valid until the next event."""
@@ -305,7 +322,12 @@ class Simulator:
         if t == a.t0:
             return a.x0
         if a.scalar:
-            return a.flow.at1(a.x0, t - a.t0)
+            # Parts often read a state, then re-anchor it from the same instant: the
+            # closed form is evaluated once (a fresh array each time: callers may write).
+            if a.memo_t == t:
+                return np.array(a.memo_x)
+            a.memo_t, a.memo_x = t, a.flow.value_at(a.x0, t - a.t0)
+            return np.array(a.memo_x)
         return a.flow.at(a.x0, [t - a.t0])[0]
 
     def anchor_flow(self, name: str):
@@ -466,6 +488,8 @@ class Simulator:
                 # search a logarithmic number of times.
                 if a.flow.n == 1:
                     until = math.inf
+                elif horizon <= a.t0:
+                    continue  # just re-anchored: nothing to search yet (best_t is inf)
                 elif horizon <= self._quiet_to(a, horizon):
                     a.searched_to = a.quiet_to  # no guard can be crossed before it
                     if a.best_t < best_t:
@@ -584,7 +608,8 @@ class Simulator:
             same_instant = same_instant + 1 if t_next == self.t_s else 0
             if same_instant > MAX_EVENTS_PER_INSTANT:
                 raise SimulationError("engine", self.t_s, "events keep firing at one instant")
-            self._record_to(t_next)
+            if self._record:
+                self._record_to(t_next)
             self.t_s = t_next
             if t_sched <= t_cross:
                 _, token, cb = heapq.heappop(self._queue)
@@ -594,7 +619,8 @@ class Simulator:
                 assert name is not None and guard is not None  # a finite crossing has both
                 self.n_crossings += 1
                 self._fire(name, guard)
-        self._record_to(t_target)
+        if self._record:
+            self._record_to(t_target)
         self.t_s = t_target
 
     def _fire(self, name: str, armed: tuple[Guard, _Scope]) -> None:

@@ -128,6 +128,7 @@ class OverrideBridge(Part):
                       Port("temp", "continuous", "in", unit="degC"),
                       Port("drive", "value", "out"))
         self.io.update(cmd1=True, cmd2=True, q=False, qbar=True)
+        self._drives: dict[str, tuple] = {}  # one per bridge state (fixed parameters)
         self.in1, self.in2 = override_mux(True, True, False, True, p)
         self.bridge: BridgeState = bridge_state(self.in1, self.in2)
         self.io["drive"] = self.drive_of(self.bridge)
@@ -136,6 +137,12 @@ class OverrideBridge(Part):
 
     def drive_of(self, state: BridgeState) -> tuple:
         """What the bridge presents to the motor in ``state``."""
+        d = self._drives.get(state)
+        if d is None:
+            d = self._drives[state] = self._drive_of(state)
+        return d
+
+    def _drive_of(self, state: BridgeState) -> tuple:
         v_clamp = self.motor_v + 2.0 * self.p.v_diode_v
         if state == "coast":
             return (state, None, None, v_clamp)
