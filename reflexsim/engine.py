@@ -527,6 +527,10 @@ class Simulator:
 
     def _next_scheduled(self) -> float:
         q = self._queue
+        if not q:
+            return math.inf
+        if not self._cancelled:
+            return q[0][0]
         while q and q[0][1] in self._cancelled:
             self._cancelled.discard(heapq.heappop(q)[1])
         return q[0][0] if q else math.inf
@@ -559,13 +563,14 @@ class Simulator:
             is earlier than that, and later than now.
         """
         t_sched = self._next_scheduled()
-        h = min(t_sched, horizon_s)
-        if not math.isfinite(h):
+        h = t_sched if t_sched < horizon_s else horizon_s
+        if h == math.inf:
             h = max(self.search_horizon_s, self.t_s)
         c = self._xcache
         if (c is not None and c[0] == self._version and c[1] >= h
                 and c[2] == self.search_horizon_s):
-            return min(t_sched, c[3][0]), True
+            t = c[3][0]
+            return (t_sched if t_sched < t else t), True
         now = self.t_s
         step = h
         lazy = []
@@ -601,8 +606,9 @@ class Simulator:
         same_instant = 0
         while True:
             t_sched = self._next_scheduled()
-            t_cross, name, guard = self._next_crossing(min(t_sched, t_target))
-            t_next = min(t_sched, t_cross)
+            t_cross, name, guard = self._next_crossing(t_sched if t_sched < t_target
+                                                       else t_target)
+            t_next = t_sched if t_sched <= t_cross else t_cross
             if t_next > t_target:
                 break
             same_instant = same_instant + 1 if t_next == self.t_s else 0
@@ -706,7 +712,7 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
         return False
 
     while sim.t_s < t_end_s:
-        if stopped():
+        if stops and stopped():
             return sim.finish("event")
         if settle and sim.queue_empty():
             # Search no further than the settling window: nothing there means nothing ever.
@@ -730,15 +736,16 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
             # the MCU, usually): no need to know that event; else know it better and ask
             # again (the controller goes on from where it stopped).
             while True:
-                t_ctl = controller.next_action_s(sim, min(t_int, t_end_s))
-                if exact or t_ctl <= min(t_int, t_end_s) or t_int >= t_end_s:
+                t_lim = t_int if t_int < t_end_s else t_end_s
+                t_ctl = controller.next_action_s(sim, t_lim)
+                if exact or t_ctl <= t_lim or t_int >= t_end_s:
                     break
                 t_int, exact = sim.next_event_or_bound_s(t_end_s)
-            if t_ctl <= min(t_int, t_end_s):
-                sim.advance_to(max(t_ctl, sim.t_s))
+            if t_ctl <= t_lim:
+                sim.advance_to(t_ctl if t_ctl > sim.t_s else sim.t_s)
                 controller.act(sim)
             else:
-                sim.advance_to(min(t_int, t_end_s))
+                sim.advance_to(t_lim)
             continue
         t_ctl = controller.next_action_s(sim, min(t_int, t_end_s)) if controller else math.inf
         if t_ctl <= min(t_int, t_end_s):

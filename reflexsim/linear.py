@@ -53,7 +53,7 @@ BOUND_ULPS = 16.0
 #: Most Newton steps of :meth:`AffineFlow.quiet_for` after its piecewise-linear start (each
 #: a valid, tighter bound; it stops earlier once past the caller's horizon, or once a step
 #: gains less than :data:`QUIET_RTOL` of the bound).
-QUIET_NEWTON_STEPS = 6
+QUIET_NEWTON_STEPS = 2
 QUIET_RTOL = 1e-3
 _mul = operator.mul
 #: Iterations of :func:`illinois` before it halves the bracket unconditionally (never reached
@@ -267,7 +267,7 @@ class AffineFlow:
     __slots__ = ("a", "b", "n", "lam", "_v", "_vinv", "_beta", "_zero", "_use_expm",
                  "_complex", "_scales", "_nz", "_zf", "_bl", "_r", "_slowest", "_lam_l",
                  "_v_l", "_vinv_l", "_bl_l", "_r_l", "_zero_l", "_a0", "_b0", "_w_cache",
-                 "_modes_memo", "_growing", "_fast_first")
+                 "_modes_memo", "_growing", "_fast_first", "_quiet_memo")
 
     def __init__(self, a, b) -> None:
         self.a = np.atleast_2d(np.asarray(a, dtype=float))
@@ -324,6 +324,7 @@ class AffineFlow:
         #: A mode grows (a positive rate): no quiet bound. Decaying modes, fastest first.
         self._growing = any(mu > 0.0 for mu, z in zip(self._lam_l, self._zero_l, strict=True)
                             if not z) if not self._complex else True
+        self._quiet_memo: tuple[tuple, list] | None = None
         self._fast_first = sorted((j for j in range(self.n) if not self._zero_l[j]),
                                   key=lambda j: -abs(self._lam_l[j]))
 
@@ -341,7 +342,11 @@ class AffineFlow:
 
     def _modes_l(self, x0) -> tuple[list, list]:
         """:meth:`_modes` in plain Python: ``u`` and ``o`` as lists (``r`` is fixed)."""
-        xs = x0.tolist() if isinstance(x0, np.ndarray) else [float(x) for x in x0]
+        return self._modes_xs(x0.tolist() if isinstance(x0, np.ndarray)
+                              else [float(x) for x in x0])
+
+    def _modes_xs(self, xs: list[float]) -> tuple[list, list]:
+        """:meth:`_modes_l` of a start state given as a fresh list of floats (kept)."""
         hit = self._modes_memo
         if hit is not None and hit[0] == xs:  # the engine asks again for the same anchor
             return hit[1], hit[2]
@@ -491,30 +496,24 @@ class AffineFlow:
         if self.n == 1 or self._use_expm or self._complex or not thresholds \
                 or self._growing:
             return 0.0
-        lam, r = self._lam_l, self._r_l
-        u, _o = self._modes_l(x0)
         xs = x0.tolist() if isinstance(x0, np.ndarray) else [float(x) for x in x0]
+        u, _o = self._modes_xs(xs)
         exp = math.exp
-        order = self._fast_first
         quiet = math.inf
-        for c, level, direction in thresholds:
-            w = self._weights(c)
-            d = float(direction)
+        for d, level, cx, ramp, modes in self._quiet_prep(thresholds):
             value = 0.0
-            for ci, xi in zip(c, xs, strict=True):
-                value += ci * xi
+            for i, ci in cx:
+                value += ci * xs[i]
             g0 = d * (value - level)
-            ramp = 0.0
-            for wj, rj in zip(w, r, strict=True):
-                ramp += wj * rj
-            ramp = max(d * ramp, 0.0)
             scale = abs(value) + abs(level)
             harm: list[tuple[float, float]] = []  # (|a_j|, -mu_j), fastest first
-            for j in order:
-                a = d * w[j] * u[j]
-                scale += abs(a)
+            for j, dw, k in modes:
+                a = dw * u[j]
                 if a < 0.0:
-                    harm.append((-a, -lam[j]))
+                    scale -= a
+                    harm.append((-a, k))
+                else:
+                    scale += a
             margin = BOUND_ULPS * _EPS * scale
             if g0 >= -margin:
                 return 0.0
@@ -565,6 +564,34 @@ class AffineFlow:
             if t < quiet:
                 quiet = t
         return quiet
+
+    def _quiet_prep(self, thresholds) -> list[tuple[float, float, list, float, list]]:
+        """Per threshold what :meth:`quiet_for` needs of the flow alone: ``(d, level, c's
+        non-zero entries, max(d c·V r, 0), [(j, d (c·V)_j, -μ_j)] fastest first)``, memoised
+        for the last ``thresholds``. Of several on one functional and direction only the
+        nearest level is kept (the others lie beyond it)."""
+        key = thresholds if type(thresholds) is tuple else tuple(thresholds)
+        memo = self._quiet_memo
+        if memo is not None and (memo[0] is key or memo[0] == key):
+            return memo[1]
+        nearest: dict[tuple[tuple[float, ...], float], float] = {}
+        for c, level, direction in key:
+            fkey = (tuple(float(x) for x in c), float(direction))
+            lv = float(level)
+            old = nearest.get(fkey)
+            if old is None or (lv < old if direction > 0 else lv > old):
+                nearest[fkey] = lv
+        prep = []
+        for (c, d), level in nearest.items():
+            w = self._weights(c)
+            ramp = 0.0
+            for wj, rj in zip(w, self._r_l, strict=True):
+                ramp += wj * rj
+            prep.append((d, level, [(i, ci) for i, ci in enumerate(c) if ci != 0.0],
+                         max(d * ramp, 0.0),
+                         [(j, d * w[j], -self._lam_l[j]) for j in self._fast_first]))
+        self._quiet_memo = (key, prep)
+        return prep
 
     def _weights(self, c: Sequence[float]) -> list[float]:
         """``c·V`` (the functional in modal coordinates), cached per functional."""
