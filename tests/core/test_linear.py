@@ -130,21 +130,51 @@ def test_scalar_plain_math_matches_numpy(a, b, x0, taus):
                                atol=8 * np.finfo(float).eps * scale)
 
 
+def _slope_bound(a, b, x0, c, level, direction):
+    """The previous quiet bound, one Newton step from 0 on ``g(0) + |p1| t + Σ |a_j| (1 -
+    e^{μ_j t})`` (every modal term counted against), from numpy's eigen-decomposition:
+    ``-g(0) / (|p1| + Σ |a_j μ_j|)``."""
+    lam, v = np.linalg.eig(a)
+    lam, v = lam.real, v.real
+    z0 = np.linalg.solve(v, x0)
+    beta = np.linalg.solve(v, b)
+    w = c @ v
+    g0 = direction * (c @ x0 - level)
+    zero = np.abs(lam) <= 1e-9
+    u = np.where(zero, 0.0, z0 + beta / np.where(zero, 1.0, lam))
+    ramp = abs(float(np.sum(w * beta * zero)))
+    return -g0 / (ramp + float(np.sum(np.abs(w * u * lam))))
+
+
 @given(st.lists(st.floats(-2000.0, -0.5), min_size=2, max_size=3, unique=True),
        st.booleans(), st.floats(-1.0, 1.0), st.sampled_from([1, -1]),
+       st.floats(0.0, 1.0), st.sampled_from([0.0, 1e-3, 0.1, 1.0, math.inf]),
        st.integers(0, 2**31 - 1))
 @settings(max_examples=60, deadline=None, derandomize=True)
-def test_quiet_time_never_passes_a_crossing(rates, integrator, level, direction, seed):
+def test_quiet_time_never_passes_a_crossing(rates, integrator, level, direction, extra,
+                                            horizon, seed):
     """The time before which ``quiet_for`` says no threshold can be crossed is never later
-    than the first crossing the dense reference finds, and it is positive whenever the
-    functional starts clearly below its level."""
+    than the first crossing the dense reference finds of any of them (two levels on one
+    functional, of which only the nearer is bounded, and whatever horizon it is refined
+    to); it is positive whenever the functional starts clearly below its level, and never
+    shorter than the slope bound it replaced (up to the horizon)."""
     a, b, x0, c, t_to = _random_system(rates, integrator, seed)
     fl = flow(a, b)
-    quiet = fl.quiet_for(x0, [(c, level, direction)])
+    far = level + direction * extra  # beyond the first level: crossed after it, if at all
+    specs = [(tuple(c), far, direction), (tuple(c), level, direction)]
+    quiet = fl.quiet_for(x0, specs, horizon * t_to)
     assert quiet >= 0.0
+    assert quiet == fl.quiet_for(x0, list(specs), horizon * t_to)  # memo of the prepared list
+    # Started below the near level, the functional crosses it before the far one (the
+    # first crossing of both); started at or above it, nothing is quiet.
+    if direction * (x0 @ c - level) >= 0.0:
+        assert quiet == 0.0
+        return
     ref = _reference(a, b, x0, c, level, direction, t_to)
     if math.isfinite(ref):
         assert quiet <= ref
     # Tighter than nothing whenever the state starts clearly below its level.
     if direction * (x0 @ c - level) < -1e-3:
         assert quiet > 0.0
+        old = _slope_bound(a, b, x0, c, level, direction)
+        assert quiet >= min(old * (1.0 - 1e-9), horizon * t_to)
