@@ -215,13 +215,20 @@ class EmulatedNano:
         while self.sim.t_s < t_end_s:
             sim = self.sim
             sim.search_horizon_s = max(sim.search_horizon_s, t_end_s + 1.0)
-            t_int = sim.next_internal_event_s(t_end_s)
-            t_ctl = ctl.next_action_s(sim, min(t_int, t_end_s))
-            if t_ctl <= min(t_int, t_end_s):
+            # As engine.run: the MCU is told a bound on the board's next event where that
+            # is cheaper to know (the motor under PWM), and asked again past it.
+            t_int, exact = sim.next_event_or_bound_s(t_end_s)
+            while True:
+                lim = min(t_int, t_end_s)
+                t_ctl = ctl.next_action_s(sim, lim)
+                if exact or t_ctl <= lim or t_int >= t_end_s:
+                    break
+                t_int, exact = sim.next_event_or_bound_s(t_end_s)
+            if t_ctl <= lim:
                 sim.advance_to(max(t_ctl, sim.t_s))
                 ctl.act(sim)
             else:
-                sim.advance_to(min(t_int, t_end_s))
+                sim.advance_to(lim)
             if self._collect_lines():
                 try:
                     self.place()
