@@ -490,8 +490,8 @@ class Simulator:
                     until = math.inf
                 elif horizon <= a.t0:
                     continue  # just re-anchored: nothing to search yet (best_t is inf)
-                elif horizon <= self._quiet_to(a, horizon):
-                    a.searched_to = a.quiet_to  # no guard can be crossed before it
+                elif horizon <= (quiet := self._quiet_to(a, horizon)):
+                    a.searched_to = quiet  # no guard can be crossed before it
                     if a.best_t < best_t:
                         best_t, best_name, best_g = a.best_t, name, a.best
                     continue
