@@ -38,6 +38,9 @@ __all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "run",
 
 #: Events allowed at one instant before the run is declared stuck (a Zeno loop).
 MAX_EVENTS_PER_INSTANT = 10_000
+#: Ulps of the time (s) a quiet bound is moved earlier on the global time axis, so that the
+#: rounding of ``t0 + bound`` (half an ulp) cannot carry it onto its crossing.
+QUIET_ULPS = 4.0
 #: Growth of the lazily searched window of a multi-state flow, from its start
 #: (:meth:`Simulator.next_event_or_bound_s`): a flow left alone is searched a logarithmic
 #: number of times.
@@ -520,6 +523,11 @@ class Simulator:
             bound = getattr(a.flow, "quiet_for", None)
             q = a.t0 + (bound(a.x0, a.specs, horizon - a.t0) if bound is not None and a.specs
                         else 0.0)
+            if a.t0 < q < math.inf:
+                # A tight bound (within ulps of the crossing, as a decelerating motor's) must
+                # stay short of it once rounded onto the global time axis, where the search
+                # past it restarts (from q - t0): a few ulps of q earlier.
+                q = max(a.t0, q - QUIET_ULPS * math.ulp(q))
             a.quiet_to = q
             # Newton stopped once past the horizon: a further horizon may refine it.
             a.quiet_capped = q >= horizon and math.isfinite(q)

@@ -179,3 +179,23 @@ def test_the_motor_is_not_searched_at_every_pwm_edge(board, monkeypatch):
     # The controller is asked at most twice per edge (at it, and at the bridge's response
     # 1 µs on) and a few times more where a bound was refined.
     assert len(ctl.asked) <= 2 * len(edges) + 20
+
+
+def test_a_tight_bound_rounded_onto_the_time_axis_does_not_skip_its_crossing(board):
+    """Regression (found by the property test above): the fingers stuck, the bridge coasts
+    with 0.2 µA still in the winding; the free-wheel current reaches zero 6 ps later, and
+    the quiet bound of that exactly known decay is within ulps of it. Rounded onto the time
+    axis it must not pass the crossing, or the search restarted there misses it."""
+    p = with_section(board, "hbridge", override_enabled=False)
+    p = with_section(p, "scenario", object_temp_c=30.0)
+    fwd, coast, brake = (True, False), (False, False), (True, True)
+    t, edges = 0.03813507472738286, [(0.0, False, True), (0.0024659748636914293, *fwd)]
+    for _ in range(9):
+        edges += [(t, *coast), (t + 2.1362304687500002e-04, *brake)]
+        t += 3.90625e-03
+    t_end = edges[-1][0] + 0.05
+    lazy_sim, exact_sim = (Simulator(paper_board(p), record=False) for _ in range(2))
+    run(lazy_sim, _Edges(edges), t_end)
+    _exact_run(exact_sim, _Edges(edges), t_end)
+    assert lazy_sim.n_crossings == exact_sim.n_crossings
+    assert [e.kind for e in lazy_sim.events] == [e.kind for e in exact_sim.events]
