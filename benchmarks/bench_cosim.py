@@ -28,6 +28,7 @@ bounds the ratio at free / (free + board) however lean the coupling.
 from __future__ import annotations
 
 import math
+import statistics
 import time
 from dataclasses import replace
 
@@ -107,6 +108,8 @@ def run(quick: bool) -> dict:
         idle.append(_wall(lambda: Mcu(elf, vcc_v=p.supply.logic_v).run_until(t_sim))[:2])
         host.append(_wall(lambda: _cosim_host(p, elf))[:2])
     f, c, b, i, h = (min(x[0] for x in v) for v in (free, cosim, board, idle, host))
+    # Each repeat's own ratio (its free and co-simulated runs side by side), median.
+    ratio_median = statistics.median(fr[0] / co[0] for fr, co in zip(free, cosim, strict=True))
     # CPU time of this thread (everything runs in it): insensitive to other processes.
     fc, cc, bc, hc = (min(x[1] for x in v) for v in (free, cosim, board, host))
     return {
@@ -117,6 +120,8 @@ def run(quick: bool) -> dict:
         "free_idle_simavr_wall_s": round(i, 4),
         "cosim_host_served_wall_s": round(h, 4),
         "cosim_vs_free": round(f / c, 3),
+        "cosim_vs_free_median": round(ratio_median, 3),
+        "board_only_wall_median_s": round(statistics.median(x[0] for x in board), 4),
         "cosim_host_served_vs_free": round(f / h, 3),
         "cosim_vs_free_plus_board": round((f + b) / c, 3),
         "realtime_factor_free": round(t_sim / f, 3),
