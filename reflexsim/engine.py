@@ -333,6 +333,19 @@ class Simulator:
             return np.array(a.memo_x)
         return a.flow.at(a.x0, [t - a.t0])[0]
 
+    def value0(self, name: str, t_s: float | None = None) -> float:
+        """First component of :meth:`value` (e.g. the bead temperature, °C), as a float, without
+        the array."""
+        a = self._anchors[name]
+        t = self.t_s if t_s is None else t_s
+        if t == a.t0:
+            return float(a.x0[0])
+        if a.scalar:
+            if a.memo_t != t:
+                a.memo_t, a.memo_x = t, a.flow.value_at(a.x0, t - a.t0)
+            return float(a.memo_x[0])
+        return float(a.flow.at(a.x0, [t - a.t0])[0][0])
+
     def anchor_flow(self, name: str):
         """The flow currently in force for state ``name``."""
         return self._anchors[name].flow

@@ -199,8 +199,8 @@ class FirmwareBrain:
     # ---------------------------------------------------------------- served samples
     def _trajectory_key(self, sim: Simulator, t_s: float) -> tuple[Any, float]:
         """What identifies the bead's trajectory: its flow and its value at ``t_s``."""
-        if hasattr(sim, "anchor_flow") and hasattr(sim, "value"):
-            return sim.anchor_flow("temp"), float(sim.value("temp", t_s)[0])
+        if hasattr(sim, "anchor_flow") and hasattr(sim, "value0"):
+            return sim.anchor_flow("temp"), sim.value0("temp", t_s)
         return None, float(sim.predict_temp_c([t_s])[0])
 
     def _prepare_schedule(self, sim: Simulator, t_lim: float) -> None:
@@ -284,14 +284,14 @@ class FirmwareBrain:
                     self._push(c.cycle, self.pin_map[c.pin], c.level)
             m.pin_changes.clear()
         if m.sample_log:
-            scalar = hasattr(sim, "value")
+            scalar = hasattr(sim, "value0")
             for smp in m.sample_log:
                 if smp.served and smp.channel == self.adc_channel:
                     self.adc_log.append((smp.channel, smp.mv))
                     t_s = smp.cycle / self.f
                     self._temp_t.append(t_s)
                     if scalar:  # the engine's one-time path: the same trajectory
-                        self._temp_c.append(float(sim.value("temp", t_s)[0]))
+                        self._temp_c.append(sim.value0("temp", t_s))
                     else:
                         self._temp_unknown.append(len(self._temp_c))
                         self._temp_c.append(None)

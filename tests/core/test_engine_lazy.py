@@ -199,3 +199,19 @@ def test_a_tight_bound_rounded_onto_the_time_axis_does_not_skip_its_crossing(boa
     _exact_run(exact_sim, _Edges(edges), t_end)
     assert lazy_sim.n_crossings == exact_sim.n_crossings
     assert [e.kind for e in lazy_sim.events] == [e.kind for e in exact_sim.events]
+
+
+@given(st.floats(0.0, 1.2), st.lists(st.floats(0.0, 1.0), min_size=1, max_size=5))
+@settings(max_examples=30, deadline=None, derandomize=True)
+def test_value0_is_the_first_component_of_value(board, t_stop, fractions):
+    """The float accessor the co-simulation reads the bead with gives exactly what the
+    array one does, for every state, now and at instants up to the next event, asked in
+    any order (it memoises the last instant)."""
+    sim = Simulator(paper_board(board), record=False)
+    sim.advance_to(t_stop)
+    t_next = min(sim.next_internal_event_s(t_stop + 0.1), t_stop + 0.1)
+    for name in sim._anchors:
+        for f in [0.0, *fractions, *fractions[::-1]]:
+            t = sim.t_s + f * (t_next - sim.t_s)
+            assert sim.value0(name, t) == float(sim.value(name, t)[0])
+        assert sim.value0(name) == float(sim.value(name)[0])
