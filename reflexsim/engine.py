@@ -34,7 +34,8 @@ from .recorder import evaluate_segments
 from .trace import Trace
 
 __all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "run",
-           "SETTLE_TAUS", "StopReason", "MAX_EVENTS_PER_INSTANT", "LAZY_GROWTH"]
+           "SETTLE_TAUS", "StopReason", "MAX_EVENTS_PER_INSTANT", "LAZY_GROWTH",
+           "QUIET_ULPS"]
 
 #: Events allowed at one instant before the run is declared stuck (a Zeno loop).
 MAX_EVENTS_PER_INSTANT = 10_000
@@ -55,7 +56,10 @@ class Controller(Protocol):
 
     def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
         """Earliest time (s) the controller acts, given no internal event before ``t_limit_s``;
-        ``inf`` for none. May look at the board's trajectory up to ``t_limit_s``."""
+        ``inf`` for none. May look at the board's trajectory up to ``t_limit_s``. When it
+        returns a time past ``t_limit_s``, :func:`run` may ask again at the same instant with
+        a later limit (the board's next event known better,
+        :meth:`Simulator.next_event_or_bound_s`): it goes on from where it stopped."""
 
     def act(self, sim: Simulator) -> None:
         """Act at ``sim.t_s`` (the time last returned by :meth:`next_action_s`)."""
