@@ -26,10 +26,10 @@ from typing import Any, Literal, Protocol
 
 import numpy as np
 
+from .anchors import LAZY_GROWTH, QUIET_ULPS, Anchor, same_flow, scan
 from .errors import SimulationError
 from .events import Event, EventLog
 from .hybrid import Board, Guard, Part, build_board
-from .linear import AffineFlow
 from .recorder import evaluate_segments
 from .trace import Trace
 
@@ -39,13 +39,6 @@ __all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "run",
 
 #: Events allowed at one instant before the run is declared stuck (a Zeno loop).
 MAX_EVENTS_PER_INSTANT = 10_000
-#: Ulps of the time (s) a quiet bound is moved earlier on the global time axis, so that the
-#: rounding of ``t0 + bound`` (half an ulp) cannot carry it onto its crossing.
-QUIET_ULPS = 4.0
-#: Growth of the lazily searched window of a multi-state flow, from its start
-#: (:meth:`Simulator.next_event_or_bound_s`): a flow left alone is searched a logarithmic
-#: number of times.
-LAZY_GROWTH = 10.0
 
 
 class Controller(Protocol):
@@ -98,44 +91,6 @@ class SimResult:
     params: Any
     stopped_by: StopReason = "duration"
     t_end_s: float = math.nan
-
-
-class _Anchor:
-    """A state's flow in force since ``t0``, from ``x0``, with its armed guards."""
-
-    __slots__ = ("t0", "x0", "flow", "guards", "specs", "best_t", "best", "searched_to",
-                 "epoch", "scalar", "quiet_to", "quiet_capped", "offered_to", "memo_t",
-                 "memo_x")
-
-    def __init__(self, t0: float, x0: np.ndarray, flow,
-                 guards: list[tuple[Guard, _Scope]], specs: list, epoch: int) -> None:
-        self.t0 = t0
-        self.x0 = x0
-        self.flow = flow
-        self.guards = guards  # each with the scope of the part whose transition it is
-        self.specs = specs
-        self.best_t = math.inf
-        self.best: tuple[Guard, _Scope] | None = None
-        self.searched_to = -math.inf
-        self.epoch = epoch
-        self.scalar = isinstance(flow, AffineFlow)
-        #: Before this time (s) no guard can be crossed (multi-state flows; None: not asked).
-        self.quiet_to: float | None = None
-        self.quiet_capped = False
-        #: Up to this time (s) a caller was told no guard is crossed (lazy bounds).
-        self.offered_to = -math.inf
-        #: The last single-time value (s, list of floats).
-        self.memo_t = math.nan
-        self.memo_x: list[float] = []
-
-
-def _same_flow(f, g) -> bool:
-    """Whether two flows are the same trajectory law (shared affine flows are one object;
-    equal matrices count too, whatever a flow cache does)."""
-    if f is g:
-        return True
-    return (isinstance(f, AffineFlow) and isinstance(g, AffineFlow)
-            and np.array_equal(f.a, g.a) and np.array_equal(f.b, g.b))
 
 
 class _Scope:
@@ -211,12 +166,12 @@ class Simulator:
         self._seq = itertools.count()
         self._cancelled: set[int] = set()
         self._pwm: dict[str, tuple[float, float, float, int]] = {}
-        self._anchors: dict[str, _Anchor] = {}
+        self._anchors: dict[str, Anchor] = {}
         self._record = record
         #: How far ahead crossing searches look (s); :func:`run` sets it to the end time.
         dur = getattr(getattr(self.p, "scenario", None), "duration_s", None)
         self.search_horizon_s = float(dur) if dur is not None else 1.0
-        self._segments: list[tuple[float, float, dict[str, _Anchor], tuple]] = []
+        self._segments: list[tuple[float, float, dict[str, Anchor], tuple]] = []
         self._rec_last = 0.0
         #: Bumped whenever an anchor is replaced: the next-crossing scan's result is reused
         #: while it and the horizons it was made for hold.
@@ -289,7 +244,7 @@ class Simulator:
         self._level_parts = [p for p in board.parts if p.signals]
 
     # ------------------------------------------------------------------ part services
-    def _make_anchor(self, g: str, x: np.ndarray, prev: _Anchor | None = None) -> _Anchor:
+    def _make_anchor(self, g: str, x: np.ndarray, prev: Anchor | None = None) -> Anchor:
         part, local = self._owner[g]
         x = np.array(x, dtype=float)
         if not all(map(math.isfinite, x.tolist())):
@@ -317,10 +272,10 @@ class Simulator:
         elif prev.flow is fl:
             epoch = prev.epoch
         elif self._followers[g]:  # someone follows this trajectory: compare the laws
-            epoch = prev.epoch if _same_flow(prev.flow, fl) else prev.epoch + 1
+            epoch = prev.epoch if same_flow(prev.flow, fl) else prev.epoch + 1
         else:
             epoch = prev.epoch + 1
-        return _Anchor(self.t_s, x, fl, guards, specs, epoch)
+        return Anchor(self.t_s, x, fl, guards, specs, epoch)
 
     def value(self, name: str, t_s: float | None = None) -> np.ndarray:
         """State ``name`` at ``t_s`` (default: now), valid until the next event."""
@@ -499,56 +454,9 @@ class Simulator:
         if (c is not None and c[0] == self._version and c[1] >= horizon
                 and c[2] == self.search_horizon_s):
             return c[3]
-        best_t, best_name, best_g = math.inf, None, None
-        for name, a in self._anchors.items():
-            if a.best_t > horizon and a.searched_to < horizon:
-                # Scalar flows: for ever, analytically. Others: ten times further ahead than
-                # asked each time (at most the end of the run), so a flow re-anchored at
-                # every PWM edge searches a short window, and one left alone extends its
-                # search a logarithmic number of times.
-                if a.flow.n == 1:
-                    until = math.inf
-                elif horizon <= a.t0:
-                    continue  # just re-anchored: nothing to search yet (best_t is inf)
-                elif horizon <= (quiet := self._quiet_to(a, horizon)):
-                    a.searched_to = quiet  # no guard can be crossed before it
-                    if a.best_t < best_t:
-                        best_t, best_name, best_g = a.best_t, name, a.best
-                    continue
-                else:
-                    ahead = max(horizon - a.t0, 0.0)
-                    until = max(horizon, min(self.search_horizon_s, a.t0 + 10.0 * ahead))
-                if a.specs:
-                    tc, k = a.flow.first_crossing(a.x0, a.specs,
-                                                  max(a.searched_to - a.t0, 0.0),
-                                                  until - a.t0)
-                    if k >= 0 and a.t0 + tc < a.best_t:
-                        a.best_t, a.best = a.t0 + tc, a.guards[k]
-                a.searched_to = until
-            if a.best_t < best_t:
-                best_t, best_name, best_g = a.best_t, name, a.best
-        result = (best_t, best_name, best_g)
+        result = scan(self._anchors, horizon, self.search_horizon_s)
         self._xcache = (self._version, horizon, self.search_horizon_s, result)
         return result
-
-    @staticmethod
-    def _quiet_to(a: _Anchor, horizon: float) -> float:
-        """Time (s) before which anchor ``a``'s guards cannot be crossed (its start if its
-        flow gives no bound); refined no further than ``horizon`` (s) needs."""
-        q = a.quiet_to
-        if q is None or (a.quiet_capped and q < horizon):
-            bound = getattr(a.flow, "quiet_for", None)
-            q = a.t0 + (bound(a.x0, a.specs, horizon - a.t0) if bound is not None and a.specs
-                        else 0.0)
-            if a.t0 < q < math.inf:
-                # A tight bound (within ulps of the crossing, as a decelerating motor's) must
-                # stay short of it once rounded onto the global time axis, where the search
-                # past it restarts (from q - t0): a few ulps of q earlier.
-                q = max(a.t0, q - QUIET_ULPS * math.ulp(q))
-            a.quiet_to = q
-            # Newton stopped once past the horizon: a further horizon may refine it.
-            a.quiet_capped = q >= horizon and math.isfinite(q)
-        return q
 
     def _next_scheduled(self) -> float:
         q = self._queue
@@ -600,17 +508,10 @@ class Simulator:
         step = h
         lazy = []
         for a in self._anchors.values():
-            # Affine multi-state flows only (a scalar one is searched for ever at once).
-            if not a.scalar or a.flow.n == 1 or not a.specs or a.best_t <= h \
-                    or a.searched_to >= h:
+            cand = a.lazy_step(h, now)
+            if cand is None:
                 continue
-            q = self._quiet_to(a, h)
-            offered = max(a.offered_to, now)  # the caller knows the board up to here
-            if q > offered:
-                cand = q
-            elif offered > a.t0:
-                cand = a.t0 + LAZY_GROWTH * (offered - a.t0)
-            else:
+            if cand <= now:  # nothing to bound it with: know the event
                 return self.next_internal_event_s(horizon_s), True
             if cand < step:
                 step = cand
@@ -665,7 +566,7 @@ class Simulator:
         nz = [i for i, ci in enumerate(thr.c) if ci != 0.0]
         if len(nz) == 1:
             x[nz[0]] = thr.level / thr.c[nz[0]]
-        snapped = _Anchor(self.t_s, x, a.flow, [], [], a.epoch)
+        snapped = Anchor(self.t_s, x, a.flow, [], [], a.epoch)
         self._anchors[name] = snapped
         self._version += 1
         then(scope)
