@@ -26,15 +26,16 @@ from typing import Any, Literal, Protocol
 
 import numpy as np
 
+from .anchors import LAZY_GROWTH, QUIET_ULPS, Anchor, same_flow, scan
 from .errors import SimulationError
 from .events import Event, EventLog
 from .hybrid import Board, Guard, Part, build_board
-from .linear import AffineFlow
 from .recorder import evaluate_segments
 from .trace import Trace
 
 __all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "run",
-           "SETTLE_TAUS", "StopReason", "MAX_EVENTS_PER_INSTANT"]
+           "SETTLE_TAUS", "StopReason", "MAX_EVENTS_PER_INSTANT", "LAZY_GROWTH",
+           "QUIET_ULPS"]
 
 #: Events allowed at one instant before the run is declared stuck (a Zeno loop).
 MAX_EVENTS_PER_INSTANT = 10_000
@@ -48,7 +49,10 @@ class Controller(Protocol):
 
     def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
         """Earliest time (s) the controller acts, given no internal event before ``t_limit_s``;
-        ``inf`` for none. May look at the board's trajectory up to ``t_limit_s``."""
+        ``inf`` for none. May look at the board's trajectory up to ``t_limit_s``. When it
+        returns a time past ``t_limit_s``, :func:`run` may ask again at the same instant with
+        a later limit (the board's next event known better,
+        :meth:`Simulator.next_event_or_bound_s`): it goes on from where it stopped."""
 
     def act(self, sim: Simulator) -> None:
         """Act at ``sim.t_s`` (the time last returned by :meth:`next_action_s`)."""
@@ -87,37 +91,6 @@ class SimResult:
     params: Any
     stopped_by: StopReason = "duration"
     t_end_s: float = math.nan
-
-
-class _Anchor:
-    """A state's flow in force since ``t0``, from ``x0``, with its armed guards."""
-
-    __slots__ = ("t0", "x0", "flow", "guards", "specs", "best_t", "best", "searched_to",
-                 "epoch", "scalar", "quiet_to")
-
-    def __init__(self, t0: float, x0: np.ndarray, flow,
-                 guards: list[tuple[Guard, _Scope]], specs: list, epoch: int) -> None:
-        self.t0 = t0
-        self.x0 = x0
-        self.flow = flow
-        self.guards = guards  # each with the scope of the part whose transition it is
-        self.specs = specs
-        self.best_t = math.inf
-        self.best: tuple[Guard, _Scope] | None = None
-        self.searched_to = -math.inf
-        self.epoch = epoch
-        self.scalar = isinstance(flow, AffineFlow)
-        #: Before this time (s) no guard can be crossed (multi-state flows; None: not asked).
-        self.quiet_to: float | None = None
-
-
-def _same_flow(f, g) -> bool:
-    """Whether two flows are the same trajectory law (shared affine flows are one object;
-    equal matrices count too, whatever a flow cache does)."""
-    if f is g:
-        return True
-    return (isinstance(f, AffineFlow) and isinstance(g, AffineFlow)
-            and np.array_equal(f.a, g.a) and np.array_equal(f.b, g.b))
 
 
 class _Scope:
@@ -193,12 +166,12 @@ class Simulator:
         self._seq = itertools.count()
         self._cancelled: set[int] = set()
         self._pwm: dict[str, tuple[float, float, float, int]] = {}
-        self._anchors: dict[str, _Anchor] = {}
+        self._anchors: dict[str, Anchor] = {}
         self._record = record
         #: How far ahead crossing searches look (s); :func:`run` sets it to the end time.
         dur = getattr(getattr(self.p, "scenario", None), "duration_s", None)
         self.search_horizon_s = float(dur) if dur is not None else 1.0
-        self._segments: list[tuple[float, float, dict[str, _Anchor], tuple]] = []
+        self._segments: list[tuple[float, float, dict[str, Anchor], tuple]] = []
         self._rec_last = 0.0
         #: Bumped whenever an anchor is replaced: the next-crossing scan's result is reused
         #: while it and the horizons it was made for hold.
@@ -207,6 +180,8 @@ class Simulator:
         #: Internal events processed so far: guard crossings and scheduled calls.
         self.n_crossings = 0
         self.n_scheduled = 0
+        #: Per state, the guard tuples last armed and the list built from them.
+        self._guard_memo: dict[str, tuple] = {}
         self._wire(board)
         for part in board.parts:
             for local, x0 in part.initial_state().items():
@@ -269,7 +244,7 @@ class Simulator:
         self._level_parts = [p for p in board.parts if p.signals]
 
     # ------------------------------------------------------------------ part services
-    def _make_anchor(self, g: str, x: np.ndarray, prev: _Anchor | None = None) -> _Anchor:
+    def _make_anchor(self, g: str, x: np.ndarray, prev: Anchor | None = None) -> Anchor:
         part, local = self._owner[g]
         x = np.array(x, dtype=float)
         if not all(map(math.isfinite, x.tolist())):
@@ -277,19 +252,30 @@ class Simulator:
                                   f"state {part.states[local]} became {x.tolist()}")
         scope = self._scopes[part.name]
         fl = part.flow(local, scope, x)
-        guards = [(gd, scope) for gd in part.guards(local)]
-        for wpart, port in self._watchers[g]:
-            ws = self._scopes[wpart.name]
-            guards.extend((gd, ws) for gd in wpart.guards(port))
+        own = part.guards(local)
+        watched = [wpart.guards(port) for wpart, port in self._watchers[g]]
+        memo = self._guard_memo.get(g)
+        # Parts hand out the same guard tuples while their mode recurs (a PWM): the armed
+        # list is then the one built last time (anchors only read it; a tuple cannot change).
+        if memo is not None and memo[0] is own and type(own) is tuple and all(
+                m is w and type(w) is tuple for m, w in zip(memo[1], watched, strict=True)):
+            guards, specs = memo[2], memo[3]
+        else:
+            guards = [(gd, scope) for gd in own]
+            for (wpart, _port), wg in zip(self._watchers[g], watched, strict=True):
+                ws = self._scopes[wpart.name]
+                guards.extend((gd, ws) for gd in wg)
+            specs = [gd.spec for gd, _ in guards]
+            self._guard_memo[g] = (own, watched, guards, specs)
         if prev is None:
             epoch = 0
         elif prev.flow is fl:
             epoch = prev.epoch
         elif self._followers[g]:  # someone follows this trajectory: compare the laws
-            epoch = prev.epoch if _same_flow(prev.flow, fl) else prev.epoch + 1
+            epoch = prev.epoch if same_flow(prev.flow, fl) else prev.epoch + 1
         else:
             epoch = prev.epoch + 1
-        return _Anchor(self.t_s, x, fl, guards, [gd.spec for gd, _ in guards], epoch)
+        return Anchor(self.t_s, x, fl, guards, specs, epoch)
 
     def value(self, name: str, t_s: float | None = None) -> np.ndarray:
         """State ``name`` at ``t_s`` (default: now), valid until the next event."""
@@ -298,8 +284,26 @@ class Simulator:
         if t == a.t0:
             return a.x0
         if a.scalar:
-            return a.flow.at1(a.x0, t - a.t0)
+            # Parts often read a state, then re-anchor it from the same instant: the
+            # closed form is evaluated once (a fresh array each time: callers may write).
+            if a.memo_t == t:
+                return np.array(a.memo_x)
+            a.memo_t, a.memo_x = t, a.flow.value_at(a.x0, t - a.t0)
+            return np.array(a.memo_x)
         return a.flow.at(a.x0, [t - a.t0])[0]
+
+    def value0(self, name: str, t_s: float | None = None) -> float:
+        """First component of :meth:`value` (e.g. the bead temperature, °C), as a float, without
+        the array."""
+        a = self._anchors[name]
+        t = self.t_s if t_s is None else t_s
+        if t == a.t0:
+            return float(a.x0[0])
+        if a.scalar:
+            if a.memo_t != t:
+                a.memo_t, a.memo_x = t, a.flow.value_at(a.x0, t - a.t0)
+            return float(a.memo_x[0])
+        return float(a.flow.at(a.x0, [t - a.t0])[0][0])
 
     def anchor_flow(self, name: str):
         """The flow currently in force for state ``name``."""
@@ -450,48 +454,16 @@ class Simulator:
         if (c is not None and c[0] == self._version and c[1] >= horizon
                 and c[2] == self.search_horizon_s):
             return c[3]
-        best_t, best_name, best_g = math.inf, None, None
-        for name, a in self._anchors.items():
-            if a.best_t > horizon and a.searched_to < horizon:
-                # Scalar flows: for ever, analytically. Others: ten times further ahead than
-                # asked each time (at most the end of the run), so a flow re-anchored at
-                # every PWM edge searches a short window, and one left alone extends its
-                # search a logarithmic number of times.
-                if a.flow.n == 1:
-                    until = math.inf
-                elif horizon <= self._quiet_to(a):
-                    a.searched_to = self._quiet_to(a)  # no guard can be crossed before it
-                    if a.best_t < best_t:
-                        best_t, best_name, best_g = a.best_t, name, a.best
-                    continue
-                else:
-                    ahead = max(horizon - a.t0, 0.0)
-                    until = max(horizon, min(self.search_horizon_s, a.t0 + 10.0 * ahead))
-                if a.specs:
-                    tc, k = a.flow.first_crossing(a.x0, a.specs,
-                                                  max(a.searched_to - a.t0, 0.0),
-                                                  until - a.t0)
-                    if k >= 0 and a.t0 + tc < a.best_t:
-                        a.best_t, a.best = a.t0 + tc, a.guards[k]
-                a.searched_to = until
-            if a.best_t < best_t:
-                best_t, best_name, best_g = a.best_t, name, a.best
-        result = (best_t, best_name, best_g)
+        result = scan(self._anchors, horizon, self.search_horizon_s)
         self._xcache = (self._version, horizon, self.search_horizon_s, result)
         return result
 
-    @staticmethod
-    def _quiet_to(a: _Anchor) -> float:
-        """Time (s) before which anchor ``a``'s guards cannot be crossed (its start if its
-        flow gives no bound)."""
-        if a.quiet_to is None:
-            bound = getattr(a.flow, "quiet_for", None)
-            a.quiet_to = a.t0 + (bound(a.x0, a.specs) if bound is not None and a.specs
-                                 else 0.0)
-        return a.quiet_to
-
     def _next_scheduled(self) -> float:
         q = self._queue
+        if not q:
+            return math.inf
+        if not self._cancelled:
+            return q[0][0]
         while q and q[0][1] in self._cancelled:
             self._cancelled.discard(heapq.heappop(q)[1])
         return q[0][0] if q else math.inf
@@ -505,6 +477,54 @@ class Simulator:
         t_cross, _, _ = self._next_crossing(h)
         return min(t_sched, t_cross)
 
+    def next_event_or_bound_s(self, horizon_s: float = math.inf) -> tuple[float, bool]:
+        """The board's next own event, or a time before which none can happen, whichever
+        costs less to know.
+
+        A multi-state flow re-anchored at every PWM edge of a controller would be searched
+        far ahead at every edge (where its next crossing is, say, the release a second
+        later) only to be re-anchored a millisecond on. Here such a flow is first bounded
+        (:meth:`~reflexsim.linear.AffineFlow.quiet_for`, no search), then searched over
+        windows growing :data:`LAZY_GROWTH` times from its start; the caller asks again
+        (without advancing) when the bound came first.
+
+        Returns
+        -------
+        (float, bool)
+            ``(t, True)``: ``t`` is what :meth:`next_internal_event_s` returns for
+            ``horizon_s``; ``(t, False)``: no internal event happens before ``t`` (s), which
+            is earlier than that, and later than now.
+        """
+        t_sched = self._next_scheduled()
+        h = t_sched if t_sched < horizon_s else horizon_s
+        if h == math.inf:
+            h = max(self.search_horizon_s, self.t_s)
+        c = self._xcache
+        if (c is not None and c[0] == self._version and c[1] >= h
+                and c[2] == self.search_horizon_s):
+            t = c[3][0]
+            return (t_sched if t_sched < t else t), True
+        now = self.t_s
+        step = h
+        lazy = []
+        for a in self._anchors.values():
+            cand = a.lazy_step(h, now)
+            if cand is None:
+                continue
+            if cand <= now:  # nothing to bound it with: know the event
+                return self.next_internal_event_s(horizon_s), True
+            if cand < step:
+                step = cand
+            lazy.append(a)
+        if step >= h:
+            return min(t_sched, self._next_crossing(h)[0]), True
+        t_cross = self._next_crossing(step)[0]
+        if t_cross <= step:
+            return min(t_sched, t_cross), True
+        for a in lazy:
+            a.offered_to = step
+        return step, False
+
     def advance_to(self, t_target: float) -> None:
         """Process every internal event up to ``t_target`` (s) and stop there."""
         if t_target < self.t_s:
@@ -512,14 +532,16 @@ class Simulator:
         same_instant = 0
         while True:
             t_sched = self._next_scheduled()
-            t_cross, name, guard = self._next_crossing(min(t_sched, t_target))
-            t_next = min(t_sched, t_cross)
+            t_cross, name, guard = self._next_crossing(t_sched if t_sched < t_target
+                                                       else t_target)
+            t_next = t_sched if t_sched <= t_cross else t_cross
             if t_next > t_target:
                 break
             same_instant = same_instant + 1 if t_next == self.t_s else 0
             if same_instant > MAX_EVENTS_PER_INSTANT:
                 raise SimulationError("engine", self.t_s, "events keep firing at one instant")
-            self._record_to(t_next)
+            if self._record:
+                self._record_to(t_next)
             self.t_s = t_next
             if t_sched <= t_cross:
                 _, token, cb = heapq.heappop(self._queue)
@@ -529,7 +551,8 @@ class Simulator:
                 assert name is not None and guard is not None  # a finite crossing has both
                 self.n_crossings += 1
                 self._fire(name, guard)
-        self._record_to(t_target)
+        if self._record:
+            self._record_to(t_target)
         self.t_s = t_target
 
     def _fire(self, name: str, armed: tuple[Guard, _Scope]) -> None:
@@ -543,7 +566,7 @@ class Simulator:
         nz = [i for i, ci in enumerate(thr.c) if ci != 0.0]
         if len(nz) == 1:
             x[nz[0]] = thr.level / thr.c[nz[0]]
-        snapped = _Anchor(self.t_s, x, a.flow, [], [], a.epoch)
+        snapped = Anchor(self.t_s, x, a.flow, [], [], a.epoch)
         self._anchors[name] = snapped
         self._version += 1
         then(scope)
@@ -615,7 +638,7 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
         return False
 
     while sim.t_s < t_end_s:
-        if stopped():
+        if stops and stopped():
             return sim.finish("event")
         if settle and sim.queue_empty():
             # Search no further than the settling window: nothing there means nothing ever.
@@ -630,8 +653,26 @@ def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
                 assert controller is not None  # a finite action time comes from one
                 controller.act(sim)
                 continue
+        elif controller is None:
+            sim.advance_to(min(sim.next_internal_event_s(t_end_s), t_end_s))
+            continue
         else:
-            t_int = sim.next_internal_event_s(t_end_s)
+            t_int, exact = sim.next_event_or_bound_s(t_end_s)
+            # The controller acts before a bound on the board's next event (a PWM edge of
+            # the MCU, usually): no need to know that event; else know it better and ask
+            # again (the controller goes on from where it stopped).
+            while True:
+                t_lim = t_int if t_int < t_end_s else t_end_s
+                t_ctl = controller.next_action_s(sim, t_lim)
+                if exact or t_ctl <= t_lim or t_int >= t_end_s:
+                    break
+                t_int, exact = sim.next_event_or_bound_s(t_end_s)
+            if t_ctl <= t_lim:
+                sim.advance_to(t_ctl if t_ctl > sim.t_s else sim.t_s)
+                controller.act(sim)
+            else:
+                sim.advance_to(t_lim)
+            continue
         t_ctl = controller.next_action_s(sim, min(t_int, t_end_s)) if controller else math.inf
         if t_ctl <= min(t_int, t_end_s):
             sim.advance_to(max(t_ctl, sim.t_s))

@@ -10,10 +10,10 @@ Threshold crossings of a linear functional ``c·x`` are found without sampling:
 
 - scalar flows: in closed form, ``t = τ·ln((x0 − x∞)/(L − x∞))``;
 - real modal flows: ``c·x(t)`` is a sum of exponentials plus a ramp, ``g(t) = Σ a_j e^{λ_j t}
-  + p0 + p1 t``. Its derivative has one term fewer (after factoring out the slowest
-  exponential), so the critical points of ``g`` follow by recursion down to a closed form;
-  ``g`` is monotone between them, and the first bracketed sign change is refined by a
-  bracketed Newton iteration on the closed form and its slope, in plain Python;
+  + p0 + p1 t``, whose first sign change :mod:`reflexsim.expsum` finds from the critical
+  points of ``g`` (by recursion down to a closed form) and a bracketed Newton iteration, in
+  plain Python; before any search, :meth:`AffineFlow.quiet_for` bounds the time before which
+  no level can be reached;
 - complex (oscillating) and defective flows: a time grid geometric in the flow's own time
   constants brackets the crossing, refined by the Illinois method.
 
@@ -26,11 +26,14 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from functools import lru_cache
 from typing import Any
 
 import numpy as np
+
+from .expsum import BOUND_ULPS, exp_sum_roots, first_upward_crossing, illinois
+from .expsum import XTOL_S as XTOL_S  # the root-finding tolerance, as before
 
 __all__ = ["AffineFlow", "flow", "exp_sum_roots", "first_upward_crossing", "illinois"]
 
@@ -43,213 +46,13 @@ MAX_EIGEN_CONDITION = 1e8
 #: Eigenvalues smaller than this (1/s) are integrators: e^{λt} stays within 2e-8 of 1 for
 #: every t below 20 s.
 ZERO_RATE = 1e-9
-#: Absolute (s) and relative parts of the root-finding tolerance: the crossing is bracketed to
-#: ``XTOL_S + 4 ε t``, the resolution of a double at ~0.1–20 s of simulated time.
-XTOL_S = 1e-15
 _EPS = float(np.finfo(float).eps)
-#: Rounding margin of the window bounds of :func:`first_upward_crossing`, in ulps of the
-#: largest term: the sums behind each bound round to a few ulps each.
-BOUND_ULPS = 16.0
-#: Newton steps of :meth:`AffineFlow.quiet_for` (each a valid, tighter bound; one, the slope
-#: bound itself, measured fastest: more cost more than the searches they save).
-QUIET_NEWTON_STEPS = 1
+#: Most Newton steps of :meth:`AffineFlow.quiet_for` after its piecewise-linear start (each
+#: a valid, tighter bound; it stops earlier once past the caller's horizon, or once a step
+#: gains less than :data:`QUIET_RTOL` of the bound).
+QUIET_NEWTON_STEPS = 2
+QUIET_RTOL = 1e-3
 _mul = operator.mul
-#: Iterations of :func:`illinois` before it halves the bracket unconditionally (never reached
-#: in practice: the method converges superlinearly, ~10 evaluations to full precision).
-ILLINOIS_MAX_ITER = 100
-
-
-def illinois(f: Callable[[float], float], a: float, fa: float, b: float, fb: float,
-             xtol: float = XTOL_S) -> float:
-    """Root of ``f`` bracketed by ``fa < 0 <= fb`` (``fa = f(a)``, ``fb = f(b)``), by the
-    Illinois (modified regula falsi) method.
-
-    Returns
-    -------
-    float
-        The end ``b`` of the final bracket, a point where ``f >= 0``, within
-        ``xtol + 4 ε |b|`` of the root.
-    """
-    side = 0
-    for it in range(2 * ILLINOIS_MAX_ITER):
-        if abs(b - a) <= xtol + 4.0 * _EPS * abs(b):
-            break
-        if it < ILLINOIS_MAX_ITER and fb != fa:
-            c = (a * fb - b * fa) / (fb - fa)
-            if not (min(a, b) < c < max(a, b)):
-                c = 0.5 * (a + b)
-        else:
-            c = 0.5 * (a + b)
-        fc = f(c)
-        if fc >= 0.0:
-            b, fb = c, fc
-            if side == 1:
-                fa *= 0.5
-            side = 1
-        else:
-            a, fa = c, fc
-            if side == -1:
-                fb *= 0.5
-            side = -1
-    return b
-
-
-# ---------------------------------------------------------------------- exponential sums
-def _eval(terms: Sequence[tuple[float, float]], p0: float, p1: float, t: float) -> float:
-    v = p0 + p1 * t
-    exp = math.exp
-    for a, mu in terms:
-        v += a * exp(mu * t)
-    return v
-
-
-def _slope(terms: Sequence[tuple[float, float]], p1: float, t: float) -> float:
-    v = p1
-    exp = math.exp
-    for a, mu in terms:
-        v += a * mu * exp(mu * t)
-    return v
-
-
-def _refine(terms: Sequence[tuple[float, float]], p0: float, p1: float, a: float, ga: float,
-            b: float, gb: float) -> float:
-    """Root of ``g`` (see :func:`exp_sum_roots`) bracketed by ``ga < 0 <= gb``, ``g``
-    monotone on ``[a, b]``: Newton's method on the closed-form slope, kept inside the
-    bracket, bisecting (geometrically across decades) where a step would leave it or not
-    halve the error. Returns the bracket's end ``b`` (``g >= 0``) within ``XTOL_S + 4 ε b``.
-    """
-    x, gx = (a, ga) if -ga < gb else (b, gb)
-    dx_old = b - a
-    for _ in range(ILLINOIS_MAX_ITER):
-        tol = XTOL_S + 4.0 * _EPS * abs(b)
-        if b - a <= tol:
-            break
-        d = _slope(terms, p1, x)
-        xn = x - gx / d if d != 0.0 else math.nan
-        if abs(xn - x) < 0.5 * tol:
-            # Converged from one side (the Newton step may even round back onto x): one step
-            # across closes the bracket.
-            xn = min(max(x + (tol if gx < 0.0 else -tol), a), b)
-            dx_old = tol
-        elif not (a < xn < b) or abs(2.0 * gx) > abs(dx_old * d):
-            xn = math.sqrt(a * b) if a > 0.0 and b > 4.0 * a else 0.5 * (a + b)
-            dx_old = abs(xn - x)
-        else:
-            dx_old = abs(xn - x)
-        x, gx = xn, _eval(terms, p0, p1, xn)
-        if gx >= 0.0:
-            b, gb = x, gx
-        else:
-            a, ga = x, gx
-    return b
-
-
-def _derivative(terms: Sequence[tuple[float, float]], p1: float
-                ) -> tuple[list[tuple[float, float]], float, float]:
-    """Terms of a function with the same zeros as ``g'``, one term fewer than ``g``.
-
-    With a ramp, ``g' = Σ a μ e^{μt} + p1``. Without, ``g' = Σ a μ e^{μt}``; dividing by
-    ``e^{μ_max t}`` (which does not change its zeros) turns one term into a constant and keeps
-    every other exponent ``≤ 0``, so nothing overflows.
-    """
-    d = [(a * mu, mu) for a, mu in terms if a * mu != 0.0]
-    if p1 != 0.0 or not d:
-        return d, p1, 0.0
-    mu_max = max(mu for _, mu in d)
-    const = sum(a for a, mu in d if mu == mu_max)
-    return [(a, mu - mu_max) for a, mu in d if mu != mu_max], const, 0.0
-
-
-def exp_sum_roots(terms: Sequence[tuple[float, float]], p0: float, p1: float, lo: float,
-                  hi: float) -> list[float]:
-    """Sign changes of ``g(t) = Σ a_j e^{μ_j t} + p0 + p1 t`` in ``(lo, hi)``, increasing.
-
-    Parameters
-    ----------
-    terms : sequence of (a, mu)
-        Coefficients and distinct rates (1/s) of the exponentials (``mu ≠ 0``).
-    p0, p1 : float
-        Constant and ramp coefficient (units of g, and per s).
-    lo, hi : float
-        Open search interval (s), finite.
-
-    Returns
-    -------
-    list of float
-        Each time where ``g`` changes sign (an exact zero at a critical point included),
-        within :data:`XTOL_S` ``+ 4 ε t``. A zero where ``g`` only touches 0 is not one.
-    """
-    terms = [(a, mu) for a, mu in terms if a != 0.0]
-    if not terms:
-        if p1 == 0.0:
-            return []
-        t = -p0 / p1
-        return [t] if lo < t < hi else []
-    if len(terms) == 1 and p1 == 0.0:
-        a, mu = terms[0]
-        q = -p0 / a
-        if q <= 0.0:
-            return []
-        t = math.log(q) / mu
-        return [t] if lo < t < hi else []
-    dterms, dp0, dp1 = _derivative(terms, p1)
-    pts = [lo, *exp_sum_roots(dterms, dp0, dp1, lo, hi), hi]
-    vals = [_eval(terms, p0, p1, t) for t in pts]
-    out = []
-    for i in range(len(pts) - 1):
-        ga, gb = vals[i], vals[i + 1]
-        if i > 0 and ga == 0.0:
-            out.append(pts[i])
-        elif ga * gb < 0.0:
-            if gb > 0.0:
-                out.append(_refine(terms, p0, p1, pts[i], ga, pts[i + 1], gb))
-            else:
-                neg = [(-c, mu) for c, mu in terms]
-                out.append(_refine(neg, -p0, -p1, pts[i], -ga, pts[i + 1], -gb))
-    return out
-
-
-def first_upward_crossing(terms: Sequence[tuple[float, float]], p0: float, p1: float,
-                          t_from: float, t_to: float) -> float:
-    """First time in ``(t_from, t_to]`` where ``g`` (see :func:`exp_sum_roots`) goes from
-    below 0 to at or above it; ``inf`` if none. The time returned has ``g >= 0``."""
-    terms = [(a, mu) for a, mu in terms if a != 0.0]
-    if not terms and p1 == 0.0:
-        return math.inf
-    # Modal bound: with every rate <= 0, |a e^{μt}| <= |a| e^{μ t_from} on the window, so g
-    # stays below 0 if the bound does (most armed thresholds are far from their levels).
-    if t_from >= 0.0 and all(mu <= 0.0 for _, mu in terms):
-        exp = math.exp
-        decay = [exp(mu * t_from) for _, mu in terms]
-        upper = p0 + max(p1 * t_from, p1 * t_to) + sum(abs(a) * e for (a, _), e
-                                                         in zip(terms, decay, strict=True))
-        if upper < 0.0:
-            return math.inf
-        # Slope bound over a short window (a PWM period, say): |g'| <= |p1| + Σ|a μ| e^{μ t}
-        # <= |p1| + Σ|a μ| e^{μ t_from}, so g stays below g(t_from) + (t_to - t_from) times
-        # that; a margin of a few ulps of the terms covers the rounding of the sums.
-        g0 = p0 + p1 * t_from
-        slope = abs(p1)
-        scale = abs(p0) + abs(p1 * t_from)
-        for (a, mu), e in zip(terms, decay, strict=True):
-            g0 += a * e
-            slope += abs(a * mu) * e
-            scale += abs(a) * e
-        if g0 + (t_to - t_from) * slope < -BOUND_ULPS * _EPS * scale:
-            return math.inf
-    dterms, dp0, dp1 = _derivative(terms, p1)
-    pts = [t_from, *exp_sum_roots(dterms, dp0, dp1, t_from, t_to), t_to]
-    ga = _eval(terms, p0, p1, t_from)
-    for i in range(len(pts) - 1):
-        gb = _eval(terms, p0, p1, pts[i + 1])
-        if ga < 0.0 <= gb:
-            if gb == 0.0:
-                return pts[i + 1]
-            return _refine(terms, p0, p1, pts[i], ga, pts[i + 1], gb)
-        ga = gb
-    return math.inf
-
-
 # ---------------------------------------------------------------------- flows
 class AffineFlow:
     """The flow of ``x' = A x + b``.
@@ -265,7 +68,7 @@ class AffineFlow:
     __slots__ = ("a", "b", "n", "lam", "_v", "_vinv", "_beta", "_zero", "_use_expm",
                  "_complex", "_scales", "_nz", "_zf", "_bl", "_r", "_slowest", "_lam_l",
                  "_v_l", "_vinv_l", "_bl_l", "_r_l", "_zero_l", "_a0", "_b0", "_w_cache",
-                 "_modes_memo")
+                 "_modes_memo", "_growing", "_fast_first", "_quiet_memo")
 
     def __init__(self, a, b) -> None:
         self.a = np.atleast_2d(np.asarray(a, dtype=float))
@@ -319,6 +122,12 @@ class AffineFlow:
         self._r_l: list[Any] = [conv(x) for x in self._r]
         self._zero_l = [bool(z) for z in self._zero]
         self._w_cache: dict[tuple[float, ...], list] = {}
+        #: A mode grows (a positive rate): no quiet bound. Decaying modes, fastest first.
+        self._growing = any(mu > 0.0 for mu, z in zip(self._lam_l, self._zero_l, strict=True)
+                            if not z) if not self._complex else True
+        self._quiet_memo: tuple[tuple, list] | None = None
+        self._fast_first = sorted((j for j in range(self.n) if not self._zero_l[j]),
+                                  key=lambda j: -abs(self._lam_l[j]))
 
     @property
     def slowest_tau_s(self) -> float:
@@ -334,7 +143,11 @@ class AffineFlow:
 
     def _modes_l(self, x0) -> tuple[list, list]:
         """:meth:`_modes` in plain Python: ``u`` and ``o`` as lists (``r`` is fixed)."""
-        xs = x0.tolist() if isinstance(x0, np.ndarray) else [float(x) for x in x0]
+        return self._modes_xs(x0.tolist() if isinstance(x0, np.ndarray)
+                              else [float(x) for x in x0])
+
+    def _modes_xs(self, xs: list[float]) -> tuple[list, list]:
+        """:meth:`_modes_l` of a start state given as a fresh list of floats (kept)."""
         hit = self._modes_memo
         if hit is not None and hit[0] == xs:  # the engine asks again for the same anchor
             return hit[1], hit[2]
@@ -457,52 +270,129 @@ class AffineFlow:
                 best = (t, i)
         return best
 
-    def quiet_for(self, x0, thresholds: Sequence[tuple[Sequence[float], float, int]]) -> float:
+    def quiet_for(self, x0, thresholds: Sequence[tuple[Sequence[float], float, int]],
+                  horizon: float = math.inf) -> float:
         """Time (s after the start from ``x0``) before which none of ``thresholds`` can be
         crossed; 0 where no bound applies.
 
-        With real, non-positive rates, the functional ``g(t) = g(0) + p1 t + Σ a_j (e^{μ_j t}
-        - 1)`` stays below ``F(t) = g(0) + |p1| t + Σ |a_j| (1 - e^{μ_j t})``, which is
-        increasing and concave. Newton's method on ``F`` from ``t = 0`` climbs towards its root
-        from below (each tangent lies above a concave function), so every iterate is a time
-        before which ``g`` cannot reach 0. A flow re-anchored at every PWM edge then needs no
-        search while its next crossing is further away than the next edge.
+        With real, non-positive rates, the functional ``g(t) = g(0) + p1 t + Σ a_j
+        (e^{μ_j t} - 1)`` stays below ``F(t) = g(0) + max(p1, 0) t + Σ_{a_j < 0} |a_j|
+        (1 - e^{μ_j t})`` (the terms that can only lower ``g`` are dropped), which is
+        increasing and concave, and equal to ``g`` when every term raises it (a decelerating
+        motor). ``F`` in turn stays below the piecewise-linear ``G(t) = g(0) + max(p1, 0) t +
+        Σ |a_j| min(1, |μ_j| t)``, whose root is closed-form; Newton's method on ``F`` from
+        there climbs towards ``F``'s root from below (each tangent lies above a concave
+        function), so every iterate is a time before which ``g`` cannot reach 0.
+
+        Parameters
+        ----------
+        x0 : array_like, shape (n,)
+            Start state.
+        thresholds : sequence of (c, level, direction)
+            As for :meth:`first_crossing`.
+        horizon : float
+            Time (s after the start) the caller needs: a threshold's bound is not refined
+            past it (the bound returned may then be any time at or after it).
         """
-        if self.n == 1 or self._use_expm or self._complex or not thresholds:
+        if self.n == 1 or self._use_expm or self._complex or not thresholds \
+                or self._growing:
             return 0.0
-        lam, r, zero = self._lam_l, self._r_l, self._zero_l
-        if any(mu > 0.0 for mu, z in zip(lam, zero, strict=True) if not z):
-            return 0.0
-        u, _o = self._modes_l(x0)
         xs = x0.tolist() if isinstance(x0, np.ndarray) else [float(x) for x in x0]
+        u, _o = self._modes_xs(xs)
         exp = math.exp
         quiet = math.inf
-        for c, level, direction in thresholds:
-            w = self._weights(c)
-            d = float(direction)
-            value = sum(map(_mul, c, xs))
+        for d, level, cx, ramp, modes in self._quiet_prep(thresholds):
+            value = 0.0
+            for i, ci in cx:
+                value += ci * xs[i]
             g0 = d * (value - level)
-            ramp = abs(sum(map(_mul, w, r)))
-            terms = [(abs(w[j] * u[j]), lam[j]) for j in range(self.n) if not zero[j]]
-            margin = BOUND_ULPS * _EPS * (abs(value) + abs(level) + sum(a for a, _ in terms))
+            scale = abs(value) + abs(level)
+            harm: list[tuple[float, float]] = []  # (|a_j|, -mu_j), fastest first
+            for j, dw, k in modes:
+                a = dw * u[j]
+                if a < 0.0:
+                    scale -= a
+                    harm.append((-a, k))
+                else:
+                    scale += a
+            margin = BOUND_ULPS * _EPS * scale
             if g0 >= -margin:
                 return 0.0
-            t = 0.0
-            for _ in range(QUIET_NEWTON_STEPS):
-                f = g0 + ramp * t + sum(a * -math.expm1(mu * t) for a, mu in terms)
-                slope = ramp + sum(a * -mu * exp(mu * t) for a, mu in terms)
-                if f >= -margin or slope <= 0.0:
+            sat = g0
+            for a, _k in harm:
+                sat += a
+            if ramp == 0.0 and sat < -margin:
+                continue  # F never reaches its level: neither does g
+            # Root of G at -2 margin (so that F <= G stays below -margin there): walk the
+            # breakpoints 1/k, fastest mode first.
+            t, gl = 0.0, g0 + 2.0 * margin
+            slope = ramp
+            for a, k in harm:
+                slope += a * k
+            t_root = math.inf
+            for a, k in harm:
+                b = 1.0 / k
+                g_b = gl + slope * (b - t)
+                if g_b >= 0.0:
                     break
-                t_next = t - f / slope
-                f_next = g0 + ramp * t_next + sum(a * -math.expm1(mu * t_next)
-                                                  for a, mu in terms)
+                t, gl = b, g_b
+                slope -= a * k
+            if slope > 0.0:
+                t_root = max(t - gl / slope, 0.0)
+            if not math.isfinite(t_root):
+                continue
+            t = t_root
+            for _ in range(QUIET_NEWTON_STEPS):
+                if t >= horizon:
+                    break
+                f, fs = g0 + ramp * t, ramp
+                for a, k in harm:
+                    e = exp(-k * t)
+                    f += a * (1.0 - e)
+                    fs += a * k * e
+                if f >= -margin or fs <= 0.0:
+                    break
+                t_next = t - f / fs
+                f_next = g0 + ramp * t_next
+                for a, k in harm:
+                    f_next -= a * math.expm1(-k * t_next)
                 if f_next >= -margin:  # rounding at the root: keep the last safe time
                     break
+                converged = t_next - t <= QUIET_RTOL * t_next
                 t = t_next
-            if t == 0.0 and ramp == 0.0 and not any(a * mu for a, mu in terms):
-                t = math.inf  # a functional that cannot move never reaches its level
-            quiet = min(quiet, t)
+                if converged:
+                    break
+            if t < quiet:
+                quiet = t
         return quiet
+
+    def _quiet_prep(self, thresholds) -> list[tuple[float, float, list, float, list]]:
+        """Per threshold what :meth:`quiet_for` needs of the flow alone: ``(d, level, c's
+        non-zero entries, max(d c·V r, 0), [(j, d (c·V)_j, -μ_j)] fastest first)``, memoised
+        for the last ``thresholds``. Of several on one functional and direction only the
+        nearest level is kept (the others lie beyond it)."""
+        key = thresholds if type(thresholds) is tuple else tuple(thresholds)
+        memo = self._quiet_memo
+        if memo is not None and (memo[0] is key or memo[0] == key):
+            return memo[1]
+        nearest: dict[tuple[tuple[float, ...], float], float] = {}
+        for c, level, direction in key:
+            fkey = (tuple(float(x) for x in c), float(direction))
+            lv = float(level)
+            old = nearest.get(fkey)
+            if old is None or (lv < old if direction > 0 else lv > old):
+                nearest[fkey] = lv
+        prep = []
+        for (c, d), level in nearest.items():
+            w = self._weights(c)
+            ramp = 0.0
+            for wj, rj in zip(w, self._r_l, strict=True):
+                ramp += wj * rj
+            prep.append((d, level, [(i, ci) for i, ci in enumerate(c) if ci != 0.0],
+                         max(d * ramp, 0.0),
+                         [(j, d * w[j], -self._lam_l[j]) for j in self._fast_first]))
+        self._quiet_memo = (key, prep)
+        return prep
 
     def _weights(self, c: Sequence[float]) -> list[float]:
         """``c·V`` (the functional in modal coordinates), cached per functional."""
