@@ -15,7 +15,7 @@ from tqdm import tqdm
 from ..errors import ParameterError
 from ..params import BoardParams, apply_sets, load_toml
 from .classifier import ThinDetector
-from .heatmap import first_cutout, score_heatmap, thought_experiment
+from .heatmap import first_cutout, occupied_mask, score_heatmap, thought_experiment
 from .loop import LearningRun, LoopParams, run_learning, scene_seed
 from .pain import PainSensor
 from .scenes import SceneSpec, generate_scene
@@ -90,7 +90,7 @@ def evaluate_heatmap(detector: ThinDetector, seed: int, sensor: PainSensor, k: i
     ``sensor``; returns ``(scene, heat, score, cutout)``."""
     cutout = cutout_for(seed)
     scene = test_scene(seed, k, sensor)
-    heat = thought_experiment(detector, scene.image, cutout)
+    heat = thought_experiment(detector, scene.image, cutout, occupied=occupied_mask(scene))
     return scene, heat, score_heatmap(heat, scene, sensor), cutout
 
 
@@ -131,7 +131,8 @@ def heatmap_panels(detector: ThinDetector, seed: int, sensor: PainSensor,
         states = dict(run.snapshots)
         for n in sorted({run.snapshots[0][0], run.snapshots[len(run.snapshots) // 2][0]}):
             detector.load_state(states[n])
-            items.append((scene, thought_experiment(detector, scene.image, cutout),
+            items.append((scene, thought_experiment(detector, scene.image, cutout,
+                                                    occupied=occupied_mask(scene)),
                           f"after training {n}"))
         detector.load_state(final_state)
     items.append((scene, heat, f"final (IoU {score['iou']:.2f})"))

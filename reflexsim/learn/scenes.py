@@ -54,6 +54,7 @@ __all__ = [
     "save_scene",
     "load_scene",
     "hot_mask_of",
+    "object_footprint",
     "rerender",
     "plate_colour",
     "INDICATOR_GAP_PX",
@@ -342,6 +343,16 @@ def hot_mask_of(plates: tuple[Plate, ...], width_px: int, height_px: int,
         if hot:
             mask |= np.hypot(xx - p.cx, yy - p.cy) <= p.radius_px
     return mask
+
+
+def object_footprint(scene: Scene) -> np.ndarray:
+    """Pixels (H, W) bool whose colour the scene's objects (shadows included) change: the
+    scene rendered without noise, with and without its objects, compared."""
+    spec = replace(scene.spec, noise=0.0)
+    rng = _noise_rng(scene.seed)  # unused without noise
+    bare = _render(spec, scene.plates, (), rng)
+    full = _render(spec, scene.plates, scene.objects, rng)
+    return np.any(bare != full, axis=2)
 
 
 # ---------------------------------------------------------------------------------------------

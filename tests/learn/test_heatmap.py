@@ -55,3 +55,54 @@ def test_heatmap_finds_the_plates_that_hurt(trained_detector):
     assert score == score_heatmap(heat, scene, [SENSOR(p.temp_c) for p in scene.plates])
     assert score["off_mean"] < score["on_mean"]
     assert score["iou"] >= MIN_IOU
+
+
+class _Constant:
+    """A detector believing every marker hot with one confidence (a unit test's fake)."""
+
+    trained = True
+
+    def __init__(self, p: float) -> None:
+        self.p = p
+
+    def detect(self, images):
+        from reflexsim.learn.classifier import HotDetection
+        from reflexsim.learn.detect import enlarge
+        from reflexsim.learn.features import BOX_SCALE
+
+        return [[HotDetection(enlarge(m.box, BOX_SCALE), self.p) for m in detect_markers(img)]
+                for img in images]
+
+
+def test_object_footprint_covers_the_objects_and_nothing_else():
+    from dataclasses import replace
+
+    from reflexsim.learn.scenes import object_footprint
+
+    scene = generate_scene(77, UNSEEN_SPEC)
+    mask = object_footprint(scene)
+    assert all(mask[round(o.cy), round(o.cx)] for o in scene.objects)
+    assert not object_footprint(replace(scene, objects=())).any()
+    # each object's pixels lie within its bounding square plus its shadow's offset and edge
+    yy, xx = np.mgrid[0:mask.shape[0], 0:mask.shape[1]]
+    near = np.zeros_like(mask)
+    for o in scene.objects:
+        near |= np.maximum(np.abs(xx - o.cx), np.abs(yy - o.cy)) <= o.size_px / 2.0 + 3.0
+    assert not (mask & ~near).any()
+
+
+@pytest.mark.parametrize("p", [0.3, 0.8])
+def test_occupied_points_are_skipped_and_filled_not_zero(p):
+    from reflexsim.learn.heatmap import occupied_mask
+
+    cut = first_cutout(generate_scene(0).image)
+    scene = generate_scene(77, UNSEEN_SPEC)
+    bare = thought_experiment(_Constant(p), scene.image, cut)
+    heat = thought_experiment(_Constant(p), scene.image, cut, occupied=occupied_mask(scene))
+    skipped = ~heat.valid
+    assert skipped.any() and heat.valid.any()
+    assert np.all(np.isnan(heat.raw[skipped])) and np.all(heat.raw[heat.valid] == p)
+    # a belief that is p wherever a block can stand is p everywhere once skips are filled
+    assert np.allclose(heat.grid, p) and np.allclose(heat.pixels, p)
+    # without the mask a paste onto another block merges with it: belief 0 there
+    assert np.any(bare.raw == 0.0)
