@@ -10,7 +10,14 @@ import argparse
 import json
 
 from .checks import check_writable
-from .learn import SEED, board_options, check_size, positive_int, sensor_from_args
+from .learn import (
+    SEED,
+    board_options,
+    check_size,
+    exploration_option,
+    positive_int,
+    sensor_from_args,
+)
 from .options import add_json_option, add_plot_option, add_quiet_option, png, wrote
 
 __all__ = ["register"]
@@ -29,7 +36,7 @@ def _cmd_heatmap(args: argparse.Namespace) -> int:
     else:
         check_size(args, sensor)
         run, detector = train(args.seed, args.configs, sensor=sensor,
-                              progress=not args.no_progress)
+                              progress=not args.no_progress, exploration=args.exploration)
     if args.plot:
         from ..learn.plots import plot_heatmaps
 
@@ -58,6 +65,7 @@ def register(subparsers) -> None:
     add_json_option(h, "print grid, iou, on_mean, off_mean")
     h.add_argument("--configs", type=positive_int, default=30,
                    help="stove configurations to train on first without --model (30)")
+    exploration_option(h)
     add_quiet_option(h, "--no-progress")
     board_options(h)
     h.set_defaults(handler=_cmd_heatmap)

@@ -23,7 +23,10 @@ from .options import (
 )
 
 __all__ = ["register", "board_options", "check_size", "sensor_from_args", "positive_int", "SEED",
-           "EXECUTORS"]
+           "EXECUTORS", "EXPLORATIONS", "exploration_option"]
+
+#: ``--exploration`` choices (:attr:`reflexsim.learn.loop.LoopParams.exploration`).
+EXPLORATIONS = ("uniform", "uncertainty")
 
 #: Where ``--seeds`` runs (:func:`reflexsim.learn.seeds.open_executor` checks the same names).
 EXECUTORS = ("serial", "thread", "process", "dask")
@@ -100,6 +103,14 @@ def board_options(p: argparse.ArgumentParser) -> None:
                         "reflexsim.learn.pain.GRASP_S)")
 
 
+def exploration_option(p: argparse.ArgumentParser) -> None:
+    """``--exploration``: which objects eq. (3) explores."""
+    p.add_argument("--exploration", choices=EXPLORATIONS, default="uniform",
+                   help="which objects the epsilon-greedy step explores: uniform (each with "
+                        "probability epsilon, the paper) or uncertainty (as many, drawn with "
+                        "weights peaking at the decision threshold)")
+
+
 def _cmd_learn(args: argparse.Namespace) -> int:
     for opt in ("plot", "fig8"):
         if getattr(args, opt):
@@ -112,7 +123,8 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 
     sensor = sensor_from_args(args)
     check_size(args, sensor)
-    run, detector = train(args.seed, args.configs, sensor=sensor, progress=not args.no_progress)
+    run, detector = train(args.seed, args.configs, sensor=sensor, progress=not args.no_progress,
+                          exploration=args.exploration)
     if args.save:
         detector.save(args.save)
         print(f"wrote {args.save}", file=sys.stderr)
@@ -139,6 +151,7 @@ def _cmd_learn(args: argparse.Namespace) -> int:
 
 
 def _cmd_learn_seeds(args: argparse.Namespace) -> int:
+    from ..learn.loop import LoopParams
     from ..learn.pain import PainSensor
     from ..learn.seeds import SeedTask, open_executor, parse_seed_range, run_seeds, summarise
 
@@ -146,7 +159,8 @@ def _cmd_learn_seeds(args: argparse.Namespace) -> int:
     board = board_from_args(args)
     grasp = _grasp_s(args)
     PainSensor(board, grasp)  # validates the grasp before any worker starts
-    tasks = [SeedTask(s, args.configs, board, grasp) for s in seeds]
+    loop = LoopParams(exploration=args.exploration)
+    tasks = [SeedTask(s, args.configs, board, grasp, loop) for s in seeds]
     with open_executor(args.executor, args.jobs) as ex:
         results = run_seeds(tasks, ex)
     summary = summarise(results)
@@ -181,6 +195,7 @@ def register(subparsers) -> None:
                    help="workers of the executor (0: one per core)")
     add_json_option(p, "print the run (or the summary) as JSON")
     add_plot_option(p, "write Fig. 7 (or, with --seeds, the per-seed figure) to FILE.png")
+    exploration_option(p)
     p.add_argument("--fig8", metavar="FILE.png",
                    help="write Fig. 8: the first training's augmented images and labels")
     p.add_argument("--save", metavar="MODEL.npz", help="save the trained detector")

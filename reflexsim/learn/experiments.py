@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 
 from tqdm import tqdm
 
@@ -41,12 +42,18 @@ def board_from(params: str | None, sets: list[str] | None) -> BoardParams:
 
 
 def train(seed: int, configs: int, *, sensor: PainSensor | None = None,
-          progress: bool = True) -> tuple[LearningRun, ThinDetector]:
-    """Run Algorithm 1 with a progress bar on stderr; returns the run and the trained detector."""
+          progress: bool = True, exploration: str | None = None
+          ) -> tuple[LearningRun, ThinDetector]:
+    """Run Algorithm 1 with a progress bar on stderr; returns the run and the trained detector.
+
+    ``exploration``: :attr:`~.loop.LoopParams.exploration` (default: its default).
+    """
     try:
         params = LoopParams(configs=configs)
     except ParameterError as exc:
         raise exc.with_prefix("--configs") from None
+    if exploration is not None:
+        params = replace(params, exploration=exploration)  # its error names the field
     detector = ThinDetector(seed=seed)
     with tqdm(total=configs, desc="stove configurations", unit="cfg", file=sys.stderr,
               disable=not progress, leave=False) as bar:

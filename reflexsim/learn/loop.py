@@ -19,7 +19,16 @@ Choices where the paper is silent (each is tested):
   outcome is neither reward nor penalty. With ties in (2) resolved towards picking, a robot
   that knows only ``q_pick,hot`` still picks objects it does not believe hot (``p = 0``), and
   one that knows nothing acts on epsilon alone (``epsilon = 1`` until the first training).
-- **The random action** of (3) is pick or leave with equal probability.
+- **The random action** of (3) is pick or leave with equal probability
+  (``exploration="uniform"``, the default). ``exploration="uncertainty"`` directs it by the
+  detector's uncertainty, as the paper's Sec. VI proposes ("if the training loss data can be
+  used to guide exploration"): the number of objects explored is drawn as in (3) (each with
+  probability epsilon), but *which* objects are explored is drawn without replacement with
+  weights that peak where ``p_i`` is at the decision threshold ``p* = q_cold / (q_cold -
+  q_hot)`` of (2) (:func:`uncertainty_weights`); an explored object takes a random action as
+  in (3). Objects believed hot are otherwise never picked, so the labels near
+  the learned boundary come only from exploration. Until both Q entries are known there is
+  no threshold and every object weighs the same.
 - **Labels besides l_hot.** The thin detector classifies candidates, so it needs negatives.
   By default (``negatives="picked"``) they are the objects picked without pain: labels the
   board gave. ``negatives="all"`` makes every detected object not in l_hot a negative of its
@@ -62,8 +71,9 @@ from .pain import PainSensor
 from .scenes import Scene, SceneSpec, generate_scene
 
 __all__ = ["LoopParams", "QTable", "predicted_reward", "optimal_actions", "epsilon",
-           "epsilon_greedy", "Learner", "Robot", "ConfigRecord", "LearningRun",
-           "run_learning", "scene_seed"]
+           "epsilon_greedy", "uncertainty_weights", "directed_epsilon_greedy",
+           "decision_threshold", "UNCERTAINTY_FLOOR", "Learner", "Robot", "ConfigRecord",
+           "LearningRun", "run_learning", "scene_seed"]
 
 
 @dataclass(frozen=True, slots=True)
@@ -88,6 +98,10 @@ class LoopParams:
                        doc="scenes added to the data set: those with a painful pick (the "
                            "paper), or every scene with a pick (painless picks are labels "
                            "too); training still happens only after pain")
+    exploration: str = choice("uniform", ("uniform", "uncertainty"),
+                              doc="which objects eq. (3) explores: each with probability "
+                                  "epsilon, or as many drawn with weights peaking at the "
+                                  "decision threshold of (2)")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -138,6 +152,45 @@ def epsilon_greedy(a_opt: ArrayLike, eps: float, rng: np.random.Generator) -> np
     explore = rng.random(best.size) < eps
     random_a = rng.integers(0, 2, best.size)
     return np.where(explore, random_a, best)
+
+
+#: Least weight of an object in :func:`uncertainty_weights` (relative to 1 at the threshold),
+#: so an object the detector is sure of can still be explored.
+UNCERTAINTY_FLOOR = 0.05
+
+
+def decision_threshold(q: QTable) -> float | None:
+    """``p*`` where (2) flips from pick to leave, ``q_cold / (q_cold - q_hot)``; ``None``
+    until both entries are known."""
+    if q.pick_hot is None or q.pick_cold is None:
+        return None
+    return q.pick_cold / (q.pick_cold - q.pick_hot)
+
+
+def uncertainty_weights(p: ArrayLike, threshold: float | None) -> np.ndarray:
+    """Exploration weights (M,): 1 at ``p = threshold``, falling linearly to
+    :data:`UNCERTAINTY_FLOOR` at the farther of p = 0 and p = 1; all 1 without a threshold."""
+    p = np.asarray(p, dtype=float)
+    if threshold is None:
+        return np.ones(p.size)
+    span = max(threshold, 1.0 - threshold)
+    return np.maximum(1.0 - np.abs(p - threshold) / span, UNCERTAINTY_FLOOR)
+
+
+def directed_epsilon_greedy(a_opt: ArrayLike, p: ArrayLike, eps: float, threshold: float | None,
+                            rng: np.random.Generator) -> np.ndarray:
+    """Eq. (3) directed by uncertainty: ``k`` objects explored, ``k`` drawn as in (3) (each
+    object with probability ``eps``), chosen by :func:`uncertainty_weights`; each takes a
+    random action (pick or leave) as in (3)."""
+    best = np.asarray(a_opt, dtype=int)
+    k = int(np.sum(rng.random(best.size) < eps))
+    if k == 0:
+        return best.copy()
+    w = uncertainty_weights(p, threshold)
+    chosen = rng.choice(best.size, size=k, replace=False, p=w / w.sum())
+    out = best.copy()
+    out[chosen] = rng.integers(0, 2, k)
+    return out
 
 
 def scene_seed(seed: int, k: int) -> int:
@@ -197,7 +250,12 @@ class Learner:
         """Lines 10–13: optimal actions, applied actions and the epsilon used."""
         a_opt = optimal_actions(perception.p, self.q)
         eps = epsilon(self.n, self.params.gamma)
-        return a_opt, epsilon_greedy(a_opt, eps, self._policy_rng), eps
+        if self.params.exploration == "uncertainty":
+            a = directed_epsilon_greedy(a_opt, perception.p, eps, decision_threshold(self.q),
+                                        self._policy_rng)
+        else:
+            a = epsilon_greedy(a_opt, eps, self._policy_rng)
+        return a_opt, a, eps
 
     def feel(self, pain: bool) -> None:
         """Lines 17–23: a pick's pain label fills the Q table."""
