@@ -16,7 +16,11 @@
   the heatmap goal; the test scene's plate nearest the board's boundary (K from it) and how
   many test scenes have one within 2 K; how
   many seeds reach 14 of 15 with the board's own verdict moved by ±1 K and ±2 K
-  (:func:`~reflexsim.learn.evaluate.ideal_latter_half`, the worse of the two signs).
+  (:func:`~reflexsim.learn.evaluate.ideal_latter_half`, the worse of the two signs); the
+  ideal IoU also without skipping the grid points a paste cannot occupy
+  (``ideal_heatmap_iou_unmasked_*``, the heatmap before that rule);
+- the same learning figures with ``exploration="uncertainty"`` (keys ending in
+  ``_uncertainty``; the default is ``"uniform"``, chosen on seeds 0-9).
 """
 
 from __future__ import annotations
@@ -34,7 +38,8 @@ from reflexsim.learn.evaluate import (
     ideal_latter_half,
     learned_boundary_c,
 )
-from reflexsim.learn.experiments import evaluate_heatmap, test_scene, train
+from reflexsim.learn.experiments import cutout_for, evaluate_heatmap, test_scene, train
+from reflexsim.learn.heatmap import score_heatmap, thought_experiment
 from reflexsim.learn.pain import PainSensor
 
 CONFIGS = 30
@@ -54,15 +59,18 @@ PRECISE_K = 1.0
 
 def _ideal_block(seeds, out: dict, key: str, sensor: PainSensor) -> None:
     truth = sensor.boundary_c()
-    ious, ok, margins = [], 0, []
+    ious, ok, margins, bare = [], 0, [], []
     for seed in seeds:
         scene = test_scene(seed, 0, sensor)
         _, _, score, _ = evaluate_heatmap(IdealDetector(scene, sensor), seed, sensor)
         ious.append(round(score["iou"], 3))
+        unmasked = thought_experiment(IdealDetector(scene, sensor), scene.image, cutout_for(seed))
+        bare.append(round(score_heatmap(unmasked, scene, sensor)["iou"], 3))
         ok += score["iou"] >= IOU_GOAL and score["off_mean"] < score["on_mean"]
         margins.append(round(min(abs(p.temp_c - truth) for p in scene.plates), 2))
     out[f"ideal_heatmap_iou_{key}"] = ious
     out[f"seeds_ideal_heatmap_ok_{key}"] = f"{ok}/{len(ious)}"
+    out[f"ideal_heatmap_iou_unmasked_{key}"] = bare
     out[f"test_plate_margin_k_{key}"] = margins
     near = sum(m < NEAR_BOUNDARY_K for m in margins)
     out[f"test_scenes_plate_within_{NEAR_BOUNDARY_K:g}k_{key}"] = f"{near}/{len(margins)}"
@@ -75,14 +83,16 @@ def _ideal_block(seeds, out: dict, key: str, sensor: PainSensor) -> None:
         out[f"seeds_ideal_latter_half_ge_14_shift_{d:g}k_{key}"] = f"{n}/{len(worst)}"
 
 
-def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor) -> dict:
+def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
+                exploration: str | None = None) -> dict:
     perfect, ious, ons, offs, edges, agree = [], [], [], [], [], []
     truth = sensor.boundary_c()
     held, probes = held_out_scenes(40), held_out_scenes(8, 1000)
     with tempfile.TemporaryDirectory() as tmp:
         for seed in seeds:
             t0 = time.perf_counter()
-            learned, detector = train(seed, CONFIGS, sensor=sensor, progress=False)
+            learned, detector = train(seed, CONFIGS, sensor=sensor, progress=False,
+                                      exploration=exploration)
             timing["learn"].append(time.perf_counter() - t0)
             model = detector.save(Path(tmp) / f"m{seed}.npz")
             perfect.append(learned.latter_half_perfect)
@@ -127,6 +137,13 @@ def run(quick: bool) -> dict:
         verdicts[f"{key}_latter_half_ge_14_on_9_of_10"] = v["latter"] >= need
         verdicts[f"{key}_heatmap_iou_ge_0.7_on_9_of_10"] = v["heat"] >= need
         verdicts[f"{key}_boundary_within_5k"] = v["edge"] == v["n"]
+        # the other exploration, timed apart (its runs are not the default's)
+        other = f"{key}_uncertainty"
+        u = _seed_block(seeds, out, other, {"learn": [], "heatmap": []}, sensor,
+                        exploration="uncertainty")
+        verdicts[f"{other}_latter_half_ge_14_on_9_of_10"] = u["latter"] >= need
+        verdicts[f"{other}_heatmap_iou_ge_0.7_on_9_of_10"] = u["heat"] >= need
+        verdicts[f"{other}_boundary_within_5k"] = u["edge"] == u["n"]
     out["learn_30_configs_s"] = round(min(timing["learn"]), 2)
     out["learn_30_configs_median_s"] = round(statistics.median(timing["learn"]), 2)
     out["learn_30_configs_max_s"] = round(max(timing["learn"]), 2)

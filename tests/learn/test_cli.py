@@ -54,9 +54,24 @@ def test_bad_input_is_one_line_exit_2(argv, text, capsys):
     assert text in err and err.count("\n") == 1 and "Traceback" not in err
 
 
+def test_exploration_option_reaches_the_loop(capsys):
+    from reflexsim.learn.loop import LoopParams, run_learning
+
+    docs = {}
+    for how in ("uniform", "uncertainty"):
+        assert main(["learn", "--configs", "6", "--seed", "4", "--json", "--no-progress",
+                     "--exploration", how]) == 0
+        docs[how] = json.loads(capsys.readouterr().out)
+        want = run_learning(4, LoopParams(configs=6, exploration=how)).to_json()
+        assert docs[how] == json.loads(json.dumps(want))
+    assert docs["uniform"] != docs["uncertainty"]
+
+
 def test_bad_configs_and_grasp_are_usage_errors(capsys):
     for argv, text in ((["learn", "--configs", "0"], "--configs"),
-                       (["learn", "--grasp", "-1"], "--grasp")):
+                       (["learn", "--grasp", "-1"], "--grasp"),
+                       (["learn", "--exploration", "greedy"], "--exploration"),
+                       (["heatmap", "--exploration", "greedy"], "--exploration")):
         with pytest.raises(SystemExit) as exc:
             main(argv)
         assert exc.value.code == 2
