@@ -57,14 +57,12 @@ def test_bad_input_is_one_line_exit_2(argv, text, capsys):
 def test_exploration_option_reaches_the_loop(capsys):
     from reflexsim.learn.loop import LoopParams, run_learning
 
-    docs = {}
-    for how in ("uniform", "uncertainty"):
-        assert main(["learn", "--configs", "6", "--seed", "4", "--json", "--no-progress",
-                     "--exploration", how]) == 0
-        docs[how] = json.loads(capsys.readouterr().out)
-        want = run_learning(4, LoopParams(configs=6, exploration=how)).to_json()
-        assert docs[how] == json.loads(json.dumps(want))
-    assert docs["uniform"] != docs["uncertainty"]
+    assert main(["learn", "--configs", "6", "--seed", "4", "--json", "--no-progress",
+                 "--exploration", "uncertainty"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    want = run_learning(4, LoopParams(configs=6, exploration="uncertainty")).to_json()
+    # (the uniform run of seed 4 differs: tests/learn/test_exploration.py)
+    assert doc == json.loads(json.dumps(want))
 
 
 def test_bad_configs_and_grasp_are_usage_errors(capsys):
