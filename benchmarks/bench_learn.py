@@ -19,6 +19,11 @@
   (:func:`~reflexsim.learn.evaluate.ideal_latter_half`, the worse of the two signs); the
   ideal IoU also without skipping the grid points a paste cannot occupy
   (``ideal_heatmap_iou_unmasked_*``, the heatmap before that rule);
+- per seed set, where the learned heatmap's belief is weak: the mean raw belief of the grid
+  points on plates that hurt (more than 3 K above the boundary) well inside them, within
+  12 px inside the rim (a paste overhanging it) and within 12 px outside
+  (``heatmap_belief_{interior,rim,outside}_*``, :func:`~reflexsim.learn.evaluate.rim_profile`,
+  with the point counts ``heatmap_points_*``);
 - the same learning figures with ``exploration="uncertainty"`` (keys ending in
   ``_uncertainty``; the default is ``"uniform"``, chosen on seeds 0-9).
 """
@@ -37,6 +42,7 @@ from reflexsim.learn.evaluate import (
     held_out_scenes,
     ideal_latter_half,
     learned_boundary_c,
+    rim_profile,
 )
 from reflexsim.learn.experiments import cutout_for, evaluate_heatmap, test_scene, train
 from reflexsim.learn.heatmap import score_heatmap, thought_experiment
@@ -86,6 +92,8 @@ def _ideal_block(seeds, out: dict, key: str, sensor: PainSensor) -> None:
 def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
                 exploration: str | None = None) -> dict:
     perfect, ious, ons, offs, edges, agree = [], [], [], [], [], []
+    zones: dict[str, list[float]] = {"interior": [], "rim": [], "outside": []}
+    counts = dict.fromkeys(zones, 0)
     truth = sensor.boundary_c()
     held, probes = held_out_scenes(40), held_out_scenes(8, 1000)
     with tempfile.TemporaryDirectory() as tmp:
@@ -97,8 +105,12 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
             model = detector.save(Path(tmp) / f"m{seed}.npz")
             perfect.append(learned.latter_half_perfect)
             t0 = time.perf_counter()
-            _, _, score, _ = evaluate_heatmap(ThinDetector.load(model), seed, sensor)
+            scene, heat, score, _ = evaluate_heatmap(ThinDetector.load(model), seed, sensor)
             timing["heatmap"].append(time.perf_counter() - t0)
+            for zone, (mean, n) in rim_profile(heat, scene, sensor).items():
+                if n:
+                    zones[zone].append(mean * n)
+                    counts[zone] += n
             ious.append(round(score["iou"], 3))
             ons.append(round(score["on_mean"], 3))
             offs.append(round(score["off_mean"], 3))
@@ -119,6 +131,10 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
     n_fine = sum(e is not None and abs(e) <= PRECISE_K for e in edges)
     out[f"seeds_boundary_within_{PRECISE_K:g}k_{key}"] = f"{n_fine}/{len(edges)}"
     out[f"agreement_{key}"] = agree
+    for zone, sums in zones.items():
+        n = counts[zone]
+        out[f"heatmap_belief_{zone}_{key}"] = round(sum(sums) / n, 3) if n else None
+        out[f"heatmap_points_{zone}_{key}"] = n
     return {"latter": n_latter, "heat": n_heat, "edge": n_edge, "n": len(perfect)}
 
 

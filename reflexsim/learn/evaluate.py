@@ -18,6 +18,10 @@ What the goals can ask of any detector, measured with ideal ones that read the g
   :func:`~.heatmap.thought_experiment` and :func:`~.heatmap.score_heatmap`, it gives the IoU
   a belief that is right at every paste point reaches through the 15×15 grid's smoothing and
   threshold.
+- :func:`rim_profile`: where a heatmap's belief on the plates that hurt is weak: its mean
+  over the grid points well inside such a plate, within a band inside its rim (where a
+  pasted block overhangs the rim, a position no scene ever shows the learner: objects stand
+  wholly on or off a plate), and within the band outside it.
 - :func:`ideal_latter_half`: the latter-half score (configurations assessed perfectly) of a
   verdict that is the board's own with its boundary moved by ``shift_k``: how precisely the
   boundary must be learned for the 14-of-15 goal, given the temperatures the scenes draw.
@@ -35,9 +39,9 @@ from .features import BOX_SCALE
 from .pain import PainSensor
 from .scenes import Scene, SceneSpec, generate_scene, rerender
 
-__all__ = ["HOT_PROBABILITY", "HELD_OUT_BASE", "held_out_scenes", "agreement",
-           "belief_curve", "learned_boundary_c", "BOUNDARY_PROBE_TOL_K", "IdealDetector",
-           "ideal_latter_half"]
+__all__ = ["rim_profile", "RIM_BAND_PX", "RIM_MARGIN_K", "HOT_PROBABILITY", "HELD_OUT_BASE",
+           "held_out_scenes", "agreement", "belief_curve", "learned_boundary_c",
+           "BOUNDARY_PROBE_TOL_K", "IdealDetector", "ideal_latter_half"]
 
 #: Belief at which the detector calls an object hot (a classifier's even odds).
 HOT_PROBABILITY = 0.5
@@ -136,6 +140,44 @@ def learned_boundary_c(detector: ThinDetector, scenes: Sequence[Scene], *,
         else:
             lo = mid
     return 0.5 * (lo + hi)
+
+
+#: Width (px) of the bands inside and outside a plate's rim of :func:`rim_profile`: about a
+#: block's half side (9-11 px on defaults), so a paste in the inner band overhangs the rim.
+RIM_BAND_PX = 12.0
+#: Plates within this many kelvin of the board's boundary are left out of :func:`rim_profile`
+#: (there a right belief is itself uncertain).
+RIM_MARGIN_K = 3.0
+
+
+def rim_profile(heat, scene: Scene, sensor: PainSensor, band_px: float = RIM_BAND_PX,
+                margin_k: float = RIM_MARGIN_K) -> dict[str, tuple[float, int]]:
+    """Mean raw belief and count of a heatmap's valid grid points by their place relative
+    to the nearest plate that hurts (more than ``margin_k`` K above the boundary).
+
+    Returns ``{"interior": ..., "rim": ..., "outside": ...}``, each ``(mean, n)``
+    (NaN mean when n = 0): more than ``band_px`` inside the rim, within ``band_px`` inside
+    it, within ``band_px`` outside it. Points nearer a plate that does not hurt are skipped.
+    """
+    edge = sensor.boundary_c()
+    hurts = sensor.pain([p.temp_c for p in scene.plates])
+    valid = heat.valid if heat.valid is not None else np.ones(heat.raw.shape, dtype=bool)
+    zones: dict[str, list[float]] = {"interior": [], "rim": [], "outside": []}
+    for j, y in enumerate(heat.centres_y):
+        for i, x in enumerate(heat.centres_x):
+            if not valid[j, i]:
+                continue
+            k = int(np.argmin([abs(np.hypot(x - p.cx, y - p.cy) - p.radius_px)
+                               for p in scene.plates]))
+            p = scene.plates[k]
+            if not hurts[k] or edge is None or p.temp_c - edge <= margin_k:
+                continue
+            inside = p.radius_px - float(np.hypot(x - p.cx, y - p.cy))
+            zone = "interior" if inside > band_px else "rim" if inside > 0 else \
+                "outside" if inside > -band_px else None
+            if zone is not None:
+                zones[zone].append(float(heat.raw[j, i]))
+    return {z: (float(np.mean(v)) if v else float("nan"), len(v)) for z, v in zones.items()}
 
 
 class IdealDetector:

@@ -85,3 +85,16 @@ def test_ideal_detector_reports_every_marker_and_is_not_trainable():
     assert {d.confidence for d in dets} <= {0.0, 1.0}
     with pytest.raises(TypeError, match="not trained"):
         ideal.fit([], seed=0)
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_rim_profile_of_the_ideal_belief_is_a_step_at_the_rim(seed):
+    from reflexsim.learn.evaluate import rim_profile
+
+    scene = learn_cli.test_scene(seed, 0, SENSOR)
+    _, heat, _, _ = learn_cli.evaluate_heatmap(IdealDetector(scene, SENSOR), seed, SENSOR)
+    prof = rim_profile(heat, scene, SENSOR)
+    # the belief that is right everywhere: 1 on the plate up to its rim, 0 beyond it
+    assert prof["interior"][0] == 1.0 and prof["rim"][0] == 1.0 and prof["outside"][0] == 0.0
+    assert all(n > 0 for _, n in prof.values())
+    assert sum(n for _, n in prof.values()) <= int(heat.valid.sum())
