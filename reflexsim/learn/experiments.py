@@ -9,13 +9,14 @@ from __future__ import annotations
 
 import sys
 import time
+from dataclasses import replace
 
 from tqdm import tqdm
 
 from ..errors import ParameterError
 from ..params import BoardParams, apply_sets, load_toml
 from .classifier import ThinDetector
-from .heatmap import first_cutout, score_heatmap, thought_experiment
+from .heatmap import first_cutout, occupied_mask, score_heatmap, thought_experiment
 from .loop import LearningRun, LoopParams, run_learning, scene_seed
 from .pain import PainSensor
 from .scenes import SceneSpec, generate_scene
@@ -41,12 +42,18 @@ def board_from(params: str | None, sets: list[str] | None) -> BoardParams:
 
 
 def train(seed: int, configs: int, *, sensor: PainSensor | None = None,
-          progress: bool = True) -> tuple[LearningRun, ThinDetector]:
-    """Run Algorithm 1 with a progress bar on stderr; returns the run and the trained detector."""
+          progress: bool = True, exploration: str | None = None
+          ) -> tuple[LearningRun, ThinDetector]:
+    """Run Algorithm 1 with a progress bar on stderr; returns the run and the trained detector.
+
+    ``exploration``: :attr:`~.loop.LoopParams.exploration` (default: its default).
+    """
     try:
         params = LoopParams(configs=configs)
     except ParameterError as exc:
         raise exc.with_prefix("--configs") from None
+    if exploration is not None:
+        params = replace(params, exploration=exploration)  # its error names the field
     detector = ThinDetector(seed=seed)
     with tqdm(total=configs, desc="stove configurations", unit="cfg", file=sys.stderr,
               disable=not progress, leave=False) as bar:
@@ -90,7 +97,7 @@ def evaluate_heatmap(detector: ThinDetector, seed: int, sensor: PainSensor, k: i
     ``sensor``; returns ``(scene, heat, score, cutout)``."""
     cutout = cutout_for(seed)
     scene = test_scene(seed, k, sensor)
-    heat = thought_experiment(detector, scene.image, cutout)
+    heat = thought_experiment(detector, scene.image, cutout, occupied=occupied_mask(scene))
     return scene, heat, score_heatmap(heat, scene, sensor), cutout
 
 
@@ -131,7 +138,8 @@ def heatmap_panels(detector: ThinDetector, seed: int, sensor: PainSensor,
         states = dict(run.snapshots)
         for n in sorted({run.snapshots[0][0], run.snapshots[len(run.snapshots) // 2][0]}):
             detector.load_state(states[n])
-            items.append((scene, thought_experiment(detector, scene.image, cutout),
+            items.append((scene, thought_experiment(detector, scene.image, cutout,
+                                                    occupied=occupied_mask(scene)),
                           f"after training {n}"))
         detector.load_state(final_state)
     items.append((scene, heat, f"final (IoU {score['iou']:.2f})"))

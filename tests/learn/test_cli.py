@@ -54,9 +54,22 @@ def test_bad_input_is_one_line_exit_2(argv, text, capsys):
     assert text in err and err.count("\n") == 1 and "Traceback" not in err
 
 
+def test_exploration_option_reaches_the_loop(capsys):
+    from reflexsim.learn.loop import LoopParams, run_learning
+
+    assert main(["learn", "--configs", "6", "--seed", "4", "--json", "--no-progress",
+                 "--exploration", "uncertainty"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    want = run_learning(4, LoopParams(configs=6, exploration="uncertainty")).to_json()
+    # (the uniform run of seed 4 differs: tests/learn/test_exploration.py)
+    assert doc == json.loads(json.dumps(want))
+
+
 def test_bad_configs_and_grasp_are_usage_errors(capsys):
     for argv, text in ((["learn", "--configs", "0"], "--configs"),
-                       (["learn", "--grasp", "-1"], "--grasp")):
+                       (["learn", "--grasp", "-1"], "--grasp"),
+                       (["learn", "--exploration", "greedy"], "--exploration"),
+                       (["heatmap", "--exploration", "greedy"], "--exploration")):
         with pytest.raises(SystemExit) as exc:
             main(argv)
         assert exc.value.code == 2
