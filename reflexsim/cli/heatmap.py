@@ -18,7 +18,7 @@ from .learn import (
     positive_int,
     sensor_from_args,
 )
-from .options import add_json_option, add_plot_option, add_quiet_option, png, wrote
+from .options import add_json_option, add_plot_option, add_quiet_option, path_text, png, wrote
 
 __all__ = ["register"]
 
@@ -60,7 +60,8 @@ def register(subparsers) -> None:
         description="Paste a block cutout over a 15x15 grid of a scene with unseen objects and "
                     "map the detector's belief (from --model, or trained as `learn` does).")
     h.add_argument("--seed", type=SEED, default=0, help="seed of the run and the scene (0)")
-    h.add_argument("--model", metavar="MODEL.npz", help="a detector saved by `learn --save`")
+    h.add_argument("--model", metavar="MODEL.npz", type=path_text,
+                   help="a detector saved by `learn --save`")
     add_plot_option(h, "write the heatmap overlays (Fig. 9) to FILE.png", "--out")
     add_json_option(h, "print grid, iou, on_mean, off_mean")
     h.add_argument("--configs", type=positive_int, default=30,

@@ -19,6 +19,7 @@ from .options import (
     add_quiet_option,
     board_from_args,
     common,
+    path_text,
     png,
 )
 
@@ -49,6 +50,8 @@ SEED = number("", 0, SEED_MAX, integer=True)
 LEARN_ESTIMATE_FROM = 300
 #: Longest learning run started without confirmation (s).
 LEARN_MAX_SECONDS = 3600.0
+#: Most workers ``--jobs`` may ask for (as ``montecarlo --jobs``).
+MAX_WORKERS = 4096
 
 
 def _grasp_s(args: argparse.Namespace) -> float:
@@ -150,6 +153,29 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     return 0
 
 
+def _check_seeds_work(args: argparse.Namespace, seeds: range, sensor) -> None:
+    """Refuse a ``--seeds`` run beyond an hour unless confirmed: one seed's pilot estimate
+    (a lower bound), times the seeds, over the workers that can run at once."""
+    import os
+
+    from ..errors import ParameterError, UserError
+    from ..learn.experiments import estimate_learning_seconds
+    from ..learn.loop import LoopParams
+
+    try:
+        LoopParams(configs=args.configs)  # its range first, before any pilot
+    except ParameterError as exc:
+        raise UserError(f"--configs: {exc.message}") from None
+    if len(seeds) * args.configs < LEARN_ESTIMATE_FROM:
+        return
+    workers = 1 if args.executor == "serial" else \
+        max(1, min(args.jobs or os.cpu_count() or 1, os.cpu_count() or 1, len(seeds)))
+    secs = estimate_learning_seconds(seeds.start, args.configs, sensor) * len(seeds) / workers
+    what = f"learn --seeds {args.seeds} --configs {args.configs}"
+    check_work(what, secs, 0.0, max_seconds=LEARN_MAX_SECONDS, max_bytes=float("inf"))
+    print(f"reflexsim: {what}: estimated at least {secs:.3g} s", file=sys.stderr)
+
+
 def _cmd_learn_seeds(args: argparse.Namespace) -> int:
     from ..learn.loop import LoopParams
     from ..learn.pain import PainSensor
@@ -158,7 +184,8 @@ def _cmd_learn_seeds(args: argparse.Namespace) -> int:
     seeds = parse_seed_range(args.seeds)
     board = board_from_args(args)
     grasp = _grasp_s(args)
-    PainSensor(board, grasp)  # validates the grasp before any worker starts
+    sensor = PainSensor(board, grasp)  # validates the grasp before any worker starts
+    _check_seeds_work(args, seeds, sensor)
     loop = LoopParams(exploration=args.exploration)
     tasks = [SeedTask(s, args.configs, board, grasp, loop) for s in seeds]
     with open_executor(args.executor, args.jobs) as ex:
@@ -191,14 +218,15 @@ def register(subparsers) -> None:
     p.add_argument("--executor", choices=EXECUTORS, default="serial",
                    help="where --seeds runs (serial; thread, process: pools; dask: a "
                         "LocalCluster)")
-    p.add_argument("--jobs", type=int, default=0, metavar="N",
+    p.add_argument("--jobs", type=number("workers", 0, MAX_WORKERS, integer=True), default=0,
+                   metavar="N",
                    help="workers of the executor (0: one per core)")
     add_json_option(p, "print the run (or the summary) as JSON")
     add_plot_option(p, "write Fig. 7 (or, with --seeds, the per-seed figure) to FILE.png")
     exploration_option(p)
-    p.add_argument("--fig8", metavar="FILE.png",
+    p.add_argument("--fig8", metavar="FILE.png", type=path_text,
                    help="write Fig. 8: the first training's augmented images and labels")
-    p.add_argument("--save", metavar="MODEL.npz", help="save the trained detector")
+    p.add_argument("--save", metavar="MODEL.npz", type=path_text, help="save the trained detector")
     add_quiet_option(p, "--no-progress")
     board_options(p)
     p.set_defaults(handler=_cmd_learn)

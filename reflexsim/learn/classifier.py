@@ -19,6 +19,7 @@ before its first training, so the learning loop's ``p = 0`` rule applies unchang
 from __future__ import annotations
 
 import json
+import zipfile
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -186,6 +187,11 @@ class ThinDetector:
     def load_state(self, state: tuple[bool, list[np.ndarray]]) -> None:
         trained, arrays = state
         arrays = [np.array(a, dtype=float) for a in arrays]
+        expected = [a.shape for a in (*self._w.arrays(), self._mu, self._sd)]
+        if [a.shape for a in arrays] != expected:
+            raise ValueError(f"weight shapes {[a.shape for a in arrays]}, expected {expected}")
+        if not all(np.isfinite(a).all() for a in arrays) or not (arrays[5] > 0).all():
+            raise ValueError("non-finite weights or a non-positive feature scale")
         self._trained = bool(trained)
         self._w = _Weights(*arrays[:4])
         self._mu, self._sd = arrays[4], arrays[5]
@@ -278,19 +284,30 @@ class ThinDetector:
             The file is missing, not a model, or made for other features.
         """
         path = Path(path)
-        if not path.is_file():
+        if path.is_dir():
+            raise ParameterError("model", str(path), "is a directory, not a model file")
+        if not path.exists():
             raise ParameterError("model", str(path), "file not found")
+        if not path.is_file():  # a FIFO or a device would block or never end
+            raise ParameterError("model", str(path), "not a regular file")
         try:
-            with np.load(path, allow_pickle=False) as z:
+            with path.open("rb") as fh, np.load(fh, allow_pickle=False) as z:
                 meta = json.loads(str(z["meta"]))
                 arrays = [np.array(z[f"w{k}"], dtype=float) for k in range(6)]
-        except (OSError, ValueError, KeyError) as exc:
+        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
             raise ParameterError("model", str(path), f"not a reflexsim model ({exc})") from None
-        if meta.get("format") != MODEL_FORMAT or meta.get("features") != feature_names():
+        if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT \
+                or meta.get("features") != feature_names():
             raise ParameterError("model", str(path), "made for other features; retrain it "
                                  "with `reflexsim learn --save`")
-        det = cls(ThinParams(**meta["params"]), seed=int(meta["seed"]))
-        det.load_state((bool(meta["trained"]), arrays))
+        try:
+            det = cls(ThinParams(**meta["params"]), seed=int(meta["seed"]))
+            det.load_state((bool(meta["trained"]), arrays))
+        except ParameterError as exc:
+            raise ParameterError("model", str(path), f"holds bad settings ({exc})") from None
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ParameterError("model", str(path), f"a damaged reflexsim model ({exc!r})"
+                                 ) from None
         return det
 
     # -- the model -----------------------------------------------------------------------

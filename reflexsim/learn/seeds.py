@@ -21,7 +21,7 @@ from .loop import LoopParams, run_learning
 from .pain import GRASP_S, PainSensor
 
 __all__ = ["SeedTask", "SeedResult", "run_seed", "run_seeds", "summarise", "open_executor",
-           "EXECUTORS", "HELD_OUT_SCENES", "parse_seed_range"]
+           "EXECUTORS", "HELD_OUT_SCENES", "parse_seed_range", "MAX_SEEDS"]
 
 #: Executor kinds of ``reflexsim learn --executor``.
 EXECUTORS = ("serial", "thread", "process", "dask")
@@ -122,6 +122,10 @@ def open_executor(kind: str, jobs: int = 0):
             yield client.get_executor()
 
 
+#: Most seeds one ``--seeds`` run takes (its task list and results are held in memory).
+MAX_SEEDS = 100_000
+
+
 def parse_seed_range(text: str) -> range:
     """``"A:B"`` → ``range(A, B)`` (B > A ≥ 0), or ``"N"`` → ``range(N, N + 1)``."""
     lo, sep, hi = str(text).partition(":")
@@ -133,4 +137,8 @@ def parse_seed_range(text: str) -> range:
                              ">= 0)") from None
     if a < 0 or b <= a:
         raise ParameterError("--seeds", text, "must be START:STOP with STOP > START >= 0")
+    if b - 1 > 2**64 - 1:
+        raise ParameterError("--seeds", text, "seeds must be below 2**64")
+    if b - a > MAX_SEEDS:
+        raise ParameterError("--seeds", text, f"at most {MAX_SEEDS:,} seeds in one run")
     return range(a, b)
