@@ -402,5 +402,6 @@ def run_race_cosim(board: BoardParams | None = None, vcd_path: str | Path | None
         write_race_vcd(vcd_path, results, t_show,
                        pins={path: brain.pin_signals(t_show)
                              for path, (_, brain, _) in runs.items()})
-    return race_summary(times["reflex"], times["brain"], p, "cosim",
-                        race_warnings(times["reflex"], results["reflex"].events))
+    warnings = race_warnings(times["reflex"], results["reflex"].events)
+    warnings += [w for w in runs["brain"][1].pin_map_warnings() if w not in warnings]
+    return race_summary(times["reflex"], times["brain"], p, "cosim", warnings)

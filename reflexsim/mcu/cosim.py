@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any, cast
 
 from ..board import paper_board
 from ..engine import SimResult, Simulator, run
-from ..params import BoardParams, McuParams
+from ..params import NANO_DIGITAL_PINS, BoardParams, McuParams
 from .build import build_firmware
 from .schedule import adc_schedule
 from .shim import STOP_PIN, STOP_SAMPLE
@@ -131,6 +131,22 @@ class FirmwareBrain:
             self.mcu.set_stops(pin=True)
         else:
             self.mcu.set_stops(pin=True, sample=True)
+
+    def pin_map_warnings(self) -> list[str]:
+        """What the firmware left of the ``[mcu]`` pin map: one line per mapped output it
+        never made an output (its board input is then never driven), naming the digital
+        pins it did make outputs (a sketch written for other pins)."""
+        missing = [(pin, role) for pin, role in self.pin_map.items()
+                   if not self.mcu.is_output(pin)]
+        if not missing:
+            return []
+        others = [pin for pin in NANO_DIGITAL_PINS
+                  if pin not in self.pin_map and self.mcu.is_output(pin)]
+        made = f"it makes {', '.join(others)} outputs" if others else "it makes no other " \
+            "digital pin an output"
+        return [f"the firmware never makes {pin} an output, the board's {role} in the [mcu] "
+                f"pin map, so {role} is never driven ({made}; set mcu.{role}_pin to the "
+                "pin the sketch uses)" for pin, role in missing]
 
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:

@@ -161,6 +161,16 @@ def test_pin_map_decides_the_wiring(own_elf, fw_cache):
     res, brain = simulate_cosim(p, elf=own_elf, record=False)
     assert brain.first_open_cmd_s is None and not res.events.has("brain.detect")
     assert all(e.data.get("state") != "forward" for e in res.events.of_kind("bridge.state"))
+    # ... and the run says so: each mapped output the sketch never drives, with the pins it
+    # does drive (D8, D9, D10: examples/minimal_brain/board.toml).
+    warnings = brain.pin_map_warnings()
+    assert [w.split(",")[0] for w in warnings] == [
+        f"the firmware never makes {pin} an output" for pin in ("D5", "D6", "D7")]
+    assert all("it makes D8, D9, D10 outputs" in w for w in warnings), warnings
+    # With its own pin map nothing is left unwired.
+    _, own = simulate_cosim(replace(load_toml(PIN_TOML), scenario=p.scenario), elf=own_elf,
+                            record=False)
+    assert own.pin_map_warnings() == []
 
 
 def test_firmware_build_of_a_prebuilt_elf(own_elf, fw_cache, monkeypatch, capsys, tmp_path):
