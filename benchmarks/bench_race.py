@@ -192,6 +192,10 @@ def _events_per_race() -> int:
     return sum(len(run_path(board, path)[2].events) for path in ("reflex", "brain"))
 
 
+#: Repetitions of a cold hold per repetition of a hot one (a cold hold costs 1/60 of it).
+COLD_REPS_FACTOR = 10
+
+
 def run(quick: bool = False) -> dict:
     reps = 2 if quick else 5
     board = BoardParams()
@@ -208,7 +212,10 @@ def run(quick: bool = False) -> dict:
                 p.scenario, object_temp_c=p.scenario.ambient_c)))):
             res = simulate(q, record=False, until="duration")
             growth[f"{label}_{d:g}s"] = {
-                "wall_s": best_of(lambda q=q: simulate(q, record=False, until="duration"), reps),
+                # A cold hold is one event (0.5 ms): more repetitions, so its best time is
+                # not one scheduler hiccup.
+                "wall_s": best_of(lambda q=q: simulate(q, record=False, until="duration"),
+                                  reps if label == "hot" else COLD_REPS_FACTOR * reps),
                 "events": len(res.events),
             }
     out["cost_growth"] = growth
