@@ -66,7 +66,10 @@ class BoardView(Protocol):
 def adc_code(v, ref_v: float):
     """10-bit ADC code for input ``v`` (V) with reference ``ref_v`` (V) (ATmega328P
     datasheet: ``ADC = V_in · 1024 / V_ref``, truncated, saturating at 1023)."""
-    return np.clip(np.floor(np.asarray(v, dtype=float) * ADC_COUNTS / ref_v), 0, ADC_COUNTS - 1)
+    # minimum/maximum, not np.clip: the same values (NaN included) without clip's
+    # per-call Python overhead, which dominates on the few samples of a loop stretch.
+    return np.minimum(np.maximum(np.floor(np.asarray(v, dtype=float) * ADC_COUNTS / ref_v),
+                                 0.0), ADC_COUNTS - 1.0)
 
 
 def _min_sum(m: int, temp_c: float, table: list[int]) -> int:

@@ -74,9 +74,33 @@ def crossing_delay_s(t0_c: float, target_c: float, tau_s: float, level_c: float)
 
 
 # ---------------------------------------------------------------------- hybrid declaration
+from functools import lru_cache  # noqa: E402
+
 import numpy as np  # noqa: E402  (the declaration follows the physics)
 
 from ..hybrid import Part, Port, affine  # noqa: E402
+from .thermistor import NtcDivider, ThermistorParams  # noqa: E402
+
+
+@lru_cache(maxsize=256)
+def _ntc_modes(p: ThermalParams, ntc: ThermistorParams, divider_v: float,
+               bias_current_a: float, object_temp_c: float, ambient_c: float
+               ) -> tuple[dict[bool, float], dict]:
+    """Settling temperatures (°C) and flows in contact and in air of a bead in the
+    thermistor divider: pure functions of frozen parameters, derived once per set."""
+    divider = NtcDivider(ntc, divider_v, bias_current_a)
+    targets = {c: _bead_target(object_temp_c if c else ambient_c, divider, p)
+               for c in (True, False)}
+    return targets, _mode_flows(targets, p)
+
+
+def _bead_target(env_c: float, divider, p: ThermalParams) -> float:
+    return float(bead_target_c(env_c, divider.self_heating_w(env_c), p))
+
+
+def _mode_flows(targets: dict[bool, float], p: ThermalParams) -> dict:
+    return {c: affine([[-1.0 / bead_tau_s(c, p)]], [targets[c] / bead_tau_s(c, p)])
+            for c in (True, False)}
 
 
 class BeadThermal(Part):
@@ -111,13 +135,14 @@ class BeadThermal(Part):
         self.io["contact"] = False
         self.signals = ((f"temp_bead{label}_c", "degC"), (f"v_div{label}", "V"))
         self.maps = {"v_div": ("temp", lambda x: divider.voltage_v(x[..., 0]))}
-        self._targets = {c: self._target(object_temp_c if c else ambient_c, divider)
-                         for c in (True, False)}
-        self._flows = {c: affine([[-1.0 / bead_tau_s(c, p)]],
-                                 [self._targets[c] / bead_tau_s(c, p)]) for c in (True, False)}
-
-    def _target(self, env_c: float, divider) -> float:
-        return float(bead_target_c(env_c, divider.self_heating_w(env_c), self.p))
+        if type(divider) is NtcDivider:  # the paper's: derived once per parameter set
+            targets, flows = _ntc_modes(p, divider.p, divider.supply_v,
+                                        divider.bias_current_a, object_temp_c, ambient_c)
+        else:  # any other static map of the bead (a variant's)
+            targets = {c: _bead_target(object_temp_c if c else ambient_c, divider, p)
+                       for c in (True, False)}
+            flows = _mode_flows(targets, p)
+        self._targets, self._flows = dict(targets), dict(flows)
 
     def bead_target_c(self, contact: bool) -> float:
         """Temperature (°C) the bead settles at in contact or in air."""

@@ -125,9 +125,24 @@ def pulse_width_s(p: Timer555Params, v_start_v: float = 0.0) -> float:
 
 
 # ---------------------------------------------------------------------- hybrid declaration
+from functools import lru_cache  # noqa: E402
+
 import numpy as np  # noqa: E402  (the declaration follows the physics)
 
 from ..hybrid import Part, Port, affine, down, up  # noqa: E402
+
+
+@lru_cache(maxsize=256)
+def _declared(p: Timer555Params) -> tuple[float, float, dict]:
+    """The trigger and threshold levels (V) and the mode flows of a 555 with ``p``: pure
+    functions of the frozen parameters, derived once per parameter set (each board gets
+    its own copy of the dict; the flows themselves are immutable and shared)."""
+    flows = {("vcap", q): affine([[a]], [b])
+             for q in (False, True) for a, b in [capacitor_flow(not q, p)]}
+    for q in (False, True):
+        tau = output_tau_s(q, p)
+        flows[("vq", q)] = affine([[-1.0 / tau]], [output_level_v(q, p) / tau])
+    return trigger_level_v(p), threshold_level_v(p), flows
 
 
 class Timer555(Part):
@@ -157,18 +172,13 @@ class Timer555(Part):
         self.trig_low = False
         self.thresh_high = False
         self.q = False
-        trig, thresh = trigger_level_v(p), threshold_level_v(p)
+        trig, thresh, flows = _declared(p)
         self._trig_guard = {False: (down("trigger.low", "trigger", trig, self._trigger_low),),
                             True: (up("trigger.high", "trigger", trig, self._trigger_high),)}
         self._thresh_guard = {
             False: (up("threshold.high", "vcap", thresh, self._threshold_high),),
             True: (down("threshold.low", "vcap", thresh, self._threshold_low),)}
-        self._flows = {
-            ("vcap", q): affine([[a]], [b])
-            for q in (False, True) for a, b in [capacitor_flow(not q, p)]}
-        for q in (False, True):
-            tau = output_tau_s(q, p)
-            self._flows[("vq", q)] = affine([[-1.0 / tau]], [output_level_v(q, p) / tau])
+        self._flows = dict(flows)
 
     def initial_state(self):
         """Capacitor discharged, output low."""
