@@ -146,7 +146,7 @@ from functools import lru_cache  # noqa: E402
 
 import numpy as np  # noqa: E402  (the declaration follows the physics)
 
-from ..hybrid import Part, Port, affine, down, up  # noqa: E402
+from ..hybrid import Flow, Part, Port, affine, down, up  # noqa: E402
 from .thermistor import NtcDivider, ThermistorParams  # noqa: E402
 
 
@@ -296,6 +296,7 @@ class OpenCollectorNode(Part):
         self.supply_v = supply_v
         self.inputs = inputs
         self.ports = tuple(Port(i, "level", "in", on_change=self._changed) for i in inputs)
+        self._flows: dict[int, Flow] = {}  # by the number of outputs sinking
         for i in inputs:
             self.io[i] = False
 
@@ -306,11 +307,14 @@ class OpenCollectorNode(Part):
     def flow(self, state, s, x):
         """RC towards the pull-up, or towards the saturated outputs' level."""
         n = sum(1 for i in self.inputs if self.io[i])
-        if n <= 1:
-            a, b = output_flow(n == 1, self.supply_v, self.p)
-        else:
-            a, b = wired_output_flow(n, self.supply_v, self.p)
-        return affine([[a]], [b])
+        f = self._flows.get(n)
+        if f is None:  # each mode's flow derived once per node
+            if n <= 1:
+                a, b = output_flow(n == 1, self.supply_v, self.p)
+            else:
+                a, b = wired_output_flow(n, self.supply_v, self.p)
+            f = self._flows[n] = affine([[a]], [b])
+        return f
 
     def _changed(self, s, _level: bool) -> None:
         s.reanchor("vcomp")
