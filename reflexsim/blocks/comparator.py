@@ -142,9 +142,23 @@ def wired_output_flow(n_sinking: int, supply_v: float, p: ComparatorParams
 
 
 # ---------------------------------------------------------------------- hybrid declaration
+from functools import lru_cache  # noqa: E402
+
 import numpy as np  # noqa: E402  (the declaration follows the physics)
 
-from ..hybrid import Part, Port, affine, down, up  # noqa: E402
+from ..hybrid import Flow, Part, Port, affine, down, up  # noqa: E402
+from .thermistor import NtcDivider, ThermistorParams  # noqa: E402
+
+
+@lru_cache(maxsize=256)
+def _ntc_thresholds(p: ComparatorParams, supply_v: float, ntc: ThermistorParams,
+                    divider_v: float, bias_current_a: float
+                    ) -> tuple[float, float, float, float]:
+    """Trip and release levels (V) and the bead temperatures (°C) they mean, for the
+    thermistor divider: pure functions of frozen parameters, derived once per set."""
+    divider = NtcDivider(ntc, divider_v, bias_current_a)
+    v_trip, v_release = trip_threshold_v(supply_v, p), release_threshold_v(supply_v, p)
+    return v_trip, v_release, divider.temperature_c(v_trip), divider.temperature_c(v_release)
 
 
 class Comparator(Part):
@@ -179,10 +193,14 @@ class Comparator(Part):
         self.emits = ("comparator.trip", "comparator.release")
         self.io["sink"] = False
         self.signals = ((f"v_threshold{label}", "V"),)
-        self.v_trip = trip_threshold_v(supply_v, p)
-        self.v_release = release_threshold_v(supply_v, p)
-        self.t_trip_c = divider.temperature_c(self.v_trip)
-        self.t_release_c = divider.temperature_c(self.v_release)
+        if type(divider) is NtcDivider:  # the paper's: its thresholds derived once per set
+            self.v_trip, self.v_release, self.t_trip_c, self.t_release_c = _ntc_thresholds(
+                p, supply_v, divider.p, divider.supply_v, divider.bias_current_a)
+        else:  # any other static map of the input (a variant's)
+            self.v_trip = trip_threshold_v(supply_v, p)
+            self.v_release = release_threshold_v(supply_v, p)
+            self.t_trip_c = divider.temperature_c(self.v_trip)
+            self.t_release_c = divider.temperature_c(self.v_release)
         self.low = False
         self.pending: int | None = None  # token of the scheduled output switch
         self._trip = (up("comparator.trip", "temp", self.t_trip_c, self._tripped),)
@@ -278,6 +296,7 @@ class OpenCollectorNode(Part):
         self.supply_v = supply_v
         self.inputs = inputs
         self.ports = tuple(Port(i, "level", "in", on_change=self._changed) for i in inputs)
+        self._flows: dict[int, Flow] = {}  # by the number of outputs sinking
         for i in inputs:
             self.io[i] = False
 
@@ -288,11 +307,14 @@ class OpenCollectorNode(Part):
     def flow(self, state, s, x):
         """RC towards the pull-up, or towards the saturated outputs' level."""
         n = sum(1 for i in self.inputs if self.io[i])
-        if n <= 1:
-            a, b = output_flow(n == 1, self.supply_v, self.p)
-        else:
-            a, b = wired_output_flow(n, self.supply_v, self.p)
-        return affine([[a]], [b])
+        f = self._flows.get(n)
+        if f is None:  # each mode's flow derived once per node
+            if n <= 1:
+                a, b = output_flow(n == 1, self.supply_v, self.p)
+            else:
+                a, b = wired_output_flow(n, self.supply_v, self.p)
+            f = self._flows[n] = affine([[a]], [b])
+        return f
 
     def _changed(self, s, _level: bool) -> None:
         s.reanchor("vcomp")
