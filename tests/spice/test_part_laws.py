@@ -9,11 +9,12 @@ proves the plumbing and ngspice's DC solution, not the models (see ``test_valida
 from __future__ import annotations
 
 import math
+import sys
 from dataclasses import replace
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from reflexsim.blocks import fet_inverter as fet
@@ -45,6 +46,8 @@ SH_REL_TOL = 1e-12
 #: measured 1.01e-14 A).
 FET_MARGIN = 4.0
 FET_LEAK_A = 2e-14
+#: One grid sweep takes milliseconds; a run this long has stopped converging (s).
+FET_RUN_TIMEOUT_S = 60.0
 
 
 def _ntc_grid(board: BoardParams):
@@ -81,8 +84,19 @@ def test_ntc_subcircuit_follows_the_part_anywhere(r25, beta, rf, vs):
     _check_ntc(b, DIV_REL_TOL)
 
 
+def _abstol_a(board: BoardParams) -> float:
+    """The testbench's current tolerance (A): 1e-15, or the rounding of a current through
+    the series resistance (eps·V_supply/rs) where that is larger. Below it ngspice's Newton
+    iteration cannot settle (at rs = 0.5 mΩ it ran for minutes); the bound adds it."""
+    rs = board.fet.r_series_ohm
+    floor = sys.float_info.epsilon * board.supply.logic_v / rs if rs > 0 else 0.0
+    return max(1e-15, floor)
+
+
 def _check_fet(board: BoardParams) -> None:
-    tr = run_cli(render("fet_law", board), "fet_law.cir", sweep=True)
+    abstol = _abstol_a(board)
+    tr = run_cli(render("fet_law", board, {"tb_abstol": abstol}), "fet_law.cir", sweep=True,
+                 timeout_s=FET_RUN_TIMEOUT_S)
     assert tr.t_s.size == 41 * 41
     i_py = fet.drain_current_a(tr["g"], tr["d"], board.fet)
     on = i_py > 0
@@ -90,7 +104,8 @@ def _check_fet(board: BoardParams) -> None:
     p = board.fet
     g_node = fet.beta_a_per_v2(p) * np.maximum(tr["g"] - p.vgs_th_v, 0.0) + (
         1.0 / p.r_series_ohm if p.r_series_ohm > 0 else 0.0)
-    bound = FET_MARGIN * (SPICE_RELTOL * np.abs(i_py) + g_node * SPICE_VNTOL) + FET_LEAK_A
+    bound = FET_MARGIN * (SPICE_RELTOL * np.abs(i_py) + g_node * SPICE_VNTOL + abstol) \
+        + FET_LEAK_A
     assert np.all(np.abs(tr["i(vm)"] - i_py) <= bound)
 
 
@@ -101,6 +116,7 @@ def test_fet_subcircuit_is_the_python_law_on_a_grid():
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(vth=st.floats(0.8, 3.0), r_ref=st.floats(0.5, 20.0),
        rs_frac=st.just(0.0) | st.floats(1e-3, 0.95), vref=st.floats(4.5, 20.0))
+@example(vth=2.00001, r_ref=0.5, rs_frac=1e-3, vref=18.902815400290518)  # ran for minutes
 def test_fet_subcircuit_follows_the_part_anywhere(vth, r_ref, rs_frac, vref):
     p = FetInverterParams(vgs_th_v=vth, rds_on_ref_ohm=r_ref, rds_on_ref_vgs_v=vref,
                           r_series_ohm=rs_frac * r_ref)
