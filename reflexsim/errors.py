@@ -20,6 +20,8 @@ each class to a one-line message and an exit code in one place (:func:`exit_code
     ├── TraceError (ValueError)       a trace whose data is inconsistent
     ├── RawFileError (ValueError)     an ngspice raw file reflexsim cannot read
     ├── VendorModelError (ValueError) a vendor model file reflexsim cannot use
+    ├── UnreadableFileError (ValueError)  an input file that is missing, not a regular file,
+    │                                 too big or unreadable (callers name it in their own terms)
     └── UserError                     input the command line rejects (an option, a path)
 
 This module imports nothing from reflexsim, so every module may import it.
@@ -41,6 +43,7 @@ __all__ = [
     "TraceError",
     "RawFileError",
     "VendorModelError",
+    "UnreadableFileError",
     "UserError",
     "EXIT_USAGE",
     "EXIT_FAILED",
@@ -151,6 +154,32 @@ class RawFileError(ReflexsimError, ValueError):
 class VendorModelError(ReflexsimError, ValueError):
     """A vendor model file reflexsim cannot use; the message names the file, the line (where
     there is one) and what to change."""
+
+
+class UnreadableFileError(ReflexsimError, ValueError):
+    """An input file that cannot be read as one (:func:`reflexsim.files.read_regular_file`).
+
+    Attributes
+    ----------
+    path : str
+        The file.
+    reason : str
+        What is wrong, a phrase to follow the file's name ("file not found", "is a
+        directory, expected a TOML file", ...).
+    kind : str
+        ``"missing"``, ``"directory"``, ``"special"`` (a FIFO, socket or device),
+        ``"too_big"`` or ``"unreadable"``, for a caller that words some cases its own way.
+    size : int or None
+        Its size in bytes when it is too big, else ``None``.
+    strerror : str or None
+        The operating system's message when it is missing or unreadable.
+    """
+
+    def __init__(self, path: str, reason: str, kind: str, *, size: int | None = None,
+                 strerror: str | None = None) -> None:
+        super().__init__(f"{path}: {reason}")
+        self.path, self.reason, self.kind = path, reason, kind
+        self.size, self.strerror = size, strerror
 
 
 class UserError(ReflexsimError):

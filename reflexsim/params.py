@@ -34,6 +34,8 @@ from .blocks.motor import MotorParams
 from .blocks.thermal import ThermalParams
 from .blocks.thermistor import ThermistorParams, divider_voltage_v
 from .blocks.timer555 import Timer555Params, output_level_v
+from .errors import UnreadableFileError
+from .files import read_regular_file
 from .validation import ParameterError, check_fields, choice, param, spec_of
 
 __all__ = [
@@ -386,30 +388,14 @@ TOML_MAX_BYTES = 1 << 20
 
 
 def _read_text_file(path: Path, what: str) -> str:
-    """The UTF-8 text of a regular file; folders, FIFOs and devices are refused by a stat
-    before any open (opening a FIFO would wait for a writer forever)."""
-    import os
-    import stat
-
+    """The UTF-8 text of a regular file of at most :data:`TOML_MAX_BYTES`
+    (:func:`reflexsim.files.read_regular_file`: folders, FIFOs and devices are refused)."""
     try:
-        st = os.stat(path)
-    except FileNotFoundError:
-        raise ParameterError(what, str(path), "file not found") from None
-    except OSError as exc:
-        raise ParameterError(what, str(path), f"cannot read: {exc.strerror or exc}") from None
-    if stat.S_ISDIR(st.st_mode):
-        raise ParameterError(what, str(path), "is a directory, expected a TOML file")
-    if not stat.S_ISREG(st.st_mode):
-        raise ParameterError(what, str(path), "not a regular file (a FIFO, socket or device)")
-    if st.st_size > TOML_MAX_BYTES:
-        raise ParameterError(what, str(path), f"{st.st_size} bytes; a parameter file is at most "
-                                              f"{TOML_MAX_BYTES} bytes")
-    try:
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # never wait (raced into a FIFO)
-        with os.fdopen(fd, "rb") as fh:
-            data = fh.read(TOML_MAX_BYTES + 1)
-    except OSError as exc:
-        raise ParameterError(what, str(path), f"cannot read: {exc.strerror or exc}") from None
+        data = read_regular_file(path, TOML_MAX_BYTES, "a TOML file")
+    except UnreadableFileError as exc:
+        reason = (f"{exc.size} bytes; a parameter file is at most {TOML_MAX_BYTES} bytes"
+                  if exc.kind == "too_big" else exc.reason)
+        raise ParameterError(what, str(path), reason) from None
     try:
         return data.decode("utf-8")
     except UnicodeDecodeError as exc:

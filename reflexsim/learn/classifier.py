@@ -18,6 +18,7 @@ before its first training, so the learning loop's ``p = 0`` rule applies unchang
 
 from __future__ import annotations
 
+import io
 import json
 import zipfile
 from collections.abc import Sequence
@@ -27,17 +28,21 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
+from ..errors import UnreadableFileError
+from ..files import read_regular_file
 from ..validation import ParameterError, check_fields, param
 from .detect import Box, detect_markers, enlarge
 from .features import BOX_SCALE, N_FEATURES, candidate_features, feature_names
 
 __all__ = ["HotDetection", "TrainingImage", "FitReport", "HotDetector", "ThinParams",
-           "ThinDetector", "CONF_THRESHOLD", "MODEL_FORMAT"]
+           "ThinDetector", "CONF_THRESHOLD", "MODEL_FORMAT", "MODEL_MAX_BYTES"]
 
 #: Detections below this confidence are not reported (YOLOv5 ``detect.py`` default conf-thres).
 CONF_THRESHOLD = 0.25
 #: Version tag of :meth:`ThinDetector.save` files.
 MODEL_FORMAT = "reflexsim-thin-1"
+#: Largest model file :meth:`ThinDetector.load` reads (bytes): a saved detector is a few kB.
+MODEL_MAX_BYTES = 16 << 20
 #: Least feature standard deviation used to standardise (a feature constant over the first
 #: training's data keeps its raw scale).
 SD_FLOOR = 1e-3
@@ -284,14 +289,12 @@ class ThinDetector:
             The file is missing, not a model, or made for other features.
         """
         path = Path(path)
-        if path.is_dir():
-            raise ParameterError("model", str(path), "is a directory, not a model file")
-        if not path.exists():
-            raise ParameterError("model", str(path), "file not found")
-        if not path.is_file():  # a FIFO or a device would block or never end
-            raise ParameterError("model", str(path), "not a regular file")
         try:
-            with path.open("rb") as fh, np.load(fh, allow_pickle=False) as z:
+            data = read_regular_file(path, MODEL_MAX_BYTES, "a model file")
+        except UnreadableFileError as exc:
+            raise ParameterError("model", str(path), exc.reason) from None
+        try:
+            with np.load(io.BytesIO(data), allow_pickle=False) as z:
                 meta = json.loads(str(z["meta"]))
                 arrays = [np.array(z[f"w{k}"], dtype=float) for k in range(6)]
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:

@@ -31,7 +31,8 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import BuildError, ToolchainError
+from ..errors import BuildError, ToolchainError, UnreadableFileError
+from ..files import read_regular_file
 from ..params import BoardParams
 from .fwconfig import FIRMWARE_DIR, render_config_header
 
@@ -67,6 +68,9 @@ SKETCH = "reflex_gripper"
 #: seconds even on a loaded machine; a sketch that makes the compiler loop (an #include of a
 #: device, runaway template recursion) is stopped with a BuildError instead of hanging.
 TOOL_TIMEOUT_S = 300.0
+#: Largest ELF ``--elf`` takes (bytes): a Nano image with full debug information is well under
+#: a megabyte; a file beyond this is not one.
+ELF_MAX_BYTES = 64 << 20
 
 INSTALL_HINT = ("install it with: sudo apt-get install gcc-avr avr-libc binutils-avr "
                 "arduino-core-avr (or `make system-packages`)")
@@ -389,22 +393,17 @@ def prebuilt_firmware(elf: str | Path, *, cache: Path | None = None) -> BuildRes
         The file is missing, not an AVR ELF, or too big for the Nano.
     """
     elf = Path(elf)
-    if elf.is_dir():
-        raise BuildError(f"--elf {elf}: is a directory, expected an ELF file")
-    if elf.exists() and not elf.is_file():
-        raise BuildError(f"--elf {elf}: not a regular file (a FIFO, socket or device)")
-    if not elf.is_file():
-        raise BuildError(f"--elf {elf}: file not found")
     try:
-        with elf.open("rb") as fh:
-            head = fh.read(20)
-    except OSError as exc:
-        raise BuildError(f"--elf {elf}: cannot read it ({exc.strerror or exc})") from None
+        data = read_regular_file(elf, ELF_MAX_BYTES, "an ELF file")
+    except UnreadableFileError as exc:
+        reason = f"cannot read it ({exc.strerror})" if exc.kind == "unreadable" else exc.reason
+        raise BuildError(f"--elf {elf}: {reason}") from None
+    head = data[:20]
     # ELF magic, and e_machine 83 = EM_AVR (little-endian half-word at offset 18).
     if head[:4] != b"\x7fELF" or int.from_bytes(head[18:20], "little") != 83:
         raise BuildError(f"--elf {elf}: not an AVR ELF file (build it for the ATmega328P)")
     tc = find_toolchain()
-    digest = hashlib.sha256(elf.read_bytes()).hexdigest()
+    digest = hashlib.sha256(data).hexdigest()
     flash, ram = size_report(elf, tc)
     if flash > NANO_FLASH_BYTES or ram > NANO_RAM_BYTES:
         raise BuildError(f"--elf {elf}: needs {flash} bytes of flash and {ram} of RAM; the Nano "

@@ -20,13 +20,12 @@ with the wrong number of pins names the order reflexsim needs.
 
 from __future__ import annotations
 
-import os
 import re
-import stat
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from ..errors import VendorModelError
+from ..errors import UnreadableFileError, VendorModelError
+from ..files import read_regular_file
 from .devices import ReferenceModel
 
 __all__ = ["VendorModelError", "VendorSpec", "parse_model_option", "load_vendor_model",
@@ -129,20 +128,18 @@ def load_vendor_model(spec: VendorSpec) -> ReferenceModel:
     """
     path, part = spec.path, spec.part
     try:
-        st = os.stat(path)
-        if stat.S_ISDIR(st.st_mode):
-            raise VendorModelError(f"{path}: is a directory, expected a model file")
-        if not stat.S_ISREG(st.st_mode):  # /dev/zero would never end, a FIFO never open
-            raise VendorModelError(f"{path}: not a regular file (a FIFO, socket or device)")
-        if st.st_size > MAX_MODEL_BYTES:
-            raise VendorModelError(f"{path}: {st.st_size / 2**20:.0f} MiB, more than the "
-                                   f"{MAX_MODEL_BYTES // 2**20} MiB a model file may have; "
-                                   "copy the one model you need into a file of its own")
-        fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK)  # never wait (raced into a FIFO)
-        with os.fdopen(fd, "rb") as fh:
-            raw = fh.read(MAX_MODEL_BYTES + 1).decode("utf-8", errors="replace")
-    except OSError as exc:
-        raise VendorModelError(f"{path}: cannot read the model file ({exc.strerror})") from None
+        raw = read_regular_file(path, MAX_MODEL_BYTES, "a model file").decode(
+            "utf-8", errors="replace")
+    except UnreadableFileError as exc:
+        if exc.kind == "too_big":
+            raise VendorModelError(
+                f"{path}: {(exc.size or 0) / 2**20:.0f} MiB, more than the "
+                f"{MAX_MODEL_BYTES // 2**20} MiB a model file may have; copy the one model "
+                "you need into a file of its own") from None
+        if exc.kind in ("missing", "unreadable"):
+            raise VendorModelError(f"{path}: cannot read the model file ({exc.strerror})"
+                                   ) from None
+        raise VendorModelError(f"{path}: {exc.reason}") from None
     if "\x00" in raw:
         raise VendorModelError(f"{path}: not a SPICE text file (it holds NUL bytes)")
     lines = _logical_lines(raw)
