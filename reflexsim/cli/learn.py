@@ -69,9 +69,12 @@ def sensor_from_args(args: argparse.Namespace):
     return PainSensor(board_from_args(args), _grasp_s(args))
 
 
-def check_size(args: argparse.Namespace, sensor=None) -> None:
-    """Refuse ``--configs`` outside its range, and a long run (estimated from a short pilot,
-    a lower bound) beyond an hour unless confirmed."""
+def check_size(args: argparse.Namespace, sensor=None, seeds: range | None = None) -> None:
+    """Refuse ``--configs`` outside its range, and a long run beyond an hour unless
+    confirmed: a short pilot of one seed (a lower bound), times the ``seeds`` (``--seeds``)
+    over the workers that run them at once."""
+    import os
+
     from ..errors import ParameterError, UserError
     from ..learn.experiments import estimate_learning_seconds
     from ..learn.loop import LoopParams
@@ -80,10 +83,17 @@ def check_size(args: argparse.Namespace, sensor=None) -> None:
         LoopParams(configs=args.configs)  # its range first, before any pilot
     except ParameterError as exc:
         raise UserError(f"--configs: {exc.message}") from None
-    if args.configs < LEARN_ESTIMATE_FROM:
+    n_seeds = len(seeds) if seeds is not None else 1
+    if n_seeds * args.configs < LEARN_ESTIMATE_FROM:
         return
-    secs = estimate_learning_seconds(args.seed, args.configs, sensor)
+    cores = os.cpu_count() or 1
+    workers = 1 if seeds is None or args.executor == "serial" else \
+        max(1, min(args.jobs or cores, cores, n_seeds))
+    first = seeds.start if seeds is not None else args.seed
+    secs = estimate_learning_seconds(first, args.configs, sensor) * n_seeds / workers
     what = f"{args.command} --configs {args.configs}"
+    if seeds is not None:
+        what = f"{args.command} --seeds {args.seeds} --configs {args.configs}"
     check_work(what, secs, 0.0, max_seconds=LEARN_MAX_SECONDS, max_bytes=float("inf"))
     print(f"reflexsim: {what}: estimated at least {secs:.3g} s", file=sys.stderr)
 
@@ -153,29 +163,6 @@ def _cmd_learn(args: argparse.Namespace) -> int:
     return 0
 
 
-def _check_seeds_work(args: argparse.Namespace, seeds: range, sensor) -> None:
-    """Refuse a ``--seeds`` run beyond an hour unless confirmed: one seed's pilot estimate
-    (a lower bound), times the seeds, over the workers that can run at once."""
-    import os
-
-    from ..errors import ParameterError, UserError
-    from ..learn.experiments import estimate_learning_seconds
-    from ..learn.loop import LoopParams
-
-    try:
-        LoopParams(configs=args.configs)  # its range first, before any pilot
-    except ParameterError as exc:
-        raise UserError(f"--configs: {exc.message}") from None
-    if len(seeds) * args.configs < LEARN_ESTIMATE_FROM:
-        return
-    workers = 1 if args.executor == "serial" else \
-        max(1, min(args.jobs or os.cpu_count() or 1, os.cpu_count() or 1, len(seeds)))
-    secs = estimate_learning_seconds(seeds.start, args.configs, sensor) * len(seeds) / workers
-    what = f"learn --seeds {args.seeds} --configs {args.configs}"
-    check_work(what, secs, 0.0, max_seconds=LEARN_MAX_SECONDS, max_bytes=float("inf"))
-    print(f"reflexsim: {what}: estimated at least {secs:.3g} s", file=sys.stderr)
-
-
 def _cmd_learn_seeds(args: argparse.Namespace) -> int:
     from ..learn.loop import LoopParams
     from ..learn.pain import PainSensor
@@ -185,7 +172,7 @@ def _cmd_learn_seeds(args: argparse.Namespace) -> int:
     board = board_from_args(args)
     grasp = _grasp_s(args)
     sensor = PainSensor(board, grasp)  # validates the grasp before any worker starts
-    _check_seeds_work(args, seeds, sensor)
+    check_size(args, sensor, seeds)
     loop = LoopParams(exploration=args.exploration)
     tasks = [SeedTask(s, args.configs, board, grasp, loop) for s in seeds]
     with open_executor(args.executor, args.jobs) as ex:
