@@ -33,7 +33,7 @@ from typing import Any, Literal, Protocol
 import numpy as np
 
 __all__ = ["Threshold", "Guard", "Port", "Part", "Scope", "Flow", "Board", "LogicInput",
-           "up", "down", "affine", "register_builder", "build_board", "PortKind"]
+           "up", "down", "affine", "derived", "register_builder", "build_board", "PortKind"]
 
 #: What a port carries: a logic level, any discrete value, or a continuous state.
 PortKind = Literal["level", "value", "continuous"]
@@ -63,6 +63,17 @@ def affine(a, b):
     from .linear import flow
 
     return flow(a, b)
+
+
+def derived(fn: Callable[..., Any], *args: Any) -> Any:
+    """``fn(*args)`` from ``fn``'s cache (``fn`` a :func:`functools.lru_cache` of a pure
+    function of its arguments: what a part derives from frozen parameters once per set), or
+    computed afresh by the function it wraps when an argument cannot be hashed."""
+    try:
+        hash(args)
+    except TypeError:
+        return fn.__wrapped__(*args)  # type: ignore[attr-defined]
+    return fn(*args)
 
 
 @dataclass(frozen=True, slots=True)

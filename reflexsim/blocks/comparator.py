@@ -146,17 +146,15 @@ from functools import lru_cache  # noqa: E402
 
 import numpy as np  # noqa: E402  (the declaration follows the physics)
 
-from ..hybrid import Flow, Part, Port, affine, down, up  # noqa: E402
-from .thermistor import NtcDivider, ThermistorParams  # noqa: E402
+from ..hybrid import Flow, Part, Port, affine, derived, down, up  # noqa: E402
 
 
 @lru_cache(maxsize=256)
-def _ntc_thresholds(p: ComparatorParams, supply_v: float, ntc: ThermistorParams,
-                    divider_v: float, bias_current_a: float
-                    ) -> tuple[float, float, float, float]:
-    """Trip and release levels (V) and the bead temperatures (°C) they mean, for the
-    thermistor divider: pure functions of frozen parameters, derived once per set."""
-    divider = NtcDivider(ntc, divider_v, bias_current_a)
+def _thresholds(p: ComparatorParams, supply_v: float, divider
+                ) -> tuple[float, float, float, float]:
+    """Trip and release levels (V) and the bead temperatures (°C) they mean through
+    ``divider``: pure functions of frozen values, derived once per set
+    (:func:`~reflexsim.hybrid.derived`)."""
     v_trip, v_release = trip_threshold_v(supply_v, p), release_threshold_v(supply_v, p)
     return v_trip, v_release, divider.temperature_c(v_trip), divider.temperature_c(v_release)
 
@@ -193,14 +191,8 @@ class Comparator(Part):
         self.emits = ("comparator.trip", "comparator.release")
         self.io["sink"] = False
         self.signals = ((f"v_threshold{label}", "V"),)
-        if type(divider) is NtcDivider:  # the paper's: its thresholds derived once per set
-            self.v_trip, self.v_release, self.t_trip_c, self.t_release_c = _ntc_thresholds(
-                p, supply_v, divider.p, divider.supply_v, divider.bias_current_a)
-        else:  # any other static map of the input (a variant's)
-            self.v_trip = trip_threshold_v(supply_v, p)
-            self.v_release = release_threshold_v(supply_v, p)
-            self.t_trip_c = divider.temperature_c(self.v_trip)
-            self.t_release_c = divider.temperature_c(self.v_release)
+        self.v_trip, self.v_release, self.t_trip_c, self.t_release_c = derived(
+            _thresholds, p, supply_v, divider)
         self.low = False
         self.pending: int | None = None  # token of the scheduled output switch
         self._trip = (up("comparator.trip", "temp", self.t_trip_c, self._tripped),)

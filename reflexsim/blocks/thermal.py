@@ -78,17 +78,15 @@ from functools import lru_cache  # noqa: E402
 
 import numpy as np  # noqa: E402  (the declaration follows the physics)
 
-from ..hybrid import Part, Port, affine  # noqa: E402
-from .thermistor import NtcDivider, ThermistorParams  # noqa: E402
+from ..hybrid import Part, Port, affine, derived  # noqa: E402
 
 
 @lru_cache(maxsize=256)
-def _ntc_modes(p: ThermalParams, ntc: ThermistorParams, divider_v: float,
-               bias_current_a: float, object_temp_c: float, ambient_c: float
-               ) -> tuple[dict[bool, float], dict]:
-    """Settling temperatures (°C) and flows in contact and in air of a bead in the
-    thermistor divider: pure functions of frozen parameters, derived once per set."""
-    divider = NtcDivider(ntc, divider_v, bias_current_a)
+def _modes(p: ThermalParams, divider, object_temp_c: float, ambient_c: float
+           ) -> tuple[dict[bool, float], dict]:
+    """Settling temperatures (°C) and flows in contact and in air of a bead read through
+    ``divider``: pure functions of frozen values, derived once per set
+    (:func:`~reflexsim.hybrid.derived`)."""
     targets = {c: _bead_target(object_temp_c if c else ambient_c, divider, p)
                for c in (True, False)}
     return targets, _mode_flows(targets, p)
@@ -135,13 +133,7 @@ class BeadThermal(Part):
         self.io["contact"] = False
         self.signals = ((f"temp_bead{label}_c", "degC"), (f"v_div{label}", "V"))
         self.maps = {"v_div": ("temp", lambda x: divider.voltage_v(x[..., 0]))}
-        if type(divider) is NtcDivider:  # the paper's: derived once per parameter set
-            targets, flows = _ntc_modes(p, divider.p, divider.supply_v,
-                                        divider.bias_current_a, object_temp_c, ambient_c)
-        else:  # any other static map of the bead (a variant's)
-            targets = {c: _bead_target(object_temp_c if c else ambient_c, divider, p)
-                       for c in (True, False)}
-            flows = _mode_flows(targets, p)
+        targets, flows = derived(_modes, p, divider, object_temp_c, ambient_c)
         self._targets, self._flows = dict(targets), dict(flows)
 
     def bead_target_c(self, contact: bool) -> float:

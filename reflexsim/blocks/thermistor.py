@@ -202,6 +202,17 @@ class NtcDivider:
         self.supply_v = supply_v
         self.bias_current_a = bias_current_a
 
+    def _key(self) -> tuple:
+        return (self.p, self.supply_v, self.bias_current_a)
+
+    def __eq__(self, other: object) -> bool:
+        return type(other) is type(self) and self._key() == other._key()
+
+    def __hash__(self) -> int:
+        # By value, as the parameters it is made of: the parts cache what they derive from
+        # a divider (thresholds, settling temperatures) per divider.
+        return hash(self._key())
+
     def voltage_v(self, temp_c):
         """Node voltage (V) at ``temp_c`` (°C): :func:`divider_voltage_v`."""
         return divider_voltage_v(temp_c, self.supply_v, self.bias_current_a, self.p)

@@ -14,32 +14,27 @@ from reflexsim.blocks import thermal as th
 from reflexsim.blocks import thermistor as ntc
 from reflexsim.blocks import timer555 as t555
 from reflexsim.board import paper_board
+from reflexsim.hybrid import derived
 from reflexsim.params import BoardParams
 from reflexsim.race import run_path
 
 from .test_race_properties import PROPERTY_SETTINGS, boards
 
 #: The cached derivations, by module and name.
-CACHED = ((t555, "_declared"), (cmp, "_ntc_thresholds"), (th, "_ntc_modes"))
-
-
-class _PlainDivider(ntc.NtcDivider):
-    """The paper's divider under another type: the parts take their uncached path."""
-
-    __slots__ = ()
+CACHED = ((t555, "_declared"), (cmp, "_thresholds"), (th, "_modes"))
 
 
 @contextlib.contextmanager
 def uncached():
-    """Boards built afresh: the 555's derivation by the function it wraps, the comparator's
-    and the bead's by the parts' own path for any divider (the code before the caches)."""
-    derive, divider = t555._declared, ntc.NtcDivider
+    """Boards built afresh: each cached derivation replaced by the function it wraps."""
+    saved = [(mod, name, getattr(mod, name)) for mod, name in CACHED]
     try:
-        t555._declared = derive.__wrapped__
-        ntc.NtcDivider = _PlainDivider
+        for mod, name, fn in saved:
+            setattr(mod, name, fn.__wrapped__)
         yield
     finally:
-        t555._declared, ntc.NtcDivider = derive, divider
+        for mod, name, fn in saved:
+            setattr(mod, name, fn)
 
 
 def _declared(board) -> dict:
@@ -76,10 +71,10 @@ def test_different_parameter_sets_never_share_an_entry():
         "ambient": replace(p, scenario=replace(p.scenario, ambient_c=20.0)),
         "bias": replace(p, comparator=replace(p.comparator, bias_current_a=5e-8)),
     }
-    changed = {"555": {"_declared"}, "comparator": {"_ntc_thresholds"},
-               "thermal": {"_ntc_modes"}, "supply": {"_ntc_thresholds", "_ntc_modes"},
-               "thermistor": {"_ntc_thresholds", "_ntc_modes"}, "object": {"_ntc_modes"},
-               "ambient": {"_ntc_modes"}, "bias": {"_ntc_thresholds", "_ntc_modes"}}
+    changed = {"555": {"_declared"}, "comparator": {"_thresholds"},
+               "thermal": {"_modes"}, "supply": {"_thresholds", "_modes"},
+               "thermistor": {"_thresholds", "_modes"}, "object": {"_modes"},
+               "ambient": {"_modes"}, "bias": {"_thresholds", "_modes"}}
     for mod, name in CACHED:
         getattr(mod, name).cache_clear()
     base = _declared(paper_board(p))
@@ -93,7 +88,7 @@ def test_different_parameter_sets_never_share_an_entry():
             assert after[name].hits - before[name].hits == int(not new), (what, name)
         with uncached():
             fresh = paper_board(q)
-        assert type(fresh.divider) is _PlainDivider
+        assert [getattr(mod, name).cache_info() for mod, name in CACHED] == list(after.values())
         assert got == _declared(fresh), what
     assert _declared(paper_board(p)) == base
 
@@ -132,3 +127,24 @@ def test_cached_and_uncached_runs_give_identical_events(p):
         with uncached():
             fresh = _events(run_path(p, path)[2])
         assert cached == fresh
+
+
+def test_dividers_are_keys_by_value_and_unhashable_inputs_are_derived_afresh():
+    """Two dividers of the same parameters are one cache key (a board's own divider object
+    need not be the cached one); an argument that cannot be hashed is derived by the
+    wrapped function, with the same values."""
+    p = BoardParams()
+    a = ntc.NtcDivider(p.thermistor, p.supply.logic_v, p.comparator.bias_current_a)
+    b = ntc.NtcDivider(p.thermistor, p.supply.logic_v, p.comparator.bias_current_a)
+    c = ntc.NtcDivider(p.thermistor, 4.5, p.comparator.bias_current_a)
+    assert a == b and hash(a) == hash(b) and a != c
+
+    class Unhashable(ntc.NtcDivider):
+        __slots__ = ()
+        __hash__ = None  # type: ignore[assignment]
+
+    u = Unhashable(p.thermistor, p.supply.logic_v, p.comparator.bias_current_a)
+    before = cmp._thresholds.cache_info()
+    got = derived(cmp._thresholds, p.comparator, p.supply.logic_v, u)
+    assert cmp._thresholds.cache_info() == before
+    assert got == derived(cmp._thresholds, p.comparator, p.supply.logic_v, a)
