@@ -61,8 +61,12 @@ def adc_schedule(sim, c0: int, c1: int, freq_hz: int, vref_mv: int
         d = np.flatnonzero((mv[1:] != mv[:-1]) & (np.diff(pts) > 1))
         if d.size == 0:
             break
-        new = (pts[d, None] + np.diff(pts)[d, None] * frac[None, :]).astype(np.int64).ravel()
-        new = np.setdiff1d(new, pts)
+        # Each row lies in [pts[d], pts[d + 1]) and is non-decreasing: dropping the left
+        # end and repeats leaves new cycles, sorted, none already on the grid.
+        left = pts[d, None]
+        rows = (left + np.diff(pts)[d, None] * frac[None, :]).astype(np.int64)
+        keep = rows > np.concatenate((left, rows[:, :-1]), axis=1)
+        new = rows[keep]
         if new.size == 0:
             break
         mv_new = sample_millivolts(sim, new, freq_hz, vref_mv)

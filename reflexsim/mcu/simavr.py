@@ -40,6 +40,7 @@ import re
 from collections.abc import Iterable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
@@ -84,8 +85,9 @@ _CPU_DONE = 6  # sim_avr.h: cpu_Limbo, Stopped, Running, Sleeping, Step, StepDon
 _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 
-@dataclass(frozen=True, slots=True)
-class PinChange:
+# The records drained from the shim are named tuples: a run builds thousands of them, at
+# a third of a frozen dataclass's cost each.
+class PinChange(NamedTuple):
     """A pin level change at ``cycle``; ``external`` if the host drove it."""
 
     cycle: int
@@ -94,24 +96,21 @@ class PinChange:
     external: bool
 
 
-@dataclass(frozen=True, slots=True)
-class AdcStart:
+class AdcStart(NamedTuple):
     """An ADC conversion started at ``cycle`` on single-ended ``channel``."""
 
     cycle: int
     channel: int
 
 
-@dataclass(frozen=True, slots=True)
-class UartByte:
+class UartByte(NamedTuple):
     """A byte the firmware wrote to UDR0 at ``cycle``."""
 
     cycle: int
     value: int
 
 
-@dataclass(frozen=True, slots=True)
-class Sample:
+class Sample(NamedTuple):
     """An ADC sample-and-hold instant in serve mode (:meth:`Mcu.serve_samples`): at
     ``cycle`` on ``channel``; ``served`` if the shim raised ``mv`` (simavr's scale) from the
     schedule, else the host must raise the value before the firmware reads it."""
