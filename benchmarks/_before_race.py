@@ -34,7 +34,7 @@ class _Dense:
 
 def lsoda_integrate(rhs, x0: float, window_s: float):
     """The window's integration as before: LSODA at the windowed flow's tolerances (the
-    signature and result of ``reflexsim.nonlinear._integrate``)."""
+    signature and result of :func:`reflexsim.nonlinear.rodas_integrate`)."""
     from scipy.integrate import solve_ivp  # the first turn-on pays the import, as before
 
     from reflexsim.nonlinear import ATOL_V, RTOL
@@ -53,7 +53,7 @@ def install(*, integrator: bool = True, brain_trace: bool = True) -> None:
     from reflexsim import nonlinear, race
 
     if integrator:
-        nonlinear._integrate = lsoda_integrate
+        nonlinear.set_integrator(lsoda_integrate)
     if brain_trace:
         run_race = race.run_race
 

@@ -112,22 +112,18 @@ def _reflex_in_process(board: BoardParams, reps: int) -> tuple[float, float, flo
     from reflexsim import nonlinear
     from reflexsim.race import run_path
 
-    clear = getattr(nonlinear, "clear_cache", lambda: None)
-    ours = nonlinear._integrate
+    clear = nonlinear.clear_cache
     run_path(board, "reflex")  # imports
-    nonlinear._integrate = _before_race.lsoda_integrate
-    clear()
+    ours = nonlinear.set_integrator(_before_race.lsoda_integrate)
     run_path(board, "reflex")  # scipy's import, outside the timing (as before)
     cold, before, warm = [], [], []
     try:
         for _ in range(reps):
-            nonlinear._integrate = _before_race.lsoda_integrate
-            clear()
+            nonlinear.set_integrator(_before_race.lsoda_integrate)
             t0 = time.perf_counter()
             run_path(board, "reflex")
             before.append(time.perf_counter() - t0)
-            nonlinear._integrate = ours
-            clear()
+            nonlinear.set_integrator(ours)
             t0 = time.perf_counter()
             _, _, res = run_path(board, "reflex")
             cold.append(time.perf_counter() - t0)
@@ -135,7 +131,7 @@ def _reflex_in_process(board: BoardParams, reps: int) -> tuple[float, float, flo
             run_path(board, "reflex")
             warm.append(time.perf_counter() - t0)
     finally:
-        nonlinear._integrate = ours
+        nonlinear.set_integrator(ours)
         clear()
     return statistics.median(cold), statistics.median(before), statistics.median(warm), res
 

@@ -28,7 +28,8 @@ import numpy as np
 from . import rosenbrock
 from .linear import AffineFlow, illinois
 
-__all__ = ["WindowedFlow", "clear_cache", "cache_stats"]
+__all__ = ["WindowedFlow", "clear_cache", "cache_stats", "rodas_integrate", "set_integrator",
+           "Integrator"]
 
 #: Relative and absolute (V) tolerances of the window's integration (per step, on the
 #: embedded error estimate and on the dense output's midpoint defect). Measured on the board's
@@ -95,10 +96,28 @@ def _rhs_key(rhs: Callable) -> Hashable | None:
     return (code, vals)
 
 
-def _integrate(rhs: Callable[[float, float], float], x0: float, window_s: float):
-    """The window's solution: its dense output, end value, step times and values."""
+def rodas_integrate(rhs: Callable[[float, float], float], x0: float, window_s: float):
+    """The window's solution by :mod:`reflexsim.rosenbrock` at :data:`RTOL` and
+    :data:`ATOL_V`: its dense output (a callable of the time, s, with a ``values(times)``
+    method), end value (V), step times (s) and values (V)."""
     sol = rosenbrock.integrate(rhs, x0, window_s, rtol=RTOL, atol=ATOL_V)
     return sol, float(sol.x[-1]), sol.t, sol.x
+
+
+Integrator = Callable[[Callable[[float, float], float], float, float], tuple]
+_INTEGRATOR: list[Integrator] = [rodas_integrate]
+
+
+def set_integrator(fn: Integrator | None = None) -> Integrator:
+    """Integrate the turn-on windows with ``fn`` from now on (None: :func:`rodas_integrate`),
+    e.g. to time the engine with another integrator side by side
+    (``benchmarks/bench_spice.py``); returns the integrator it replaces. ``fn`` takes and
+    returns what :func:`rodas_integrate` does. The cache is cleared: its windows came from
+    the other integrator."""
+    old = _INTEGRATOR[0]
+    _INTEGRATOR[0] = rodas_integrate if fn is None else fn
+    clear_cache()
+    return old
 
 
 class WindowedFlow:
@@ -140,7 +159,7 @@ class WindowedFlow:
         if hit is not None:
             self._sol, self.x_end, self._ts, self._ys = hit
             return
-        self._sol, self.x_end, self._ts, self._ys = _integrate(rhs, self.x0, self.window_s)
+        self._sol, self.x_end, self._ts, self._ys = _INTEGRATOR[0](rhs, self.x0, self.window_s)
         if full is not None:
             with _LOCK:
                 _STATS["misses"] += 1

@@ -58,6 +58,31 @@ def test_mutable_closures_are_never_cached():
     assert b.at([0.0], [1.0])[0, 0] == pytest.approx(2 * a.at([0.0], [1.0])[0, 0], rel=1e-5)
 
 
+def test_another_integrator_is_used_until_restored():
+    """set_integrator: the windows are integrated by the given function (here the built-in
+    one, counted), the cache is emptied on each swap, and the call hands back the previous."""
+    calls = []
+
+    def counted(rhs, x0, window_s):
+        calls.append((x0, window_s))
+        return nonlinear.rodas_integrate(rhs, x0, window_s)
+
+    tail = flow([[-10.0]], [10.0])
+    WindowedFlow(_make_rhs(10.0, 1.0), 0.0, 0.3, tail)  # cached by the built-in integrator
+    previous = nonlinear.set_integrator(counted)
+    try:
+        assert previous is nonlinear.rodas_integrate
+        assert nonlinear.cache_stats()["size"] == 0
+        a = WindowedFlow(_make_rhs(10.0, 1.0), 0.0, 0.3, tail)
+        WindowedFlow(_make_rhs(10.0, 1.0), 0.0, 0.3, tail)  # served from the cache
+        assert calls == [(0.0, 0.3)]
+    finally:
+        assert nonlinear.set_integrator(previous) is counted
+    b = WindowedFlow(_make_rhs(10.0, 1.0), 0.0, 0.3, tail)
+    assert len(calls) == 1 and nonlinear.cache_stats() == {"hits": 0, "misses": 1, "size": 1}
+    np.testing.assert_array_equal(a.at([0.0], [0.1, 0.3]), b.at([0.0], [0.1, 0.3]))
+
+
 def test_restart_inside_the_window_accepts_the_snapped_level():
     """The engine snaps a crossed state onto the level; the restarted flow accepts it within
     SHIFT_ATOL_V and rejects anything further off."""
