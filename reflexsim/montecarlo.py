@@ -361,6 +361,12 @@ class MonteCarloResult:
         return out
 
 
+def _worker_imports(groups: frozenset[str]) -> None:
+    """Import what :func:`sample_chunk` imports lazily for ``groups``."""
+    if "false_trip" in groups:
+        import scipy.special  # noqa: F401
+
+
 def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
                    spec: MonteCarloSpec | None = None, jobs: int = 1,
                    executor: Executor | None = None,
@@ -413,7 +419,12 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
     if executor is not None:
         parts = list(done(executor.map(_chunk_task, tasks)))
     elif jobs > 1 and len(tasks) > 1:
-        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks))) as ex:
+        # The chunks' lazy imports are done here first: forked workers inherit them instead
+        # of each paying them (scipy.special, 0.3 s, made two workers slower than one at
+        # 10,000 variants); other start methods import once per worker.
+        _worker_imports(groups)
+        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
+                                 initializer=_worker_imports, initargs=(groups,)) as ex:
             parts = list(done(ex.map(_chunk_task, tasks)))
     else:
         parts = list(done(_chunk_task(t) for t in tasks))
