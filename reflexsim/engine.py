@@ -12,7 +12,9 @@ of :mod:`reflexsim.mcu`) drives the board's pins through :meth:`Simulator.set_pi
 :meth:`Simulator.set_pin_pwm`, reads the ADC input with :meth:`Simulator.divider_v` (or
 :meth:`Simulator.predict_divider_v` for instants up to the next internal event) and the
 Q-sense input with :meth:`Simulator.q_level`. The board names those through its ``pins``
-and ``sensors`` (``adc``, ``temp``, ``q_sense``, ``released``, ``gap``).
+and ``sensors`` (``adc``, ``temp``, ``q_sense``, ``released``, ``gap``). The run loop that
+lets the two take turns is :func:`reflexsim.driver.run` (re-exported here as :func:`run`,
+with :class:`SimResult` and :class:`Controller`).
 """
 
 from __future__ import annotations
@@ -20,13 +22,13 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-from collections.abc import Callable, Collection
-from dataclasses import dataclass
-from typing import Any, Literal, Protocol
+from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
 from .anchors import LAZY_GROWTH, QUIET_ULPS, Anchor, same_flow, scan
+from .driver import Controller, SimResult, StopReason, run
 from .errors import SimulationError
 from .events import Event, EventLog
 from .hybrid import Board, Guard, Part, build_board
@@ -41,56 +43,10 @@ __all__ = ["Simulator", "SimResult", "SimulationError", "Controller", "run",
 MAX_EVENTS_PER_INSTANT = 10_000
 
 
-class Controller(Protocol):
-    """What drives the MCU pins of the board."""
-
-    def start(self, sim: Simulator) -> None:
-        """Called once at t = 0."""
-
-    def next_action_s(self, sim: Simulator, t_limit_s: float) -> float:
-        """Earliest time (s) the controller acts, given no internal event before ``t_limit_s``;
-        ``inf`` for none. May look at the board's trajectory up to ``t_limit_s``. When it
-        returns a time past ``t_limit_s``, :func:`run` may ask again at the same instant with
-        a later limit (the board's next event known better,
-        :meth:`Simulator.next_event_or_bound_s`): it goes on from where it stopped."""
-
-    def act(self, sim: Simulator) -> None:
-        """Act at ``sim.t_s`` (the time last returned by :meth:`next_action_s`)."""
-
-
-#: Why a run ended: a stop event was emitted, nothing could happen any more (``settled``), or
-#: the end time was reached.
-StopReason = Literal["event", "settled", "duration"]
-
 #: A run is settled when nothing happens for this many of the slowest time constant in force:
 #: every continuous state is then within e^-20 (2e-9) of its asymptote, so no threshold short
 #: of that residue can still be crossed.
 SETTLE_TAUS = 20.0
-
-
-@dataclass(frozen=True)
-class SimResult:
-    """Outcome of a simulation: the recorded signals and the event stream.
-
-    Attributes
-    ----------
-    trace : Trace
-        Recorded signals (empty when not recorded).
-    events : EventLog
-        The event stream.
-    params : object
-        Parameters simulated (the board's, e.g. a :class:`~reflexsim.params.BoardParams`).
-    stopped_by : {"event", "settled", "duration"}
-        Why the run ended (see :func:`run`).
-    t_end_s : float
-        Simulated time at which it ended (s).
-    """
-
-    trace: Trace
-    events: EventLog
-    params: Any
-    stopped_by: StopReason = "duration"
-    t_end_s: float = math.nan
 
 
 class _Scope:
@@ -609,80 +565,3 @@ class Simulator:
     def settle_time_s(self) -> float:
         """:data:`SETTLE_TAUS` times the slowest time constant of the flows in force (s)."""
         return SETTLE_TAUS * max(a.flow.slowest_tau_s for a in self._anchors.values())
-
-def run(sim: Simulator, controller: Controller | None, t_end_s: float, *,
-        stop_kinds: Collection[str] = (), settle: bool = False,
-        start: bool = True) -> SimResult:
-    """Run ``sim`` with ``controller`` until ``t_end_s`` (s), or earlier.
-
-    Parameters
-    ----------
-    sim : Simulator
-    controller : Controller or None
-    t_end_s : float
-        Latest end time (s).
-    stop_kinds : collection of str
-        Stop right after an event of one of these kinds (``stopped_by = "event"``).
-    settle : bool
-        Stop once nothing can happen any more (``stopped_by = "settled"``): no callback is
-        pending, the controller has nothing to do, and no threshold is crossed for
-        :meth:`Simulator.settle_time_s`.
-    start : bool
-        Call ``controller.start`` first (False to continue an earlier run).
-    """
-    sim.search_horizon_s = max(t_end_s, sim.search_horizon_s if not start else t_end_s)
-    if controller is not None and start:
-        controller.start(sim)
-    stops = tuple(frozenset(stop_kinds))
-    has = sim.events.has
-
-    def stopped() -> bool:
-        for k in stops:
-            if has(k):
-                return True
-        return False
-
-    while sim.t_s < t_end_s:
-        if stops and stopped():
-            return sim.finish("event")
-        if settle and sim.queue_empty():
-            # Search no further than the settling window: nothing there means nothing ever.
-            quiet_to = sim.t_s + sim.settle_time_s()
-            t_int = sim.next_internal_event_s(min(quiet_to, t_end_s))
-            if t_int > quiet_to and quiet_to < t_end_s:
-                t_ctl = controller.next_action_s(sim, quiet_to) if controller else math.inf
-                if t_ctl == math.inf:
-                    sim.advance_to(quiet_to)
-                    return sim.finish("settled")
-                sim.advance_to(max(t_ctl, sim.t_s))
-                assert controller is not None  # a finite action time comes from one
-                controller.act(sim)
-                continue
-        elif controller is None:
-            sim.advance_to(min(sim.next_internal_event_s(t_end_s), t_end_s))
-            continue
-        else:
-            t_int, exact = sim.next_event_or_bound_s(t_end_s)
-            # The controller acts before a bound on the board's next event (a PWM edge of
-            # the MCU, usually): no need to know that event; else know it better and ask
-            # again (the controller goes on from where it stopped).
-            while True:
-                t_lim = t_int if t_int < t_end_s else t_end_s
-                t_ctl = controller.next_action_s(sim, t_lim)
-                if exact or t_ctl <= t_lim or t_int >= t_end_s:
-                    break
-                t_int, exact = sim.next_event_or_bound_s(t_end_s)
-            if t_ctl <= t_lim:
-                sim.advance_to(t_ctl if t_ctl > sim.t_s else sim.t_s)
-                controller.act(sim)
-            else:
-                sim.advance_to(t_lim)
-            continue
-        t_ctl = controller.next_action_s(sim, min(t_int, t_end_s)) if controller else math.inf
-        if t_ctl <= min(t_int, t_end_s):
-            sim.advance_to(max(t_ctl, sim.t_s))
-            assert controller is not None
-            controller.act(sim)
-        else:
-            sim.advance_to(min(t_int, t_end_s))
-    return sim.finish("event" if stopped() else "duration")
