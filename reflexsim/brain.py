@@ -32,10 +32,11 @@ import numpy as np
 
 from .blocks import comparator as cmp
 from .blocks import thermistor as ntc
+from .errors import SimulationError
 from .params import BoardParams
 
 __all__ = ["BehaviouralBrain", "BoardView", "firmware_constants", "firmware_trip_temp_c",
-           "adc_code", "ADC_COUNTS"]
+           "adc_code", "adc_code1", "ADC_COUNTS"]
 
 ADC_COUNTS = 1024
 #: Longest stretch of ticks (up to the next board event) scanned tick by tick from one
@@ -56,6 +57,8 @@ class BoardView(Protocol):
 
     def predict_divider_v(self, times_s) -> np.ndarray: ...
 
+    def divider_v_at(self, t_s: float) -> float: ...
+
     def predict_temp_c(self, times_s) -> np.ndarray: ...
 
     def q_level(self) -> bool: ...
@@ -70,6 +73,24 @@ def adc_code(v, ref_v: float):
     # per-call Python overhead, which dominates on the few samples of a loop stretch.
     return np.minimum(np.maximum(np.floor(np.asarray(v, dtype=float) * ADC_COUNTS / ref_v),
                                  0.0), ADC_COUNTS - 1.0)
+
+
+def adc_code1(v: float, ref_v: float) -> int:
+    """:func:`adc_code` of one input ``v`` (V), in plain floats.
+
+    Raises
+    ------
+    ValueError
+        If ``v`` is NaN (no code).
+    """
+    x = v * ADC_COUNTS / ref_v
+    if x >= ADC_COUNTS - 1.0:
+        return ADC_COUNTS - 1
+    if x >= 0.0:
+        return int(x)  # truncation is the floor here
+    if x != x:
+        raise ValueError(f"the ADC input is not a number ({v!r} V)")
+    return 0
 
 
 def _min_sum(m: int, temp_c: float, table: list[int]) -> int:
@@ -219,7 +240,7 @@ class BehaviouralBrain:
         q = sim.q_level()
         m = b.averaging
         if not self.window:
-            self._push(int(self._codes(sim, np.array([k0]))[0]))
+            self._push(self._codes(sim, range(k0, k0 + 1))[0])
         # Ticks scanned one by one from a single prediction: a short stretch entirely, a long
         # one over its first m - 1 ticks, whose windows still hold codes from before k0 (a
         # trajectory that may have turned, e.g. at the end of contact): only past them is
@@ -230,7 +251,7 @@ class BehaviouralBrain:
         if q != self.q_seen:
             i = k0
         elif scan_end >= k0:
-            codes = self._codes(sim, np.arange(k0, scan_end + 1)).tolist()
+            codes = self._codes(sim, range(k0, scan_end + 1))
             j = self._scan(codes)
             if j is not None:
                 for c in codes[max(0, j - m):j]:
@@ -250,7 +271,7 @@ class BehaviouralBrain:
                 self._consume(sim, k1)
                 return t_pend
             self._consume(sim, i - 1)
-            code = int(self._codes(sim, np.array([i]))[0])
+            code = self._codes(sim, range(i, i + 1))[0]
         assert i is not None  # a code was found at tick i, by the scan or the search
         self.next_tick = i + 1
         t_act = self._tick_time(i) + b.conversion_s + b.processing_s
@@ -269,17 +290,26 @@ class BehaviouralBrain:
                 return j
         return None
 
-    def _codes(self, sim: BoardView, ks: np.ndarray) -> np.ndarray:
-        t_sh = ks * self.b.sample_period_s + self.b.sh_delay_s
-        return adc_code(sim.predict_divider_v(t_sh), self.p.supply.logic_v).astype(int)
+    def _codes(self, sim: BoardView, ks: range) -> list[int]:
+        """ADC codes of ticks ``ks``, one closed-form evaluation each: the ticks of a
+        stretch are few (one or two between PWM edges), where arrays cost more than they
+        save."""
+        period, sh = self.b.sample_period_s, self.b.sh_delay_s
+        ref = self.p.supply.logic_v
+        at = sim.divider_v_at
+        try:
+            return [adc_code1(at(k * period + sh), ref) for k in ks]
+        except ValueError as exc:
+            raise SimulationError("brain", ks[0] * period + sh,
+                                  f"{exc} at a sample of ticks {ks[0]}..{ks[-1]}") from None
 
     def _sums(self, sim: BoardView, k: int, k0: int) -> int:
         """Sum of the window as it would stand after tick ``k`` (ticks from ``k0`` new)."""
         m = self.b.averaging
         lo = max(k0, k - m + 1)
-        new = self._codes(sim, np.arange(lo, k + 1))
-        old = list(self.window)[len(self.window) - (m - new.size):] if new.size < m else []
-        return int(new.sum()) + sum(old)
+        new = self._codes(sim, range(lo, k + 1))
+        old = list(self.window)[len(self.window) - (m - len(new)):] if len(new) < m else []
+        return sum(new) + sum(old)
 
     def _conditions(self, total: int) -> bool:
         k = self.k
@@ -315,8 +345,8 @@ class BehaviouralBrain:
         k0 = self.next_tick
         if k_last >= k0:
             m = self.b.averaging
-            for c in self._codes(sim, np.arange(max(k0, k_last - m + 1), k_last + 1)):
-                self._push(int(c))
+            for c in self._codes(sim, range(max(k0, k_last - m + 1), k_last + 1)):
+                self._push(c)
             self.next_tick = k_last + 1
 
     def _push(self, code: int) -> None:

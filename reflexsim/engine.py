@@ -382,6 +382,14 @@ class Simulator:
         a = self._anchors[g]
         return fn(a.flow.at(a.x0, np.asarray(times_s, dtype=float) - a.t0))
 
+    def divider_v_at(self, t_s: float) -> float:
+        """ADC input (V) at one instant up to the next internal event: one value of
+        :meth:`predict_divider_v`, by the flow's single-time closed form."""
+        g, fn = self._sensor_map("adc")
+        a = self._anchors[g]
+        x = a.flow.value_at(a.x0, t_s - a.t0) if a.scalar else a.flow.at(a.x0, [t_s - a.t0])[0]
+        return float(fn(np.asarray(x)))
+
     def predict_temp_c(self, times_s) -> np.ndarray:
         """Bead temperature (°C) at future instants, valid up to the next internal event
         (the board's ``temp`` sensor)."""

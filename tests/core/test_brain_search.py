@@ -111,3 +111,36 @@ def test_window_spanning_the_end_of_contact_is_not_bisected_blindly(monkeypatch)
         monkeypatch.setattr(brain, "DIRECT_TICKS", direct)
         got = simulate(p, record=False, until="duration").events.first("brain.detect")
         assert got is not None and got.t_s == pytest.approx(expected, abs=1e-12)
+
+
+@given(st.one_of(st.floats(allow_nan=False), st.floats(-1.0, 6.0),
+                 st.integers(-2, 1100).map(lambda c: c * 5.0 / brain.ADC_COUNTS)),
+       st.sampled_from([5.0, 3.3, 1.1]))
+@settings(max_examples=300, deadline=None)
+def test_one_code_in_plain_floats_is_the_array_code(v, ref_v):
+    """adc_code1 (the brain's per-tick path) gives the array form's code for every input,
+    the exact code boundaries, the rails and infinities included."""
+    with np.errstate(over="ignore"):  # v * 1024 of a huge v is inf, in both forms
+        expected = int(brain.adc_code(np.array([v]), ref_v)[0])
+    assert brain.adc_code1(v, ref_v) == expected
+
+
+def test_one_code_of_nan_is_refused():
+    with pytest.raises(ValueError, match="not a number"):
+        brain.adc_code1(float("nan"), 5.0)
+
+
+@given(st.floats(0.0, 1.5), st.floats(0.0, 0.3))
+@settings(max_examples=40, deadline=None)
+def test_divider_at_one_instant_is_the_predicted_divider(t_run, dt):
+    """Simulator.divider_v_at (single-time closed form) and predict_divider_v (arrays) agree
+    to a few ulps anywhere on the bead's trajectory, in contact or not."""
+    from reflexsim.board import paper_board
+    from reflexsim.engine import Simulator
+
+    sim = Simulator(paper_board(BoardParams()), record=False)
+    sim.advance_to(t_run)  # through the contact at 0.2 s, or not
+    assume(sim.next_internal_event_s(t_run + dt) > t_run + dt)  # the same stretch
+    t = t_run + dt
+    one, many = sim.divider_v_at(t), float(sim.predict_divider_v([t])[0])
+    assert one == pytest.approx(many, rel=4 * np.finfo(float).eps)
