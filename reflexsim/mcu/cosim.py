@@ -161,6 +161,9 @@ class FirmwareBrain:
         #: Since when (s) the firmware has held the 555's RESET low, or None (high, or
         #: never driven: the board's armed default).
         self.reset_low_since_s: float | None = None
+        #: When (s) the MCU reset after power-on (its watchdog, ...), in order.
+        self.resets_s: list[float] = []
+        self._undriven: dict[str, bool] = {}
         self.serve_in_c = serve_in_c
         #: Schedules built (:mod:`reflexsim.mcu.schedule`) and samples served from them.
         self.schedules_built = 0
@@ -183,11 +186,11 @@ class FirmwareBrain:
         never made an output (its board input is then never driven), naming the digital
         pins it did make outputs (a sketch written for other pins)."""
         missing = [(pin, role) for pin, role in self.pin_map.items()
-                   if not self.mcu.is_output(pin)]
+                   if not self.mcu.was_output(pin)]
         if not missing:
             return []
         others = [pin for pin in NANO_DIGITAL_PINS
-                  if pin not in self.pin_map and self.mcu.is_output(pin)]
+                  if pin not in self.pin_map and self.mcu.was_output(pin)]
         made = f"it makes {', '.join(others)} outputs" if others else "it makes no other " \
             "digital pin an output"
         return [f"the firmware never makes {pin} an output, the board's {role} in the [mcu] "
@@ -212,6 +215,29 @@ class FirmwareBrain:
         self._flush_setup(sim)
         self.frozen = (t_s, why)
         self.t_end_s = min(self.t_end_s, t_s)
+
+    def _mcu_reset(self, sim: Simulator) -> None:
+        """The MCU reset (its watchdog, or any reset after power-on): every pin is an input
+        (high-impedance) from the reset's cycle, so the board's inputs take their undriven
+        levels there (:attr:`undriven`, what the board holds before the firmware drives
+        them); a pin set-up window ended before is handed over first, one the reset cut
+        short is dropped, and the re-run setup() gets its own window, as at power-on."""
+        for cycle in self.mcu.resets:
+            self.resets_s.append(cycle / self.f)
+            if self._setup_end is not None and self._setup_end <= cycle:
+                self._flush_setup(sim)
+            for kind, level in self._undriven.items():
+                self._push(cycle, kind, int(level))
+            self._samples = [smp for smp in self._samples if smp[0] < cycle]  # aborted
+            self._setup_levels.clear()
+            self._setup_end, self._setup_done = None, False
+        self.mcu.resets.clear()
+
+    @property
+    def undriven(self) -> dict[str, bool]:
+        """The board's input levels while no MCU pin drives them (at power-on and after a
+        reset): ``{"cmd1": True, "cmd2": True, "reset_n": True}`` on the paper's board."""
+        return dict(self._undriven)
 
     def timer_pwm_warnings(self) -> list[str]:
         """:func:`~reflexsim.mcu.diagnose.timer_pwm_warnings` of this MCU and pin map."""
@@ -255,6 +281,7 @@ class FirmwareBrain:
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:
         """Drive the Q-sense and release-sensor inputs with their initial levels."""
+        self._undriven = {kind: sim.pin_level(kind) for kind in self.pin_map.values()}
         self._q = bool(sim.q_level())
         self.mcu.set_pin(self.q_pin, self._q)
         self._released = bool(sim.release_level())
@@ -427,6 +454,8 @@ class FirmwareBrain:
                         self._push(c.cycle, kind, c.level)
                     self.edges += 1
             m.pin_changes.clear()
+        if m.resets:
+            self._mcu_reset(sim)
         if not self._setup_done and self._setup_end is not None \
                 and m.cycle >= self._setup_end:
             self._flush_setup(sim)

@@ -162,9 +162,12 @@ class EmulatedNano:
         return sim
 
     def _pin_now(self, pin: str) -> bool:
-        """Output level of an MCU pin now: the watched level (follows Timer0's PWM), else
-        the PORT register of a digitalWrite pin."""
+        """Level an MCU pin drives its board input with now: the watched level (follows
+        Timer0's PWM), else the PORT register of a digitalWrite pin; a pin that is an input
+        (before the sketch drives it, or after a reset) leaves the board's undriven level."""
         m = self.brain.mcu
+        if not m.is_output(pin) and self.brain.undriven:
+            return self.brain.undriven[self.brain.pin_map[pin]]
         level = m.pin_level(pin)
         if level < 0:
             port, bit = pin_id(pin)

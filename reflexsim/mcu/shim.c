@@ -9,6 +9,7 @@
  * and stops only at the instants the schedule cannot decide.
  */
 #include <stdarg.h>
+#include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -39,6 +40,7 @@
 #define RS_RXQ_DEFAULT 1024    /* host bytes waiting for the wire: ~0.1 s at 115200 Bd */
 #define RS_LOG_CAP 4096
 #define RS_SAMPLE_CAP 4096
+#define RS_RESET_CAP 256
 
 typedef struct rs_pin_event { uint64_t cycle; uint8_t port; uint8_t pin; uint8_t level; uint8_t external; } rs_pin_event;
 typedef struct rs_adc_event { uint64_t cycle; uint32_t kind; uint32_t src; } rs_adc_event;
@@ -83,6 +85,11 @@ struct rs_sim {
 	uint64_t sc_end;           /* samples at or after this cycle are the host's */
 	int sc_refs;               /* ADMUX REFS the schedule's millivolts were computed for */
 	rs_sample_event smp[RS_SAMPLE_CAP]; unsigned n_smp;
+	/* MCU resets after the first (watchdog, a jump to the reset vector does not count):
+	 * their cycles, noticed by an IO module of our own whose reset() simavr calls */
+	avr_io_t reset_io;
+	uint64_t resets[RS_RESET_CAP]; unsigned n_reset;
+	uint8_t ddr_ever[RS_NPORTS];  /* DDR bits the firmware ever set (a reset clears DDR) */
 };
 
 static char g_log[RS_LOG_CAP];
@@ -193,6 +200,57 @@ static void rs_xoff_notify(avr_irq_t *irq, uint32_t value, void *param)
 	if (value) { s->xon = 0; s->xoff_count++; }
 }
 
+/*
+ * An MCU reset (simavr's avr_reset: the watchdog, or any other) zeroes every IO register:
+ * the pins are inputs again (DDR = 0, PORT = 0) and PINx reads 0. Record its cycle and stop
+ * the run (the host sets the board's undriven levels); forget the cached output levels and
+ * let the pins' next raise through (simavr filters a raise of the value an IRQ already has,
+ * which is the level from before the reset), so the re-run setup() is seen; and raise the
+ * host-driven inputs again with their levels, which the pins keep on a real board.
+ */
+static void rs_io_reset(avr_io_t *io)
+{
+	rs_sim *s = (rs_sim *)((char *)io - offsetof(rs_sim, reset_io));
+	if (s->n_reset >= RS_RESET_CAP) { s->lost++; s->reason |= RS_STOP_FULL; return; }
+	s->resets[s->n_reset++] = s->avr->cycle;
+	s->reason |= RS_STOP_PIN & s->stop_mask;
+	s->sample_due = 0;         /* simavr dropped the cycle timers: no conversion goes on */
+	for (int p = 0; p < RS_NPORTS; p++)
+		for (int i = 0; i < 8; i++) {
+			rs_pin_ctx *c = &s->pins[p][i];
+			if (!c->watched) continue;
+			avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ('B' + p), i);
+			if (!irq) continue;
+			if (c->stop) {
+				s->level[p][i] = -1;
+				irq->flags |= IRQ_FLAG_INIT;
+			} else if (s->level[p][i] >= 0) {
+				irq->flags |= IRQ_FLAG_INIT;
+				s->external = 1;
+				avr_raise_irq(irq, (uint32_t)s->level[p][i]);
+				s->external = 0;
+			}
+		}
+}
+
+static void rs_ddr_notify(avr_irq_t *irq, uint32_t value, void *param)
+{
+	(void)irq;
+	uint8_t *ever = (uint8_t *)param;
+	*ever |= (uint8_t)value;
+}
+
+uint8_t rs_ddr_ever(rs_sim *s, int port) { return s->ddr_ever[port]; }
+
+unsigned rs_take_resets(rs_sim *s, uint64_t *out, unsigned max)
+{
+	unsigned n = s->n_reset < max ? s->n_reset : max;
+	memcpy(out, s->resets, n * sizeof(*out));
+	memmove(s->resets, s->resets + n, (s->n_reset - n) * sizeof(*out));
+	s->n_reset -= n;
+	return n;
+}
+
 const char *rs_log(void) { g_log[g_log_len] = 0; return g_log; }
 void rs_log_clear(void) { g_log_len = 0; g_log[0] = 0; }
 
@@ -244,6 +302,12 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 			rs_xon_notify, s);
 	avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF),
 			rs_xoff_notify, s);
+	for (int p = 0; p < RS_NPORTS; p++)
+		avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B' + p),
+				IOPORT_IRQ_DIRECTION_ALL), rs_ddr_notify, &s->ddr_ever[p]);
+	s->reset_io.kind = "rs_reset";
+	s->reset_io.reset = rs_io_reset;
+	avr_register_io(avr, &s->reset_io);   /* after avr_init's reset: later resets only */
 	return s;
 }
 
@@ -476,11 +540,12 @@ unsigned rs_run(rs_sim *s, uint64_t until)
 	return s->reason;
 }
 
-/* Buffered events: pins | ADC starts << 1 | TX bytes << 2 | lost << 3 | samples << 4. */
+/* Buffered events: pins | ADC starts << 1 | TX bytes << 2 | lost << 3 | samples << 4
+ * | resets << 5. */
 unsigned rs_buffered(rs_sim *s)
 {
 	return (s->n_pin != 0) | (s->n_adc != 0) << 1 | (s->n_tx != 0) << 2 | (s->lost != 0) << 3
-		| (s->n_smp != 0) << 4;
+		| (s->n_smp != 0) << 4 | (s->n_reset != 0) << 5;
 }
 
 /* Move up to max records of size bytes from the front of buf (count records) to out. */

@@ -78,6 +78,8 @@ int rs_sched_load(rs_sim *s, const uint64_t *lo, const uint64_t *hi, const uint3
                   uint64_t n, int refs);
 void rs_sched_end(rs_sim *s, uint64_t end);
 unsigned rs_take_samples(rs_sim *s, rs_sample_event *out, unsigned max);
+unsigned rs_take_resets(rs_sim *s, uint64_t *out, unsigned max);
+uint8_t rs_ddr_ever(rs_sim *s, int port);
 int rs_eeprom(rs_sim *s, uint8_t *buf, uint16_t offset, uint32_t size, int write);
 """
 

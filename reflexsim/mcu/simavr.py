@@ -223,6 +223,7 @@ class Mcu:
         self._tx = self._ffi.new("rs_tx_byte[]", _BUF)
         self._state3 = self._ffi.new("uint8_t[3]")
         self._smp = self._ffi.new("rs_sample_event[]", _BUF)
+        self._resets = self._ffi.new("uint64_t[]", 256)
         self._mask = 0
         self._sched_end = 0  # the shim's schedule end (rs_sched_end), as last set
         self.pin_changes: list[PinChange] = []
@@ -230,6 +231,9 @@ class Mcu:
         self.uart_out: list[UartByte] = []
         #: Sample-and-hold instants in serve mode (:meth:`serve_samples`), in order.
         self.sample_log: list[Sample] = []
+        #: Cycles of the MCU resets since the power-on one (the watchdog's, or any other):
+        #: each left every pin an input (high-impedance) until the firmware drove it again.
+        self.resets: list[int] = []
 
     # ------------------------------------------------------------------ time
     @property
@@ -403,6 +407,10 @@ class Mcu:
             self.sample_log.extend(Sample(int(e.cycle), int(e.channel), int(e.mv),
                                           bool(e.served)) for e in self._smp[0:n])
             n = lib.rs_take_samples(sim, self._smp, _BUF) if n == _BUF else 0
+        n = lib.rs_take_resets(sim, self._resets, 256) if have & 32 else 0
+        while n:
+            self.resets.extend(int(c) for c in self._resets[0:n])
+            n = lib.rs_take_resets(sim, self._resets, 256) if n == 256 else 0
         if have & 8 and lib.rs_lost(sim):
             raise ShimError("shim event buffer overflowed (events lost)")
 
@@ -421,6 +429,12 @@ class Mcu:
         """Whether the firmware has made ``name`` an output (DDR bit set)."""
         port, bit = pin_id(name)
         return bool(self.port_state(_PORTS[port])[1] >> bit & 1)
+
+    def was_output(self, name: str) -> bool:
+        """Whether the firmware has ever made ``name`` an output (a reset since, e.g. by
+        the watchdog, makes it an input again: :meth:`is_output` is then False)."""
+        port, bit = pin_id(name)
+        return bool(self._lib.rs_ddr_ever(self._sim, port) >> bit & 1)
 
     def set_pin(self, name: str, level: int | bool) -> None:
         """Drive an input pin from outside (the board)."""

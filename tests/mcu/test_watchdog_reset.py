@@ -1,0 +1,89 @@
+"""An MCU reset seen by the co-simulated board: after the watchdog fires, the ATmega's pins
+are inputs (high-impedance) and the board's inputs take the levels they have while nothing
+drives them (the paper's board: bridge inputs high, brake; the 555's RESET high, armed),
+not the levels the pins had before the reset.
+
+``tests/mcu/data/sketches/watchdog_release`` closes the gripper (bridge 01) with the reflex
+disarmed (RESET low), enables the 60 ms watchdog and never feeds it; after the reset it
+leaves every pin an input.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from reflexsim.mcu.build import build_firmware
+from reflexsim.mcu.cosim import SETUP_WINDOW_S, simulate_cosim
+from reflexsim.params import BoardParams
+from reflexsim.simulation import simulate
+
+SKETCHES = Path(__file__).resolve().parent / "data" / "sketches"
+F_CPU = 16_000_000
+#: WDTO_60MS: 8192 periods of the 128 kHz watchdog oscillator (ATmega328P datasheet,
+#: table 10-3), simavr counts them in CPU cycles: 64 ms after wdt_enable().
+WDT_60MS_S = 8192 / 128_000
+#: wdt_enable() follows the last pin set-up call after Serial.println has queued its line
+#: (a few hundred cycles): within 0.1 ms.
+ENABLE_AFTER_LAST_PIN_S = 0.1e-3
+
+
+@pytest.fixture(scope="module")
+def wdt_elf(fw_cache) -> Path:
+    return build_firmware(BoardParams(), cache=fw_cache,
+                          sketch_dir=SKETCHES / "watchdog_release").elf
+
+
+def _changes(trace, name: str) -> list[tuple[float, float]]:
+    v = np.asarray(trace[name])
+    i = np.nonzero(np.diff(v))[0] + 1
+    return [(float(trace.t_s[k]), float(v[k])) for k in i]
+
+
+def test_after_the_watchdog_reset_the_board_sees_undriven_pins(wdt_elf):
+    p = BoardParams()
+    p = replace(p, scenario=replace(p.scenario, duration_s=0.15))
+    res, brain = simulate_cosim(p, elf=wdt_elf, until="duration")
+    assert [line for _, line in brain.lines] == ["closing", "watchdog reset"]
+    assert brain.undriven == {"cmd1": True, "cmd2": True, "reset_n": True}
+    assert len(brain.resets_s) == 1
+    t_reset = brain.resets_s[0]
+    last_pin_s = max(c.cycle for c in brain.pin_log if not c.external) / F_CPU
+    assert WDT_60MS_S + last_pin_s <= t_reset <= WDT_60MS_S + last_pin_s \
+        + ENABLE_AFTER_LAST_PIN_S
+    # The set-up (RESET low, bridge 01) reaches the board at the end of its window; the reset
+    # puts cmd1 and RESET back high at its own cycle; cmd2 was high all along.
+    setup_end = brain.pin_log[0].cycle / F_CPU + SETUP_WINDOW_S
+    exact = 1.0 / F_CPU  # the board applies an MCU edge at its cycle stamp
+    for name in ("cmd1", "reset_n", "in1"):
+        (t0, v0), (t1, v1) = _changes(res.trace, name)
+        assert (v0, v1) == (0.0, 1.0), name
+        assert t0 == pytest.approx(setup_end, abs=exact)
+        assert t1 == pytest.approx(t_reset, abs=exact)
+    assert _changes(res.trace, "cmd2") == [] and _changes(res.trace, "in2") == []
+    assert res.events.first("monostable.reset_release").t_s == pytest.approx(t_reset,
+                                                                              abs=exact)
+    # After the reset nothing drives the pins: the MCU's own registers say inputs.
+    for pin in ("D5", "D6", "D7"):
+        assert not brain.mcu.is_output(pin) and brain.mcu.was_output(pin)
+    # ... and the sketch did drive its pin map: no "never makes D5 an output" warning.
+    assert not [w for w in brain.run_warnings() if "never makes" in w]
+
+
+def test_the_reset_rearms_the_reflex_which_then_releases_on_time(wdt_elf):
+    """RESET held low until the watchdog fired at 64 ms, long before contact: the reflex is
+    armed again and trips and releases at the times of the behavioural board without a brain
+    (the MCU pins undriven: brake, RESET high), which is what the reset left."""
+    p = BoardParams()
+    res, brain = simulate_cosim(p, elf=wdt_elf, stop_kinds=("release.clear",))
+    ref = simulate(p, brain=False, record=False)  # no brain: the pins hold brake
+    assert brain.resets_s and brain.resets_s[0] < p.scenario.contact_s
+    for kind in ("reflex.fired", "release.clear"):
+        assert res.events.first(kind) is not None, kind
+        # The same closed-form flows and guards: equal to the solver's own precision.
+        assert res.events.first(kind).t_s == pytest.approx(ref.events.first(kind).t_s,
+                                                           rel=1e-12, abs=1e-12)
+    assert brain.first_open_cmd_s is None  # the brain never opened: the reflex did
