@@ -87,3 +87,20 @@ def test_the_reset_rearms_the_reflex_which_then_releases_on_time(wdt_elf):
         assert res.events.first(kind).t_s == pytest.approx(ref.events.first(kind).t_s,
                                                            rel=1e-12, abs=1e-12)
     assert brain.first_open_cmd_s is None  # the brain never opened: the reflex did
+
+
+def test_the_q_sense_input_keeps_its_level_across_resets(fw_cache):
+    """The board drives D2 with the 555's Q; a reset clears simavr's PIN registers, but the
+    pin still reads the board's level: each boot after the reflex fired (Q high, held while
+    the object is hot) reads 1, each boot before it 0."""
+    p = BoardParams()
+    p = replace(p, scenario=replace(p.scenario, duration_s=0.85))
+    e = build_firmware(p, cache=fw_cache, sketch_dir=SKETCHES / "watchdog_qsense").elf
+    res, brain = simulate_cosim(p, elf=e, until="duration", record=False)
+    t_fired = res.events.first("reflex.fired").t_s
+    boots = [(t, line) for t, line in brain.lines if line.startswith("q=")]
+    before = [line for t, line in boots if t < t_fired]
+    after = [line for t, line in boots if t > t_fired + 1e-3]  # Q rises within the 555's
+    assert len(brain.resets_s) >= 40                           # 0.3 µs; a boot's read < 1 ms
+    assert before and set(before) == {"q=0"}
+    assert after and set(after) == {"q=1"}
