@@ -401,8 +401,12 @@ def _read_text_file(path: Path, what: str) -> str:
         reason = (f"{exc.size} bytes; a parameter file is at most {TOML_MAX_BYTES} bytes"
                   if exc.kind == "too_big" else exc.reason)
         raise ParameterError(what, str(path), reason) from None
+    if data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise ParameterError(what, str(path), "UTF-16 text (it starts with a UTF-16 byte-order "
+                                              "mark); TOML files are UTF-8: save it as UTF-8")
     try:
-        return data.decode("utf-8")
+        # An editor's UTF-8 signature (byte-order mark EF BB BF) is not part of the text.
+        return data.decode("utf-8-sig")
     except UnicodeDecodeError as exc:
         raise ParameterError(what, str(path), f"not UTF-8 text (byte {exc.start}); TOML files "
                                               "are UTF-8") from None

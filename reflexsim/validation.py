@@ -67,7 +67,7 @@ class FieldSpec:
                 raise ParameterError(name, value, f"must be {self.range_text()}")
             return
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ParameterError(name, value, f"must be a number in {self.unit}")
+            raise ParameterError(name, value, f"must be a number in {self.range_text()}")
         if self.kind == "int" and not isinstance(value, int):
             raise ParameterError(name, value, f"must be a whole number in {self.range_text()}")
         try:

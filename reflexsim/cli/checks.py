@@ -115,6 +115,8 @@ def check_writable(path: str | os.PathLike, option: str) -> Path:
                         "not exist")
     parent = p.parent if str(p.parent) else Path(".")
     if not parent.is_dir():
+        if parent.exists():  # "file.txt/out.csv"
+            raise UserError(f"{option} {p}: {parent} is a file, not a directory")
         raise UserError(f"{option} {p}: directory {parent} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK) or (p.exists() and not os.access(p, os.W_OK)):
         raise UserError(f"{option} {p}: not writable")

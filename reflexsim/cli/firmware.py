@@ -91,6 +91,31 @@ def _build(args: argparse.Namespace) -> int:
     return 0
 
 
+#: Largest config header ``firmware config --check`` reads (bytes): the generated one is
+#: a few KiB.
+HEADER_MAX_BYTES = 1 << 20
+
+
+def _read_header(path: Path) -> str | None:
+    """The text of the header ``firmware config --check`` compares, or None if there is
+    none; a folder, FIFO, device, huge or non-UTF-8 file is a one-line error."""
+    from ..errors import UnreadableFileError, UserError
+    from ..files import read_regular_file
+
+    try:
+        data = read_regular_file(path, HEADER_MAX_BYTES, "the header file")
+    except UnreadableFileError as exc:
+        if exc.kind == "missing":
+            return None
+        raise UserError(f"--output {path}: {exc.reason}") from None
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UserError(f"--output {path}: not UTF-8 text (byte {exc.start}), so not the "
+                        "generated header; `reflexsim firmware config --write` replaces "
+                        "it") from None
+
+
 def _config(args: argparse.Namespace) -> int:
     from ..errors import UserError
     from ..mcu.fwconfig import CONFIG_HEADER, render_config_header
@@ -99,9 +124,10 @@ def _config(args: argparse.Namespace) -> int:
     text = render_config_header(_board(args) or BoardParams())
     target = Path(args.output) if args.output else CONFIG_HEADER
     if args.check:
-        if target.is_dir():
-            raise UserError(f"--output {target}: is a directory, expected the header file")
-        current = target.read_text(encoding="utf-8") if target.is_file() else ""
+        current = _read_header(target)
+        if current is None:
+            raise UserError(f"{target} does not exist; run `reflexsim firmware config "
+                            "--write` (or --output FILE) to generate it")
         if current != text:
             raise UserError(f"{target} is out of date; run `reflexsim firmware config --write`")
         print(f"{target} is up to date")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 
 from .options import (
@@ -57,12 +58,16 @@ def load_board(args: argparse.Namespace):
 
 def _check_outputs(args: argparse.Namespace) -> None:
     """Every output path writable before the race runs."""
+    from ..errors import UserError
     from .checks import check_writable
 
     if args.plot:
         check_writable(png(args.plot), "--plot")
     for flag, prefix, exts in (("--trace", args.trace, ("reflex.csv", "brain.csv")),
                                ("--events", args.events, ("reflex.jsonl", "brain.jsonl"))):
+        if prefix and prefix.endswith(("/", os.sep)):  # not "DIR/.reflex.csv", hidden
+            raise UserError(f"{flag} {prefix}: a PREFIX ends in a file name, e.g. "
+                            f"{prefix}run (writes {prefix}run.{exts[0]})")
         for ext in exts if prefix else ():
             check_writable(f"{prefix}.{ext}", flag)
     if args.vcd:
