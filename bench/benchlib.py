@@ -37,6 +37,9 @@ EXIT_DEVICE = 1
 EXIT_USAGE = 2
 
 
+#: Malformed lines from the device printed as warnings; the rest are only counted.
+MALFORMED_SHOWN = 5
+
 #: A wait (s): positive and finite (a NaN deadline would never pass: the script would hang).
 SECONDS = number("s", 0.0, 1e6, lo_open=True)
 #: A number of trials.
@@ -218,6 +221,14 @@ def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Seq
     except KeyboardInterrupt:
         print("interrupted before the first trial; nothing written", file=sys.stderr)
         return EXIT_INTERRUPTED
+    malformed: list[str] = []
+
+    def _noise(err: DeviceError) -> None:  # recorded, not fatal: one garbled line of many
+        malformed.append(one_line(str(err)))
+        if len(malformed) <= MALFORMED_SHOWN:
+            print(f"warning: {malformed[-1]} (ignored)", file=sys.stderr)
+
+    dev.on_malformed = _noise
     try:
         log = CsvLog(args.out, columns)
     except OSError as exc:
@@ -244,6 +255,10 @@ def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Seq
         log.close()
         dev.close()
     summary = summarize(log.rows, summary_cols)
+    summary["malformed_lines"] = len(malformed)
+    if len(malformed) > MALFORMED_SHOWN:
+        print(f"warning: {len(malformed)} malformed lines from the device ignored in all "
+              f"(the first {MALFORMED_SHOWN} shown)", file=sys.stderr)
     print_summary(summary, unit_ms=[c for c in summary_cols if c.endswith("_s")])
     if args.summary:
         Path(args.summary).write_text(json.dumps(summary, indent=2), encoding="utf-8")

@@ -21,7 +21,7 @@ import queue
 import threading
 import time
 from collections import deque
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -198,6 +198,11 @@ class Device:
         self.seq = SeqTracker()
         self.stats = DeviceStats()
         self.error: DeviceError | None = None
+        #: What :meth:`next_event` and :meth:`telemetry` do with a malformed line: None
+        #: raises its :class:`MalformedLineError`; a callable gets the error and the call
+        #: goes on waiting for the next good line (a long bench run records noise on the
+        #: line as warnings instead of stopping at the first).
+        self.on_malformed: Callable[[MalformedLineError], None] | None = None
         self._stop = threading.Event()
         self._reader = threading.Thread(target=self._read_loop, name="reflexsim-device",
                                         daemon=True)
@@ -295,7 +300,8 @@ class Device:
             now = time.monotonic()
             for raw in lines:
                 try:
-                    self._dispatch(raw.decode("latin-1").rstrip("\r"), now)
+                    # A stray CR (a bare "\r" of noise) never belongs to a line.
+                    self._dispatch(raw.decode("latin-1").strip("\r"), now)
                 except Exception as exc:  # noqa: BLE001 - the reader must outlive any line
                     self._bad(raw.decode("latin-1"), f"unexpected {type(exc).__name__}",
                               self._events)
@@ -474,16 +480,22 @@ class Device:
 
     def next_event(self, timeout_s: float | None = None) -> Event | None:
         """The next event, or ``None`` after ``timeout_s`` (s; ``None`` waits for ever)."""
-        self._check()
-        try:
-            e = self._events.get(timeout=timeout_s)
-        except queue.Empty:
-            return None
-        if e is _CLOSED:
+        deadline = None if timeout_s is None else time.monotonic() + timeout_s
+        while True:
             self._check()
-        if isinstance(e, _Bad):
-            raise e.error
-        return e
+            left = None if deadline is None else max(deadline - time.monotonic(), 0.0)
+            try:
+                e = self._events.get(timeout=left)
+            except queue.Empty:
+                return None
+            if e is _CLOSED:
+                self._check()
+            if isinstance(e, _Bad):
+                if self.on_malformed is None:
+                    raise e.error
+                self.on_malformed(e.error)
+                continue
+            return e
 
     def events(self, timeout_s: float | None = None) -> Iterator[Event]:
         """Iterate over events; stops after ``timeout_s`` (s) without one."""
@@ -513,17 +525,20 @@ class Device:
     def telemetry(self, timeout_s: float | None = None) -> Telemetry | None:
         """The oldest unread telemetry line, or ``None`` after ``timeout_s`` (s)."""
         deadline = None if timeout_s is None else time.monotonic() + timeout_s
-        with self._tcond:
-            while not self._telemetry:
-                self._check()
-                left = None if deadline is None else deadline - time.monotonic()
-                if left is not None and left <= 0:
-                    return None
-                self._tcond.wait(left)
-            t = self._telemetry.popleft()
-        if isinstance(t, _Bad):
-            raise t.error
-        return t
+        while True:
+            with self._tcond:
+                while not self._telemetry:
+                    self._check()
+                    left = None if deadline is None else deadline - time.monotonic()
+                    if left is not None and left <= 0:
+                        return None
+                    self._tcond.wait(left)
+                t = self._telemetry.popleft()
+            if not isinstance(t, _Bad):
+                return t
+            if self.on_malformed is None:
+                raise t.error
+            self.on_malformed(t.error)
 
     def clear_telemetry(self) -> None:
         """Forget unread telemetry."""

@@ -192,6 +192,10 @@ def find_sketch(sketch_dir: str | Path) -> str:
     if len(inos) == 1:
         return inos[0]
     if not inos:
+        odd = sorted(p.name for p in d.iterdir() if p.suffix == ".ino")
+        if odd:  # a folder, a FIFO, a dangling link named *.ino
+            raise BuildError(f"sketch folder {d}: no .ino file in the folder ({', '.join(odd)}"
+                             f" {'is' if len(odd) == 1 else 'are'} not a regular file)")
         raise BuildError(f"sketch folder {d}: no .ino file in the folder")
     raise BuildError(f"sketch folder {d}: {len(inos)} .ino files and none named "
                      f"{d.resolve().name}.ino; name the main one like the folder")
