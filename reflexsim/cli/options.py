@@ -178,9 +178,11 @@ def common(p: argparse.ArgumentParser, *, board: bool = True, json: str | None =
 
 
 def png(path: str | Path) -> Path:
-    """``path`` with ``.png`` added when it has no suffix (what matplotlib would write)."""
+    """``path`` with ``.png`` added when it has no suffix (what matplotlib would write); a
+    folder stays as it is, for :func:`~reflexsim.cli.checks.check_writable` to refuse (not
+    ``DIR.png`` beside it)."""
     p = Path(path)
-    return p if p.suffix else p.with_suffix(".png")
+    return p if p.suffix or p.is_dir() else p.with_suffix(".png")
 
 
 def wrote(path: str | Path) -> None:

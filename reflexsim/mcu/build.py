@@ -197,8 +197,8 @@ def find_sketch(sketch_dir: str | Path) -> str:
             raise BuildError(f"sketch folder {d}: no .ino file in the folder ({', '.join(odd)}"
                              f" {'is' if len(odd) == 1 else 'are'} not a regular file)")
         raise BuildError(f"sketch folder {d}: no .ino file in the folder")
-    raise BuildError(f"sketch folder {d}: {len(inos)} .ino files and none named "
-                     f"{d.resolve().name}.ino; name the main one like the folder")
+    raise BuildError(f"sketch folder {d}: {len(inos)} .ino files ({', '.join(inos)}) and none "
+                     f"named {d.resolve().name}.ino; name the main one like the folder")
 
 
 def _sketch_files(sketch_dir: Path, board: BoardParams | None) -> tuple[str, dict[str, bytes]]:
