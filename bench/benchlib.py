@@ -203,8 +203,11 @@ def run_main(args: argparse.Namespace, columns: Sequence[str], summary_cols: Seq
         for flag, path in (("--out", args.out), ("--plot", args.plot),
                            ("--summary", args.summary)):
             if path:
+                parent = Path(path).parent
+                if parent.exists() and not parent.is_dir():  # "file.txt/out.csv"
+                    raise UserError(f"{flag} {path}: {parent} is a file, not a directory")
                 try:
-                    Path(path).parent.mkdir(parents=True, exist_ok=True)
+                    parent.mkdir(parents=True, exist_ok=True)
                 except OSError as exc:
                     raise UserError(f"{flag} {path}: cannot create its folder: "
                                     f"{exc.strerror or exc}") from None

@@ -146,3 +146,29 @@ def test_a_run_killed_outright_keeps_every_finished_row(tmp_path):
     assert len(rows) >= 3
     assert [int(r["trial"]) for r in rows] == list(range(1, len(rows) + 1))
     assert all(_complete(r) for r in rows)
+
+
+@pytest.mark.parametrize("flag", ["--out", "--summary", "--plot"])
+@pytest.mark.parametrize("kind,words", [("fifo", "not a regular file"),
+                                        ("folder", "is a directory"),
+                                        ("below_a_file", "is a file, not a directory"),
+                                        ("under_proc", "cannot write")])
+def test_an_output_that_cannot_be_a_file_is_refused_before_the_device(capsys, tmp_path, flag,
+                                                                      kind, words):
+    """Before (below a file): "cannot create its folder: File exists"."""
+    import os
+
+    (tmp_path / "afile").write_text("x")
+    os.mkfifo(tmp_path / "fifo")
+    bad = {"fifo": tmp_path / "fifo", "folder": tmp_path,
+           "below_a_file": tmp_path / "afile" / "x.csv", "under_proc": "/proc/x.csv"}[kind]
+    dev = FakeNano("good")
+    outputs = {"--out": str(tmp_path / "r.csv"), flag: str(bad)}
+    try:
+        rc = _script("measure_release").main(
+            ["--port", dev.url, "--no-progress", *(x for kv in outputs.items() for x in kv)])
+    finally:
+        dev.close()
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and flag in err and words in err, err
+    assert dev.grips == 0 and not (tmp_path / "r.csv").exists()
