@@ -104,3 +104,23 @@ def test_the_q_sense_input_keeps_its_level_across_resets(fw_cache):
     assert len(brain.resets_s) >= 40                           # 0.3 µs; a boot's read < 1 ms
     assert before and set(before) == {"q=0"}
     assert after and set(after) == {"q=1"}
+
+
+def test_serve_places_an_object_on_a_board_whose_mcu_has_reset(wdt_elf):
+    """``serve``: a new board session (an object placed) after the watchdog reset starts
+    from the undriven levels, not from the levels the pins had before the reset (nor from
+    their zeroed PORT bits)."""
+    from reflexsim.mcu.serve import SLICE_S, EmulatedNano, Scenario
+
+    n = EmulatedNano(BoardParams(), wdt_elf, Scenario(60.0, 25.0, 0.05))
+    while n.t_s < 0.03:  # set-up done, before the reset
+        n.advance(min(n.t_s + SLICE_S, 0.03))
+    assert (n.sim.pin_level("cmd1"), n.sim.pin_level("reset_n")) == (False, False)
+    n.place()
+    assert (n.sim.pin_level("cmd1"), n.sim.pin_level("reset_n")) == (False, False)
+    while n.t_s < 0.1:
+        n.advance(min(n.t_s + SLICE_S, 0.1))
+    assert n.brain.resets_s
+    n.place()
+    assert all(n.sim.pin_level(k) for k in ("cmd1", "cmd2", "reset_n"))
+    assert not [w for w in n.new_warnings() if "never makes" in w]
