@@ -90,6 +90,7 @@ struct rs_sim {
 	avr_io_t reset_io;
 	uint64_t resets[RS_RESET_CAP]; unsigned n_reset;
 	uint8_t ddr_ever[RS_NPORTS];  /* DDR bits the firmware ever set (a reset clears DDR) */
+	uint8_t host_driven[RS_NPORTS]; /* pins the host has driven (rs_set_pin): inputs */
 };
 
 static char g_log[RS_LOG_CAP];
@@ -221,7 +222,7 @@ static void rs_io_reset(avr_io_t *io)
 			if (!c->watched) continue;
 			avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ('B' + p), i);
 			if (!irq) continue;
-			if (c->stop) {
+			if (!(s->host_driven[p] >> i & 1)) {  /* an output of the firmware's */
 				s->level[p][i] = -1;
 				irq->flags |= IRQ_FLAG_INIT;
 			} else if (s->level[p][i] >= 0) {
@@ -382,6 +383,7 @@ int rs_port_state(rs_sim *s, int port, uint8_t *out3)
 void rs_set_pin(rs_sim *s, int port, int pin, int level)
 {
 	avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ('B' + port), pin);
+	s->host_driven[port] |= (uint8_t)(1u << pin);
 	s->external = 1;
 	avr_raise_irq(irq, level ? 1 : 0);
 	s->external = 0;

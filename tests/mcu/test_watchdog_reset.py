@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from reflexsim.mcu.build import build_firmware
-from reflexsim.mcu.cosim import SETUP_WINDOW_S, simulate_cosim
+from reflexsim.mcu.cosim import SETUP_WINDOW_S, replay_free_running, simulate_cosim
 from reflexsim.params import BoardParams
 from reflexsim.simulation import simulate
 
@@ -104,6 +104,14 @@ def test_the_q_sense_input_keeps_its_level_across_resets(fw_cache):
     assert len(brain.resets_s) >= 40                           # 0.3 µs; a boot's read < 1 ms
     assert before and set(before) == {"q=0"}
     assert after and set(after) == {"q=1"}
+    # The free-running replay of the recorded stimulus (the benchmarks' reference) resets
+    # at the same cycles and drives the same pins: the reset is the MCU's, not the host's.
+    m = replay_free_running(e, brain, p.scenario.duration_s)
+    assert [c / F_CPU for c in m.resets] == brain.resets_s
+    mine = [(c.cycle, c.pin, c.level) for c in brain.pin_log if not c.external]
+    assert [(c.cycle, c.pin, c.level) for c in m.pin_changes if not c.external] == mine
+    text = bytes(b.value for b in m.uart_out).decode("latin-1")
+    assert [ln.rstrip("\r") for ln in text.split("\n")[:-1]] == [ln for _, ln in brain.lines]
 
 
 def test_serve_places_an_object_on_a_board_whose_mcu_has_reset(wdt_elf):
