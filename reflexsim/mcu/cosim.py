@@ -268,12 +268,28 @@ class FirmwareBrain:
         return [f"the firmware read {names}, where nothing is connected (0 V); the thermistor "
                 f"divider is on A{self.adc_channel} (mcu.thermistor_adc)"]
 
+    def reset_warnings(self, count: bool = True) -> list[str]:
+        """A line if the MCU reset during the run (its watchdog, or another reset), naming
+        the first and, with ``count``, how many."""
+        if not self.resets_s:
+            return []
+        n = len(self.resets_s)
+        more = f" and {n - 1} more" if count and n > 1 else ""
+        return [f"the MCU reset at t = {self.resets_s[0]:.6f} s{more} (its watchdog, or "
+                "another reset): from each reset its pins were inputs and the board held "
+                f"its undriven levels ({self._undriven_text()}) until the firmware drove "
+                "them again"]
+
+    def _undriven_text(self) -> str:
+        return ", ".join(f"{k} {'high' if v else 'low'}" for k, v in self._undriven.items())
+
     def run_warnings(self) -> list[str]:
         """Everything that makes the run only partly meaningful: outputs never driven
         (:meth:`pin_map_warnings`), PWM simavr does not emulate, a UART at another baud
-        rate, a saturated ADC, an MCU stopped for good (:attr:`frozen`)."""
+        rate, a saturated ADC, an MCU reset during the run, an MCU stopped for good
+        (:attr:`frozen`, always last)."""
         out = self.pin_map_warnings() + self.timer_pwm_warnings() + self.uart_warnings() \
-            + self.adc_warnings() + self.adc_channel_warnings()
+            + self.adc_warnings() + self.adc_channel_warnings() + self.reset_warnings()
         if self.frozen is not None:
             out.append(self.frozen[1])
         return out

@@ -249,7 +249,7 @@ class EmulatedNano:
         stopped for good, and (after :data:`PIN_MAP_GRACE_S`) ``[mcu]`` outputs never made
         outputs (:meth:`~reflexsim.mcu.cosim.FirmwareBrain.run_warnings`)."""
         b = self.brain
-        lines = b.timer_pwm_warnings() + b.uart_warnings()
+        lines = b.timer_pwm_warnings() + b.uart_warnings() + b.reset_warnings(count=False)
         if b.frozen is not None:
             lines.append(b.frozen[1])
         if self.t_s >= PIN_MAP_GRACE_S:

@@ -71,6 +71,10 @@ def test_after_the_watchdog_reset_the_board_sees_undriven_pins(wdt_elf):
         assert not brain.mcu.is_output(pin) and brain.mcu.was_output(pin)
     # ... and the sketch did drive its pin map: no "never makes D5 an output" warning.
     assert not [w for w in brain.run_warnings() if "never makes" in w]
+    assert [w for w in brain.run_warnings() if w.startswith("the MCU reset")] == [
+        f"the MCU reset at t = {t_reset:.6f} s (its watchdog, or another reset): from each "
+        "reset its pins were inputs and the board held its undriven levels (cmd1 high, cmd2 "
+        "high, reset_n high) until the firmware drove them again"]
 
 
 def test_the_reset_rearms_the_reflex_which_then_releases_on_time(wdt_elf):
@@ -131,4 +135,21 @@ def test_serve_places_an_object_on_a_board_whose_mcu_has_reset(wdt_elf):
     assert n.brain.resets_s
     n.place()
     assert all(n.sim.pin_level(k) for k in ("cmd1", "cmd2", "reset_n"))
-    assert not [w for w in n.new_warnings() if "never makes" in w]
+    warned = n.new_warnings()
+    assert not [w for w in warned if "never makes" in w]
+    assert [w for w in warned if w.startswith("the MCU reset at t = 0.0642")], warned
+    assert n.new_warnings() == []  # each line once
+
+
+def test_race_cli_tells_of_the_reset(fw_cache, monkeypatch, capsys):
+    import json
+
+    from reflexsim.cli import main
+
+    monkeypatch.setenv("REFLEXSIM_CACHE", str(fw_cache))
+    assert main(["race", "--engine", "cosim", "--json", "--sketch",
+                 str(SKETCHES / "watchdog_qsense"), "--duration", "0.1"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    lines = [w for w in out["warnings"] if "the MCU reset at t = " in w]
+    # Both runs reset alike within 0.1 s (the object is not touched yet): one line.
+    assert len(lines) == 1 and " and 5 more (its watchdog" in lines[0], lines
