@@ -25,7 +25,7 @@ TRIAL_EVENTS = ((0, "grip", ""), (10_000, "reflex", ""), (30_000, "detect", " te
 
 #: What the device does from its ``bad_from``-th GRIP on.
 MISBEHAVIOURS = ("noise", "megaline", "bad_fields", "partial_then_silent", "silent",
-                 "disconnect")
+                 "disconnect", "inject")
 
 
 class FakeNano:
@@ -35,14 +35,17 @@ class FakeNano:
     ----------
     how : str
         One of :data:`MISBEHAVIOURS`, or ``"good"``.
+    inject : bytes
+        What ``"inject"`` sends (then CR LF) before each bad trial's detect.
     bad_from : int
         The GRIP (1-based) from which it misbehaves.
     seed : int
         Seed of the noise bytes.
     """
 
-    def __init__(self, how: str = "good", bad_from: int = 3, seed: int = 0) -> None:
-        self.how, self.bad_from = how, bad_from
+    def __init__(self, how: str = "good", bad_from: int = 3, seed: int = 0,
+                 inject: bytes = b"") -> None:
+        self.how, self.bad_from, self.inject = how, bad_from, inject
         self._rng = random.Random(seed)
         self._master, self._slave = os.openpty()
         self.url = os.ttyname(self._slave)
@@ -125,6 +128,8 @@ class FakeNano:
             self._send(b"EV 123 ope")
         elif self.how == "disconnect":  # the cable pulled: the pty's master side closes
             self.close()
+        elif self.how == "inject":  # given bytes, then a line end
+            self._send(self.inject + b"\r\n")
 
     def close(self) -> None:
         """Close the device's end (the host then reads EIO: the port went away)."""

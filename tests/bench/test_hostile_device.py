@@ -22,6 +22,8 @@ import threading
 import time
 
 import pytest
+from hypothesis import HealthCheck, example, given, settings
+from hypothesis import strategies as st
 
 from .conftest import BENCH, REPO
 from .fakenano import FakeNano
@@ -90,6 +92,28 @@ def test_garbled_lines_are_warnings_and_the_run_goes_on(capsys, tmp_path, how):
     summary = json.loads(out.with_suffix(".json").read_text())
     assert summary["malformed_lines"] >= (TRIALS - BAD_FROM + 1)
     assert "Traceback" not in err
+
+
+@settings(max_examples=15, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(junk=st.binary(max_size=200))
+@example(junk=b"EV 1 grip*00")                        # a wrong checksum on a real kind
+@example(junk=b"OK STATUS t=5 hot=1*" + b"\x00" * 3)  # a reply nobody asked for, broken
+@example(junk=b"\n" * 50 + b"\r" * 50)                # empty lines, bare CRs
+@example(junk=b"T 1 2 3 4 5 6")                       # telemetry without a checksum
+def test_any_bytes_mid_trial_are_warnings_and_the_run_goes_on(capsys, tmp_path_factory, junk):
+    """Any bytes (then a line end) before each bad trial's detect: exit 0 with every trial,
+    warned for what did not parse; never a hang or a traceback. A line that is a valid
+    event is taken as one (it may end the trial early), never an error."""
+    dev = FakeNano("inject", bad_from=BAD_FROM, inject=junk)
+    out = tmp_path_factory.mktemp("inject") / "release.csv"
+    rc, err = _measure(capsys, dev, out)
+    assert rc == 0, err
+    assert "Traceback" not in err and not [ln for ln in err.splitlines()
+                                           if ln.startswith("error:")]
+    rows = _rows(out)
+    assert [int(r["trial"]) for r in rows] == list(range(1, TRIALS + 1))
+    assert all(_complete(r) for r in rows[:BAD_FROM - 1])
 
 
 @pytest.mark.parametrize("how,message", [
