@@ -3,8 +3,9 @@ real serial line can do and the emulated Nano never does: noise, partial lines, 
 megabyte, silence, a pulled cable.
 
 It speaks just enough of ``firmware/reflex_gripper/PROTOCOL.md`` for
-``bench/measure_release.py`` (``PING``, ``STATUS``, ``GRIP`` and a trial's events, every line
-with its ``*HH`` checksum) and misbehaves as told from a given ``GRIP`` on. The logic under
+``bench/measure_release.py`` and ``bench/threshold_sweep.py`` (``PING``, ``STATUS``, ``GET``,
+``SET``, ``STREAM``, ``GRIP`` and a trial's events with a telemetry line before each, every
+line with its ``*HH`` checksum) and misbehaves as told from a given ``GRIP`` on. The logic under
 test is the host's (reflexsim.device and bench/), over a real pty opened by pyserial; the
 firmware's own protocol is tested against the real sketch in simavr elsewhere.
 """
@@ -50,6 +51,7 @@ class FakeNano:
         self._master, self._slave = os.openpty()
         self.url = os.ttyname(self._slave)
         self.grips = 0
+        self._seq = 0
         self._t_us = 1_000_000
         self._closed = False
         self._thread = threading.Thread(target=self._run, name="fakenano", daemon=True)
@@ -101,6 +103,10 @@ class FakeNano:
             self._line("OK GRIP")
             self.grips += 1
             self._trial()
+        elif cmd == "GET" and len(body.split()) == 2:
+            self._line(f"OK GET {body.split()[1]} 4000")
+        elif cmd in ("SET", "STREAM"):
+            self._line(f"OK {cmd} {' '.join(body.split()[1:])}")
         else:
             self._line(f"OK {cmd}")
 
@@ -109,6 +115,8 @@ class FakeNano:
         self._t_us += 200_000
         bad = self.how != "good" and self.grips >= self.bad_from
         for i, (dt, kind, fields) in enumerate(TRIAL_EVENTS):
+            self._seq += 1  # a telemetry line before each event (STREAM's, 1 kHz)
+            self._line(f"T {self._seq} {t0 + dt - 500} 680 {int(i >= 1)} 3990 0")
             if bad and i == 2:
                 self._misbehave()
                 if self.how in ("silent", "partial_then_silent", "disconnect"):
@@ -116,9 +124,9 @@ class FakeNano:
             self._line(f"EV {t0 + dt} {kind}{fields}")
 
     def _misbehave(self) -> None:
-        if self.how == "noise":  # binary noise, a line with a bad checksum, a bare CR
+        if self.how == "noise":  # binary noise, bad checksums (event, telemetry), a bare CR
             self._send(bytes(self._rng.randrange(256) for _ in range(300)) + b"\r\n")
-            self._send(b"EV 5 det\x00\xff*ZZ\r\n\r")
+            self._send(b"EV 5 det\x00\xff*ZZ\r\nT 9 x*00\r\n\r")
         elif self.how == "megaline":  # a megabyte without a newline, then one
             self._send(b"A" * (1 << 20) + b"\r\n")
         elif self.how == "bad_fields":  # good checksum, nonsense fields

@@ -70,6 +70,41 @@ def _measure(capsys, dev: FakeNano, out, *extra: str) -> tuple[int, str]:
     return result["rc"], capsys.readouterr().err
 
 
+def _sweep(capsys, dev: FakeNano, out) -> tuple[int, str]:
+    """threshold_sweep.py against ``dev``: one threshold, :data:`TRIALS` grips."""
+    result: dict = {}
+
+    def go():
+        try:
+            result["rc"] = _script("threshold_sweep").main(
+                ["--port", dev.url, "--thresholds", "40", "--trials", str(TRIALS), "--out",
+                 str(out), "--no-plot", "--no-progress", "--timeout", str(STEP_TIMEOUT_S)])
+        except BaseException as exc:  # noqa: BLE001 - reported by the test below
+            result["exc"] = exc
+
+    t = threading.Thread(target=go, daemon=True)
+    t.start()
+    t.join(RUN_CAP_S)
+    dev.close()
+    assert not t.is_alive(), f"threshold_sweep hung against a {dev.how!r} device"
+    assert "exc" not in result, repr(result.get("exc"))
+    return result["rc"], capsys.readouterr().err
+
+
+@pytest.mark.parametrize("how", ["noise", "megaline", "bad_fields"])
+def test_threshold_sweep_takes_garbled_lines_as_warnings(capsys, tmp_path, how):
+    dev = FakeNano(how, bad_from=BAD_FROM, seed=2)
+    out = tmp_path / "sweep.csv"
+    rc, err = _sweep(capsys, dev, out)
+    assert rc == 0, err
+    rows = _rows(out)
+    assert [int(r["trial"]) for r in rows] == list(range(1, TRIALS + 1))
+    assert all(r["detect_s"] and r["reflex_s"] for r in rows), rows
+    # The reflex's temperature comes from the telemetry line before its event (39.90 °C).
+    assert {float(r["reflex_temp_c"]) for r in rows} == {39.9}
+    assert any(ln.startswith("warning: malformed line") for ln in err.splitlines()), err
+
+
 def _complete(row: dict) -> bool:
     return all(row[k] != "" for k in ("reflex_s", "detect_s", "open_s", "release_s", "rearm_s"))
 
