@@ -51,7 +51,7 @@ from ..board import paper_board
 from ..engine import SimResult, Simulator, run
 from ..params import NANO_DIGITAL_PINS, BoardParams, McuParams
 from .build import build_firmware
-from .diagnose import UART_BAUD_TOLERANCE, timer_pwm_warnings, uart_warnings
+from .diagnose import UART_BAUD_TOLERANCE, reset_warnings, timer_pwm_warnings, uart_warnings
 from .schedule import adc_schedule
 from .shim import STOP_PIN, STOP_SAMPLE
 from .simavr import ADMUX_ADDR, FirmwareHalted, Mcu, PinChange, simavr_millivolts
@@ -269,19 +269,8 @@ class FirmwareBrain:
                 f"divider is on A{self.adc_channel} (mcu.thermistor_adc)"]
 
     def reset_warnings(self, count: bool = True) -> list[str]:
-        """A line if the MCU reset during the run (its watchdog, or another reset), naming
-        the first and, with ``count``, how many."""
-        if not self.resets_s:
-            return []
-        n = len(self.resets_s)
-        more = f" and {n - 1} more" if count and n > 1 else ""
-        return [f"the MCU reset at t = {self.resets_s[0]:.6f} s{more} (its watchdog, or "
-                "another reset): from each reset its pins were inputs and the board held "
-                f"its undriven levels ({self._undriven_text()}) until the firmware drove "
-                "them again"]
-
-    def _undriven_text(self) -> str:
-        return ", ".join(f"{k} {'high' if v else 'low'}" for k, v in self._undriven.items())
+        """:func:`~reflexsim.mcu.diagnose.reset_warnings` of this run."""
+        return reset_warnings(self.resets_s, self._undriven, count)
 
     def run_warnings(self) -> list[str]:
         """Everything that makes the run only partly meaningful: outputs never driven

@@ -1,5 +1,6 @@
 """What the firmware's registers say about a run's meaning: PWM simavr 1.6 does not emulate
-on a mapped pin, a UART at another baud rate than the board's ``[mcu] uart_baud``.
+on a mapped pin, a UART at another baud rate than the board's ``[mcu] uart_baud``; and an
+MCU that reset during the run.
 
 Each function reads the emulated MCU's registers (ATmega328P datasheet addresses) and returns
 one line per finding, for :meth:`reflexsim.mcu.cosim.FirmwareBrain.run_warnings`.
@@ -7,11 +8,11 @@ one line per finding, for :meth:`reflexsim.mcu.cosim.FirmwareBrain.run_warnings`
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 from .simavr import Mcu
 
-__all__ = ["UART_BAUD_TOLERANCE", "timer_pwm_warnings", "uart_warnings"]
+__all__ = ["UART_BAUD_TOLERANCE", "timer_pwm_warnings", "uart_warnings", "reset_warnings"]
 
 #: Relative baud-rate mismatch a UART link tolerates: the receiver samples each bit in its
 #: middle, so over a 10-bit frame the two clocks may drift apart by under half a bit (5 %).
@@ -60,3 +61,18 @@ def uart_warnings(mcu: Mcu, uart_baud: int) -> list[str]:
             f"{', U2X' if div == 8 else ''}), not mcu.uart_baud = {uart_baud}: a serial "
             "client at mcu.uart_baud cannot read it on a real Nano (set mcu.uart_baud or "
             "the sketch's Serial.begin)"]
+
+
+def reset_warnings(resets_s: Sequence[float], undriven: Mapping[str, bool],
+                   count: bool = True) -> list[str]:
+    """A line if the MCU reset during a run (its watchdog, or another reset), naming the
+    first reset's time (s, ``resets_s``), with ``count`` how many more, and the board's
+    undriven input levels (``undriven``) it held from each until the firmware drove them."""
+    if not resets_s:
+        return []
+    n = len(resets_s)
+    more = f" and {n - 1} more" if count and n > 1 else ""
+    levels = ", ".join(f"{k} {'high' if v else 'low'}" for k, v in undriven.items())
+    return [f"the MCU reset at t = {resets_s[0]:.6f} s{more} (its watchdog, or another "
+            "reset): from each reset its pins were inputs and the board held its undriven "
+            f"levels ({levels}) until the firmware drove them again"]
