@@ -67,6 +67,7 @@ import math  # noqa: E402  (the declaration follows the physics)
 import numpy as np  # noqa: E402
 
 from ..hybrid import Guard, Part, Port, Threshold, affine, down, up  # noqa: E402
+from .hbridge import segment_at  # noqa: E402
 from .motor import motor_flow  # noqa: E402
 
 #: Flows a gripper drive keeps, one per mode it met (modes recur: forward and brake under a
@@ -158,6 +159,10 @@ class GripperDrive(Part):
         self.held: str | None = "closed"
         self.elec = "source"
         self.v_src = self.r_series = math.nan
+        #: The source's affine pieces in the current and the one in force (a source that is
+        #: one piece has no bounds; a brake whose diode can conduct has three).
+        self.segments: tuple = ((-math.inf, math.inf, math.nan, math.nan),)
+        self.segment = 0
         self._guards: dict[tuple, tuple[Guard, ...]] = {}
         self._flows: dict[tuple, object] = {}  # modes recur (PWM): one flow each
 
@@ -167,8 +172,15 @@ class GripperDrive(Part):
 
     def initial_state(self):
         """At rest on the object, in the mode of the bridge's initial drive."""
-        _, self.v_src, self.r_series, _ = self.io["drive"]
+        segments = self.io["drive"][4]
+        self._enter(segments, segment_at(segments, 0.0))
         return {"motor": np.zeros(3)}
+
+    def _enter(self, segments: tuple, k: int) -> None:
+        """Source mode on piece ``k`` of ``segments``."""
+        self.elec = "source"
+        self.segments, self.segment = segments, k
+        _, _, self.v_src, self.r_series = segments[k]
 
     def flow(self, state, s, x):
         """The affine flow of the mode."""
@@ -183,13 +195,22 @@ class GripperDrive(Part):
         return f
 
     def guards(self, on):
-        """Current zero (clamp), speed zero, stops, release, break-away, by mode."""
+        """Current zero (clamp), the source's piece bounds, speed zero, stops, release,
+        break-away, by mode."""
+        lo, hi = self._bounds()
         key = (self.elec == "clamp" and (self.v_src < 0), self.elec == "clamp",
-               self.direction, self.held, self.object_present)
+               self.direction, self.held, self.object_present, lo, hi)
         g = self._guards.get(key)
         if g is None:
             g = self._guards[key] = self._make_guards()
         return g
+
+    def _bounds(self) -> tuple[float, float]:
+        """Current range (A) of the source's piece in force (unbounded off the source)."""
+        if self.elec != "source":
+            return -math.inf, math.inf
+        lo, hi, _, _ = self.segments[self.segment]
+        return lo, hi
 
     def _make_guards(self) -> tuple[Guard, ...]:
         k = self.p.k_v_s_per_rad
@@ -198,6 +219,13 @@ class GripperDrive(Part):
         if self.elec == "clamp":
             out.append(Guard(Threshold("motor.current_zero", "motor", (1.0, 0.0, 0.0), 0.0,
                                        -1 if self.v_src < 0 else 1), self._current_zero))
+        lo, hi = self._bounds()
+        if hi < math.inf:
+            out.append(up("motor.source_piece_up", "motor", hi, self._piece_up,
+                          (1.0, 0.0, 0.0)))
+        if lo > -math.inf:
+            out.append(down("motor.source_piece_down", "motor", lo, self._piece_down,
+                            (1.0, 0.0, 0.0)))
         if self.direction == 0:
             if self.held in ("stuck", "closed"):
                 out.append(up("motor.breakaway_pos", "motor", ts, self._breakaway_pos,
@@ -223,7 +251,7 @@ class GripperDrive(Part):
 
     # ------------------------------------------------------------------ transitions
     def _drive(self, s, drive: tuple) -> None:
-        state, v_src, r_series, v_clamp = drive
+        state, v_src, r_series, v_clamp, segments = drive
         i_now = float(s.value("motor")[0])
         if state == "coast":
             if i_now == 0.0:
@@ -233,8 +261,17 @@ class GripperDrive(Part):
                 self.v_src = -math.copysign(v_clamp, i_now)
                 self.r_series = 0.0
         else:
-            self.elec = "source"
-            self.v_src, self.r_series = v_src, r_series
+            self._enter(segments, segment_at(segments, i_now))
+        s.reanchor("motor")
+
+    def _piece_up(self, s) -> None:
+        """The current passes the top of its piece (a brake diode turns on, or off)."""
+        self._enter(self.segments, self.segment + 1)
+        s.reanchor("motor")
+
+    def _piece_down(self, s) -> None:
+        """The current passes the bottom of its piece."""
+        self._enter(self.segments, self.segment - 1)
         s.reanchor("motor")
 
     def _current_zero(self, s) -> None:

@@ -15,17 +15,28 @@ Bridge truth table (DRV8871 datasheet, Table "H-bridge control"): 10 forward, 01
   total drop 1.8–3.2 V at 1 A; defaults 1.2 V + 1.0 Ω ⇒ 2.2 V at 1 A); supply up to 46 V.
   The constant part of the drop opposes the driven direction (the current flows that way
   whenever the bridge drives).
+
+Brake (both low sides on, each half the switch resistance ``r/2``): the winding current
+returns through both low sides, up through one of them. Beside that switch sits a free-wheel
+diode (cathode to the output): once the switch's drop ``|i| r/2`` reaches the diode's
+``v_diode_v`` the diode conducts and clamps that half at ``v_diode_v``. The brake is then a
+piecewise-affine source in the current, :func:`drive_segments`: ``(0, r)`` while
+``|i| ≤ i_d = 2 v_d / r`` (:func:`brake_diode_current_a`), ``(∓v_d, r/2)`` beyond (continuous
+at ``±i_d``, where both give ``2 v_d``). An ideal diode (no series resistance): the part's
+one forward drop, as in coast.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Literal
 
 from ..validation import check_fields, choice, flag, param
 
 __all__ = ["HBridgeParams", "BridgeState", "override_mux", "bridge_state", "drive_source",
-           "SUPPLY_RANGE_V"]
+           "SUPPLY_RANGE_V", "Segment", "brake_diode_current_a", "drive_segments",
+           "segment_at"]
 
 BridgeState = Literal["forward", "reverse", "coast", "brake"]
 DriverStyle = Literal["mosfet", "l298"]
@@ -93,6 +104,65 @@ def drive_source(state: BridgeState, supply_v: float, p: HBridgeParams) -> tuple
     return sign * (supply_v - p.v_sat_v), p.r_sat_ohm
 
 
+#: One affine piece of a bridge's source: ``(i_lo, i_hi, v_src, r_series)``: for winding
+#: currents ``i_lo ≤ i ≤ i_hi`` (A) the bridge presents ``v_src − r_series · i`` (V, Ω).
+Segment = tuple[float, float, float, float]
+
+
+def brake_diode_current_a(p: HBridgeParams) -> float:
+    """Winding current (A, magnitude) at which the brake's free-wheel diode starts to conduct
+    beside the low side the current flows up through: ``2 v_diode / r`` (``r`` the two low
+    sides together); ``inf`` for an ideal switch (``r = 0``: it never drops), ``0`` for a
+    zero-drop diode (it conducts at once)."""
+    _, r = drive_source("brake", 0.0, p)
+    if r <= 0.0:
+        return math.inf
+    return 2.0 * p.v_diode_v / r
+
+
+def drive_segments(state: BridgeState, supply_v: float, p: HBridgeParams,
+                   ) -> tuple[Segment, ...]:
+    """The bridge's source in ``state`` as affine pieces of the winding current, ordered by
+    current and covering all of it (a driven state is one piece, :func:`drive_source`; the
+    brake has three once its diode can conduct, see the module notes).
+
+    Parameters
+    ----------
+    state : {"forward", "reverse", "brake"}
+    supply_v : float
+        Bridge supply (V).
+    p : HBridgeParams
+
+    Returns
+    -------
+    tuple of Segment
+        ``(i_lo, i_hi, v_src, r_series)`` (A, A, V, Ω), contiguous from ``-inf`` to ``inf``.
+    """
+    v, r = drive_source(state, supply_v, p)
+    if state != "brake":
+        return ((-math.inf, math.inf, v, r),)
+    i_d = brake_diode_current_a(p)
+    if math.isinf(i_d):
+        return ((-math.inf, math.inf, v, r),)
+    vd = p.v_diode_v
+    if i_d == 0.0:
+        # a zero-drop diode shorts the switch whenever it carries current: one half remains
+        return ((-math.inf, math.inf, 0.0, 0.5 * r),)
+    return ((-math.inf, -i_d, vd, 0.5 * r), (-i_d, i_d, v, r), (i_d, math.inf, -vd, 0.5 * r))
+
+
+def segment_at(segments: tuple[Segment, ...], i_a: float) -> int:
+    """Index of the piece of ``segments`` whose range holds the current ``i_a`` (A); on a
+    boundary, the piece that holds zero current (the diode off: it turns on past it)."""
+    hits = [k for k, (lo, hi, _, _) in enumerate(segments) if lo <= i_a <= hi]
+    if not hits:
+        raise ValueError(f"current {i_a!r} A outside the bridge's pieces")
+    for k in hits:
+        if segments[k][0] <= 0.0 <= segments[k][1]:
+            return k
+    return hits[0]
+
+
 # ---------------------------------------------------------------------- hybrid declaration
 from ..hybrid import Part, Port  # noqa: E402  (the declaration follows the physics)
 
@@ -110,8 +180,9 @@ class OverrideBridge(Part):
 
     Ports: ``cmd1``, ``cmd2`` (level in: the MCU's commands); ``q``, ``qbar`` (level in: the
     reflex); ``temp`` (continuous in: the bead, reported with ``reflex.fired``, the pain
-    label); ``drive`` (value out: ``(state, v_src, r_series, v_clamp)``, the bridge state,
-    its Thevenin source and the diode clamp voltage when coasting).
+    label); ``drive`` (value out: ``(state, v_src, r_series, v_clamp, segments)``, the bridge
+    state, its Thevenin source near zero current, the diode clamp voltage when coasting, and
+    the source as affine pieces of the current, :func:`drive_segments`; ``None`` in coast).
     """
 
     signals = (("cmd1", "1"), ("cmd2", "1"), ("in1", "1"), ("in2", "1"))
@@ -145,9 +216,9 @@ class OverrideBridge(Part):
     def _drive_of(self, state: BridgeState) -> tuple:
         v_clamp = self.motor_v + 2.0 * self.p.v_diode_v
         if state == "coast":
-            return (state, None, None, v_clamp)
+            return (state, None, None, v_clamp, None)
         v_src, r_series = drive_source(state, self.motor_v, self.p)
-        return (state, v_src, r_series, v_clamp)
+        return (state, v_src, r_series, v_clamp, drive_segments(state, self.motor_v, self.p))
 
     def _q(self, s, q: bool) -> None:
         if self.p.override_enabled and q != self.override_active:

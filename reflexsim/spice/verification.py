@@ -361,7 +361,9 @@ def _bridge_reference(board: BoardParams, t: np.ndarray, stim: dict) -> np.ndarr
             v = -math.copysign(vm + 2 * hp.v_diode_v, i[k - 1])
             r = r_l
         else:
-            v, r = hbb.drive_source(st, vm, hp)
+            # the brake is piecewise affine in the current (its diode), driven states one piece
+            pieces = hbb.drive_segments(st, vm, hp)
+            _, _, v, r = pieces[hbb.segment_at(pieces, i[k - 1])]
             r = r + r_l
         i_inf = v / r
         nxt = i_inf + (i[k - 1] - i_inf) * math.exp(-dt * r / l_h)
