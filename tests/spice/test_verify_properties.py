@@ -20,6 +20,12 @@ from reflexsim.spice.verification import run_verification
 
 pytestmark = pytest.mark.slow
 
+#: Lowest winding resistance drawn (ohm): at 30 V a 2 ohm motor stalls at about 12 A, four
+#: times the L298's 3 A non-repetitive peak and three times the DRV8871's 3.6 A current
+#: limit, so no bridge of either style drives a lower one; the brake's diode conducts from
+#: about 5 ohm (L298) and 20 ohm (DRV8871) at 30 V, well inside the range.
+ROHM_FLOOR = 2.0
+
 #: The lead's report: a 47 kOhm bead whose Beta form never trips at 80 degC.
 LEAD_CASE = {"comparator.pot_ratio": 0.7, "thermistor.r25_ohm": 47e3,
              "scenario.object_temp_c": 80.0, "timer555.c_timing_f": 2.2e-6}
@@ -56,7 +62,8 @@ def boards(draw):
         "fet.rds_on_ref_ohm": draw(st.floats(0.5, 5.0)),
         "fet.pullup_ohm": 10 ** draw(st.floats(3.0, 5.0)),
         "fet.load_c_f": 10 ** draw(st.floats(-11.0, -9.5)),
-        "motor.r_ohm": draw(st.floats(5.0, 40.0)),
+        # log-uniform from 2 ohm (ROHM_FLOOR), where the brake's diode conducts on either style
+        "motor.r_ohm": 10 ** draw(st.floats(math.log10(ROHM_FLOOR), math.log10(40.0))),
         "motor.l_h": 10 ** draw(st.floats(-3.5, -2.5)),
         "motor.k_v_s_per_rad": draw(st.floats(0.002, 0.006)),
         "motor.gear_ratio": draw(st.floats(30.0, 150.0)),
@@ -70,20 +77,16 @@ def boards(draw):
     except ParameterError:
         assume(False)
         raise  # unreachable: assume(False) raises
-    assume(_brake_below_diode(board))
     return board
 
 
-def _brake_below_diode(board: BoardParams) -> bool:
-    """The braking switch's drop stays below the free-wheel diode's forward voltage (20 mV
-    margin: the netlist's diode is smoothed over 1 mV) at the largest current the bridge
-    can carry. Above it the netlist's diode conducts beside the switch, which the engine's
-    brake (a pure resistance) does not model: a known difference of the two models, pinned
-    by :func:`test_known_gap_the_engine_brake_has_no_diode`."""
+def _brake_above_diode(board: BoardParams) -> bool:
+    """The braking switch's drop passes the free-wheel diode's forward voltage at the
+    largest current the bridge can carry: the diode conducts beside the switch."""
     hp, mp = board.hbridge, board.motor
     r_sw = hp.r_on_ohm if hp.style == "mosfet" else hp.r_sat_ohm
     i_max = board.supply.motor_v / (mp.r_ohm + r_sw)
-    return i_max * r_sw / 2.0 < hp.v_diode_v - 0.02
+    return i_max * r_sw / 2.0 > hp.v_diode_v
 
 
 def _assert_verified(report) -> None:
@@ -128,17 +131,23 @@ def test_the_lead_case_reports_the_non_trip_with_both_sides():
     _assert_verified(report)
 
 
-@pytest.mark.xfail(strict=True, reason="known gap: in brake the engine's bridge is a pure "
-                   "resistance; the netlist's free-wheel diode conducts beside the switch once "
-                   "i * r / 2 exceeds v_diode (open: hbridge.py brake)")
-def test_known_gap_the_engine_brake_has_no_diode():
-    """Found by the property test: a 5.5 ohm motor at 30 V on the L298 brakes ~3 A, whose
-    0.5 ohm half-bridge drop passes the 0.8 V diode; the PWM mean current then differs by
-    ~0.8 % (tolerance 0.1 %). Strict: it fails loudly once the engine models the diode."""
+@pytest.mark.parametrize("values", [
+    # found by the property test: a 5.5 ohm motor at 30 V on the L298 brakes ~3 A, whose
+    # 0.5 ohm half-bridge drop passes the 0.8 V diode (was 0.8 % off, tolerance 0.1 %)
+    {"hbridge.style": "l298", "supply.motor_v": 30.0, "motor.r_ohm": 5.5, "motor.l_h": 1.5e-3},
+    # the issue's case: 8 ohm on the DRV8871 at 30 V (was 2.15e-3, tolerance 1e-3)
+    {"motor.r_ohm": 8.0, "motor.gear_ratio": 50.0, "timer555.supply_v": 12.0},
+])
+def test_the_brake_follows_the_diode(values):
+    """Where the brake's diode conducts beside the switch, the behavioural bridge follows it
+    (the pieces of :func:`reflexsim.blocks.hbridge.drive_segments`): the PWM mean current
+    and every bridge check agree with ngspice on both styles."""
     from reflexsim.spice.verification import _hbridge
 
-    board = _board({"hbridge.style": "l298", "supply.motor_v": 30.0, "motor.r_ohm": 5.5,
-                    "motor.l_h": 1.5e-3})
-    assert not _brake_below_diode(board)
+    board = _board(values)
+    assert _brake_above_diode(board)
     checks, _ = _hbridge(board)
-    assert all(c.passed for c in checks)
+    assert len(checks) == 8
+    bad = [f"{c.metric}: {c.error:.3g} (tolerance {c.tolerance:g})" for c in checks
+           if not c.passed]
+    assert bad == []
