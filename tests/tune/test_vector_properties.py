@@ -57,3 +57,30 @@ def test_vector_matches_engine_on_random_boards(values):
     for key, t_ref in ref.items():
         np.testing.assert_allclose(vec[key][0], t_ref, rtol=TIME_REL_TOL, atol=0,
                                    err_msg=key)
+
+
+#: Lowest winding resistance drawn (ohm), as in tests/spice/test_verify_properties.py: at
+#: 30 V a 2 ohm motor stalls at about 12 A, beyond either bridge style's peak rating; from
+#: about 5 ohm (L298) and 20 ohm (DRV8871) the brake's free-wheel diode conducts.
+ROHM_FLOOR = 2.0
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(style=st.sampled_from(["mosfet", "l298"]),
+       r_ohm=st.floats(ROHM_FLOOR, 16.0), motor_v=st.floats(12.0, 30.0),
+       object_temp_c=st.floats(50.0, 90.0))
+def test_vector_matches_engine_on_low_ohm_motors(style, r_ohm, motor_v, object_temp_c):
+    """Low-ohm motors on either bridge, where the engine's brake follows its diode: the
+    vectorised reflex path still gives the engine's event times (the reflex drives the
+    bridge forward from rest, so no brake comes before the release)."""
+    b = with_value(with_value(BOARD, "motor.r_ohm", r_ohm), "supply.motor_v", motor_v)
+    b = with_value(with_value(b, "hbridge.style", style), "scenario.object_temp_c",
+                   object_temp_c)
+    ev = simulate(b, brain=False, record=False).events
+    ref = {k: (np.nan if ev.first(kind) is None else ev.first(kind).t_s)
+           for k, kind in EVENTS.items()}
+    assume(np.isfinite(ref["t_release_s"]))
+    vec = reflex_batch(b, brain=False)
+    for key, t_ref in ref.items():
+        np.testing.assert_allclose(vec[key][0], t_ref, rtol=TIME_REL_TOL, atol=0,
+                                   err_msg=key)
