@@ -390,9 +390,12 @@ def _hbridge(board: BoardParams):
         checks.append(_rel("hbridge", f"{style}: override current into the winding (A)", ref,
                            i_b, i_ref, "hbridge.current", TOL))
         # coast: after the bridge's propagation delay the current returns through two diodes
-        # against the supply until it is zero
+        # against the supply until it is zero. From the reference's own settled current: the
+        # drive current's error is the row above's, and a coast from the model's current
+        # would count it twice (an L298 into 9 ohm: the drop law's 3.9 % lower current alone
+        # shortens the coast by 2.9 %, the coast law itself is 2.5 % short).
         v_cl = vs + 2.0 * hp.v_diode_v
-        t_coast_b = hp.t_prop_s + mp.l_h / mp.r_ohm * math.log(1.0 + mp.r_ohm * i_b / v_cl)
+        t_coast_b = hp.t_prop_s + mp.l_h / mp.r_ohm * math.log(1.0 + mp.r_ohm * i_ref / v_cl)
         checks.append(_rel("hbridge", f"{style}: coast command to zero current (s)", ref,
                            t_coast_b, t_coast_ref, "hbridge.coast", TOL))
         # the bridge's drop at about 1 A (the datasheets' test current): 30 V into 27.5 ohm

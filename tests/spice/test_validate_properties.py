@@ -14,6 +14,12 @@ from reflexsim.params import BoardParams, ParameterError, check_runnable, with_v
 from reflexsim.spice.checks import status_of
 from reflexsim.spice.validate import REFERENCE_PARTS, run_validation
 
+#: Largest override current drawn (A): the L298's DC rating per channel (2 A; its 2.5 A and
+#: 3 A hold for 10 ms and 100 us on-times, and the override lasts the 555's ~0.24 s pulse).
+#: The references are the parts within their ratings: a lower winding resistance at the
+#: drawn supply would stall above it (the 2.8 A case below is pinned on its own).
+I_DC_A = 2.0
+
 
 @st.composite
 def boards(draw):
@@ -21,8 +27,9 @@ def boards(draw):
     v = {
         "hbridge.style": draw(st.sampled_from(["mosfet", "l298"])),
         "supply.motor_v": draw(st.floats(12.0, 36.0)),
-        # above 12 ohm: the L298's coast time is marginal below (KNOWN_L298_COAST)
-        "motor.r_ohm": draw(st.floats(12.0, 40.0)),
+        # down to the load whose stall current is the L298's DC rating (I_DC_A, assumed
+        # below); 6 ohm is that load at the lowest supply drawn
+        "motor.r_ohm": draw(st.floats(12.0 / I_DC_A, 40.0)),
         "motor.l_h": 10 ** draw(st.floats(-3.5, -2.5)),
         "timer555.r_timing_ohm": 10 ** draw(st.floats(4.0, 6.0)),
         "timer555.c_timing_f": 10 ** draw(st.floats(-7.0, -5.5)),
@@ -36,6 +43,7 @@ def boards(draw):
         "thermistor.beta_k": draw(st.floats(3000.0, 4500.0)),
         "motor.gear_ratio": draw(st.floats(30.0, 150.0)),
     }
+    assume(v["supply.motor_v"] / v["motor.r_ohm"] <= I_DC_A)
     board = BoardParams()
     try:
         for name, x in v.items():
@@ -78,18 +86,49 @@ def test_the_device_555_does_not_ring_at_an_unlucky_rc(r, c):
     assert abs(width / (1.0986 * r * c) - 1.0) < 0.03
 
 
-#: Found by the property test: a 9 ohm motor at 27.8 V on the L298 coasts to zero 5.25 %
-#: sooner in the model than in the discrete bridge (tolerance 5 %): a fixed turn-off delay
-#: of the saturated Darlingtons weighs more on a shorter coast (not confirmed; open).
+#: Found by the property test: a 9 ohm motor at 27.8 V on the L298 coasted to zero 5.25 %
+#: sooner in the model than in the discrete bridge (tolerance 5 %). Not a turn-off delay
+#: alone: 2.9 % of it was the drive current's own error (the L298 drop law gives 3.9 % less
+#: current than the discrete bridge at 2.8 A, within the current row's 5 %), counted again
+#: because the model's coast started from the model's current; from the reference's
+#: current the coast law is 2.5 % short (the discrete L298's outputs swing ~2.4 us after
+#: the input, the model's propagation delay is 1 us).
 KNOWN_L298_COAST = {"hbridge.style": "l298", "supply.motor_v": 27.81695846645185,
                     "motor.r_ohm": 9.0, "motor.l_h": 0.0004959721576638659}
 
 
-@pytest.mark.xfail(strict=True, reason="known limit: the L298 coast check is marginal at "
-                   "low-ohm loads (a fixed Darlington turn-off delay, not confirmed; open)")
-def test_known_limit_l298_coast_at_a_low_ohm_load():
+def test_l298_coast_at_a_low_ohm_load():
     board = BoardParams()
     for name, x in KNOWN_L298_COAST.items():
         board = with_value(board, name, x)
     report = run_validation(board, parts=["hbridge"])
     assert report.all_pass
+    rows = {c.metric: c for c in report.checks}
+    coast = rows["l298: coast command to zero current (s)"]
+    # the coast law alone: well inside the tolerance now, and still shorter than the device
+    assert -3.0 < coast.error < 0.0
+    assert status_of(rows["l298: override current into the winding (A)"]) == "pass"
+
+
+#: Found while widening the draws (both inside the old 12-40 ohm range too, missed by its
+#: two examples; open, for the lead to route): (a) a short coast, 36 V into 18 ohm and
+#: 0.32 mH (a 12 us coast): the fixed switching-time differences weigh ~0.7 us each way (the
+#: discrete MOSFET bridge's ideal drivers switch ~0.8 us after the input, sooner than the
+#: model's 1 us propagation delay: +5.75 %; the discrete L298 sinks off ~0.6 us, sources
+#: off ~2.4 us after it: -5.12 %); (b) the L298 at 12 V into 35 ohm (0.34 A): the drop law
+#: fitted at 1 A gives 1.54 V where the Darlingtons drop ~2 V: +5.9 % current at 12 V, where
+#: the current row's 5 % (a 0.7 V drop error against 28 V) no longer covers 0.5 V.
+KNOWN_OPEN = {
+    "short coast": {"supply.motor_v": 36.0, "motor.r_ohm": 18.0, "motor.l_h": 3.16e-4},
+    "l298 current at 12 V": {"supply.motor_v": 12.0, "motor.r_ohm": 35.0, "motor.l_h": 1e-3},
+}
+
+
+@pytest.mark.xfail(strict=True, reason="known limits, open: short coasts (fixed switching "
+                   "times) and the L298 drop law at low current and low supply")
+@pytest.mark.parametrize("case", sorted(KNOWN_OPEN))
+def test_known_open_bridge_limits(case):
+    board = BoardParams()
+    for name, x in KNOWN_OPEN[case].items():
+        board = with_value(board, name, x)
+    assert run_validation(board, parts=["hbridge"]).all_pass
