@@ -35,6 +35,9 @@ A variant without a release time gets NaN and a reason code in ``nan_reason``
 (:data:`NAN_REASONS`): it never trips, the override is disabled, the motor cannot break away,
 the override ends before the fingers clear, or the release comes after
 ``scenario.duration_s``.
+
+The reflex drives the bridge forward from rest, so no brake (nor its free-wheel diode, see
+:func:`reflexsim.blocks.hbridge.drive_segments`) comes before the release.
 """
 
 from __future__ import annotations

@@ -117,8 +117,9 @@ class ObjectContact(Part):
 
 class GripperDrive(Part):
     """The gear motor driving the fingers: ``[i, ω, θ]`` per electrical mode (source, diode
-    clamp, open) and mechanical mode (moving either way, stuck by static friction, against
-    a stop), with the release of the object.
+    clamp, open; a source given in affine pieces of the current, as the bridge's brake with
+    its diode, switches piece at guards on the current) and mechanical mode (moving either
+    way, stuck by static friction, against a stop), with the release of the object.
 
     Parameters
     ----------
