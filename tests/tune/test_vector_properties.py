@@ -59,9 +59,9 @@ def test_vector_matches_engine_on_random_boards(values):
                                    err_msg=key)
 
 
-#: Lowest winding resistance drawn (ohm), as in tests/spice/test_verify_properties.py: at
-#: 30 V a 2 ohm motor stalls at about 12 A, beyond either bridge style's peak rating; from
-#: about 5 ohm (L298) and 20 ohm (DRV8871) the brake's free-wheel diode conducts.
+#: Lowest winding resistance drawn (ohm): a 2 ohm motor at 30 V stalls at about 12 A, far
+#: beyond either bridge style's peak rating; from about 5 ohm (L298) and 20 ohm (DRV8871) the
+#: brake's free-wheel diode conducts (both sides here solve the same equations).
 ROHM_FLOOR = 2.0
 
 
