@@ -28,6 +28,7 @@ from ..blocks import motor as motb
 from ..blocks import thermal as thb
 from ..blocks import thermistor as ntcb
 from ..blocks import timer555 as t555
+from ..errors import SpiceError
 from ..params import BoardParams
 from . import run_netlist
 from .board_check import (
@@ -438,8 +439,15 @@ def _edge_grid(span: float, tau_e: float) -> np.ndarray:
     return np.unique(np.concatenate((even, geo)))
 
 
+#: Phases of motion and rest the braked motor reference follows at most (an underdamped
+#: winding turns the shaft back a few times before it sticks).
+MOTOR_REFERENCE_PHASES = 200
+
+
 def _motor_reference(board: BoardParams, t_on: float, t_off: float, t_stop: float):
-    """Behavioural motor: drive, then brake until the shaft stops (then it sticks), exactly."""
+    """Behavioural motor, exactly: driven (after it breaks away), then braked, its shaft
+    coming to rest and, while the winding's torque passes the Coulomb friction, turning on
+    or back."""
     from scipy.optimize import brentq
 
     mp, gp = board.motor, board.gripper
@@ -471,27 +479,44 @@ def _motor_reference(board: BoardParams, t_on: float, t_off: float, t_stop: floa
     path = _affine_path(a, b, x_b, dt)
     ts.append(t_on + t_break + dt)
     xs.append(path)
-    a, b = motb.motor_flow("source", 0.0, r_s, 1, jt, tc, mp)
-    x_off = path[-1]
+    # Braked: the speed reaches zero, where the winding's torque k i either passes the
+    # friction (an underdamped winding: the shaft turns back) or not (it sticks); at rest it
+    # breaks away again once k i passes the friction.
+    k, tau_e = mp.k_v_s_per_rad, mp.l_h / (mp.r_ohm + r_s)
+    x, d, t = path[-1].copy(), 1 if t_break < drive else 0, 0.0
     horizon = t_stop - t_off
 
-    def omega(d: float) -> float:
-        return float(_affine_path(a, b, x_off, np.array([d]))[0, 1])
+    def margin(x0: np.ndarray, d: int, a, b, dt: np.ndarray) -> np.ndarray:
+        p = _affine_path(a, b, x0, dt)
+        return d * p[:, 1] if d else tc - np.abs(k * p[:, 0])
 
-    t_stick = horizon
-    if omega(horizon) < 0.0:
-        t_stick = brentq(omega, 0.0, horizon, xtol=1e-12)
-    dt = _edge_grid(t_stick, mp.l_h / (mp.r_ohm + r_s))
-    path = _affine_path(a, b, x_off, dt)
-    ts.append(t_off + dt)
-    xs.append(path)
-    if t_stick < horizon:
-        a0, b0 = motb.motor_flow("source", 0.0, r_s, 0, jt, tc, mp)
-        x0 = path[-1].copy()
-        x0[1] = 0.0
-        dt = _edge_grid(horizon - t_stick, mp.l_h / (mp.r_ohm + r_s))
-        ts.append(t_off + t_stick + dt)
-        xs.append(_affine_path(a0, b0, x0, dt))
+    for _ in range(MOTOR_REFERENCE_PHASES):
+        a, b = motb.motor_flow("source", 0.0, r_s, d, jt, tc, mp)
+        dt = _edge_grid(horizon - t, tau_e)
+        g = margin(x, d, a, b, dt)
+        hit = np.flatnonzero(g[1:] <= 0.0)
+        if hit.size == 0:
+            ts.append(t_off + t + dt)
+            xs.append(_affine_path(a, b, x, dt))
+            break
+        j = int(hit[0]) + 1
+        root = brentq(lambda u, x=x, d=d, a=a, b=b: float(margin(x, d, a, b,
+                                                                np.array([u]))[0]),
+                      dt[j - 1], dt[j], xtol=1e-12)
+        seg = np.append(dt[dt < root], root)
+        p = _affine_path(a, b, x, seg)
+        ts.append(t_off + t + seg)
+        xs.append(p)
+        x, t = p[-1].copy(), t + root
+        torque = k * x[0]
+        if d:
+            x[1] = 0.0
+            d = int(np.sign(torque)) if abs(torque) > tc else 0
+        else:
+            d = int(np.sign(torque))
+    else:
+        raise SpiceError(f"the motor reference changed between motion and rest more than "
+                         f"{MOTOR_REFERENCE_PHASES} times while braked")
     return np.concatenate(ts), np.concatenate(xs).T
 
 

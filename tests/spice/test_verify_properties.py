@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pytest
 from hypothesis import HealthCheck, Phase, assume, given, settings
 from hypothesis import strategies as st
@@ -24,9 +25,14 @@ pytestmark = pytest.mark.slow
 #: stalls at 5.5 A, 1.5 times the DRV8871's 3.6 A current limit (the L298 peaks at 3 A), so
 #: below it the bridge's own current limit, which neither model has, would decide. The
 #: brake's diode conducts from about 5 ohm (L298) and 20 ohm (DRV8871) at 30 V, inside the
-#: range. (Below it, at 2.5 ohm with k = 6 mV*s/rad and 1.5 mH, the motor check's waveforms
-#: differ by 0.6 %: an open finding about strongly underdamped motors, not the bridge.)
+#: range.
 ROHM_FLOOR = 5.0
+
+#: Found below the floor: braked, this winding's speed reaches zero with k i 16 times the
+#: Coulomb friction, so the shaft turns back (the motor reference had it stick there: current
+#: and speed NRMS 5.5e-3 and 7.6e-3 against ngspice, tolerance 2e-3).
+UNDERDAMPED = {"motor.r_ohm": 2.5, "motor.k_v_s_per_rad": 6e-3, "motor.l_h": 1.5e-3,
+               "supply.motor_v": 23.4, "motor.gear_ratio": 144.5}
 
 #: The lead's report: a 47 kOhm bead whose Beta form never trips at 80 degC.
 LEAD_CASE = {"comparator.pot_ratio": 0.7, "thermistor.r25_ohm": 47e3,
@@ -150,6 +156,30 @@ def test_the_brake_follows_the_diode(values):
     assert _brake_above_diode(board)
     checks, _ = _hbridge(board)
     assert len(checks) == 8
+    bad = [f"{c.metric}: {c.error:.3g} (tolerance {c.tolerance:g})" for c in checks
+           if not c.passed]
+    assert bad == []
+
+
+@pytest.mark.parametrize("values", [UNDERDAMPED, {}])
+def test_the_braked_motor_turns_back_or_sticks_as_its_torque_says(values):
+    """The motor reference follows the braked shaft through rest and back while the winding's
+    torque passes the friction, and agrees with ngspice; at the defaults it sticks at once."""
+    from reflexsim.blocks.gripper import shaft_coulomb_n_m
+    from reflexsim.spice.stimuli import motor_schedule
+    from reflexsim.spice.verification import _motor, _motor_reference
+
+    board = _board(values)
+    s = motor_schedule(board)
+    t, x = _motor_reference(board, s["tb_t_on"], s["tb_t_off"], s["tb_stop"])
+    braked = t > s["tb_t_off"]
+    turns_back = bool(np.any(x[1][braked] < 0.0))
+    assert turns_back == (values == UNDERDAMPED)
+    if turns_back:  # it turned back because k i passed the friction where it came to rest
+        first_rest = np.flatnonzero(braked & (x[1] <= 0.0))[0]
+        tc = shaft_coulomb_n_m(board.gripper, board.motor)
+        assert abs(board.motor.k_v_s_per_rad * x[0][first_rest]) > tc
+    checks, _ = _motor(board)
     bad = [f"{c.metric}: {c.error:.3g} (tolerance {c.tolerance:g})" for c in checks
            if not c.passed]
     assert bad == []
