@@ -49,9 +49,17 @@ from typing import TYPE_CHECKING, Any, cast
 
 from ..board import paper_board
 from ..engine import SimResult, Simulator, run
-from ..params import NANO_DIGITAL_PINS, BoardParams, McuParams
+from ..params import BoardParams, McuParams
 from .build import build_firmware
-from .diagnose import UART_BAUD_TOLERANCE, reset_warnings, timer_pwm_warnings, uart_warnings
+from .diagnose import (
+    UART_BAUD_TOLERANCE,
+    adc_channel_warnings,
+    adc_warnings,
+    pin_map_warnings,
+    reset_warnings,
+    timer_pwm_warnings,
+    uart_warnings,
+)
 from .schedule import adc_schedule
 from .shim import STOP_PIN, STOP_SAMPLE
 from .simavr import ADMUX_ADDR, FirmwareHalted, Mcu, PinChange, simavr_millivolts
@@ -182,20 +190,8 @@ class FirmwareBrain:
             self.mcu.set_stops(pin=True, sample=True)
 
     def pin_map_warnings(self) -> list[str]:
-        """What the firmware left of the ``[mcu]`` pin map: one line per mapped output it
-        never made an output (its board input is then never driven), naming the digital
-        pins it did make outputs (a sketch written for other pins)."""
-        missing = [(pin, role) for pin, role in self.pin_map.items()
-                   if not self.mcu.was_output(pin)]
-        if not missing:
-            return []
-        others = [pin for pin in NANO_DIGITAL_PINS
-                  if pin not in self.pin_map and self.mcu.was_output(pin)]
-        made = f"it makes {', '.join(others)} outputs" if others else "it makes no other " \
-            "digital pin an output"
-        return [f"the firmware never makes {pin} an output, the board's {role} in the [mcu] "
-                f"pin map, so {role} is never driven ({made}; set mcu.{role}_pin to the "
-                "pin the sketch uses)" for pin, role in missing]
+        """:func:`~reflexsim.mcu.diagnose.pin_map_warnings` of this MCU and pin map."""
+        return pin_map_warnings(self.mcu, self.pin_map)
 
     def _flush_setup(self, sim: Simulator) -> None:
         """Hand the pin set-up's final levels to the board at the window's end
@@ -248,25 +244,12 @@ class FirmwareBrain:
         return uart_warnings(self.mcu, self.uart_baud)
 
     def adc_warnings(self) -> list[str]:
-        """A line if every sample of the thermistor's channel read full scale (1023): the
-        divider is above the reference the firmware selected."""
-        vref = self.mcu.vref_mv()
-        mine = [mv for ch, mv in self.adc_log if ch == self.adc_channel]
-        if not mine or min(mine) < vref:
-            return []
-        return [f"every ADC sample of A{self.adc_channel} ({len(mine)}) read 1023, full scale: "
-                f"the divider is above the {vref / 1000:g} V reference the firmware selected "
-                "(analogReference), so the reading says nothing about the temperature"]
+        """:func:`~reflexsim.mcu.diagnose.adc_warnings` of the samples raised so far."""
+        return adc_warnings(self.adc_log, self.adc_channel, self.mcu.vref_mv())
 
     def adc_channel_warnings(self) -> list[str]:
-        """A line if the firmware sampled ADC inputs A0..A7 other than the thermistor's:
-        nothing is connected there (they read 0 V)."""
-        others = sorted({ch for ch, _ in self.adc_log if ch != self.adc_channel and ch < 8})
-        if not others:
-            return []
-        names = ", ".join(f"A{ch}" for ch in others)
-        return [f"the firmware read {names}, where nothing is connected (0 V); the thermistor "
-                f"divider is on A{self.adc_channel} (mcu.thermistor_adc)"]
+        """:func:`~reflexsim.mcu.diagnose.adc_channel_warnings` of the samples so far."""
+        return adc_channel_warnings(self.adc_log, self.adc_channel)
 
     def reset_warnings(self, count: bool = True) -> list[str]:
         """:func:`~reflexsim.mcu.diagnose.reset_warnings` of this run."""

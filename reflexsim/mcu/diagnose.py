@@ -1,6 +1,7 @@
-"""What the firmware's registers say about a run's meaning: PWM simavr 1.6 does not emulate
-on a mapped pin, a UART at another baud rate than the board's ``[mcu] uart_baud``; and an
-MCU that reset during the run.
+"""What the firmware's registers and a run's samples say about the run's meaning: mapped
+outputs never driven, PWM simavr 1.6 does not emulate on a mapped pin, a UART at another baud
+rate than the board's ``[mcu] uart_baud``, a saturated or unconnected ADC input, and an MCU
+that reset during the run.
 
 Each function reads the emulated MCU's registers (ATmega328P datasheet addresses) and returns
 one line per finding, for :meth:`reflexsim.mcu.cosim.FirmwareBrain.run_warnings`.
@@ -10,9 +11,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 
+from ..params import NANO_DIGITAL_PINS
 from .simavr import Mcu
 
-__all__ = ["UART_BAUD_TOLERANCE", "timer_pwm_warnings", "uart_warnings", "reset_warnings"]
+__all__ = ["UART_BAUD_TOLERANCE", "timer_pwm_warnings", "uart_warnings", "reset_warnings",
+           "pin_map_warnings", "adc_warnings", "adc_channel_warnings"]
 
 #: Relative baud-rate mismatch a UART link tolerates: the receiver samples each bit in its
 #: middle, so over a 10-bit frame the two clocks may drift apart by under half a bit (5 %).
@@ -76,3 +79,42 @@ def reset_warnings(resets_s: Sequence[float], undriven: Mapping[str, bool],
     return [f"the MCU reset at t = {resets_s[0]:.6f} s{more} (its watchdog, or another "
             "reset): from each reset its pins were inputs and the board held its undriven "
             f"levels ({levels}) until the firmware drove them again"]
+
+
+def pin_map_warnings(mcu: Mcu, pin_map: Mapping[str, str]) -> list[str]:
+    """What the firmware left of the ``[mcu]`` pin map (``pin_map``: MCU pin → board input):
+    one line per mapped pin it never made an output (its board input is then never driven),
+    naming the digital pins it did make outputs (a sketch written for other pins)."""
+    missing = [(pin, role) for pin, role in pin_map.items() if not mcu.was_output(pin)]
+    if not missing:
+        return []
+    others = [pin for pin in NANO_DIGITAL_PINS
+              if pin not in pin_map and mcu.was_output(pin)]
+    made = f"it makes {', '.join(others)} outputs" if others else "it makes no other " \
+        "digital pin an output"
+    return [f"the firmware never makes {pin} an output, the board's {role} in the [mcu] "
+            f"pin map, so {role} is never driven ({made}; set mcu.{role}_pin to the "
+            "pin the sketch uses)" for pin, role in missing]
+
+
+def adc_warnings(adc_log: Sequence[tuple[int, int]], channel: int, vref_mv: int) -> list[str]:
+    """A line if every sample of the thermistor's ``channel`` in ``adc_log`` (``(channel,
+    mV)`` per sample) read full scale (1023): the divider is above the reference
+    (``vref_mv``, mV) the firmware selected."""
+    mine = [mv for ch, mv in adc_log if ch == channel]
+    if not mine or min(mine) < vref_mv:
+        return []
+    return [f"every ADC sample of A{channel} ({len(mine)}) read 1023, full scale: "
+            f"the divider is above the {vref_mv / 1000:g} V reference the firmware selected "
+            "(analogReference), so the reading says nothing about the temperature"]
+
+
+def adc_channel_warnings(adc_log: Sequence[tuple[int, int]], channel: int) -> list[str]:
+    """A line if the firmware sampled ADC inputs A0..A7 other than the thermistor's
+    ``channel``: nothing is connected there (they read 0 V)."""
+    others = sorted({ch for ch, _ in adc_log if ch != channel and ch < 8})
+    if not others:
+        return []
+    names = ", ".join(f"A{ch}" for ch in others)
+    return [f"the firmware read {names}, where nothing is connected (0 V); the thermistor "
+            f"divider is on A{channel} (mcu.thermistor_adc)"]

@@ -28,7 +28,7 @@ from ..blocks import motor as motb
 from ..blocks import thermal as thb
 from ..blocks import thermistor as ntcb
 from ..blocks import timer555 as t555
-from ..errors import SpiceError
+from ..errors import SimulationError
 from ..params import BoardParams
 from . import run_netlist
 from .board_check import (
@@ -515,8 +515,8 @@ def _motor_reference(board: BoardParams, t_on: float, t_off: float, t_stop: floa
         else:
             d = int(np.sign(torque))
     else:
-        raise SpiceError(f"the motor reference changed between motion and rest more than "
-                         f"{MOTOR_REFERENCE_PHASES} times while braked")
+        raise SimulationError("motor", t_off + t, "the braked motor reference changed between "
+                              f"motion and rest more than {MOTOR_REFERENCE_PHASES} times")
     return np.concatenate(ts), np.concatenate(xs).T
 
 
