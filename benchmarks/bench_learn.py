@@ -42,6 +42,8 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 from reflexsim.learn.classifier import ThinDetector, ThinParams
 from reflexsim.learn.evaluate import (
     IdealDetector,
@@ -189,7 +191,117 @@ ABLATION: dict[str, dict] = {
     "weight_decay_1e-1": {"weight_decay": 1e-1},
     "weight_decay_1e-4": {"weight_decay": 1e-4},
     "pos_weight_2": {"pos_weight": 2.0},
+    "hidden_8": {"hidden": 8},
+    "near_quantiles": {"near_quantiles": True},
+    "interactions": {"interactions": True},
+    "interactions_near_quantiles": {"interactions": True, "near_quantiles": True},
+    "hidden_8_near_quantiles": {"hidden": 8, "near_quantiles": True},
 }
+
+
+class _LoggingSensor(PainSensor):
+    """A :class:`PainSensor` that keeps the temperatures of every call (the loop asks twice a
+    configuration: the picks, then every detected object for the evaluation)."""
+
+    __slots__ = ("calls",)
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.calls: list[list[float]] = []
+
+    def pain(self, temps_c):
+        self.calls.append([float(t) for t in temps_c])
+        return super().pain(temps_c)
+
+
+#: Objects this close to the board's boundary (K) count as near it in :func:`diagnose`.
+NEAR_K = 3.0
+
+
+def diagnose(seeds, thin: ThinParams | None = None, exploration: str | None = None) -> dict:
+    """What the latter half's failures are, and which grasps near the boundary the loop saw.
+
+    Per run the decisions are replayed with the detector snapshot each configuration used:
+    a latter-half configuration fails (error_opt > 0) through its objects whose verdict
+    disagrees with the board (``wrong``: believed hot with p >= p*, a cold object picked
+    with 0 < p, a hot one picked), or through the empty Q entry. Counted per cause, with
+    the wrong objects' distances from the boundary (K); and over the whole run, the picks
+    of objects within :data:`NEAR_K` of the boundary, and how many of them the optimal
+    action would not have made (at least that many were explorations).
+    """
+    from reflexsim.learn.loop import Learner, LoopParams, optimal_actions
+    from reflexsim.learn.scenes import generate_scene
+
+    params = LoopParams() if exploration is None else LoopParams(exploration=exploration)
+    sensor = _LoggingSensor()
+    b = sensor.boundary_c()
+    out: dict = {"boundary_c": round(b, 3), "near_k": NEAR_K, "per_seed": []}
+    for seed in seeds:
+        sensor.calls = []
+        run, det = train(seed, CONFIGS, sensor=sensor, progress=False, exploration=exploration,
+                         thin=thin)
+        calls = sensor.calls
+        states = dict(run.snapshots)
+        replay = ThinDetector(thin or ThinParams(), seed=seed)
+        learner = Learner(replay, params, seed)
+        fresh = replay.state()
+        near_picks = near_explored = picks = near_seen = explained = 0
+        wrong_k: list[float] = []
+        causes = {"cold_believed_hot": 0, "cold_picked_p_gt_0": 0, "hot_picked": 0,
+                  "q_empty": 0}
+        for k, rec in enumerate(run.records):
+            prev = run.records[k - 1].iteration if k else 0
+            replay.load_state(states[prev] if prev else fresh)
+            scene = generate_scene(rec.scene_seed)
+            seen = learner.perceive(scene.image)
+            temps = calls[2 * k + 1]
+            picked = calls[2 * k]
+            picks += len(picked)
+            near_seen += sum(abs(t - b) < NEAR_K for t in temps)
+            hurt = np.array(sensor.pain(temps), dtype=bool)
+            sensor.calls.pop()
+            q = _q_before(run, k, params)
+            a_opt = optimal_actions(seen.p, q)
+            for t in set(picked):
+                if abs(t - b) < NEAR_K:
+                    n = picked.count(t)
+                    near_picks += n
+                    near_explored += max(0, n - sum(1 for tt, a in zip(temps, a_opt,
+                                                                       strict=True)
+                                                    if tt == t and a == 1))
+            if k < len(run.records) // 2 or rec.error_opt == 0.0:
+                continue
+            n_before = len(wrong_k) + causes["q_empty"]
+            if q.pick_cold is None or q.pick_hot is None:
+                causes["q_empty"] += 1
+            for t, p, h, a in zip(temps, seen.p, hurt, a_opt, strict=True):
+                bad = (h and a == 1) or (not h and a == 0) or (not h and a == 1 and p > 0)
+                if bad:
+                    wrong_k.append(round(t - b, 2))
+                    causes["hot_picked" if h else "cold_believed_hot" if a == 0
+                           else "cold_picked_p_gt_0"] += 1
+            explained += len(wrong_k) + causes["q_empty"] > n_before
+        out["per_seed"].append({
+            "seed": seed, "latter_half_perfect": run.latter_half_perfect, "picks": picks,
+            "objects_near_boundary": near_seen, "failures_explained_by_replay":
+                f"{explained}/{CONFIGS - CONFIGS // 2 - run.latter_half_perfect}",
+            "picks_near_boundary": near_picks, "near_picks_not_optimal": near_explored,
+            "failure_objects": causes, "failure_object_k_from_boundary": sorted(wrong_k)})
+    rows = out["per_seed"]
+    allk = [abs(v) for r in rows for v in r["failure_object_k_from_boundary"]]
+    out["failure_objects_within_near_k"] = f"{sum(v < NEAR_K for v in allk)}/{len(allk)}"
+    out["picks_near_boundary_total"] = sum(r["picks_near_boundary"] for r in rows)
+    out["near_picks_not_optimal_total"] = sum(r["near_picks_not_optimal"] for r in rows)
+    return out
+
+
+def _q_before(run, k: int, params):
+    """The Q table configuration ``k`` decided with: filled by the picks before it."""
+    from reflexsim.learn.loop import QTable
+
+    hot = any(r.hot_picked for r in run.records[:k])
+    cold = any(r.picked > r.hot_picked for r in run.records[:k])
+    return QTable(params.r_hot if hot else None, params.r_cold if cold else None)
 
 
 def ablation(names, seeds=range(10)) -> dict:
@@ -207,12 +319,17 @@ def ablation(names, seeds=range(10)) -> dict:
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ablation", action="store_true", help="compare detector settings")
+    ap.add_argument("--diagnose", action="store_true",
+                    help="replay the latter half's failures (seeds 0-9, per variant)")
     ap.add_argument("variants", nargs="*", help=f"of {', '.join(ABLATION)} (default: all)")
     args = ap.parse_args()
     bad = [v for v in args.variants if v not in ABLATION]
     if bad:
         ap.error(f"unknown variant {bad[0]!r}: one of {', '.join(ABLATION)}")
-    if args.ablation:
+    if args.diagnose:
+        print(json.dumps({v: diagnose(range(10), ThinParams(**ABLATION[v]))
+                          for v in args.variants or ["default"]}, indent=1))
+    elif args.ablation:
         print(json.dumps(ablation(args.variants or list(ABLATION)), indent=1))
     else:
         print(json.dumps(run(quick=False), indent=1))

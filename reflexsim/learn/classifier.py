@@ -67,10 +67,11 @@ from ..errors import UnreadableFileError
 from ..files import read_regular_file
 from ..validation import ParameterError, check_fields, flag, param
 from .detect import Box, detect_markers, enlarge
-from .features import BOX_SCALE, N_FEATURES, candidate_features, feature_names
+from .features import BOX_SCALE, candidate_features, feature_names
 
 __all__ = ["HotDetection", "TrainingImage", "FitReport", "HotDetector", "ThinParams",
-           "ThinDetector", "CONF_THRESHOLD", "MODEL_FORMAT", "MODEL_MAX_BYTES"]
+           "ThinDetector", "CONF_THRESHOLD", "MODEL_FORMAT", "MODEL_MAX_BYTES",
+           "INTERACTION_COLUMNS"]
 
 #: Detections below this confidence are not reported (YOLOv5 ``detect.py`` default conf-thres).
 CONF_THRESHOLD = 0.25
@@ -81,6 +82,9 @@ MODEL_MAX_BYTES = 16 << 20
 #: Least feature standard deviation used to standardise (a feature constant over the first
 #: training's data keeps its raw scale).
 SD_FLOOR = 1e-3
+#: Features whose pairwise products ``interactions`` adds: the first nine, the 1.4× box's and
+#: the two nearest annuli' (what the object stands in), 45 products with the squares.
+INTERACTION_COLUMNS = 9
 
 
 @dataclass(frozen=True, slots=True)
@@ -166,6 +170,12 @@ class ThinParams:
                                       "taken around its grasp point moved by up to this many "
                                       "marker sides in x and y (uniform), so training crops "
                                       "also straddle their context")
+    near_quantiles: bool = flag(False, doc="add the quartiles of the nearest annulus' colour "
+                                           "to its mean (:mod:`.features`)")
+    interactions: bool = flag(False, doc="logistic regression (or the MLP) also over the "
+                                         "pairwise products of the standardised features of "
+                                         "the box and the two nearest annuli, so that 'on a "
+                                         "plate' and 'red' need not add linearly")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -213,9 +223,10 @@ class ThinDetector:
     def __post_init__(self) -> None:
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x7A1]))
         h, s = self.params.hidden, self.params.init_scale
-        self._cols = np.arange(N_FEATURES)
-        n_in = self._cols.size
-        self._mu, self._sd = np.zeros(n_in), np.ones(n_in)
+        n_raw = len(self._feature_names())
+        self._cols = np.arange(n_raw)
+        self._mu, self._sd = np.zeros(n_raw), np.ones(n_raw)
+        n_in = n_raw + (len(_PAIRS[0]) if self.params.interactions else 0)
         if h == 0:  # logistic regression: a linear "hidden layer" of one unit, fixed identity out
             self._w = _Weights(rng.normal(0.0, s, (n_in, 1)), np.zeros(1),
                                np.ones(1), np.zeros(1))
@@ -316,7 +327,7 @@ class ThinDetector:
         """Write the weights, settings and feature names to ``path`` (``.npz``)."""
         path = Path(path)
         meta = {"format": MODEL_FORMAT, "params": asdict(self.params), "seed": self.seed,
-                "trained": self._trained, "features": feature_names(self.params.near_median)}
+                "trained": self._trained, "features": self._feature_names()}
         with path.open("wb") as fh:
             arrays: dict[str, Any] = {f"w{k}": a for k, a in enumerate(self.state()[1])}
             np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
@@ -343,9 +354,10 @@ class ThinDetector:
         except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
             raise ParameterError("model", str(path), f"not a reflexsim model ({exc})") from None
         params = meta.get("params") if isinstance(meta, dict) else None
-        near = bool(params.get("near_median", False)) if isinstance(params, dict) else False
+        near, quart = (bool(params.get(k, False)) if isinstance(params, dict) else False
+                       for k in ("near_median", "near_quantiles"))
         if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT \
-                or meta.get("features") != feature_names(near):
+                or meta.get("features") != feature_names(near, quart):
             raise ParameterError("model", str(path), "made for other features; retrain it "
                                  "with `reflexsim learn --save`")
         try:
@@ -364,21 +376,33 @@ class ThinDetector:
         """P(hot) (M,) of the candidates at the marker ``boxes`` of one image."""
         if not boxes:
             return np.zeros(0)
-        x = candidate_features(image, boxes, near_median=self.params.near_median)[:, self._cols]
+        x = candidate_features(image, boxes, near_median=self.params.near_median,
+                               near_quantiles=self.params.near_quantiles)[:, self._cols]
         return self.predict_features(x)
 
     def predict_features(self, x: np.ndarray) -> np.ndarray:
-        """P(hot) of feature rows ``x`` (M, :data:`~.features.N_FEATURES`)."""
+        """P(hot) of feature rows ``x`` (M, one column per :meth:`_feature_names`)."""
         return _sigmoid(self._logits(self._w, x)[0])
 
+    def _feature_names(self) -> list[str]:
+        return feature_names(self.params.near_median, self.params.near_quantiles)
+
+    def _inputs(self, x: np.ndarray) -> np.ndarray:
+        """Standardised features, with their :data:`INTERACTION_COLUMNS` products if asked."""
+        z = (x - self._mu) / self._sd
+        if not self.params.interactions:
+            return z
+        i, j = _PAIRS
+        return np.concatenate([z, z[:, i] * z[:, j]], axis=1)
+
     def _logits(self, w: _Weights, x: np.ndarray):
-        a = (x - self._mu) / self._sd @ w.w1 + w.b1
+        a = self._inputs(x) @ w.w1 + w.b1
         hdn = a if self.params.hidden == 0 else np.tanh(a)
         return hdn @ w.w2 + w.b2[0], hdn
 
     def _loss_grad(self, w: _Weights, x, y, grad: bool = True):
         z, hdn = self._logits(w, x)
-        x = (x - self._mu) / self._sd
+        x = self._inputs(x)
         # Binary cross-entropy from logits: log(1 + e^z) - y z, stably.
         wt = 1.0 + (self.params.pos_weight - 1.0) * y
         loss = float(np.mean(wt * (np.logaddexp(0.0, z) - y * z)))
@@ -403,7 +427,8 @@ class ThinDetector:
         boxes = list(t.hot) + list(t.cold)
         if self.params.context_jitter > 0.0 and t.split == "train" and boxes:
             boxes = self._jitter(boxes)
-        x = candidate_features(t.image, boxes, near_median=self.params.near_median)[
+        x = candidate_features(t.image, boxes, near_median=self.params.near_median,
+                               near_quantiles=self.params.near_quantiles)[
             :, self._cols] if boxes else np.zeros((0, self._cols.size))
         y = np.concatenate([np.ones(len(t.hot)), np.zeros(len(t.cold))])
         c = _Cached(t, x, y)
@@ -423,3 +448,7 @@ class ThinDetector:
             dx, dy = rng.uniform(-j * s, j * s, 2)
             out.append(Box(b.x0 + dx, b.y0 + dy, b.x1 + dx, b.y1 + dy))
         return out
+
+
+#: Column pairs (i <= j) of the :data:`INTERACTION_COLUMNS` products.
+_PAIRS = np.triu_indices(INTERACTION_COLUMNS)

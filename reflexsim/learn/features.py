@@ -25,6 +25,13 @@ a scene contains (no plate sizes, colours or light positions):
   surface under the grasp point: a robust statistic, as a median filter keeps an edge sharp.
   Measured on seeds 0-9 (``python benchmarks/bench_learn.py --ablation``) it did not help
   enough to be the default; the figures are in :mod:`reflexsim.learn.classifier`.
+- **How the surround is split** (``near_quantiles=True``, off by default). Beside the mean,
+  the lower and upper quartiles (:data:`NEAR_QUANTILES`) of each opponent channel over the
+  nearest annulus: a robust description of *what part of* the object's surround is like.
+  Where a mean of a surround that is half plate, half enamel looks like neither, the quartile
+  on the plate's side still has the plate's own colour, whatever the plate and the enamel
+  are; which quartile matters, and with what sign, is the classifier's to learn. Six more
+  columns (:func:`feature_names`).
 
 Speed: a candidate's annuli are one ``bincount`` each channel over its window, sampled every
 :data:`RING_STRIDE` pixels (the annuli cover hundreds of pixels, so their means change by far
@@ -42,7 +49,7 @@ import numpy as np
 from .detect import Box, enlarge
 
 __all__ = ["BOX_SCALE", "PYRAMID_STEPS", "RING_RADII", "N_REGIONS", "N_FEATURES", "RING_STRIDE",
-           "candidate_features", "scene_colour", "feature_names"]
+           "NEAR_QUANTILES", "candidate_features", "scene_colour", "feature_names"]
 
 #: The paper's enlargement of the green marker box (Sec. IV-A).
 BOX_SCALE = 1.4
@@ -57,15 +64,21 @@ N_REGIONS = 1 + PYRAMID_STEPS
 N_FEATURES = 3 * N_REGIONS
 #: Sampling stride (px) of the annuli and of the picture's median colour.
 RING_STRIDE = 2
+#: Quantiles of the nearest annulus' opponent colour added by ``near_quantiles``: the quartiles.
+NEAR_QUANTILES = (0.25, 0.75)
 
 
-def feature_names(near_median: bool = False) -> list[str]:
+def feature_names(near_median: bool = False, near_quantiles: bool = False) -> list[str]:
     """Names of the :func:`candidate_features` columns (``box_lum``, ``ring1_rg``, ...);
-    with ``near_median`` the nearest annulus' are ``ring1_lum_median``, ...)."""
+    with ``near_median`` the nearest annulus' are ``ring1_lum_median``, ...); with
+    ``near_quantiles`` six more follow (``ring1_lum_q25``, ..., ``ring1_yb_q75``)."""
     regions = ["box"] + [f"ring{k + 1}" for k in range(PYRAMID_STEPS)]
-    names = [f"{r}_{c}" for r in regions for c in ("lum", "rg", "yb")]
+    channels = ("lum", "rg", "yb")
+    names = [f"{r}_{c}" for r in regions for c in channels]
     if near_median:
         names[3:6] = [f"{n}_median" for n in names[3:6]]
+    if near_quantiles:
+        names += [f"ring1_{c}_q{round(100 * q)}" for q in NEAR_QUANTILES for c in channels]
     return names
 
 
@@ -97,8 +110,9 @@ def _edges(lo: float, hi: float) -> tuple[int, int]:
 
 def candidate_features(image: np.ndarray, boxes: Sequence[Box],
                        background: np.ndarray | None = None, *,
-                       near_median: bool = False) -> np.ndarray:
-    """Features (M, :data:`N_FEATURES`) float64 of M candidates in one (H, W, 3) uint8 image.
+                       near_median: bool = False, near_quantiles: bool = False) -> np.ndarray:
+    """Features (M, :data:`N_FEATURES`, 6 more with ``near_quantiles``) float64 of M
+    candidates in one (H, W, 3) uint8 image.
 
     Parameters
     ----------
@@ -111,12 +125,16 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
     near_median : bool
         Describe the nearest annulus by its median opponent colour instead of its mean (see
         the module docstring).
+    near_quantiles : bool
+        Append the :data:`NEAR_QUANTILES` of the nearest annulus' opponent colour (see the
+        module docstring).
     """
     img = np.asarray(image)[..., :3]
     h, w = img.shape[:2]
     bg = scene_colour(img) if background is None else np.asarray(background, dtype=float)
     out = np.zeros((len(boxes), N_REGIONS, 3))
     near = np.zeros((len(boxes), 3))  # the nearest annulus' median (opponent), when asked
+    quart = np.zeros((len(boxes), len(NEAR_QUANTILES), 3))  # and its quantiles, when asked
     for i, box in enumerate(boxes):
         big = enlarge(box, BOX_SCALE)
         x0, x1 = _edges(big.x0, big.x1)
@@ -143,10 +161,16 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
             out[i, 1:, c] = np.where(counts > 0, mean - bg[c], 0.0)
         if near_median and counts[0] > 0:
             near[i] = np.median(pix[idx == 0] @ _OPPONENT.T, axis=0) / 255.0 - _OPPONENT @ bg
+        if near_quantiles and counts[0] > 0:
+            quart[i] = np.quantile(pix[idx == 0] @ _OPPONENT.T, NEAR_QUANTILES, axis=0) \
+                / 255.0 - _OPPONENT @ bg
     feats = out @ _OPPONENT.T
     if near_median:
         feats[:, 1] = near
-    return feats.reshape(len(boxes), N_FEATURES)
+    flat = feats.reshape(len(boxes), N_FEATURES)
+    if near_quantiles:
+        flat = np.concatenate([flat, quart.reshape(len(boxes), -1)], axis=1)
+    return flat
 
 
 #: RGB to opponent channels (luminance, red–green, yellow–blue).
