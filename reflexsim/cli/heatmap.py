@@ -11,11 +11,11 @@ import json
 
 from .checks import check_writable
 from .learn import (
+    CONFIGS,
     SEED,
     board_options,
     check_size,
     exploration_option,
-    positive_int,
     sensor_from_args,
 )
 from .options import add_json_option, add_plot_option, add_quiet_option, path_text, png, wrote
@@ -64,7 +64,7 @@ def register(subparsers) -> None:
                    help="a detector saved by `learn --save`")
     add_plot_option(h, "write the heatmap overlays (Fig. 9) to FILE.png", "--out")
     add_json_option(h, "print grid, iou, on_mean, off_mean")
-    h.add_argument("--configs", type=positive_int, default=30,
+    h.add_argument("--configs", type=CONFIGS, default=30,
                    help="stove configurations to train on first without --model (30)")
     exploration_option(h)
     add_quiet_option(h, "--no-progress")

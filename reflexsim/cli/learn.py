@@ -24,7 +24,7 @@ from .options import (
 )
 
 __all__ = ["register", "board_options", "check_size", "sensor_from_args", "positive_int", "SEED",
-           "EXECUTORS", "EXPLORATIONS", "exploration_option"]
+           "EXECUTORS", "EXPLORATIONS", "exploration_option", "CONFIGS", "CONFIGS_MAX"]
 
 #: ``--exploration`` choices (:attr:`reflexsim.learn.loop.LoopParams.exploration`).
 EXPLORATIONS = ("uniform", "uncertainty")
@@ -42,6 +42,11 @@ def positive_int(text: str) -> int:
         raise argparse.ArgumentTypeError(f"must be at least 1, got {value}")
     return value
 
+
+#: Most ``--configs`` (:attr:`reflexsim.learn.loop.LoopParams.configs`' upper end).
+CONFIGS_MAX = 10000
+#: ``--configs``: stove configurations, 1 to :data:`CONFIGS_MAX`.
+CONFIGS = number("configurations", 1, CONFIGS_MAX, integer=True)
 
 #: Seeds: any non-negative integer numpy accepts (printable in JSON).
 SEED = number("", 0, SEED_MAX, integer=True)
@@ -198,7 +203,7 @@ def register(subparsers) -> None:
         "learn", help="learn hot objects from pain (the paper's Algorithm 1, Figs. 7-8)",
         description="Run the epsilon-greedy iterative learning process over random stove "
                     "configurations; pain labels come from simulating each grasp on the board.")
-    p.add_argument("--configs", type=positive_int, default=30, help="stove configurations (30)")
+    p.add_argument("--configs", type=CONFIGS, default=30, help="stove configurations (30)")
     p.add_argument("--seed", type=SEED, default=0, help="seed of everything random (0)")
     p.add_argument("--seeds", metavar="A:B",
                    help="run seeds A..B-1 and report the share with a perfect latter half")

@@ -351,7 +351,12 @@ class ThinDetector:
             with np.load(io.BytesIO(data), allow_pickle=False) as z:
                 meta = json.loads(str(z["meta"]))
                 arrays = [np.array(z[f"w{k}"], dtype=float) for k in range(6)]
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+            # (numpy's own message for a file that is no archive suggests unpickling it:
+            # never; say what the file is not instead)
+            raise ParameterError("model", str(path), "not a reflexsim model (not an .npz "
+                                 "archive of arrays)") from None
+        except KeyError as exc:
             raise ParameterError("model", str(path), f"not a reflexsim model ({exc})") from None
         params = meta.get("params") if isinstance(meta, dict) else None
         near, quart = (bool(params.get(k, False)) if isinstance(params, dict) else False

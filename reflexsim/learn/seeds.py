@@ -126,6 +126,10 @@ def open_executor(kind: str, jobs: int = 0):
 MAX_SEEDS = 100_000
 
 
+_SEEDS_FORM = ("must be START:STOP, whole seeds with 0 <= START < STOP <= 2**64 (seeds "
+               "START..STOP-1), or one seed N")
+
+
 def parse_seed_range(text: str) -> range:
     """``"A:B"`` → ``range(A, B)`` (B > A ≥ 0), or ``"N"`` → ``range(N, N + 1)``."""
     lo, sep, hi = str(text).partition(":")
@@ -133,10 +137,10 @@ def parse_seed_range(text: str) -> range:
         a = int(lo)
         b = int(hi) if sep else a + 1
     except ValueError:
-        raise ParameterError("--seeds", text, "must be START:STOP (integers, STOP > START "
-                             ">= 0)") from None
+        raise ParameterError("--seeds", text, _SEEDS_FORM) from None
     if a < 0 or b <= a:
-        raise ParameterError("--seeds", text, "must be START:STOP with STOP > START >= 0")
+        raise ParameterError("--seeds", text, f"{_SEEDS_FORM}; an empty or reversed range "
+                             "runs nothing")
     if b - 1 > 2**64 - 1:
         raise ParameterError("--seeds", text, "seeds must be below 2**64")
     if b - a > MAX_SEEDS:
