@@ -196,6 +196,10 @@ ABLATION: dict[str, dict] = {
     "interactions": {"interactions": True},
     "interactions_near_quantiles": {"interactions": True, "near_quantiles": True},
     "hidden_8_near_quantiles": {"hidden": 8, "near_quantiles": True},
+    "rings_2": {"rings": 2},
+    "rings_3": {"rings": 3},
+    "rings_2_near_quantiles": {"rings": 2, "near_quantiles": True},
+    "rings_1": {"rings": 1},
 }
 
 
@@ -247,6 +251,7 @@ def diagnose(seeds, thin: ThinParams | None = None, exploration: str | None = No
         fresh = replay.state()
         near_picks = near_explored = picks = near_seen = explained = 0
         wrong_k: list[float] = []
+        detail: list[dict] = []
         causes = {"cold_believed_hot": 0, "cold_picked_p_gt_0": 0, "hot_picked": 0,
                   "q_empty": 0}
         for k, rec in enumerate(run.records):
@@ -274,10 +279,16 @@ def diagnose(seeds, thin: ThinParams | None = None, exploration: str | None = No
             n_before = len(wrong_k) + causes["q_empty"]
             if q.pick_cold is None or q.pick_hot is None:
                 causes["q_empty"] += 1
-            for t, p, h, a in zip(temps, seen.p, hurt, a_opt, strict=True):
+            for m, t, p, h, a in zip(seen.markers, temps, seen.p, hurt, a_opt, strict=True):
                 bad = (h and a == 1) or (not h and a == 0) or (not h and a == 1 and p > 0)
                 if bad:
                     wrong_k.append(round(t - b, 2))
+                    o = scene.object_at(m.grasp_x, m.grasp_y)
+                    plate = scene.plates[o.plate] if o is not None and o.plate >= 0 else None
+                    detail.append({"k": round(t - b, 2), "p": round(float(p), 3),
+                                   "on_plate": plate is not None,
+                                   "plate_switched_on": None if plate is None else plate.on,
+                                   "config": k})
                     causes["hot_picked" if h else "cold_believed_hot" if a == 0
                            else "cold_picked_p_gt_0"] += 1
             explained += len(wrong_k) + causes["q_empty"] > n_before
@@ -286,10 +297,15 @@ def diagnose(seeds, thin: ThinParams | None = None, exploration: str | None = No
             "objects_near_boundary": near_seen, "failures_explained_by_replay":
                 f"{explained}/{CONFIGS - CONFIGS // 2 - run.latter_half_perfect}",
             "picks_near_boundary": near_picks, "near_picks_not_optimal": near_explored,
-            "failure_objects": causes, "failure_object_k_from_boundary": sorted(wrong_k)})
+            "failure_objects": causes, "failure_object_k_from_boundary": sorted(wrong_k),
+            "failure_objects_detail": detail})
     rows = out["per_seed"]
     allk = [abs(v) for r in rows for v in r["failure_object_k_from_boundary"]]
     out["failure_objects_within_near_k"] = f"{sum(v < NEAR_K for v in allk)}/{len(allk)}"
+    far = [d for r in rows for d in r["failure_objects_detail"] if abs(d["k"]) >= NEAR_K]
+    out["far_failures_light_contradicts_heat"] = \
+        f"{sum(d['on_plate'] and d['plate_switched_on'] == (d['k'] < 0) for d in far)}/{len(far)}"
+    out["far_failures_off_plate"] = f"{sum(not d['on_plate'] for d in far)}/{len(far)}"
     out["picks_near_boundary_total"] = sum(r["picks_near_boundary"] for r in rows)
     out["near_picks_not_optimal_total"] = sum(r["near_picks_not_optimal"] for r in rows)
     return out

@@ -67,7 +67,7 @@ from ..errors import UnreadableFileError
 from ..files import read_regular_file
 from ..validation import ParameterError, check_fields, flag, param
 from .detect import Box, detect_markers, enlarge
-from .features import BOX_SCALE, candidate_features, feature_names
+from .features import BOX_SCALE, PYRAMID_STEPS, candidate_features, feature_names
 
 __all__ = ["HotDetection", "TrainingImage", "FitReport", "HotDetector", "ThinParams",
            "ThinDetector", "CONF_THRESHOLD", "MODEL_FORMAT", "MODEL_MAX_BYTES",
@@ -170,6 +170,9 @@ class ThinParams:
                                       "taken around its grasp point moved by up to this many "
                                       "marker sides in x and y (uniform), so training crops "
                                       "also straddle their context")
+    rings: int = param(PYRAMID_STEPS, "annuli", 1, PYRAMID_STEPS, integer=True,
+                       doc="annuli of the scale pyramid the model uses, nearest first (all "
+                           "by default): fewer keep it to what the object stands in")
     near_quantiles: bool = flag(False, doc="add the quartiles of the nearest annulus' colour "
                                            "to its mean (:mod:`.features`)")
     interactions: bool = flag(False, doc="logistic regression (or the MLP) also over the "
@@ -179,6 +182,9 @@ class ThinParams:
 
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.interactions and 3 * (1 + self.rings) < INTERACTION_COLUMNS:
+            raise ParameterError("rings", self.rings, "must be at least 2 annuli with "
+                                 "interactions (their products are of the box and two annuli)")
 
 
 def _sigmoid(z):
@@ -223,8 +229,11 @@ class ThinDetector:
     def __post_init__(self) -> None:
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x7A1]))
         h, s = self.params.hidden, self.params.init_scale
-        n_raw = len(self._feature_names())
-        self._cols = np.arange(n_raw)
+        names = feature_names(self.params.near_median, self.params.near_quantiles)
+        dropped = {f"ring{k + 1}" for k in range(self.params.rings, PYRAMID_STEPS)}
+        self._cols = np.array([i for i, n in enumerate(names)
+                               if n.split("_")[0] not in dropped], dtype=np.intp)
+        n_raw = self._cols.size
         self._mu, self._sd = np.zeros(n_raw), np.ones(n_raw)
         n_in = n_raw + (len(_PAIRS[0]) if self.params.interactions else 0)
         if h == 0:  # logistic regression: a linear "hidden layer" of one unit, fixed identity out
@@ -390,6 +399,7 @@ class ThinDetector:
         return _sigmoid(self._logits(self._w, x)[0])
 
     def _feature_names(self) -> list[str]:
+        """Names of the features the model was made for (all, whichever it uses)."""
         return feature_names(self.params.near_median, self.params.near_quantiles)
 
     def _inputs(self, x: np.ndarray) -> np.ndarray:
