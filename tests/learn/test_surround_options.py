@@ -102,3 +102,33 @@ def test_options_round_trip_through_a_model_file(tmp_path):
     plain = ThinDetector(ThinParams(epochs=5), seed=4)
     plain.fit(data, seed=0)
     assert not ThinDetector.load(plain.save(tmp_path / "p.npz")).params.near_quantiles
+
+
+@pytest.mark.parametrize("rings", [1, 2, 3, 4])
+def test_rings_keep_the_box_and_the_nearest_annuli(rings):
+    det = ThinDetector(ThinParams(rings=rings, near_quantiles=True), seed=0)
+    names = feature_names(near_quantiles=True)
+    kept = [names[i] for i in det._cols]
+    assert kept[:3 * (1 + rings)] == names[:3 * (1 + rings)]
+    assert kept[3 * (1 + rings):] == names[QUART]  # the quartiles are the nearest annulus'
+    assert det._w.w1.shape[0] == len(kept)
+
+
+def test_rings_change_the_prediction_and_bad_rings_name_the_parameter(tmp_path):
+    from reflexsim.validation import ParameterError
+
+    data = [labelled(generate_scene(k), "train" if k < 3 else "val") for k in range(4)]
+    img = generate_scene(52).image
+    boxes = [m.box for m in detect_markers(img)]
+    det = ThinDetector(ThinParams(rings=2, epochs=20), seed=4)
+    det.fit(data, seed=0)
+    back = ThinDetector.load(det.save(tmp_path / "r.npz"))
+    assert np.array_equal(back.probabilities(img, boxes), det.probabilities(img, boxes))
+    full = ThinDetector(ThinParams(epochs=20), seed=4)
+    full.fit(data, seed=0)
+    assert not np.allclose(full.probabilities(img, boxes), det.probabilities(img, boxes))
+    for bad in (0, 5):
+        with pytest.raises(ParameterError, match="rings"):
+            ThinParams(rings=bad)
+    with pytest.raises(ParameterError, match="rings.*interactions"):
+        ThinParams(rings=1, interactions=True)
