@@ -105,12 +105,17 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
     counts = dict.fromkeys(zones, 0)
     truth = sensor.boundary_c()
     held, probes = held_out_scenes(40), held_out_scenes(8, 1000)
+    replays: list[dict] = []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in seeds:
+            if isinstance(sensor, _LoggingSensor):
+                sensor.calls = []
             t0 = time.perf_counter()
             learned, detector = train(seed, CONFIGS, sensor=sensor, progress=False,
                                       exploration=exploration, thin=thin)
             timing["learn"].append(time.perf_counter() - t0)
+            if isinstance(sensor, _LoggingSensor):
+                replays.append(_replay(learned, list(sensor.calls), sensor, thin, exploration))
             model = detector.save(Path(tmp) / f"m{seed}.npz")
             perfect.append(learned.latter_half_perfect)
             t0 = time.perf_counter()
@@ -140,6 +145,14 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
     n_fine = sum(e is not None and abs(e) <= PRECISE_K for e in edges)
     out[f"seeds_boundary_within_{PRECISE_K:g}k_{key}"] = f"{n_fine}/{len(edges)}"
     out[f"agreement_{key}"] = agree
+    if replays:  # why the latter half fails (:func:`_replay`)
+        ks = [abs(v) for r in replays for v in r["failure_object_k_from_boundary"]]
+        out[f"latter_failure_objects_within_{NEAR_K:g}k_{key}"] = \
+            f"{sum(v < NEAR_K for v in ks)}/{len(ks)}"
+        out[f"picks_near_boundary_{key}"] = [r["picks_near_boundary"] for r in replays]
+        out[f"picks_{key}"] = [r["picks"] for r in replays]
+        out[f"near_picks_not_optimal_{key}"] = sum(r["near_picks_not_optimal"]
+                                                   for r in replays)
     for zone, sums in zones.items():
         n = counts[zone]
         out[f"heatmap_belief_{zone}_{key}"] = round(sum(sums) / n, 3) if n else None
@@ -148,7 +161,7 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
 
 
 def run(quick: bool) -> dict:
-    sensor = PainSensor()
+    sensor = _LoggingSensor()
     out: dict = {"board_boundary_c": round(sensor.boundary_c(), 3), "grasp_s": sensor.grasp_s}
     timing: dict = {"learn": [], "heatmap": []}
     blocks = {"seed_100": range(100, 101)} if quick else {
@@ -223,82 +236,16 @@ NEAR_K = 3.0
 
 
 def diagnose(seeds, thin: ThinParams | None = None, exploration: str | None = None) -> dict:
-    """What the latter half's failures are, and which grasps near the boundary the loop saw.
-
-    Per run the decisions are replayed with the detector snapshot each configuration used:
-    a latter-half configuration fails (error_opt > 0) through its objects whose verdict
-    disagrees with the board (``wrong``: believed hot with p >= p*, a cold object picked
-    with 0 < p, a hot one picked), or through the empty Q entry. Counted per cause, with
-    the wrong objects' distances from the boundary (K); and over the whole run, the picks
-    of objects within :data:`NEAR_K` of the boundary, and how many of them the optimal
-    action would not have made (at least that many were explorations).
-    """
-    from reflexsim.learn.loop import Learner, LoopParams, optimal_actions
-    from reflexsim.learn.scenes import generate_scene
-
-    params = LoopParams() if exploration is None else LoopParams(exploration=exploration)
+    """What the latter half's failures are, and which grasps near the boundary the loop saw
+    (:func:`_replay` per seed)."""
     sensor = _LoggingSensor()
     b = sensor.boundary_c()
     out: dict = {"boundary_c": round(b, 3), "near_k": NEAR_K, "per_seed": []}
     for seed in seeds:
         sensor.calls = []
-        run, det = train(seed, CONFIGS, sensor=sensor, progress=False, exploration=exploration,
-                         thin=thin)
-        calls = sensor.calls
-        states = dict(run.snapshots)
-        replay = ThinDetector(thin or ThinParams(), seed=seed)
-        learner = Learner(replay, params, seed)
-        fresh = replay.state()
-        near_picks = near_explored = picks = near_seen = explained = 0
-        wrong_k: list[float] = []
-        detail: list[dict] = []
-        causes = {"cold_believed_hot": 0, "cold_picked_p_gt_0": 0, "hot_picked": 0,
-                  "q_empty": 0}
-        for k, rec in enumerate(run.records):
-            prev = run.records[k - 1].iteration if k else 0
-            replay.load_state(states[prev] if prev else fresh)
-            scene = generate_scene(rec.scene_seed)
-            seen = learner.perceive(scene.image)
-            temps = calls[2 * k + 1]
-            picked = calls[2 * k]
-            picks += len(picked)
-            near_seen += sum(abs(t - b) < NEAR_K for t in temps)
-            hurt = np.array(sensor.pain(temps), dtype=bool)
-            sensor.calls.pop()
-            q = _q_before(run, k, params)
-            a_opt = optimal_actions(seen.p, q)
-            for t in set(picked):
-                if abs(t - b) < NEAR_K:
-                    n = picked.count(t)
-                    near_picks += n
-                    near_explored += max(0, n - sum(1 for tt, a in zip(temps, a_opt,
-                                                                       strict=True)
-                                                    if tt == t and a == 1))
-            if k < len(run.records) // 2 or rec.error_opt == 0.0:
-                continue
-            n_before = len(wrong_k) + causes["q_empty"]
-            if q.pick_cold is None or q.pick_hot is None:
-                causes["q_empty"] += 1
-            for m, t, p, h, a in zip(seen.markers, temps, seen.p, hurt, a_opt, strict=True):
-                bad = (h and a == 1) or (not h and a == 0) or (not h and a == 1 and p > 0)
-                if bad:
-                    wrong_k.append(round(t - b, 2))
-                    o = scene.object_at(m.grasp_x, m.grasp_y)
-                    plate = scene.plates[o.plate] if o is not None and o.plate >= 0 else None
-                    detail.append({"k": round(t - b, 2), "p": round(float(p), 3),
-                                   "on_plate": plate is not None,
-                                   "plate_switched_on": None if plate is None else plate.on,
-                                   "config": k})
-                    causes["hot_picked" if h else "cold_believed_hot" if a == 0
-                           else "cold_picked_p_gt_0"] += 1
-            explained += len(wrong_k) + causes["q_empty"] > n_before
-        out["per_seed"].append({
-            "seed": seed, "latter_half_perfect": run.latter_half_perfect, "picks": picks,
-            "objects_near_boundary": near_seen, "failures_explained_by_replay":
-                f"{explained}/{CONFIGS - CONFIGS // 2 - run.latter_half_perfect}",
-            "picks_near_boundary": near_picks, "near_picks_not_optimal": near_explored,
-            "failure_objects": causes, "failure_object_k_from_boundary": sorted(wrong_k),
-            "failure_objects_detail": detail})
+        run, _ = train(seed, CONFIGS, sensor=sensor, progress=False, exploration=exploration,
+                       thin=thin)
+        out["per_seed"].append(_replay(run, list(sensor.calls), sensor, thin, exploration))
     rows = out["per_seed"]
     allk = [abs(v) for r in rows for v in r["failure_object_k_from_boundary"]]
     out["failure_objects_within_near_k"] = f"{sum(v < NEAR_K for v in allk)}/{len(allk)}"
@@ -309,6 +256,75 @@ def diagnose(seeds, thin: ThinParams | None = None, exploration: str | None = No
     out["picks_near_boundary_total"] = sum(r["picks_near_boundary"] for r in rows)
     out["near_picks_not_optimal_total"] = sum(r["near_picks_not_optimal"] for r in rows)
     return out
+
+
+def _replay(run, calls: list[list[float]], sensor: PainSensor, thin: ThinParams | None,
+            exploration: str | None) -> dict:
+    """Replay of one run's decisions with the detector snapshot each configuration used.
+
+    ``calls``: the temperatures of the run's pain calls (:class:`_LoggingSensor`: the picks,
+    then every detected object, per configuration). A latter-half configuration fails
+    (error_opt > 0) through its objects whose verdict disagrees with the board (believed hot
+    with p >= p*, a cold object picked with 0 < p, a hot one picked), or through the empty
+    Q entry. Counted per cause, with the wrong objects' distances from the boundary (K); and
+    over the whole run, the picks of objects within :data:`NEAR_K` of the boundary, and how
+    many of them the optimal action would not have made (at least that many were
+    explorations).
+    """
+    from reflexsim.learn.loop import Learner, LoopParams, optimal_actions
+    from reflexsim.learn.scenes import generate_scene
+
+    params = LoopParams() if exploration is None else LoopParams(exploration=exploration)
+    b = sensor.boundary_c()
+    states = dict(run.snapshots)
+    replay = ThinDetector(thin or ThinParams(), seed=run.seed)
+    learner = Learner(replay, params, run.seed)
+    fresh = replay.state()
+    near_picks = near_explored = picks = near_seen = explained = 0
+    wrong_k: list[float] = []
+    detail: list[dict] = []
+    causes = {"cold_believed_hot": 0, "cold_picked_p_gt_0": 0, "hot_picked": 0, "q_empty": 0}
+    for k, rec in enumerate(run.records):
+        prev = run.records[k - 1].iteration if k else 0
+        replay.load_state(states[prev] if prev else fresh)
+        scene = generate_scene(rec.scene_seed)
+        seen = learner.perceive(scene.image)
+        picked, temps = calls[2 * k], calls[2 * k + 1]
+        picks += len(picked)
+        near_seen += sum(abs(t - b) < NEAR_K for t in temps)
+        hurt = np.array(PainSensor.pain(sensor, temps), dtype=bool)
+        q = _q_before(run, k, params)
+        a_opt = optimal_actions(seen.p, q)
+        for t in set(picked):
+            if abs(t - b) < NEAR_K:
+                n = picked.count(t)
+                near_picks += n
+                near_explored += max(0, n - sum(1 for tt, a in zip(temps, a_opt, strict=True)
+                                                if tt == t and a == 1))
+        if k < len(run.records) // 2 or rec.error_opt == 0.0:
+            continue
+        n_before = len(wrong_k) + causes["q_empty"]
+        if q.pick_cold is None or q.pick_hot is None:
+            causes["q_empty"] += 1
+        for m, t, p, h, a in zip(seen.markers, temps, seen.p, hurt, a_opt, strict=True):
+            if (h and a == 1) or (not h and a == 0) or (not h and a == 1 and p > 0):
+                wrong_k.append(round(t - b, 2))
+                o = scene.object_at(m.grasp_x, m.grasp_y)
+                plate = scene.plates[o.plate] if o is not None and o.plate >= 0 else None
+                detail.append({"k": round(t - b, 2), "p": round(float(p), 3),
+                               "on_plate": plate is not None,
+                               "plate_switched_on": None if plate is None else plate.on,
+                               "config": k})
+                causes["hot_picked" if h else "cold_believed_hot" if a == 0
+                       else "cold_picked_p_gt_0"] += 1
+        explained += len(wrong_k) + causes["q_empty"] > n_before
+    n_fail = len(run.records) - len(run.records) // 2 - run.latter_half_perfect
+    return {"seed": run.seed, "latter_half_perfect": run.latter_half_perfect, "picks": picks,
+            "objects_near_boundary": near_seen,
+            "failures_explained_by_replay": f"{explained}/{n_fail}",
+            "picks_near_boundary": near_picks, "near_picks_not_optimal": near_explored,
+            "failure_objects": causes, "failure_object_k_from_boundary": sorted(wrong_k),
+            "failure_objects_detail": detail}
 
 
 def _q_before(run, k: int, params):
