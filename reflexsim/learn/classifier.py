@@ -49,6 +49,40 @@ just below it are believed hot. None meets
 a goal or beats the default on the latter half, where the goals are counted, so the
 defaults stay. The differences between settings are of the size of the seed-to-seed
 spread: indications, not proofs.
+
+Three more directions, all off by default, measured the same way (same columns; the
+default's row above is the same run's):
+
+==============================  ======  =======  ==================  ========
+setting                         latter  heatmap  belief in/rim/out   1 K
+==============================  ======  =======  ==================  ========
+near_quantiles                  5/10    0/10     0.91 / 0.33 / 0.25  5/10
+interactions                    4/10    0/10     0.86 / 0.44 / 0.20  2/10
+interactions, near_quantiles    5/10    0/10     0.83 / 0.37 / 0.19  2/10
+hidden = 8                      1/10    1/10     0.94 / 0.51 / 0.29  4/10
+hidden = 8, near_quantiles      4/10    0/10     0.93 / 0.58 / 0.34  3/10
+rings = 1                       5/10    0/10     0.96 / 0.70 / 0.36  5/10
+rings = 2                       3/10    1/10     0.96 / 0.69 / 0.40  4/10
+rings = 3                       4/10    0/10     0.97 / 0.72 / 0.40  5/10
+rings = 2, near_quantiles       6/10    0/10     0.93 / 0.72 / 0.58  3/10
+==============================  ======  =======  ==================  ========
+
+- ``near_quantiles`` (the quartiles of the nearest annulus beside its mean: the surround
+  split into what part of it is like, :mod:`.features`) puts the learned boundary within
+  1 K on five seeds, but the rim band's belief falls: a quartile on the plate's side is
+  also on the plate's side just *outside* the rim.
+- A nonlinear model, so that "on a plate" and "red" need not add: ``interactions``
+  (logistic regression also over the 45 pairwise products of the box's and the two nearest
+  annuli's standardised features) or a one-hidden-layer network (``hidden``, tanh). Both
+  fit the few labelled scenes of a run more closely and generalise worse: fewer perfect
+  latter halves, and the 8-unit network agrees with the board on as few as 75 % of
+  held-out grasps on one seed.
+- Fewer annuli (``rings``: the model uses only the nearest, what the object stands in)
+  raise the rim band's belief from 0.48 to about 0.7, but as much the band just outside
+  it: the step moves no nearer the rim, it widens.
+
+None reaches a goal or beats the default's 6/10 perfect latter halves (``rings = 2,
+near_quantiles`` ties it, with one heatmap fewer), so the defaults stay.
 """
 
 from __future__ import annotations
