@@ -24,6 +24,14 @@
   12 px inside the rim (a paste overhanging it) and within 12 px outside
   (``heatmap_belief_{interior,rim,outside}_*``, :func:`~reflexsim.learn.evaluate.rim_profile`,
   with the point counts ``heatmap_points_*``);
+- per seed set, why the latter half fails (:func:`_replay`: each run's decisions replayed
+  with the detector each configuration used): how many of the objects whose verdicts
+  disagreed with the board in failed latter-half configurations were within
+  :data:`NEAR_K` of the boundary (``latter_failure_objects_within_3k_*``), the picks per run
+  and those within :data:`NEAR_K` of the boundary (``picks_*``, ``picks_near_boundary_*``),
+  how many of the latter the optimal action would not have made, i.e. exploration chose
+  them (``near_picks_not_optimal_*``), and the replay's self-check
+  (``latter_failures_explained_by_replay_*``: failed configurations it finds a cause for);
 - the same learning figures with ``exploration="uncertainty"`` (keys ending in
   ``_uncertainty``; the default is ``"uniform"``, chosen on seeds 0-9).
 
@@ -31,6 +39,9 @@
 3 min a variant) prints the same learning figures on seeds 0-9 for other detector settings
 (:data:`ABLATION`: the nearest annulus' median, context jitter, weight decay, class balance),
 each against the default in the same run: how the features and the training were chosen.
+``python benchmarks/bench_learn.py --diagnose [VARIANT ...]`` prints the replay per seed of
+seeds 0-9 (every wrong object with its distance from the boundary, P(hot), whether it stood
+on a plate and whether that plate was switched on).
 """
 
 from __future__ import annotations
@@ -153,6 +164,10 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
         out[f"picks_{key}"] = [r["picks"] for r in replays]
         out[f"near_picks_not_optimal_{key}"] = sum(r["near_picks_not_optimal"]
                                                    for r in replays)
+        # the replay's self-check: every failed latter-half configuration has a cause
+        done = [tuple(map(int, r["failures_explained_by_replay"].split("/"))) for r in replays]
+        out[f"latter_failures_explained_by_replay_{key}"] = \
+            f"{sum(a for a, _ in done)}/{sum(b for _, b in done)}"
     for zone, sums in zones.items():
         n = counts[zone]
         out[f"heatmap_belief_{zone}_{key}"] = round(sum(sums) / n, 3) if n else None
