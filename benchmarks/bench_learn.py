@@ -24,6 +24,14 @@
   12 px inside the rim (a paste overhanging it) and within 12 px outside
   (``heatmap_belief_{interior,rim,outside}_*``, :func:`~reflexsim.learn.evaluate.rim_profile`,
   with the point counts ``heatmap_points_*``);
+- per seed set, why the latter half fails (:func:`_replay`: each run's decisions replayed
+  with the detector each configuration used): how many of the objects whose verdicts
+  disagreed with the board in failed latter-half configurations were within
+  :data:`NEAR_K` of the boundary (``latter_failure_objects_within_3k_*``), the picks per run
+  and those within :data:`NEAR_K` of the boundary (``picks_*``, ``picks_near_boundary_*``),
+  how many of the latter the optimal action would not have made, i.e. exploration chose
+  them (``near_picks_not_optimal_*``), and the replay's self-check
+  (``latter_failures_explained_by_replay_*``: failed configurations it finds a cause for);
 - the same learning figures with ``exploration="uncertainty"`` (keys ending in
   ``_uncertainty``; the default is ``"uniform"``, chosen on seeds 0-9).
 
@@ -31,6 +39,9 @@
 3 min a variant) prints the same learning figures on seeds 0-9 for other detector settings
 (:data:`ABLATION`: the nearest annulus' median, context jitter, weight decay, class balance),
 each against the default in the same run: how the features and the training were chosen.
+``python benchmarks/bench_learn.py --diagnose [VARIANT ...]`` prints the replay per seed of
+seeds 0-9 (every wrong object with its distance from the boundary, P(hot), whether it stood
+on a plate and whether that plate was switched on).
 """
 
 from __future__ import annotations
@@ -41,6 +52,8 @@ import statistics
 import tempfile
 import time
 from pathlib import Path
+
+import numpy as np
 
 from reflexsim.learn.classifier import ThinDetector, ThinParams
 from reflexsim.learn.evaluate import (
@@ -103,12 +116,17 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
     counts = dict.fromkeys(zones, 0)
     truth = sensor.boundary_c()
     held, probes = held_out_scenes(40), held_out_scenes(8, 1000)
+    replays: list[dict] = []
     with tempfile.TemporaryDirectory() as tmp:
         for seed in seeds:
+            if isinstance(sensor, _LoggingSensor):
+                sensor.calls = []
             t0 = time.perf_counter()
             learned, detector = train(seed, CONFIGS, sensor=sensor, progress=False,
                                       exploration=exploration, thin=thin)
             timing["learn"].append(time.perf_counter() - t0)
+            if isinstance(sensor, _LoggingSensor):
+                replays.append(_replay(learned, list(sensor.calls), sensor, thin, exploration))
             model = detector.save(Path(tmp) / f"m{seed}.npz")
             perfect.append(learned.latter_half_perfect)
             t0 = time.perf_counter()
@@ -138,6 +156,18 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
     n_fine = sum(e is not None and abs(e) <= PRECISE_K for e in edges)
     out[f"seeds_boundary_within_{PRECISE_K:g}k_{key}"] = f"{n_fine}/{len(edges)}"
     out[f"agreement_{key}"] = agree
+    if replays:  # why the latter half fails (:func:`_replay`)
+        ks = [abs(v) for r in replays for v in r["failure_object_k_from_boundary"]]
+        out[f"latter_failure_objects_within_{NEAR_K:g}k_{key}"] = \
+            f"{sum(v < NEAR_K for v in ks)}/{len(ks)}"
+        out[f"picks_near_boundary_{key}"] = [r["picks_near_boundary"] for r in replays]
+        out[f"picks_{key}"] = [r["picks"] for r in replays]
+        out[f"near_picks_not_optimal_{key}"] = sum(r["near_picks_not_optimal"]
+                                                   for r in replays)
+        # the replay's self-check: every failed latter-half configuration has a cause
+        done = [tuple(map(int, r["failures_explained_by_replay"].split("/"))) for r in replays]
+        out[f"latter_failures_explained_by_replay_{key}"] = \
+            f"{sum(a for a, _ in done)}/{sum(b for _, b in done)}"
     for zone, sums in zones.items():
         n = counts[zone]
         out[f"heatmap_belief_{zone}_{key}"] = round(sum(sums) / n, 3) if n else None
@@ -146,7 +176,7 @@ def _seed_block(seeds, out: dict, key: str, timing: dict, sensor: PainSensor,
 
 
 def run(quick: bool) -> dict:
-    sensor = PainSensor()
+    sensor = _LoggingSensor()
     out: dict = {"board_boundary_c": round(sensor.boundary_c(), 3), "grasp_s": sensor.grasp_s}
     timing: dict = {"learn": [], "heatmap": []}
     blocks = {"seed_100": range(100, 101)} if quick else {
@@ -189,7 +219,136 @@ ABLATION: dict[str, dict] = {
     "weight_decay_1e-1": {"weight_decay": 1e-1},
     "weight_decay_1e-4": {"weight_decay": 1e-4},
     "pos_weight_2": {"pos_weight": 2.0},
+    "hidden_8": {"hidden": 8},
+    "near_quantiles": {"near_quantiles": True},
+    "interactions": {"interactions": True},
+    "interactions_near_quantiles": {"interactions": True, "near_quantiles": True},
+    "hidden_8_near_quantiles": {"hidden": 8, "near_quantiles": True},
+    "rings_2": {"rings": 2},
+    "rings_3": {"rings": 3},
+    "rings_2_near_quantiles": {"rings": 2, "near_quantiles": True},
+    "rings_1": {"rings": 1},
 }
+
+
+class _LoggingSensor(PainSensor):
+    """A :class:`PainSensor` that keeps the temperatures of every call (the loop asks twice a
+    configuration: the picks, then every detected object for the evaluation)."""
+
+    __slots__ = ("calls",)
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.calls: list[list[float]] = []
+
+    def pain(self, temps_c):
+        self.calls.append([float(t) for t in temps_c])
+        return super().pain(temps_c)
+
+
+#: Objects this close to the board's boundary (K) count as near it in :func:`diagnose`.
+NEAR_K = 3.0
+
+
+def diagnose(seeds, thin: ThinParams | None = None, exploration: str | None = None) -> dict:
+    """What the latter half's failures are, and which grasps near the boundary the loop saw
+    (:func:`_replay` per seed)."""
+    sensor = _LoggingSensor()
+    b = sensor.boundary_c()
+    out: dict = {"boundary_c": round(b, 3), "near_k": NEAR_K, "per_seed": []}
+    for seed in seeds:
+        sensor.calls = []
+        run, _ = train(seed, CONFIGS, sensor=sensor, progress=False, exploration=exploration,
+                       thin=thin)
+        out["per_seed"].append(_replay(run, list(sensor.calls), sensor, thin, exploration))
+    rows = out["per_seed"]
+    allk = [abs(v) for r in rows for v in r["failure_object_k_from_boundary"]]
+    out["failure_objects_within_near_k"] = f"{sum(v < NEAR_K for v in allk)}/{len(allk)}"
+    far = [d for r in rows for d in r["failure_objects_detail"] if abs(d["k"]) >= NEAR_K]
+    out["far_failures_light_contradicts_heat"] = \
+        f"{sum(d['on_plate'] and d['plate_switched_on'] == (d['k'] < 0) for d in far)}/{len(far)}"
+    out["far_failures_off_plate"] = f"{sum(not d['on_plate'] for d in far)}/{len(far)}"
+    out["picks_near_boundary_total"] = sum(r["picks_near_boundary"] for r in rows)
+    out["near_picks_not_optimal_total"] = sum(r["near_picks_not_optimal"] for r in rows)
+    return out
+
+
+def _replay(run, calls: list[list[float]], sensor: PainSensor, thin: ThinParams | None,
+            exploration: str | None) -> dict:
+    """Replay of one run's decisions with the detector snapshot each configuration used.
+
+    ``calls``: the temperatures of the run's pain calls (:class:`_LoggingSensor`: the picks,
+    then every detected object, per configuration). A latter-half configuration fails
+    (error_opt > 0) through its objects whose verdict disagrees with the board (believed hot
+    with p >= p*, a cold object picked with 0 < p, a hot one picked), or through the empty
+    Q entry. Counted per cause, with the wrong objects' distances from the boundary (K); and
+    over the whole run, the picks of objects within :data:`NEAR_K` of the boundary, and how
+    many of them the optimal action would not have made (at least that many were
+    explorations).
+    """
+    from reflexsim.learn.loop import Learner, LoopParams, optimal_actions
+    from reflexsim.learn.scenes import generate_scene
+
+    params = LoopParams() if exploration is None else LoopParams(exploration=exploration)
+    b = sensor.boundary_c()
+    states = dict(run.snapshots)
+    replay = ThinDetector(thin or ThinParams(), seed=run.seed)
+    learner = Learner(replay, params, run.seed)
+    fresh = replay.state()
+    near_picks = near_explored = picks = near_seen = explained = 0
+    wrong_k: list[float] = []
+    detail: list[dict] = []
+    causes = {"cold_believed_hot": 0, "cold_picked_p_gt_0": 0, "hot_picked": 0, "q_empty": 0}
+    for k, rec in enumerate(run.records):
+        prev = run.records[k - 1].iteration if k else 0
+        replay.load_state(states[prev] if prev else fresh)
+        scene = generate_scene(rec.scene_seed)
+        seen = learner.perceive(scene.image)
+        picked, temps = calls[2 * k], calls[2 * k + 1]
+        picks += len(picked)
+        near_seen += sum(abs(t - b) < NEAR_K for t in temps)
+        hurt = np.array(PainSensor.pain(sensor, temps), dtype=bool)
+        q = _q_before(run, k, params)
+        a_opt = optimal_actions(seen.p, q)
+        for t in set(picked):
+            if abs(t - b) < NEAR_K:
+                n = picked.count(t)
+                near_picks += n
+                near_explored += max(0, n - sum(1 for tt, a in zip(temps, a_opt, strict=True)
+                                                if tt == t and a == 1))
+        if k < len(run.records) // 2 or rec.error_opt == 0.0:
+            continue
+        n_before = len(wrong_k) + causes["q_empty"]
+        if q.pick_cold is None or q.pick_hot is None:
+            causes["q_empty"] += 1
+        for m, t, p, h, a in zip(seen.markers, temps, seen.p, hurt, a_opt, strict=True):
+            if (h and a == 1) or (not h and a == 0) or (not h and a == 1 and p > 0):
+                wrong_k.append(round(t - b, 2))
+                o = scene.object_at(m.grasp_x, m.grasp_y)
+                plate = scene.plates[o.plate] if o is not None and o.plate >= 0 else None
+                detail.append({"k": round(t - b, 2), "p": round(float(p), 3),
+                               "on_plate": plate is not None,
+                               "plate_switched_on": None if plate is None else plate.on,
+                               "config": k})
+                causes["hot_picked" if h else "cold_believed_hot" if a == 0
+                       else "cold_picked_p_gt_0"] += 1
+        explained += len(wrong_k) + causes["q_empty"] > n_before
+    n_fail = len(run.records) - len(run.records) // 2 - run.latter_half_perfect
+    return {"seed": run.seed, "latter_half_perfect": run.latter_half_perfect, "picks": picks,
+            "objects_near_boundary": near_seen,
+            "failures_explained_by_replay": f"{explained}/{n_fail}",
+            "picks_near_boundary": near_picks, "near_picks_not_optimal": near_explored,
+            "failure_objects": causes, "failure_object_k_from_boundary": sorted(wrong_k),
+            "failure_objects_detail": detail}
+
+
+def _q_before(run, k: int, params):
+    """The Q table configuration ``k`` decided with: filled by the picks before it."""
+    from reflexsim.learn.loop import QTable
+
+    hot = any(r.hot_picked for r in run.records[:k])
+    cold = any(r.picked > r.hot_picked for r in run.records[:k])
+    return QTable(params.r_hot if hot else None, params.r_cold if cold else None)
 
 
 def ablation(names, seeds=range(10)) -> dict:
@@ -207,12 +366,17 @@ def ablation(names, seeds=range(10)) -> dict:
 if __name__ == "__main__":
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--ablation", action="store_true", help="compare detector settings")
+    ap.add_argument("--diagnose", action="store_true",
+                    help="replay the latter half's failures (seeds 0-9, per variant)")
     ap.add_argument("variants", nargs="*", help=f"of {', '.join(ABLATION)} (default: all)")
     args = ap.parse_args()
     bad = [v for v in args.variants if v not in ABLATION]
     if bad:
         ap.error(f"unknown variant {bad[0]!r}: one of {', '.join(ABLATION)}")
-    if args.ablation:
+    if args.diagnose:
+        print(json.dumps({v: diagnose(range(10), ThinParams(**ABLATION[v]))
+                          for v in args.variants or ["default"]}, indent=1))
+    elif args.ablation:
         print(json.dumps(ablation(args.variants or list(ABLATION)), indent=1))
     else:
         print(json.dumps(run(quick=False), indent=1))
