@@ -69,6 +69,12 @@ __all__ = ["MonteCarloSpec", "MonteCarloResult", "load_spec", "sample_chunk",
            "run_montecarlo", "write_csv", "plot_histograms", "CHUNK", "METRICS",
            "OUTPUT_GROUPS", "check_outputs"]
 
+#: Fewest variants a worker process is started for (``jobs``): below it the pool's start-up
+#: and the transfer of the columns back cost more than the worker saves. Measured on 2 cores:
+#: two workers take 1.5x the serial time at 10,000 variants, break even at about 30,000 and
+#: gain 1.15-1.2x from 100,000.
+MIN_VARIANTS_PER_WORKER = 40_000
+
 #: Variants per chunk (fixed so results do not depend on the number of workers; small enough
 #: that 10,000 variants keep two workers busy, large enough to amortise numpy's overhead).
 CHUNK = 2048
@@ -383,8 +389,9 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
     seed : int
         Seed; the same seed gives the same numbers whatever ``jobs`` or ``executor``.
     jobs : int
-        Worker processes when no ``executor`` is given (1: in this process; 0: one per
-        core).
+        Worker processes at most when no ``executor`` is given (1: in this process; 0: one
+        per core); one per :data:`MIN_VARIANTS_PER_WORKER` variants, so a small run stays in
+        this process.
     executor : concurrent.futures.Executor, optional
         Runs the chunks (its ``map``); e.g. a Dask client's ``get_executor()``.
     on_chunk : callable, optional
@@ -418,12 +425,12 @@ def run_montecarlo(board: BoardParams | None, n: int, *, seed: int = 0,
 
     if executor is not None:
         parts = list(done(executor.map(_chunk_task, tasks)))
-    elif jobs > 1 and len(tasks) > 1:
+    elif (workers := min(jobs, len(tasks), n // MIN_VARIANTS_PER_WORKER)) > 1:
         # The chunks' lazy imports are done here first: forked workers inherit them instead
         # of each paying them (scipy.special, 0.3 s, made two workers slower than one at
         # 10,000 variants); other start methods import once per worker.
         _worker_imports(groups)
-        with ProcessPoolExecutor(max_workers=min(jobs, len(tasks)),
+        with ProcessPoolExecutor(max_workers=workers,
                                  initializer=_worker_imports, initargs=(groups,)) as ex:
             parts = list(done(ex.map(_chunk_task, tasks)))
     else:

@@ -13,6 +13,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.stats import norm
 
+from reflexsim import montecarlo
 from reflexsim.blocks.timer555 import pulse_width_s
 from reflexsim.cli import main
 from reflexsim.montecarlo import CHUNK, MonteCarloSpec, load_spec, run_montecarlo, write_csv
@@ -28,9 +29,11 @@ ZERO = dict(r25_tol=0.0, beta_tol=0.0, r_fixed_tol=0.0, offset_tol_v=0.0, pot_to
             r_timing_tol=0.0, c_timing_tol=0.0)
 
 
-def test_same_seed_same_numbers_any_jobs(board):
+def test_same_seed_same_numbers_any_jobs(board, monkeypatch):
     n = 2 * CHUNK + 123  # three chunks
     a = run_montecarlo(board, n, seed=7)
+    # two real worker processes, however few the variants
+    monkeypatch.setattr(montecarlo, "MIN_VARIANTS_PER_WORKER", 1)
     b = run_montecarlo(board, n, seed=7, jobs=2)
     with ThreadPoolExecutor(2) as ex:
         c = run_montecarlo(board, n, seed=7, executor=ex)
@@ -348,3 +351,17 @@ def test_every_output_subset_summarises_prints_and_plots(groups, tmp_path, capsy
     drawn = {"trip_temp_c", "pulse_width_s", "override_s", "release_latency_s",
              "i_peak_overdrive_a", "winding_rise_k"} & set(summary["metrics"])
     assert {p.name for p in tmp_path.iterdir()} == {f"mc_{k}.png" for k in drawn}
+
+
+def test_a_small_run_stays_in_this_process(board, monkeypatch):
+    """Below MIN_VARIANTS_PER_WORKER variants a worker costs more than it saves (its start-up
+    and the columns' transfer): jobs=2 runs in this process, with the same numbers."""
+    def no_pool(*args, **kwargs):
+        raise AssertionError("a process pool was started")
+
+    n = montecarlo.MIN_VARIANTS_PER_WORKER * 2 - 1  # one worker's worth: in-process
+    monkeypatch.setattr(montecarlo, "ProcessPoolExecutor", no_pool)
+    a = run_montecarlo(board, n, seed=3, jobs=2, outputs="trip,pulse")
+    monkeypatch.undo()
+    b = run_montecarlo(board, n, seed=3, outputs="trip,pulse")
+    np.testing.assert_array_equal(a.columns["trip_temp_c"], b.columns["trip_temp_c"])
