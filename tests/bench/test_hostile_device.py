@@ -47,17 +47,14 @@ def _rows(path) -> list[dict]:
         return list(csv.DictReader(f))
 
 
-def _measure(capsys, dev: FakeNano, out, *extra: str) -> tuple[int, str]:
-    """Run measure_release.py against ``dev`` in a thread, failing past :data:`RUN_CAP_S`."""
+def _run_capped(capsys, dev: FakeNano, script: str, argv: list[str]) -> tuple[int, str]:
+    """Run bench script ``script`` with ``argv`` against ``dev`` in a thread, failing past
+    :data:`RUN_CAP_S`: its exit code and standard error."""
     result: dict = {}
 
     def go():
         try:
-            result["rc"] = _script("measure_release").main(
-                ["--port", dev.url, "--trials", str(TRIALS), "--out", str(out), "--no-plot",
-                 "--no-progress", "--timeout", str(STEP_TIMEOUT_S), "--boot-timeout", "5",
-                 "--ready-timeout", str(STEP_TIMEOUT_S), "--summary",
-                 str(out.with_suffix(".json")), *extra])
+            result["rc"] = _script(script).main(argv)
         except BaseException as exc:  # noqa: BLE001 - reported by the test below
             result["exc"] = exc
 
@@ -65,30 +62,25 @@ def _measure(capsys, dev: FakeNano, out, *extra: str) -> tuple[int, str]:
     t.start()
     t.join(RUN_CAP_S)
     dev.close()
-    assert not t.is_alive(), f"measure_release hung against a {dev.how!r} device"
+    assert not t.is_alive(), f"{script} hung against a {dev.how!r} device"
     assert "exc" not in result, repr(result.get("exc"))
     return result["rc"], capsys.readouterr().err
+
+
+def _measure(capsys, dev: FakeNano, out, *extra: str) -> tuple[int, str]:
+    """measure_release.py against ``dev``."""
+    return _run_capped(capsys, dev, "measure_release", [
+        "--port", dev.url, "--trials", str(TRIALS), "--out", str(out), "--no-plot",
+        "--no-progress", "--timeout", str(STEP_TIMEOUT_S), "--boot-timeout", "5",
+        "--ready-timeout", str(STEP_TIMEOUT_S), "--summary", str(out.with_suffix(".json")),
+        *extra])
 
 
 def _sweep(capsys, dev: FakeNano, out) -> tuple[int, str]:
     """threshold_sweep.py against ``dev``: one threshold, :data:`TRIALS` grips."""
-    result: dict = {}
-
-    def go():
-        try:
-            result["rc"] = _script("threshold_sweep").main(
-                ["--port", dev.url, "--thresholds", "40", "--trials", str(TRIALS), "--out",
-                 str(out), "--no-plot", "--no-progress", "--timeout", str(STEP_TIMEOUT_S)])
-        except BaseException as exc:  # noqa: BLE001 - reported by the test below
-            result["exc"] = exc
-
-    t = threading.Thread(target=go, daemon=True)
-    t.start()
-    t.join(RUN_CAP_S)
-    dev.close()
-    assert not t.is_alive(), f"threshold_sweep hung against a {dev.how!r} device"
-    assert "exc" not in result, repr(result.get("exc"))
-    return result["rc"], capsys.readouterr().err
+    return _run_capped(capsys, dev, "threshold_sweep", [
+        "--port", dev.url, "--thresholds", "40", "--trials", str(TRIALS), "--out", str(out),
+        "--no-plot", "--no-progress", "--timeout", str(STEP_TIMEOUT_S)])
 
 
 @pytest.mark.parametrize("how", ["noise", "megaline", "bad_fields"])

@@ -30,3 +30,21 @@ def trained_detector():
     det = ThinDetector(ThinParams(epochs=300, learning_rate=0.05), seed=0)
     det.fit(data, seed=0)
     return det
+
+
+#: Finite-difference step on a first-layer weight, and the agreement asked of the analytic
+#: gradient (central differences: O(h^2) truncation, ~1e-10 rounding on losses of order 1).
+GRAD_STEP, GRAD_RTOL, GRAD_ATOL = 1e-6, 1e-5, 1e-9
+
+
+def assert_gradient_matches_differences(det, w, x, y, rows) -> None:
+    """The analytic gradient of ``det``'s loss at weights ``w`` equals central finite
+    differences in the first-layer weights ``w.w1[k, 0]`` for each ``k`` of ``rows``."""
+    _, grads = det._loss_grad(w, x, y)
+    for k in rows:
+        wp, wm = w.copy(), w.copy()
+        wp.w1[k, 0] += GRAD_STEP
+        wm.w1[k, 0] -= GRAD_STEP
+        num = (det._loss_grad(wp, x, y, grad=False)[0]
+               - det._loss_grad(wm, x, y, grad=False)[0]) / (2 * GRAD_STEP)
+        assert grads[0][k, 0] == pytest.approx(num, rel=GRAD_RTOL, abs=GRAD_ATOL)

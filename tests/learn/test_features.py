@@ -19,6 +19,8 @@ from reflexsim.learn.features import (
 from reflexsim.learn.heatmap import first_cutout
 from reflexsim.learn.scenes import SceneSpec, generate_scene, rerender
 
+from .conftest import assert_gradient_matches_differences
+
 RG = [feature_names().index(f"ring{k}_rg") for k in range(1, 3)]
 
 
@@ -99,12 +101,4 @@ def test_pos_weight_gradient_matches_finite_differences():
     y = (rng.random(12) < 0.3).astype(float)
     det._mu, det._sd = rng.random(N_FEATURES), 0.5 + rng.random(N_FEATURES)
     w = det._w.copy()
-    _, grads = det._loss_grad(w, x, y)
-    h = 1e-6
-    for k in range(5):
-        wp, wm = w.copy(), w.copy()
-        wp.w1[k, 0] += h
-        wm.w1[k, 0] -= h
-        num = (det._loss_grad(wp, x, y, grad=False)[0]
-               - det._loss_grad(wm, x, y, grad=False)[0]) / (2 * h)
-        assert grads[0][k, 0] == pytest.approx(num, rel=1e-5, abs=1e-9)
+    assert_gradient_matches_differences(det, w, x, y, range(5))

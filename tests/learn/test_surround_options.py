@@ -18,7 +18,7 @@ from reflexsim.learn.features import (
 )
 from reflexsim.learn.scenes import generate_scene
 
-from .conftest import labelled
+from .conftest import assert_gradient_matches_differences, labelled
 
 #: A straight edge at most this far from the grasp point (in inner radii of the nearest
 #: annulus) leaves at least about 40 % of the annulus on either side, well above the 25 % a
@@ -75,15 +75,8 @@ def test_interaction_gradient_matches_finite_differences(hidden):
     w = det._w.copy()
     n_pairs = INTERACTION_COLUMNS * (INTERACTION_COLUMNS + 1) // 2
     assert w.w1.shape[0] == n + n_pairs
-    _, grads = det._loss_grad(w, x, y)
-    h = 1e-6
-    for k in (0, 7, n, n + n_pairs - 1):  # raw columns and the first and last product
-        wp, wm = w.copy(), w.copy()
-        wp.w1[k, 0] += h
-        wm.w1[k, 0] -= h
-        num = (det._loss_grad(wp, x, y, grad=False)[0]
-               - det._loss_grad(wm, x, y, grad=False)[0]) / (2 * h)
-        assert grads[0][k, 0] == pytest.approx(num, rel=1e-5, abs=1e-9)
+    # raw columns and the first and last product
+    assert_gradient_matches_differences(det, w, x, y, (0, 7, n, n + n_pairs - 1))
     # the products are those of the standardised columns
     z = (x - det._mu) / det._sd
     np.testing.assert_allclose(det._inputs(x)[:, n + 1], z[:, 0] * z[:, 1])
