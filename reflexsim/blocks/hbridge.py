@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from ..validation import check_fields, choice, flag, param
 
@@ -104,9 +104,14 @@ def drive_source(state: BridgeState, supply_v: float, p: HBridgeParams) -> tuple
     return sign * (supply_v - p.v_sat_v), p.r_sat_ohm
 
 
-#: One affine piece of a bridge's source: ``(i_lo, i_hi, v_src, r_series)``: for winding
-#: currents ``i_lo ≤ i ≤ i_hi`` (A) the bridge presents ``v_src − r_series · i`` (V, Ω).
-Segment = tuple[float, float, float, float]
+class Segment(NamedTuple):
+    """One affine piece of a bridge's source: for winding currents ``i_lo ≤ i ≤ i_hi`` (A)
+    the bridge presents ``v_src − r_series · i`` (V, Ω)."""
+
+    i_lo: float
+    i_hi: float
+    v_src: float
+    r_series: float
 
 
 def brake_diode_current_a(p: HBridgeParams) -> float:
@@ -140,15 +145,16 @@ def drive_segments(state: BridgeState, supply_v: float, p: HBridgeParams,
     """
     v, r = drive_source(state, supply_v, p)
     if state != "brake":
-        return ((-math.inf, math.inf, v, r),)
+        return (Segment(-math.inf, math.inf, v, r),)
     i_d = brake_diode_current_a(p)
     if math.isinf(i_d):
-        return ((-math.inf, math.inf, v, r),)
+        return (Segment(-math.inf, math.inf, v, r),)
     vd = p.v_diode_v
     if i_d == 0.0:
         # a zero-drop diode shorts the switch whenever it carries current: one half remains
-        return ((-math.inf, math.inf, 0.0, 0.5 * r),)
-    return ((-math.inf, -i_d, vd, 0.5 * r), (-i_d, i_d, v, r), (i_d, math.inf, -vd, 0.5 * r))
+        return (Segment(-math.inf, math.inf, 0.0, 0.5 * r),)
+    return (Segment(-math.inf, -i_d, vd, 0.5 * r), Segment(-i_d, i_d, v, r),
+            Segment(i_d, math.inf, -vd, 0.5 * r))
 
 
 def segment_at(segments: tuple[Segment, ...], i_a: float) -> int:
