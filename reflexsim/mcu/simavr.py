@@ -86,7 +86,7 @@ _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 
 
 # The records drained from the shim are named tuples: a run builds thousands of them, at
-# a third of a frozen dataclass's cost each.
+# half a frozen dataclass's cost each (250 against 525 ns here).
 class PinChange(NamedTuple):
     """A pin level change at ``cycle``; ``external`` if the host drove it."""
 
