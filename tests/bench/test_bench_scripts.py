@@ -82,7 +82,9 @@ def test_threshold_sweep(served_pty, tmp_path):
     assert [float(x["threshold_c"]) for x in rows] == [38.0, 42.0]
     # Below the comparator's trip (39.6 degC) the brain is first; above it the reflex
     # releases the object and the bead cools before the brain's threshold is reached.
-    assert [x["first_path"] for x in rows] == ["brain", "reflex"]
+    # (a flake seen once in CI under load: the 42 degC row had neither path; rows and the
+    # script's warnings are printed to tell why the next time)
+    assert [x["first_path"] for x in rows] == ["brain", "reflex"], (rows, r.stderr[-2000:])
     assert float(rows[0]["detect_temp_c"]) >= 38.0 - DETECT_ATOL_C
     assert rows[1]["detect_temp_c"] == ""
     trip_c = comparator_trip_temperature_c(BoardParams())
