@@ -108,6 +108,10 @@ FIRMWARE_KINDS = {
 }
 
 
+def _cycle_of(change: PinChange) -> int:
+    return change.cycle
+
+
 class FirmwareBrain:
     """Engine controller running the real sketch in simavr.
 
@@ -502,6 +506,20 @@ class FirmwareBrain:
             if c.pin in names and c.cycle / self.f <= t_end_s:
                 sig[f"mcu_{names[c.pin]}"].append((c.cycle / self.f, c.level))
         return sig
+
+    def forget_before(self, t_s: float) -> None:
+        """Drop the pin changes and ADC samples from before ``t_s`` (s): an open-ended run
+        (:mod:`.serve`) keeps a window, not hours of 1 kHz samples. What reads the whole run
+        (:meth:`adc_warnings`, :func:`recorded_stimulus`, :meth:`pin_signals`) then reads the
+        window; a detect line older than it gets no bead temperature from the samples."""
+        if self._temp_unknown:  # indices into the samples: value them first
+            return
+        cycle = self.mcu.cycles(t_s)
+        del self.pin_log[:bisect.bisect_left(self.pin_log, cycle, key=_cycle_of)]
+        k = bisect.bisect_left(self._temp_t, t_s)
+        del self._temp_t[:k], self._temp_c[:k]
+        # the samples of every channel, in order: keep as many as the thermistor's window
+        del self.adc_log[:max(0, len(self.adc_log) - 2 * len(self._temp_t))]
 
     def _bead_temp_at(self, t_s: float) -> float | None:
         if self._temp_unknown:

@@ -60,6 +60,12 @@ TRIP_GUARD_K = 0.05
 #: reported (setup() has long run by then; the project's sketch sets its pins in its
 #: first millisecond).
 PIN_MAP_GRACE_S = 1.0
+#: The emulator keeps the firmware's pin changes and ADC samples of the last this many
+#: seconds (the firmware samples at 1 kHz: an open-ended session grew by about 600 MB per
+#: simulated hour, 30 MB with the window, its events), trimmed once the samples pass
+#: :data:`HISTORY_SAMPLES`.
+HISTORY_S = 10.0
+HISTORY_SAMPLES = 40_000
 #: Host bytes taken from the port per slice at most: a blast is read (and, beyond the UART
 #: queue, dropped) quickly instead of waiting in the kernel.
 READ_MAX_BYTES = 1 << 16
@@ -237,6 +243,8 @@ class EmulatedNano:
                 ctl.act(sim)
             else:
                 sim.advance_to(lim)
+            if len(ctl.adc_log) > HISTORY_SAMPLES:
+                ctl.forget_before(sim.t_s - HISTORY_S)
             if self._collect_lines():
                 try:
                     self.place()
