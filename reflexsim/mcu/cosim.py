@@ -44,6 +44,7 @@ from __future__ import annotations
 
 import bisect
 import math
+from operator import attrgetter
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, cast
 
@@ -106,10 +107,6 @@ FIRMWARE_KINDS = {
     # separate kind so the two do not mix in the merged stream.
     "release": "brain.release_sensed",
 }
-
-
-def _cycle_of(change: PinChange) -> int:
-    return change.cycle
 
 
 class FirmwareBrain:
@@ -515,7 +512,7 @@ class FirmwareBrain:
         if self._temp_unknown:  # indices into the samples: value them first
             return
         cycle = self.mcu.cycles(t_s)
-        del self.pin_log[:bisect.bisect_left(self.pin_log, cycle, key=_cycle_of)]
+        del self.pin_log[:bisect.bisect_left(self.pin_log, cycle, key=attrgetter("cycle"))]
         k = bisect.bisect_left(self._temp_t, t_s)
         del self._temp_t[:k], self._temp_c[:k]
         # the samples of every channel, in order: keep as many as the thermistor's window

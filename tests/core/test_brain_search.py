@@ -130,15 +130,22 @@ def test_one_code_of_nan_is_refused():
         brain.adc_code1(float("nan"), 5.0)
 
 
-@given(st.floats(0.0, 1.5), st.floats(0.0, 0.3))
+@given(st.floats(0.0, 1.5), st.floats(0.0, 0.3), st.floats(30.0, 150.0),
+       st.floats(1e3, 1e5), st.floats(3000.0, 4500.0), st.sampled_from(["beta", "steinhart-hart"]))
 @settings(max_examples=40, deadline=None)
-def test_divider_at_one_instant_is_the_predicted_divider(t_run, dt):
+def test_divider_at_one_instant_is_the_predicted_divider(t_run, dt, object_c, r25, beta,
+                                                         model):
     """Simulator.divider_v_at (single-time closed form) and predict_divider_v (arrays) agree
-    to a few ulps anywhere on the bead's trajectory, in contact or not."""
+    to a few ulps anywhere on the bead's trajectory, in contact or not, whatever the object
+    and the thermistor."""
     from reflexsim.board import paper_board
     from reflexsim.engine import Simulator
 
-    sim = Simulator(paper_board(BoardParams()), record=False)
+    p = BoardParams()
+    for k, v in {"scenario.object_temp_c": object_c, "thermistor.r25_ohm": r25,
+                 "thermistor.beta_k": beta, "thermistor.model": model}.items():
+        p = with_value(p, k, v)
+    sim = Simulator(paper_board(p), record=False)
     sim.advance_to(t_run)  # through the contact at 0.2 s, or not
     assume(sim.next_internal_event_s(t_run + dt) > t_run + dt)  # the same stretch
     t = t_run + dt
