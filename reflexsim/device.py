@@ -61,11 +61,15 @@ __all__ = [
     "Device",
     "DEVICE_KINDS",
     "BAUDRATE",
+    "MAX_LINE_BYTES",
     "MICROS_WRAP",
     "SEQ_WRAP",
 ]
 
 BAUDRATE = 115200
+#: Longest line (bytes) the reader collects: the sketch's own line buffer is far shorter, so a
+#: line past it is noise; it is surfaced once, as one malformed line, when it ends.
+MAX_LINE_BYTES = 4096
 
 
 def _port_errors(*extra: type[BaseException]) -> tuple[type[BaseException], ...]:
@@ -283,6 +287,7 @@ class Device:
     def _read_loop(self) -> None:
 
         buf = b""
+        overlong = False  # inside a line already past MAX_LINE_BYTES (its start dropped)
         while not self._stop.is_set():
             try:
                 chunk = self._port.read(max(1, self._port.in_waiting))
@@ -294,11 +299,17 @@ class Device:
                 continue
             buf += chunk
             *lines, buf = buf.split(b"\n")
-            if len(buf) > 4096:  # no newline for ages: noise on the line
-                self.stats.bad_lines += 1
-                buf = b""
+            # A line too long to be one (its start dropped already, or whole in this read)
+            # is one malformed line, however the port's reads happened to cut it.
+            first_overlong, overlong = overlong and bool(lines), overlong and not lines
+            if len(buf) > MAX_LINE_BYTES:  # no newline for ages: noise on the line
+                overlong, buf = True, b""
             now = time.monotonic()
-            for raw in lines:
+            for k, raw in enumerate(lines):
+                if (k == 0 and first_overlong) or len(raw) > MAX_LINE_BYTES:
+                    self._bad(raw[-40:].decode("latin-1"),
+                              f"a line longer than {MAX_LINE_BYTES} bytes", self._events)
+                    continue
                 try:
                     # A stray CR (a bare "\r" of noise) never belongs to a line.
                     self._dispatch(raw.decode("latin-1").strip("\r"), now)

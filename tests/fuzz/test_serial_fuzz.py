@@ -218,3 +218,55 @@ def test_firmware_answers_every_line_as_its_tables_say(console, words, cmd, sep)
         got = want  # refused while the reflex is held: state, not syntax
     record("accepted_valid" if want else ("silent_accept" if got else "clear_error"), text)
     assert got == want, (text, replies[0])  # (send() checked every line's checksum)
+
+
+class _ChunkedPort:
+    """A port whose reads return the given chunks in order, then nothing until closed: the
+    read boundaries a real link may cut a line at, made deterministic (a unit test of the
+    reader's line assembly; the link itself is tested over real ptys and sockets)."""
+
+    def __init__(self, chunks: list[bytes]) -> None:
+        import threading
+
+        self._chunks = list(chunks)
+        self._closed = threading.Event()
+
+    @property
+    def in_waiting(self) -> int:
+        return len(self._chunks[0]) if self._chunks else 0
+
+    def read(self, n: int) -> bytes:
+        if self._chunks:
+            return self._chunks.pop(0)
+        self._closed.wait(LINE_WAIT_S)
+        return b""
+
+    def write(self, data: bytes) -> int:
+        return len(data)
+
+    def flush(self) -> None:
+        pass
+
+    def close(self) -> None:
+        self._closed.set()
+
+
+@pytest.mark.parametrize("chunks", [
+    [b"A" * 5000 + b"\r\n"],                     # one read
+    [b"A" * 4097, b"\r\n"],                       # dropped just before its end arrives
+    [b"A" * 3000, b"A" * 3000, b"A" * 3000 + b"\r\n"],
+], ids=["one_read", "end_after_drop", "three_reads"])
+def test_an_overlong_line_is_one_malformed_line_however_it_is_cut(chunks):
+    """A line past MAX_LINE_BYTES is surfaced once, as one malformed line, when it ends,
+    whatever the reads cut it into; the next line is read as usual."""
+    from reflexsim.device import MAX_LINE_BYTES
+
+    dev = Device(_ChunkedPort([*chunks, _raw("EV 7 detect")]), "chunks://")
+    try:
+        with pytest.raises(MalformedLineError, match=f"longer than {MAX_LINE_BYTES}"):
+            dev.next_event(LINE_WAIT_S)
+        e = dev.next_event(LINE_WAIT_S)
+        assert e is not None and e.kind == "brain.detect"
+        assert dev.stats.bad_lines == 1
+    finally:
+        dev.close()
