@@ -5,7 +5,8 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 APT_PACKAGES := ngspice libngspice0-dev gcc-avr avr-libc binutils-avr arduino-core-avr \
-	simavr libsimavr-dev libsimavrparts1 python3-venv python3-dev libffi-dev gcc
+	simavr libsimavr-dev libsimavrparts1 python3-venv python3-dev libffi-dev gcc \
+	valgrind
 
 .PHONY: setup system-packages demo test lint typecheck docs firmware serve benchmarks readme clean
 

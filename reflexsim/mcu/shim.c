@@ -12,6 +12,7 @@
 #include <stddef.h>
 #include <stdint.h>
 #include <stdio.h>
+#include <malloc.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -255,6 +256,40 @@ unsigned rs_take_resets(rs_sim *s, uint64_t *out, unsigned max)
 const char *rs_log(void) { g_log[g_log_len] = 0; return g_log; }
 void rs_log_clear(void) { g_log_len = 0; g_log[0] = 0; }
 
+/*
+ * simavr 1.6 logs a data access outside RAM (a stack overflow, a wild pointer) and flags a
+ * crash, but then performs it: Debian's build writes avr->data[addr] for any 16-bit addr,
+ * up to 62 KiB past the RAM buffer, into the host's heap (and reads flash past its end at a
+ * runaway PC). Give both buffers every address an instruction can reach, so a crashing
+ * sketch corrupts only memory the simulator owns: data the whole 16-bit space, flash every
+ * byte a 16-bit word address reaches plus one 32-bit opcode. The padding reads as erased
+ * flash (0xFF) and zeroed RAM.
+ */
+#define RS_DATA_SPAN 0x10000u
+#define RS_FLASH_SPAN (0x20000u + 4u)
+
+static int rs_pad_memory(avr_t *avr)
+{
+	size_t ram = (size_t)avr->ramend + 1u, rom = (size_t)avr->flashend + 1u;
+	size_t data_n = ram > RS_DATA_SPAN ? ram : RS_DATA_SPAN;
+	size_t flash_n = rom + 4u > RS_FLASH_SPAN ? rom + 4u : RS_FLASH_SPAN;
+	uint8_t *data = calloc(1, data_n), *flash = malloc(flash_n);
+	if (!data || !flash) { free(data); free(flash); return -1; }
+	memcpy(data, avr->data, ram);
+	memset(flash, 0xff, flash_n);
+	memcpy(flash, avr->flash, rom);
+	free(avr->data); free(avr->flash);
+	avr->data = data; avr->flash = flash;
+	return 0;
+}
+
+/* The bytes the data and flash buffers hold (glibc's malloc_usable_size: at least asked). */
+void rs_buffer_bytes(rs_sim *s, uint64_t *out2)
+{
+	out2[0] = malloc_usable_size(s->avr->data);
+	out2[1] = malloc_usable_size(s->avr->flash);
+}
+
 rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 		uint32_t vcc_mv, uint32_t avcc_mv, uint32_t aref_mv)
 {
@@ -271,6 +306,12 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 		return NULL;
 	s->avr = avr;
 	avr_init(avr);
+	if (rs_pad_memory(avr) != 0) {
+		avr_terminate(avr);
+		free(avr);
+		free(s);
+		return NULL;
+	}
 	avr->log = LOG_WARNING;
 	avr->sleep = rs_no_sleep;
 	/* simavr 1.6 polls a low INT0/INT1 pin every cycle (a cycle timer) while ISC = 00, even

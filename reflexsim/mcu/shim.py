@@ -42,6 +42,7 @@ void rs_log_clear(void);
 rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz, uint32_t vcc_mv,
                uint32_t avcc_mv, uint32_t aref_mv);
 void rs_free(rs_sim *s);
+void rs_buffer_bytes(rs_sim *s, uint64_t *out2);
 int rs_watch_pin(rs_sim *s, int port, int pin, int stop);
 int rs_pin_level(rs_sim *s, int port, int pin);
 void rs_set_strict_level_int(rs_sim *s, int on);

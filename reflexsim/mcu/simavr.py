@@ -458,6 +458,15 @@ class Mcu:
         """Raise ``mv`` millivolts on an ADC channel without correction (simavr's own scale)."""
         self._lib.rs_set_adc_mv(self._sim, channel, int(mv))
 
+    @property
+    def buffer_bytes(self) -> tuple[int, int]:
+        """Bytes simavr's data and flash buffers hold: every address an instruction can
+        reach (64 KiB of data, 128 KiB of flash and one opcode), so a sketch that crashes on
+        a wild pointer or a stack overflow writes only memory the simulator owns."""
+        out = self._ffi.new("uint64_t[2]")
+        self._lib.rs_buffer_bytes(self._sim, out)
+        return int(out[0]), int(out[1])
+
     def read_io(self, addr: int) -> int:
         """A data-space byte (register, I/O or SRAM) at ``addr``."""
         return int(self._lib.rs_read_data(self._sim, addr))
