@@ -34,6 +34,9 @@
 #define RS_STOP_SAMPLE 32u     /* an ADC conversion reached its sample-and-hold instant */
 
 #define RS_NPORTS 3            /* B, C, D */
+/* Host-given indices are checked before they index anything (a bad one is ignored). */
+#define RS_PORT_OK(p) ((p) >= 0 && (p) < RS_NPORTS)
+#define RS_PIN_OK(i) ((i) >= 0 && (i) < 8)
 #define RS_PIN_CAP 8192
 #define RS_ADC_CAP 256
 #define RS_TX_CAP 16384
@@ -242,7 +245,10 @@ static void rs_ddr_notify(avr_irq_t *irq, uint32_t value, void *param)
 	*ever |= (uint8_t)value;
 }
 
-uint8_t rs_ddr_ever(rs_sim *s, int port) { return s->ddr_ever[port]; }
+uint8_t rs_ddr_ever(rs_sim *s, int port)
+{
+	return RS_PORT_OK(port) ? s->ddr_ever[port] : 0;
+}
 
 unsigned rs_take_resets(rs_sim *s, uint64_t *out, unsigned max)
 {
@@ -411,11 +417,15 @@ unsigned rs_cycle_timer_count(rs_sim *s)
 	return n;
 }
 
-int rs_pin_level(rs_sim *s, int port, int pin) { return s->level[port][pin]; }
+int rs_pin_level(rs_sim *s, int port, int pin)
+{
+	return RS_PORT_OK(port) && RS_PIN_OK(pin) ? s->level[port][pin] : -1;
+}
 
 int rs_port_state(rs_sim *s, int port, uint8_t *out3)
 {
 	avr_ioport_state_t st;
+	if (!RS_PORT_OK(port)) return -1;
 	if (avr_ioctl(s->avr, AVR_IOCTL_IOPORT_GETSTATE('B' + port), &st) != 0) return -1;
 	out3[0] = st.port; out3[1] = st.ddr; out3[2] = st.pin;
 	return 0;
@@ -423,6 +433,7 @@ int rs_port_state(rs_sim *s, int port, uint8_t *out3)
 
 void rs_set_pin(rs_sim *s, int port, int pin, int level)
 {
+	if (!RS_PORT_OK(port) || !RS_PIN_OK(pin)) return;
 	avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ('B' + port), pin);
 	s->host_driven[port] |= (uint8_t)(1u << pin);
 	s->external = 1;
@@ -432,6 +443,7 @@ void rs_set_pin(rs_sim *s, int port, int pin, int level)
 
 void rs_set_adc_mv(rs_sim *s, int channel, uint32_t mv)
 {
+	if (channel < 0 || channel > ADC_IRQ_ADC15 - ADC_IRQ_ADC0) return;  /* an IRQ of the ADC's */
 	avr_raise_irq(s->adc_base + ADC_IRQ_ADC0 + channel, mv);
 }
 
