@@ -9,12 +9,19 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Iterable, Iterator, Mapping
+import os
+import time
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-__all__ = ["Event", "EventLog", "KINDS"]
+__all__ = ["Event", "EventLog", "KINDS", "JsonlWriter", "FSYNC_INTERVAL_S"]
+
+#: Wall-clock seconds between two ``fsync`` of a :class:`JsonlWriter` at most: every line is
+#: flushed to the kernel at once (a killed process loses none); a power cut loses at most
+#: this much of the latest lines.
+FSYNC_INTERVAL_S = 1.0
 
 #: Event kinds and what they mean.
 KINDS: dict[str, str] = {
@@ -89,11 +96,17 @@ class Event:
 class EventLog:
     """An ordered stream of :class:`Event` (kept sorted by time, stable for equal times)."""
 
-    __slots__ = ("_events", "_kinds")
+    __slots__ = ("_events", "_kinds", "_listeners")
 
     def __init__(self, events: Iterable[Event] = ()) -> None:
         self._events: list[Event] = sorted(events, key=lambda e: e.t_s)
         self._kinds: set[str] = {e.kind for e in self._events}
+        self._listeners: list[Callable[[Event], None]] = []
+
+    def subscribe(self, listener: Callable[[Event], None]) -> None:
+        """Call ``listener(event)`` with every event appended from now on, in the order they
+        are appended (which is not always time order: see :meth:`append`)."""
+        self._listeners.append(listener)
 
     def append(self, event: Event) -> None:
         """Add an event; out-of-order times are inserted in place."""
@@ -106,6 +119,8 @@ class EventLog:
             ev.insert(i, event)
         else:
             ev.append(event)
+        for listener in self._listeners:
+            listener(event)
 
     def emit(self, t_s: float, source: str, kind: str, **data: Any) -> Event:
         """Create, append and return an event."""
@@ -152,3 +167,69 @@ class EventLog:
     def from_jsonl(cls, text: str) -> EventLog:
         """Parse JSON Lines text (blank lines ignored)."""
         return cls(Event.from_json(line) for line in text.splitlines() if line.strip())
+
+
+class JsonlWriter:
+    """Events streamed to a JSON Lines file as they come (the lines :meth:`EventLog.to_jsonl`
+    writes), each batch sorted by time and flushed to the kernel at once.
+
+    Parameters
+    ----------
+    path : path
+        File, created or truncated now.
+    fsync_interval_s : float
+        Wall-clock seconds (s) between two ``os.fsync`` at most (a power cut loses at most
+        the lines of this long); ``math.inf``: never.
+    clock : callable
+        Wall clock (s), injectable for tests.
+
+    Raises
+    ------
+    OSError
+        If the file cannot be opened.
+    """
+
+    def __init__(self, path: str | os.PathLike, *, fsync_interval_s: float = FSYNC_INTERVAL_S,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.path = path
+        self._f = open(path, "w", encoding="utf-8")  # closed by close()
+        self._clock = clock
+        self._fsync_interval_s = fsync_interval_s
+        self._synced_at = clock()
+        #: Lines written so far.
+        self.written = 0
+
+    def write(self, events: Iterable[Event]) -> int:
+        """Write ``events`` (sorted by time, stable) and flush; returns how many.
+
+        Raises
+        ------
+        OSError
+            If the file cannot be written (a full disk, a vanished mount).
+        """
+        batch = sorted(events, key=lambda e: e.t_s)
+        if batch:
+            self._f.write("".join(e.to_json() + "\n" for e in batch))
+            self._f.flush()
+            self.written += len(batch)
+            now = self._clock()
+            if now - self._synced_at >= self._fsync_interval_s:
+                self._sync(now)
+        return len(batch)
+
+    def _sync(self, now: float) -> None:
+        try:
+            os.fsync(self._f.fileno())
+        except OSError:  # a pipe or character device (/dev/stdout): nothing to sync
+            pass
+        self._synced_at = now
+
+    def close(self) -> None:
+        """Flush, sync and close (idempotent)."""
+        if self._f.closed:
+            return
+        try:
+            self._f.flush()
+            self._sync(self._clock())
+        finally:
+            self._f.close()

@@ -36,7 +36,7 @@ import numpy as np
 from ..board import paper_board
 from ..device import ProtocolError, parse_event_body, unframe
 from ..engine import Simulator
-from ..events import EventLog
+from ..events import Event, EventLog, JsonlWriter
 from ..params import BoardParams, check_runnable, field_spec
 from ..validation import ParameterError
 from .control import CONTROL_HELP
@@ -129,10 +129,14 @@ class EmulatedNano:
         self.brain = FirmwareBrain(elf, board)
         self.brain.t_end_s = math.inf
         self.sessions = 0
+        #: Events appended since the last :meth:`take_events` (None: not streaming).
+        self._fresh: list[Event] | None = None
+        #: Whether the events of ended sessions are kept (for :meth:`all_events`).
+        self.keep_sessions = True
+        self.board_events: list = []
         self.sim = self._new_session(None)
         self.brain.start(self.sim)
         self._out: list[bytes] = []
-        self.board_events: list = []
         #: Messages about things the emulator refused while running (for the control output).
         self.errors: list[str] = []
         self._warned: set[str] = set()
@@ -154,11 +158,15 @@ class EmulatedNano:
         sim = Simulator(paper_board(scenario_board(self.board, self.scenario,
                                                    contact_at_s=contact_at_s, now_s=now)),
                         record=False)
+        for e in sim.events:  # emitted while it was built (a contact at t = 0)
+            self._on_event(e)
+        sim.events.subscribe(self._on_event)  # before it runs up to now: all its events
         sim.search_horizon_s = now + 1.0
         if now > 0.0:
             sim.advance_to(now)
         if old is not None:
-            self.board_events.extend(old.events)
+            if self.keep_sessions:
+                self.board_events.extend(old.events)
             temp = float(old.value("temp")[0])
             if temp < cast("ReflexBoard", sim.board).t_trip_c - TRIP_GUARD_K:
                 sim.reanchor("temp", np.array([temp]))
@@ -267,8 +275,31 @@ class EmulatedNano:
         return new
 
     def all_events(self) -> EventLog:
-        """Board and firmware events of every session so far."""
+        """Board and firmware events of every session so far (of the current one only, once
+        :meth:`start_streaming` was called with ``keep_sessions=False``)."""
         return EventLog([*self.board_events, *self.sim.events])
+
+    def _on_event(self, event: Event) -> None:
+        if self._fresh is not None:
+            self._fresh.append(event)
+
+    def start_streaming(self, *, keep_sessions: bool = False) -> None:
+        """Hand every event from now on to :meth:`take_events`, whose first batch is the
+        events so far (:meth:`all_events`). With ``keep_sessions`` False, the events of
+        sessions that end are no longer kept in memory (the stream has them): :meth:`all_events`
+        then holds the current session's only, and memory no longer grows with the sessions."""
+        self._fresh = list(self.all_events())
+        self.keep_sessions = keep_sessions
+        if not keep_sessions:
+            self.board_events = []
+
+    def take_events(self) -> list[Event]:
+        """Events appended since the last call (in the order they were decided: a firmware
+        event is appended when its UART line ends, its time is when the sketch stamped it)."""
+        fresh = self._fresh or []
+        if self._fresh is not None:
+            self._fresh = []
+        return fresh
 
     def status_line(self) -> str:
         """One line describing the emulator's state."""
@@ -307,6 +338,13 @@ class EmulatedNano:
         except ValueError as exc:  # ParameterError included: the session goes on
             return f"error: {exc}"
         return f"ok {line.strip()}"
+
+
+def _close_quietly(writer: JsonlWriter) -> None:
+    try:
+        writer.close()
+    except OSError:
+        pass
 
 
 def _number(what: str, text: str) -> float:
@@ -427,11 +465,47 @@ def serve(nano: EmulatedNano, port: PtyPort | TcpPort, *, fast: bool = False,
 
     The first line on ``out`` is the port's URL (pty path or ``socket://host:port``);
     control lines are read from ``control`` (see :data:`CONTROL_HELP`), replies go to ``out``.
-    With ``events_path``, the board's and the firmware's events of every session are written
-    there as JSON Lines on exit. Returns the exit code (0, or 2 if the events could not be
-    written).
+    With ``events_path``, the board's and the firmware's events of every session are streamed
+    there as JSON Lines (created or truncated now): each served step's new events, sorted by
+    time, flushed at once (a killed serve loses none of them; see :class:`JsonlWriter` for a
+    power cut); the events of ended sessions are not kept in memory. A firmware event is
+    written when its UART line ends, so it can follow board events of the last few ms
+    (:meth:`EmulatedNano.take_events`). Returns the exit code (0, or 2 if the events could not
+    be written).
+
+    What ends it: SIGINT or SIGTERM, a ``quit`` control line, ``duration_s``, or the end of
+    the process (SIGKILL: the events written so far stay). The end of the control input (its
+    pipe closed) does not: the port stays served until one of those.
     """
     out = sys.stdout if out is None else out  # (at call time: a redirected stdout)
+    writer: JsonlWriter | None = None
+    if events_path is not None:
+        try:
+            writer = JsonlWriter(events_path)
+        except OSError as exc:  # checked writable before; it may still fail
+            print(f"reflexsim: error: --events {events_path}: {exc.strerror or exc}",
+                  file=sys.stderr, flush=True)
+            port.close()
+            return 2
+    code = 0
+
+    def _stream() -> None:
+        nonlocal writer, code
+        if writer is None:
+            return
+        try:
+            writer.write(nano.take_events())
+        except OSError as exc:  # a full disk: the serve goes on, the file stops here
+            print(f"reflexsim: error: --events {events_path}: {exc.strerror or exc} "
+                  f"(stopped writing after {writer.written} events)",
+                  file=sys.stderr, flush=True)
+            nano.take_events()
+            _close_quietly(writer)
+            writer, code = None, 2
+
+    if writer is not None:
+        nano.start_streaming()
+        _stream()
     stop = {"flag": False}
 
     def _stop(signum: int, frame: object) -> None:
@@ -487,19 +561,20 @@ def serve(nano: EmulatedNano, port: PtyPort | TcpPort, *, fast: bool = False,
                 nano.errors.clear()
                 for msg in nano.new_warnings():
                     print(f"warning: {msg}", file=out, flush=True)
+            _stream()
     finally:
         for s, h in old.items():
             signal.signal(s, h)
         sel.close()
         port.close()
-    code = 0
-    if events_path is not None:
-        try:
-            nano.all_events().to_jsonl(events_path)
-        except OSError as exc:  # checked writable at start; it may still vanish
-            print(f"reflexsim: error: --events {events_path}: {exc.strerror or exc}",
-                  file=sys.stderr, flush=True)
-            code = 2
+        if writer is not None:
+            _stream()
+            try:
+                writer.close()
+            except OSError as exc:
+                print(f"reflexsim: error: --events {events_path}: {exc.strerror or exc}",
+                      file=sys.stderr, flush=True)
+                code = 2
     print(f"stopped at t_s={nano.t_s:.6f} sessions={nano.sessions} "
           f"bytes_dropped={port.dropped} uart_rx_dropped={nano.uart_dropped}",
           file=sys.stderr, flush=True)

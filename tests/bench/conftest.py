@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import signal
 import subprocess
-import sys
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -12,6 +11,8 @@ from pathlib import Path
 import pytest
 
 from reflexsim.mcu.build import BuildResult, build_firmware
+
+from ..childproc import serve_argv, spawn, stop
 
 REPO = Path(__file__).resolve().parents[2]
 BENCH = REPO / "bench"
@@ -37,24 +38,22 @@ class Served:
         return self.proc.stdout.readline().strip()
 
     def stop(self, sig: int = signal.SIGTERM) -> int:
-        if self.proc.poll() is None:
-            self.proc.send_signal(sig)
-        rc = self.proc.wait(timeout=START_TIMEOUT_S)
-        for f in (self.proc.stdin, self.proc.stdout, self.proc.stderr):
-            f.close()
-        return rc
+        """Send ``sig`` and wait for the exit (SIGKILL after :data:`START_TIMEOUT_S`)."""
+        return stop(self.proc, sig, START_TIMEOUT_S)
 
 
 def start_serve(*transport: str, extra: tuple[str, ...] = ()) -> Served:
-    proc = subprocess.Popen([sys.executable, "-m", "reflexsim.cli", "serve", *transport,
-                             *SERVE_ARGS, *extra], stdin=subprocess.PIPE,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            cwd=REPO)
-    url = proc.stdout.readline().strip()  # blocks until the emulator prints its port
-    if not url:
-        err = proc.stderr.read()
-        proc.wait()
-        raise AssertionError(f"reflexsim serve printed no URL: {err}")
+    """A ``reflexsim serve`` child that dies with this process (:mod:`tests.childproc`)."""
+    proc = spawn(serve_argv(*transport, *SERVE_ARGS, *extra), stdin=subprocess.PIPE,
+                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=REPO)
+    try:
+        url = proc.stdout.readline().strip()  # blocks until the emulator prints its port
+        if not url:
+            err = proc.stderr.read()
+            raise AssertionError(f"reflexsim serve printed no URL: {err}")
+    except BaseException:
+        stop(proc, signal.SIGKILL)
+        raise
     return Served(proc, url)
 
 
