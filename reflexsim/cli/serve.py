@@ -70,7 +70,7 @@ def _serve(args: argparse.Namespace) -> int:
         raise UserError(f"cannot open the {'pty' if args.pty else 'TCP port'}: {exc}") from None
     control = None if args.no_control else sys.stdin
     code = serve(nano, port, fast=args.fast, speed=args.speed, duration_s=args.duration,
-                 control=control, events_path=args.events)
+                 control=control, events_path=args.events, quit_on_eof=args.quit_on_eof)
     if args.events:
         print(f"wrote {args.events}", file=sys.stderr)
     return code
@@ -113,7 +113,11 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="GRIP does not place the object (use the 'place' control line)")
     p.add_argument("--place-now", action="store_true", help="place an object at start")
     p.add_argument("--events", metavar="FILE.jsonl", type=path_text,
-                   help="on exit, write the board's and firmware's events (all sessions)")
+                   help="stream the board's and firmware's events (all sessions) there as "
+                        "JSON Lines, flushed as they come (a killed serve keeps them)")
     p.add_argument("--no-control", action="store_true", help="do not read control lines "
                                                              "from stdin")
+    p.add_argument("--quit-on-eof", action="store_true",
+                   help="stop when stdin (the control input) ends, e.g. when the program "
+                        "that started the serve through a pipe exits")
     p.set_defaults(handler=_serve)

@@ -460,7 +460,8 @@ class TcpPort:
 
 def serve(nano: EmulatedNano, port: PtyPort | TcpPort, *, fast: bool = False,
           speed: float = 1.0, duration_s: float = math.inf, control: IO[str] | None = None,
-          out: IO[str] | None = None, events_path: str | Path | None = None) -> int:
+          out: IO[str] | None = None, events_path: str | Path | None = None,
+          quit_on_eof: bool = False) -> int:
     """Run ``nano`` behind ``port`` until SIGINT/SIGTERM, ``quit`` or ``duration_s``.
 
     The first line on ``out`` is the port's URL (pty path or ``socket://host:port``);
@@ -473,9 +474,11 @@ def serve(nano: EmulatedNano, port: PtyPort | TcpPort, *, fast: bool = False,
     (:meth:`EmulatedNano.take_events`). Returns the exit code (0, or 2 if the events could not
     be written).
 
-    What ends it: SIGINT or SIGTERM, a ``quit`` control line, ``duration_s``, or the end of
-    the process (SIGKILL: the events written so far stay). The end of the control input (its
-    pipe closed) does not: the port stays served until one of those.
+    What ends it: SIGINT or SIGTERM, a ``quit`` control line, ``duration_s``, a reply or
+    warning it cannot print (``out`` closed), or the end of the process (SIGKILL: the events
+    written so far stay). The end of the control input (its pipe closed, as when the process
+    that started the serve dies) ends it only with ``quit_on_eof``; otherwise the port stays
+    served until one of those.
     """
     out = sys.stdout if out is None else out  # (at call time: a redirected stdout)
     writer: JsonlWriter | None = None
@@ -541,6 +544,7 @@ def serve(nano: EmulatedNano, port: PtyPort | TcpPort, *, fast: bool = False,
                     chunk = None
                 if chunk == "":  # EOF: no more control input
                     sel.unregister(key.fd)
+                    stop["flag"] = stop["flag"] or quit_on_eof
                     continue
                 ctl_buf += chunk or ""
                 *lines, ctl_buf = ctl_buf.split("\n")

@@ -13,12 +13,15 @@ from __future__ import annotations
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import sysconfig
 from pathlib import Path
 
 import pytest
+
+from ..childproc import spawn, stop
 
 pytestmark = pytest.mark.slow
 
@@ -98,8 +101,17 @@ def test_firmware_build_from_the_shipped_sketch(installed):
 
 
 def test_serve_briefly(installed):
-    out = _cli(installed, "serve", "--tcp", "0", "--fast", "--duration", "0.2", "--no-control")
-    assert out.stdout.splitlines()[0].startswith("socket://127.0.0.1:")
+    # Spawned to die with this process (a serve outlives a killed pytest otherwise).
+    proc = spawn([str(installed["venv"] / "bin" / "reflexsim"), "serve", "--tcp", "0", "--fast",
+                  "--duration", "0.2", "--no-control"], cwd=installed["work"],
+                 env=installed["env"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                 text=True)
+    try:
+        out, err = proc.communicate(timeout=CMD_TIMEOUT_S)
+    finally:
+        stop(proc, signal.SIGKILL)
+    assert proc.returncode == 0, err[-2000:]
+    assert out.splitlines()[0].startswith("socket://127.0.0.1:")
 
 
 def test_crosscheck(installed):
