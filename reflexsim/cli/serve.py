@@ -71,7 +71,7 @@ def _serve(args: argparse.Namespace) -> int:
     control = None if args.no_control else sys.stdin
     code = serve(nano, port, fast=args.fast, speed=args.speed, duration_s=args.duration,
                  control=control, events_path=args.events, quit_on_eof=args.quit_on_eof)
-    if args.events:
+    if args.events and code == 0:
         print(f"wrote {args.events}", file=sys.stderr)
     return code
 

@@ -293,6 +293,10 @@ class EmulatedNano:
         if not keep_sessions:
             self.board_events = []
 
+    def stop_streaming(self) -> None:
+        """Stop handing events to :meth:`take_events` (and drop those not taken)."""
+        self._fresh = None
+
     def take_events(self) -> list[Event]:
         """Events appended since the last call (in the order they were decided: a firmware
         event is appended when its UART line ends, its time is when the sketch stamped it)."""
@@ -502,7 +506,7 @@ def serve(nano: EmulatedNano, port: PtyPort | TcpPort, *, fast: bool = False,
             print(f"reflexsim: error: --events {events_path}: {exc.strerror or exc} "
                   f"(stopped writing after {writer.written} events)",
                   file=sys.stderr, flush=True)
-            nano.take_events()
+            nano.stop_streaming()
             _close_quietly(writer)
             writer, code = None, 2
 

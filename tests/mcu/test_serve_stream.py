@@ -4,6 +4,7 @@ placements equals the log kept in memory."""
 
 from __future__ import annotations
 
+import io
 import json
 import signal
 import subprocess
@@ -16,7 +17,7 @@ from hypothesis import strategies as st
 
 from reflexsim.events import Event, EventLog, JsonlWriter
 from reflexsim.mcu.build import build_firmware
-from reflexsim.mcu.serve import SLICE_S, EmulatedNano, Scenario
+from reflexsim.mcu.serve import SLICE_S, EmulatedNano, PtyPort, Scenario, serve
 from reflexsim.params import BoardParams, with_value
 
 from ..childproc import serve_argv, spawn, stop
@@ -154,3 +155,17 @@ def test_stream_equals_the_log_kept_over_sessions(elf, obj_c, delay_s, actions):
     # The ended sessions are not kept in memory once streamed: only the current one.
     assert streamed.board_events == []
     assert len(streamed.all_events()) == len(streamed.sim.events)
+
+
+def test_a_full_disk_stops_the_file_not_the_serve(elf, capsys):
+    """/dev/full refuses every write (ENOSPC): one error line, the serve runs to its
+    duration, exit 2."""
+    nano = EmulatedNano(_board(), elf, Scenario(60.0, 25.0, CONTACT_DELAY_S))
+    nano.place()  # events from the first slice on
+    code = serve(nano, PtyPort(), fast=True, duration_s=0.05, events_path="/dev/full",
+                 out=io.StringIO())
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2 and nano.t_s == 0.05
+    assert [e for e in err if "error" in e] == [err[0]]
+    assert err[0].startswith("reflexsim: error: --events /dev/full: No space left on device")
+    assert nano.take_events() == []  # no longer collected once the file is given up
