@@ -82,7 +82,8 @@ class ObjectContact(Part):
     ----------
     name : str
     contact_s : float
-        Contact start (s; at or before 0: from the start).
+        Contact start (s; at or before 0: from the start; ``math.inf``: no object, the
+        finger is in air throughout).
     object_temp_c : float
         Object temperature (°C), reported with ``contact.start``.
 
@@ -100,6 +101,8 @@ class ObjectContact(Part):
 
     def start(self, s) -> None:
         """Schedule the contact (or report it at once)."""
+        if self.contact_s == math.inf:
+            return  # no object: nothing to touch
         if self.contact_s > 0.0:
             s.schedule(self.contact_s, self._touch)
         else:

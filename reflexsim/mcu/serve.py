@@ -29,11 +29,12 @@ import time
 import tty
 from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import IO, TYPE_CHECKING, cast
+from typing import IO, cast
 
 import numpy as np
 
-from ..board import paper_board
+from ..blocks.gripper import ObjectContact
+from ..board import ReflexBoard, paper_board
 from ..device import ProtocolError, parse_event_body, unframe
 from ..engine import Simulator
 from ..events import Event, EventLog, JsonlWriter
@@ -42,9 +43,6 @@ from ..validation import ParameterError
 from .control import CONTROL_HELP
 from .cosim import FirmwareBrain
 from .simavr import pin_id
-
-if TYPE_CHECKING:
-    from ..board import ReflexBoard  # noqa: F401  (the board paper_board builds)
 
 __all__ = ["Scenario", "EmulatedNano", "PtyPort", "TcpPort", "serve", "CONTROL_HELP",
            "SLICE_S", "SCENARIO_FIELDS", "check_scenario_value", "scenario_board",
@@ -155,9 +153,12 @@ class EmulatedNano:
         """A new board at the current time; ``None``: no object (ambient-temperature)."""
         old = getattr(self, "sim", None)
         now = old.t_s if old is not None else 0.0
-        sim = Simulator(paper_board(scenario_board(self.board, self.scenario,
-                                                   contact_at_s=contact_at_s, now_s=now)),
-                        record=False)
+        p = scenario_board(self.board, self.scenario, contact_at_s=contact_at_s, now_s=now)
+        # no object: the finger is in air (the bead cools with the air's time constant),
+        # not against an ambient-temperature object
+        board = paper_board(p) if contact_at_s is not None else ReflexBoard(
+            p, extra_parts=(ObjectContact("contact", math.inf, p.scenario.ambient_c),))
+        sim = Simulator(board, record=False)
         for e in sim.events:  # emitted while it was built (a contact at t = 0)
             self._on_event(e)
         sim.events.subscribe(self._on_event)  # before it runs up to now: all its events
@@ -168,7 +169,7 @@ class EmulatedNano:
             if self.keep_sessions:
                 self.board_events.extend(old.events)
             temp = float(old.value("temp")[0])
-            if temp < cast("ReflexBoard", sim.board).t_trip_c - TRIP_GUARD_K:
+            if temp < cast(ReflexBoard, sim.board).t_trip_c - TRIP_GUARD_K:
                 sim.reanchor("temp", np.array([temp]))
             for pin, name in self.brain.pin_map.items():
                 sim.set_pin(name, self._pin_now(pin))

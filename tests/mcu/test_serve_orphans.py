@@ -73,14 +73,16 @@ def test_quit_on_eof_ends_the_serve_when_its_control_pipe_closes(tmp_path):
                  text=True)
     try:
         assert proc.stdout.readline().startswith("/dev/pts/"), proc.stderr.read()
-        proc.stdin.write("status\n")
+        proc.stdin.write("place 0\nstatus\n")  # a contact at once: an event to write
         proc.stdin.flush()
+        assert proc.stdout.readline().startswith("ok"), proc.stderr.read()
         assert proc.stdout.readline().startswith("status t_s=")
         proc.stdin.close()
         assert proc.wait(timeout=DEADLINE_S) == 0
         err = proc.stderr.read()
         assert "stopped at t_s=" in err and f"wrote {events}" in err
-        assert events.read_text(encoding="utf-8").endswith("\n")
+        text = events.read_text(encoding="utf-8")
+        assert text.endswith("\n") and '"contact.start"' in text, text
     finally:
         stop(proc, signal.SIGKILL)
 
