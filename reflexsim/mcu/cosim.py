@@ -56,6 +56,7 @@ from .diagnose import (
     UART_BAUD_TOLERANCE,
     adc_channel_warnings,
     adc_warnings,
+    input_warnings,
     pin_map_warnings,
     reset_warnings,
     timer_pwm_warnings,
@@ -173,6 +174,10 @@ class FirmwareBrain:
         #: When (s) the MCU reset after power-on (its watchdog, ...), in order.
         self.resets_s: list[float] = []
         self._undriven: dict[str, bool] = {}
+        #: Each time the firmware made a mapped pin an input (DDR bit clear while it runs:
+        #: ``pinMode(INPUT)``, or a PORT write on it while it is one), in order: ``(t_s,
+        #: MCU pin, pulled up)``; the board's input then takes its undriven level.
+        self.inputs: list[tuple[float, str, bool]] = []
         self.serve_in_c = serve_in_c
         #: Schedules built (:mod:`reflexsim.mcu.schedule`) and samples served from them.
         self.schedules_built = 0
@@ -230,6 +235,21 @@ class FirmwareBrain:
             self._setup_end, self._setup_done = None, False
         self.mcu.resets.clear()
 
+    def _input_level(self, c: PinChange) -> int:
+        """The board's level on a mapped pin the firmware made an input (``c.driven``
+        False): nothing drives the board's input, so it takes its undriven level
+        (:attr:`undriven`). With the pin's pull-up on (``INPUT_PULLUP``, ``c.level`` 1:
+        20-50 kΩ to VCC, ATmega328P datasheet 29.2) the level is the same where the board
+        pulls its input high (the paper's board: every input); where it pulls low, the two
+        make a divider the board's parameters do not describe, and the board's level is
+        kept (:meth:`input_warnings` tells). Recorded in :attr:`inputs`."""
+        self.inputs.append((c.cycle / self.f, c.pin, bool(c.level)))
+        return int(self._undriven[self.pin_map[c.pin]])
+
+    def input_warnings(self) -> list[str]:
+        """:func:`~reflexsim.mcu.diagnose.input_warnings` of this run."""
+        return input_warnings(self.inputs, self.pin_map, self._undriven)
+
     @property
     def undriven(self) -> dict[str, bool]:
         """The board's input levels while no MCU pin drives them (at power-on and after a
@@ -262,7 +282,8 @@ class FirmwareBrain:
         rate, a saturated ADC, an MCU reset during the run, an MCU stopped for good
         (:attr:`frozen`, always last)."""
         out = self.pin_map_warnings() + self.timer_pwm_warnings() + self.uart_warnings() \
-            + self.adc_warnings() + self.adc_channel_warnings() + self.reset_warnings()
+            + self.adc_warnings() + self.adc_channel_warnings() + self.reset_warnings() \
+            + self.input_warnings()
         if self.frozen is not None:
             out.append(self.frozen[1])
         return out
@@ -434,13 +455,14 @@ class FirmwareBrain:
             for c in m.pin_changes:
                 if c.pin in self.pin_map and not c.external:
                     kind = self.pin_map[c.pin]
+                    level = c.level if c.driven else self._input_level(c)
                     if self._setup_end is None:
                         self._setup_end = c.cycle + round(SETUP_WINDOW_S * self.f)
                     if not self._setup_done and c.cycle <= self._setup_end:
-                        self._setup_levels[kind] = c.level
+                        self._setup_levels[kind] = level
                     else:
                         self._flush_setup(sim)
-                        self._push(c.cycle, kind, c.level)
+                        self._push(c.cycle, kind, level)
                     self.edges += 1
             m.pin_changes.clear()
         if m.resets:
@@ -478,8 +500,7 @@ class FirmwareBrain:
                         self._rescheduled += 1
             m.sample_log.clear()
         if m.adc_starts:
-            delay = m.adc_sample_delay_cycles
-            self._samples.extend((a.cycle + delay, a.channel) for a in m.adc_starts)
+            self._samples.extend((a.cycle + a.delay, a.channel) for a in m.adc_starts)
             m.adc_starts.clear()
         while self._samples and self._samples[0][0] <= m.cycle:
             cycle, channel = self._samples.pop(0)

@@ -15,7 +15,7 @@ from ..params import NANO_DIGITAL_PINS
 from .simavr import Mcu
 
 __all__ = ["UART_BAUD_TOLERANCE", "timer_pwm_warnings", "uart_warnings", "reset_warnings",
-           "pin_map_warnings", "adc_warnings", "adc_channel_warnings"]
+           "pin_map_warnings", "adc_warnings", "adc_channel_warnings", "input_warnings"]
 
 #: Relative baud-rate mismatch a UART link tolerates: the receiver samples each bit in its
 #: middle, so over a 10-bit frame the two clocks may drift apart by under half a bit (5 %).
@@ -118,3 +118,23 @@ def adc_channel_warnings(adc_log: Sequence[tuple[int, int]], channel: int) -> li
     names = ", ".join(f"A{ch}" for ch in others)
     return [f"the firmware read {names}, where nothing is connected (0 V); the thermistor "
             f"divider is on A{channel} (mcu.thermistor_adc)"]
+
+
+def input_warnings(inputs: Sequence[tuple[float, str, bool]], pin_map: Mapping[str, str],
+                   undriven: Mapping[str, bool]) -> list[str]:
+    """One line per mapped pin (``pin_map``: MCU pin → board input) the firmware made an input
+    with its pull-up on (``inputs``: ``(t_s, pin, pulled up)`` per change, in order) where
+    the board's undriven level (``undriven``) is low: the pull-up (20-50 kΩ) against the
+    board's pull-down is a divider whose level the board's parameters do not give; the run
+    kept the board's low level. Where the board pulls high (the paper's board), the pull-up
+    agrees and nothing is told."""
+    out = []
+    for pin, role in pin_map.items():
+        t = next((t for t, p, up in inputs if p == pin and up), None)
+        if t is None or undriven.get(role, True):
+            continue
+        out.append(f"the firmware made {pin} ({role}) an input with its pull-up on "
+                   f"(INPUT_PULLUP) at t = {t:.6f} s, where the board pulls {role} low: "
+                   "the 20-50 kOhm pull-up against the board's pull-down is a divider, its "
+                   f"level is not modelled and {role} was kept low")
+    return out

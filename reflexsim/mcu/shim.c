@@ -43,8 +43,12 @@
 #define RS_SAMPLE_CAP 4096
 #define RS_RESET_CAP 256
 
-typedef struct rs_pin_event { uint64_t cycle; uint8_t port; uint8_t pin; uint8_t level; uint8_t external; } rs_pin_event;
-typedef struct rs_adc_event { uint64_t cycle; uint32_t kind; uint32_t src; } rs_adc_event;
+/* A pin change: its level, whether the host drove it (external), and whether the firmware
+ * drives it (driven: DDR bit set); an undriven firmware pin is an input, high-impedance
+ * (level 0) or pulled up (level 1, its PORT bit: INPUT_PULLUP). */
+typedef struct rs_pin_event { uint64_t cycle; uint8_t port; uint8_t pin; uint8_t level; uint8_t external;
+                              uint8_t driven; } rs_pin_event;
+typedef struct rs_adc_event { uint64_t cycle; uint32_t kind; uint32_t src; uint32_t delay; } rs_adc_event;
 typedef struct rs_tx_byte { uint64_t cycle; uint32_t byte; } rs_tx_byte;
 /* A sample-and-hold instant in serve mode: served from the schedule (mV raised) or not. */
 typedef struct rs_sample_event { uint64_t cycle; uint32_t mv; uint8_t channel; uint8_t served; } rs_sample_event;
@@ -69,7 +73,8 @@ struct rs_sim {
 	avr_irq_t *uart_in;
 	avr_irq_t *adc_base;
 	unsigned lost;
-	uint32_t sample_delay;     /* cycles from ADC_IRQ_OUT_TRIGGER to the sample-and-hold */
+	uint32_t sample_delay;     /* cycles from ADC_IRQ_OUT_TRIGGER to the sample-and-hold;
+	                            * 0: 1.5 ADC clocks of the prescaler in ADCSRA */
 	int sample_due;            /* a sample instant passed and its value is not raised yet */
 	uint64_t n_samples;
 	/* replay: ADC millivolts (one per sample, in order) and host pin changes fed from C */
@@ -92,6 +97,12 @@ struct rs_sim {
 	uint64_t resets[RS_RESET_CAP]; unsigned n_reset;
 	uint8_t ddr_ever[RS_NPORTS];  /* DDR bits the firmware ever set (a reset clears DDR) */
 	uint8_t host_driven[RS_NPORTS]; /* pins the host has driven (rs_set_pin): inputs */
+	/* Direction of each firmware pin: its DDR and PORT bits as last written (a reset clears
+	 * both), and whether the pin's last recorded change was driven (DDR set) or not. */
+	uint8_t ddr[RS_NPORTS], portv[RS_NPORTS];
+	uint8_t drove[RS_NPORTS];  /* DDR bits set since power-on or the last reset */
+	int8_t driven[RS_NPORTS][8];
+	struct rs_port_ctx { rs_sim *sim; uint8_t port; } port_ctx[RS_NPORTS];
 };
 
 static char g_log[RS_LOG_CAP];
@@ -112,22 +123,46 @@ static void rs_no_sleep(avr_t *avr, avr_cycle_count_t how_long)
 	(void)avr; (void)how_long;    /* simulated time only: never wait for the wall clock */
 }
 
+/* Record a change of pin c to (lvl, drv) unless it has that state already. */
+static void rs_pin_record(rs_sim *s, rs_pin_ctx *c, int lvl, int drv)
+{
+	if (s->level[c->port][c->pin] == lvl && s->driven[c->port][c->pin] == drv)
+		return;
+	s->level[c->port][c->pin] = (int8_t)lvl;
+	s->driven[c->port][c->pin] = (int8_t)drv;
+	if (s->n_pin >= RS_PIN_CAP) { s->lost++; s->reason |= RS_STOP_FULL; return; }
+	rs_pin_event *e = &s->pin_ev[s->n_pin++];
+	e->cycle = s->avr->cycle; e->port = c->port; e->pin = c->pin;
+	e->level = (uint8_t)lvl; e->external = (uint8_t)(s->external != 0);
+	e->driven = (uint8_t)drv;
+	if (c->stop && !s->external)
+		s->reason |= RS_STOP_PIN & s->stop_mask;
+	if (s->n_pin >= RS_PIN_CAP) s->reason |= RS_STOP_FULL;
+}
+
+/* A firmware pin: watched, and never driven by the host (whose pins are the MCU's inputs). */
+static int rs_firmware_pin(rs_sim *s, int p, int i)
+{
+	return s->pins[p][i].watched && !(s->host_driven[p] >> i & 1);
+}
+
 static void rs_pin_notify(avr_irq_t *irq, uint32_t value, void *param)
 {
 	(void)irq;
 	rs_pin_ctx *c = (rs_pin_ctx *)param;
 	rs_sim *s = c->sim;
 	int lvl = (value & 0xff) ? 1 : 0;  /* the timer raises with AVR_IOPORT_OUTPUT set: mask */
-	if (s->level[c->port][c->pin] == lvl)
+	if (!s->external && !(s->host_driven[c->port] >> c->pin & 1)
+			&& !(s->ddr[c->port] >> c->pin & 1)) {
+		/* An input of the firmware's: simavr raises its pull-up (or a timer's compare
+		 * output, which the chip connects only to an output), nothing drives it. Before
+		 * the pin was first driven (since power-on or a reset) the board holds its
+		 * undriven level anyway: nothing to record. */
+		if (s->drove[c->port] >> c->pin & 1)
+			rs_pin_record(s, c, s->portv[c->port] >> c->pin & 1, 0);
 		return;
-	s->level[c->port][c->pin] = (int8_t)lvl;
-	if (s->n_pin >= RS_PIN_CAP) { s->lost++; s->reason |= RS_STOP_FULL; return; }
-	rs_pin_event *e = &s->pin_ev[s->n_pin++];
-	e->cycle = s->avr->cycle; e->port = c->port; e->pin = c->pin;
-	e->level = (uint8_t)lvl; e->external = (uint8_t)(s->external != 0);
-	if (c->stop && !s->external)
-		s->reason |= RS_STOP_PIN & s->stop_mask;
-	if (s->n_pin >= RS_PIN_CAP) s->reason |= RS_STOP_FULL;
+	}
+	rs_pin_record(s, c, lvl, 1);
 }
 
 static avr_cycle_count_t rs_sample_timer(avr_t *avr, avr_cycle_count_t when, void *param)
@@ -141,6 +176,16 @@ static avr_cycle_count_t rs_sample_timer(avr_t *avr, avr_cycle_count_t when, voi
 	return 0;
 }
 
+/* Cycles from a conversion's start to its sample-and-hold: 1.5 ADC clocks (datasheet 24.4)
+ * of the prescaler the firmware set in ADCSRA's ADPS bits (division 2, 2, 4 ... 128). */
+static uint32_t rs_sample_delay_now(rs_sim *s)
+{
+	if (s->sample_delay)
+		return s->sample_delay;
+	unsigned adps = s->avr->data[0x7A] & 7u;
+	return 3u * (adps ? 1u << adps : 2u) / 2u;
+}
+
 static void rs_adc_notify(avr_irq_t *irq, uint32_t value, void *param)
 {
 	(void)irq;
@@ -150,17 +195,19 @@ static void rs_adc_notify(avr_irq_t *irq, uint32_t value, void *param)
 	if (s->serve) {            /* the sample log replaces the start records */
 		if (e.mux.kind == ADC_MUX_SINGLE) {
 			s->sample_ch = e.mux.src;
-			s->sample_cycle = s->avr->cycle + s->sample_delay;
-			avr_cycle_timer_register(s->avr, s->sample_delay, rs_sample_timer, s);
+			uint32_t delay = rs_sample_delay_now(s);
+			s->sample_cycle = s->avr->cycle + delay;
+			avr_cycle_timer_register(s->avr, delay, rs_sample_timer, s);
 		}
 		return;
 	}
 	if (s->n_adc >= RS_ADC_CAP) { s->lost++; s->reason |= RS_STOP_FULL; return; }
 	rs_adc_event *a = &s->adc_ev[s->n_adc++];
 	a->cycle = s->avr->cycle; a->kind = e.mux.kind; a->src = e.mux.src;
+	a->delay = rs_sample_delay_now(s);
 	s->reason |= RS_STOP_ADC & s->stop_mask;
 	if (e.mux.kind == ADC_MUX_SINGLE)
-		avr_cycle_timer_register(s->avr, s->sample_delay, rs_sample_timer, s);
+		avr_cycle_timer_register(s->avr, a->delay, rs_sample_timer, s);
 	if (s->n_adc >= RS_ADC_CAP) s->reason |= RS_STOP_FULL;
 }
 
@@ -217,6 +264,9 @@ static void rs_io_reset(avr_io_t *io)
 	s->resets[s->n_reset++] = s->avr->cycle;
 	s->reason |= RS_STOP_PIN & s->stop_mask;
 	s->sample_due = 0;         /* simavr dropped the cycle timers: no conversion goes on */
+	memset(s->ddr, 0, sizeof(s->ddr));   /* every pin an input, no pull-up: the host */
+	memset(s->portv, 0, sizeof(s->portv)); /* applies the board's undriven levels */
+	memset(s->drove, 0, sizeof(s->drove));
 	for (int p = 0; p < RS_NPORTS; p++)
 		for (int i = 0; i < 8; i++) {
 			rs_pin_ctx *c = &s->pins[p][i];
@@ -225,6 +275,7 @@ static void rs_io_reset(avr_io_t *io)
 			if (!irq) continue;
 			if (!(s->host_driven[p] >> i & 1)) {  /* an output of the firmware's */
 				s->level[p][i] = -1;
+				s->driven[p][i] = -1;
 				irq->flags |= IRQ_FLAG_INIT;
 			} else if (s->level[p][i] >= 0) {
 				irq->flags |= IRQ_FLAG_INIT;
@@ -235,11 +286,42 @@ static void rs_io_reset(avr_io_t *io)
 		}
 }
 
+/*
+ * DDRx written (simavr raises the new value before it stores it and updates the pins): a
+ * firmware pin turned into an output is driven with its PORT bit; one turned back into an
+ * input (pinMode(INPUT) mid-run) is no longer driven: high-impedance, or pulled up if its
+ * PORT bit is set (INPUT_PULLUP).
+ */
 static void rs_ddr_notify(avr_irq_t *irq, uint32_t value, void *param)
 {
 	(void)irq;
-	uint8_t *ever = (uint8_t *)param;
-	*ever |= (uint8_t)value;
+	struct rs_port_ctx *pc = (struct rs_port_ctx *)param;
+	rs_sim *s = pc->sim;
+	int p = pc->port;
+	uint8_t ddr = (uint8_t)value, changed = (uint8_t)(ddr ^ s->ddr[p]);
+	s->ddr_ever[p] |= ddr;
+	s->drove[p] |= ddr;
+	s->ddr[p] = ddr;
+	for (int i = 0; i < 8; i++)
+		if ((changed >> i & 1) && rs_firmware_pin(s, p, i)
+				&& (s->drove[p] >> i & 1))
+			rs_pin_record(s, &s->pins[p][i], s->portv[p] >> i & 1, ddr >> i & 1);
+}
+
+/* PORTx written: on a firmware input pin this switches its pull-up (driven pins follow
+ * their pin IRQ, which a timer may raise too). */
+static void rs_port_notify(avr_irq_t *irq, uint32_t value, void *param)
+{
+	(void)irq;
+	struct rs_port_ctx *pc = (struct rs_port_ctx *)param;
+	rs_sim *s = pc->sim;
+	int p = pc->port;
+	uint8_t v = (uint8_t)value, changed = (uint8_t)(v ^ s->portv[p]);
+	s->portv[p] = v;
+	for (int i = 0; i < 8; i++)
+		if ((changed >> i & 1) && !(s->ddr[p] >> i & 1) && rs_firmware_pin(s, p, i)
+				&& (s->drove[p] >> i & 1))
+			rs_pin_record(s, &s->pins[p][i], v >> i & 1, 0);
 }
 
 uint8_t rs_ddr_ever(rs_sim *s, int port) { return s->ddr_ever[port]; }
@@ -328,8 +410,9 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 	avr_ioctl(avr, AVR_IOCTL_UART_SET_FLAGS('0'), &flags);
 
 	s->rx_limit = RS_RXQ_DEFAULT;
-	s->sample_delay = 192;     /* 1.5 ADC clocks at Arduino's prescaler of 128 */
+	s->sample_delay = 0;       /* follow the prescaler: 192 cycles at Arduino's 128 */
 	memset(s->level, -1, sizeof(s->level));
+	memset(s->driven, -1, sizeof(s->driven));
 	for (int p = 0; p < RS_NPORTS; p++)
 		for (int i = 0; i < 8; i++) {
 			s->pins[p][i].sim = s; s->pins[p][i].port = (uint8_t)p; s->pins[p][i].pin = (uint8_t)i;
@@ -344,9 +427,13 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 			rs_xon_notify, s);
 	avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF),
 			rs_xoff_notify, s);
-	for (int p = 0; p < RS_NPORTS; p++)
+	for (int p = 0; p < RS_NPORTS; p++) {
+		s->port_ctx[p].sim = s; s->port_ctx[p].port = (uint8_t)p;
 		avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B' + p),
-				IOPORT_IRQ_DIRECTION_ALL), rs_ddr_notify, &s->ddr_ever[p]);
+				IOPORT_IRQ_DIRECTION_ALL), rs_ddr_notify, &s->port_ctx[p]);
+		avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B' + p),
+				IOPORT_IRQ_REG_PORT), rs_port_notify, &s->port_ctx[p]);
+	}
 	s->reset_io.kind = "rs_reset";
 	s->reset_io.reset = rs_io_reset;
 	avr_register_io(avr, &s->reset_io);   /* after avr_init's reset: later resets only */
@@ -393,6 +480,7 @@ int rs_watch_pin(rs_sim *s, int port, int pin, int stop)
 		 * digitalWrite(LOW) (a DDR write raising the PORT level it already had), is a
 		 * change the board must see. */
 		s->level[port][pin] = stop ? -1 : (int8_t)((irq->value & 0xff) != 0);
+		s->driven[port][pin] = stop ? -1 : 1;
 	}
 	return 0;
 }

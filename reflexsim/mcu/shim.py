@@ -31,8 +31,9 @@ STOP_PIN, STOP_ADC, STOP_UART, STOP_FULL, STOP_DONE, STOP_SAMPLE = 1, 2, 4, 8, 1
 
 CDEF = """
 typedef struct rs_pin_event { uint64_t cycle; uint8_t port; uint8_t pin; uint8_t level;
-                              uint8_t external; } rs_pin_event;
-typedef struct rs_adc_event { uint64_t cycle; uint32_t kind; uint32_t src; } rs_adc_event;
+                              uint8_t external; uint8_t driven; } rs_pin_event;
+typedef struct rs_adc_event { uint64_t cycle; uint32_t kind; uint32_t src;
+                              uint32_t delay; } rs_adc_event;
 typedef struct rs_tx_byte { uint64_t cycle; uint32_t byte; } rs_tx_byte;
 typedef struct rs_sample_event { uint64_t cycle; uint32_t mv; uint8_t channel;
                                  uint8_t served; } rs_sample_event;

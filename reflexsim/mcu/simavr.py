@@ -88,19 +88,25 @@ _ANSI = re.compile(r"\x1b\[[0-9;]*m")
 # The records drained from the shim are named tuples: a run builds thousands of them, at
 # half a frozen dataclass's cost each (250 against 525 ns here).
 class PinChange(NamedTuple):
-    """A pin level change at ``cycle``; ``external`` if the host drove it."""
+    """A pin level change at ``cycle``; ``external`` if the host drove it; ``driven`` False
+    if the firmware made the pin an input (DDR bit clear: ``pinMode(INPUT)``), whose
+    ``level`` is then its pull-up (1: ``INPUT_PULLUP``, PORT bit set) or none (0,
+    high-impedance)."""
 
     cycle: int
     pin: str
     level: int
     external: bool
+    driven: bool = True
 
 
 class AdcStart(NamedTuple):
-    """An ADC conversion started at ``cycle`` on single-ended ``channel``."""
+    """An ADC conversion started at ``cycle`` on single-ended ``channel``; its sample-and-hold
+    is ``delay`` cycles later (1.5 ADC clocks of the prescaler the firmware set)."""
 
     cycle: int
     channel: int
+    delay: int = 3 * 128 // 2
 
 
 class UartByte(NamedTuple):
@@ -216,7 +222,7 @@ class Mcu:
         self._sim = self._ffi.gc(sim, self._lib.rs_free)
         if strict_level_int:
             self._lib.rs_set_strict_level_int(self._sim, 1)
-        self._lib.rs_set_sample_delay(self._sim, self.adc_sample_delay_cycles)
+        self._lib.rs_set_sample_delay(self._sim, 0)  # 1.5 ADC clocks of ADCSRA's prescaler
         self._pins = self._ffi.new("rs_pin_event[]", _BUF)
         self._adc = self._ffi.new("rs_adc_event[]", 256)
         self._tx = self._ffi.new("rs_tx_byte[]", _BUF)
@@ -251,7 +257,8 @@ class Mcu:
 
     @property
     def adc_sample_delay_cycles(self) -> int:
-        """Cycles from a conversion start to its sample-and-hold (1.5 ADC clocks)."""
+        """Cycles from a conversion start to its sample-and-hold (1.5 ADC clocks) at Arduino's
+        prescaler of 128; the shim follows the prescaler in ADCSRA (:attr:`AdcStart.delay`)."""
         return 3 * ADC_CLOCK_DIV // 2
 
     # ------------------------------------------------------------------ run
@@ -389,12 +396,14 @@ class Mcu:
         n = lib.rs_take_pins(sim, self._pins, _BUF) if have & 1 else 0
         while n:
             self.pin_changes.extend(
-                PinChange(int(e.cycle), _pin_name(e.port, e.pin), int(e.level), bool(e.external))
+                PinChange(int(e.cycle), _pin_name(e.port, e.pin), int(e.level), bool(e.external),
+                          bool(e.driven))
                 for e in self._pins[0:n])
             n = lib.rs_take_pins(sim, self._pins, _BUF) if n == _BUF else 0
         n = lib.rs_take_adc(sim, self._adc, 256) if have & 2 else 0
         while n:
-            self.adc_starts.extend(AdcStart(int(e.cycle), int(e.src)) for e in self._adc[0:n]
+            self.adc_starts.extend(AdcStart(int(e.cycle), int(e.src), int(e.delay))
+                                   for e in self._adc[0:n]
                                    if e.kind == _ADC_MUX_SINGLE)
             n = lib.rs_take_adc(sim, self._adc, 256) if n == 256 else 0
         n = lib.rs_take_tx(sim, self._tx, _BUF) if have & 4 else 0
