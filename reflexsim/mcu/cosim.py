@@ -161,6 +161,10 @@ class FirmwareBrain:
         #: Every ADC input raised, in sample order: ``(channel, mV on simavr's scale)``
         #: (replayed by :func:`replay_free_running`).
         self.adc_log: list[tuple[int, int]] = []
+        #: Thermistor samples of the whole run and how many read full scale (1023), each
+        #: against the ADC reference selected when it was taken.
+        self.adc_counts = [0, 0]
+        self._sched_vref = 0
         self.t_end_s = p.scenario.duration_s
         self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
         self._cmd: dict[str, bool] = {}
@@ -266,7 +270,8 @@ class FirmwareBrain:
 
     def adc_warnings(self) -> list[str]:
         """:func:`~reflexsim.mcu.diagnose.adc_warnings` of the samples raised so far."""
-        return adc_warnings(self.adc_log, self.adc_channel, self.mcu.vref_mv())
+        return adc_warnings(self.adc_log, self.adc_channel, self.mcu.vref_mv(),
+                            counts=(self.adc_counts[0], self.adc_counts[1]))
 
     def adc_channel_warnings(self) -> list[str]:
         """:func:`~reflexsim.mcu.diagnose.adc_channel_warnings` of the samples so far."""
@@ -357,7 +362,10 @@ class FirmwareBrain:
                     self.first_open_temp_c = float(sim.value("temp")[0])
 
     def _raise_adc(self, t_s: float, temp_c: float, v: float) -> None:
-        mv = simavr_millivolts(v, self.mcu.vref_mv())
+        vref = self.mcu.vref_mv()
+        mv = simavr_millivolts(v, vref)
+        self.adc_counts[0] += 1
+        self.adc_counts[1] += mv >= vref
         self.mcu.set_adc_raw_mv(self.adc_channel, mv)
         self.adc_log.append((self.adc_channel, mv))
         self._temp_t.append(t_s)
@@ -394,7 +402,8 @@ class FirmwareBrain:
         c1 = max(c0 + 1, m.cycles(t1) + 1)
         self._sched_c1 = c1
         self._sched_refs = m.read_io(ADMUX_ADDR) >> 6
-        sched = adc_schedule(sim, c0, c1, self.f, m.vref_mv())
+        self._sched_vref = m.vref_mv()
+        sched = adc_schedule(sim, c0, c1, self.f, self._sched_vref)
         if sched is None:
             m.load_schedule([], [], [], self._sched_refs)
         else:
@@ -482,6 +491,8 @@ class FirmwareBrain:
             for smp in m.sample_log:
                 if smp.served and smp.channel == self.adc_channel:
                     self.adc_log.append((smp.channel, smp.mv))
+                    self.adc_counts[0] += 1
+                    self.adc_counts[1] += smp.mv >= self._sched_vref
                     t_s = smp.cycle / self.f
                     self._temp_t.append(t_s)
                     if scalar:  # the engine's one-time path: the same trajectory

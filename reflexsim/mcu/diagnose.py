@@ -97,14 +97,22 @@ def pin_map_warnings(mcu: Mcu, pin_map: Mapping[str, str]) -> list[str]:
             "pin the sketch uses)" for pin, role in missing]
 
 
-def adc_warnings(adc_log: Sequence[tuple[int, int]], channel: int, vref_mv: int) -> list[str]:
+def adc_warnings(adc_log: Sequence[tuple[int, int]], channel: int, vref_mv: int,
+                 counts: tuple[int, int] | None = None) -> list[str]:
     """A line if every sample of the thermistor's ``channel`` in ``adc_log`` (``(channel,
     mV)`` per sample) read full scale (1023): the divider is above the reference
-    (``vref_mv``, mV) the firmware selected."""
+    (``vref_mv``, mV) the firmware selected. ``counts`` (samples, full-scale samples), if
+    given, decides instead: each sample judged against the reference selected when it was
+    taken (a sketch that switches analogReference mid-run)."""
     mine = [mv for ch, mv in adc_log if ch == channel]
-    if not mine or min(mine) < vref_mv:
+    if counts is not None:
+        if not counts[0] or counts[1] < counts[0]:
+            return []
+        mine = mine or [vref_mv]
+    elif not mine or min(mine) < vref_mv:
         return []
-    return [f"every ADC sample of A{channel} ({len(mine)}) read 1023, full scale: "
+    n = counts[0] if counts is not None else len(mine)
+    return [f"every ADC sample of A{channel} ({n}) read 1023, full scale: "
             f"the divider is above the {vref_mv / 1000:g} V reference the firmware selected "
             "(analogReference), so the reading says nothing about the temperature"]
 

@@ -550,6 +550,11 @@ class Mcu:
         why = "; ".join(core or lines) or f"simavr state {state}"
         hint = " (a stack overflow, or a write through a bad pointer)" \
             if "out of ram" in why.lower() else ""
+        if not core and not lines:
+            # simavr 1.6 logs no reason when the program counter runs past the flash.
+            why = f"simavr stopped the core (state {state}) with no reason logged, as it " \
+                "does when the program counter leaves the flash"
+            hint = " (a call through a bad function pointer, or a corrupted return address)"
         return FirmwareCrashed(f"the firmware crashed at {at}: {why}{hint}", cycle=cycle)
 
 

@@ -70,11 +70,12 @@ _SCRIPT = textwrap.dedent("""
 
 
 def test_crashing_sketches_touch_no_memory_outside_the_simulator(fw_cache, tmp_path):
-    """Under memcheck, the stack overflow and the wild write raise no invalid access from
-    libsimavr or the shim (the Python interpreter's own reports are not ours to judge)."""
+    """Under memcheck, the stack overflow, the wild write and the runaway PC raise no invalid
+    access from libsimavr or the shim (the Python interpreter's own reports are not ours to
+    judge)."""
     assert shutil.which("valgrind"), "valgrind is missing: `make system-packages` installs it"
     elves = [str(build_firmware(cache=fw_cache, sketch_dir=SKETCHES / name).elf)
-             for name in ("crash_stack", "wild_write")]
+             for name in ("crash_stack", "wild_write", "null_call")]
     log = tmp_path / "memcheck.log"
     env = dict(os.environ, PYTHONMALLOC="malloc")
     proc = subprocess.run(["valgrind", "--tool=memcheck", "--num-callers=12",
