@@ -33,7 +33,12 @@ A sketch that does something else is told, not mis-timed: a crash raises
 freezes the MCU (:attr:`FirmwareBrain.frozen`) and the board runs on; a race run stops the
 MCU after :data:`MAX_EDGES` output edges; :meth:`FirmwareBrain.run_warnings` lists what makes
 a run only partly meaningful (unwired outputs, Timer1/2 PWM, another baud rate, a saturated
-or unconnected ADC input).
+or unconnected ADC input, EEPROM accesses simavr does not make wait for a write).
+
+A mapped output the firmware turns back into an input (``pinMode(INPUT)`` or
+``INPUT_PULLUP`` mid-run: its DDR bit cleared) no longer drives the board: from that cycle
+the board's input takes its undriven level, as after a reset (:meth:`FirmwareBrain.
+_input_level`); ``pinMode(OUTPUT)`` drives it again with its PORT bit.
 
 :func:`replay_free_running` feeds the recorded stimulus (ADC millivolts per sample, Q-sense
 changes per cycle) back into a free-running MCU from C; it reproduces the co-simulation's
@@ -56,6 +61,7 @@ from .diagnose import (
     UART_BAUD_TOLERANCE,
     adc_channel_warnings,
     adc_warnings,
+    eeprom_warnings,
     input_warnings,
     pin_map_warnings,
     reset_warnings,
@@ -166,6 +172,8 @@ class FirmwareBrain:
         self.adc_counts = [0, 0]
         self._sched_vref = 0
         self.t_end_s = p.scenario.duration_s
+        #: The object's contact (s): EEPROM waits from then on are told (run_warnings).
+        self.contact_s = p.scenario.contact_s
         self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
         self._cmd: dict[str, bool] = {}
         #: When the MCU first commanded the bridge open (``cmd1`` high, ``cmd2`` low), s,
@@ -284,11 +292,12 @@ class FirmwareBrain:
     def run_warnings(self) -> list[str]:
         """Everything that makes the run only partly meaningful: outputs never driven
         (:meth:`pin_map_warnings`), PWM simavr does not emulate, a UART at another baud
-        rate, a saturated ADC, an MCU reset during the run, an MCU stopped for good
-        (:attr:`frozen`, always last)."""
+        rate, a saturated ADC, an MCU reset during the run, a pull-up against a board's
+        pull-down, EEPROM accesses that would wait on the chip (from the contact on), an MCU
+        stopped for good (:attr:`frozen`, always last)."""
         out = self.pin_map_warnings() + self.timer_pwm_warnings() + self.uart_warnings() \
             + self.adc_warnings() + self.adc_channel_warnings() + self.reset_warnings() \
-            + self.input_warnings()
+            + self.input_warnings() + eeprom_warnings(self.mcu, self.contact_s)
         if self.frozen is not None:
             out.append(self.frozen[1])
         return out

@@ -15,7 +15,8 @@ from ..params import NANO_DIGITAL_PINS
 from .simavr import Mcu
 
 __all__ = ["UART_BAUD_TOLERANCE", "timer_pwm_warnings", "uart_warnings", "reset_warnings",
-           "pin_map_warnings", "adc_warnings", "adc_channel_warnings", "input_warnings"]
+           "pin_map_warnings", "adc_warnings", "adc_channel_warnings", "input_warnings",
+           "EEPROM_WRITE_S", "eeprom_warnings"]
 
 #: Relative baud-rate mismatch a UART link tolerates: the receiver samples each bit in its
 #: middle, so over a 10-bit frame the two clocks may drift apart by under half a bit (5 %).
@@ -24,6 +25,10 @@ UART_BAUD_TOLERANCE = 0.05
 #: Timer1/Timer2 PWM outputs: pin → (TCCRnA address, COM bit shift, timer), and the
 #: waveform modes (WGM) of each timer that are phase-correct (Arduino's analogWrite mode on
 #: them), whose pins simavr 1.6 does not move.
+#: An EEPROM write's duration on the ATmega328P (datasheet, table 8-2: 3.3 ms); an access
+#: that starts before it ends waits.
+EEPROM_WRITE_S = 3.3e-3
+
 _TIMER_PWM_PINS = {"D9": (0x80, 6, 1), "D10": (0x80, 4, 1), "D11": (0xB0, 6, 2),
                    "D3": (0xB0, 4, 2)}
 _PHASE_CORRECT_WGM = {1: {1, 2, 3, 8, 9, 10, 11}, 2: {1, 5}}
@@ -146,3 +151,17 @@ def input_warnings(inputs: Sequence[tuple[float, str, bool]], pin_map: Mapping[s
                    "the 20-50 kOhm pull-up against the board's pull-down is a divider, its "
                    f"level is not modelled and {role} was kept low")
     return out
+
+
+def eeprom_warnings(mcu: Mcu, from_s: float) -> list[str]:
+    """A line if the firmware accessed the EEPROM within :data:`EEPROM_WRITE_S` of a write
+    at or after ``from_s`` (s: the object's contact; a settings record saved at boot is not
+    told): simavr 1.6 completes each write at once, so such code runs faster here than on
+    the chip, where the access waits."""
+    n, first, last = mcu.eeprom_waits
+    if not n or last / mcu.freq_hz < from_s:
+        return []
+    return [f"the firmware accessed the EEPROM {n} times within 3.3 ms of a write (t = "
+            f"{first / mcu.freq_hz:.6f} s to {last / mcu.freq_hz:.6f} s): simavr 1.6 "
+            "completes a write at once, the chip takes 3.3 ms and makes the next access "
+            "wait (datasheet table 8-2), so this code runs faster here than on a Nano"]

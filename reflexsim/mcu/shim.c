@@ -103,6 +103,10 @@ struct rs_sim {
 	uint8_t drove[RS_NPORTS];  /* DDR bits set since power-on or the last reset */
 	int8_t driven[RS_NPORTS][8];
 	struct rs_port_ctx { rs_sim *sim; uint8_t port; } port_ctx[RS_NPORTS];
+	/* EEPROM accesses that would wait on the chip (within ee_twd cycles of a write) */
+	uint64_t ee_write_cycle, ee_wait_n, ee_wait_first, ee_wait_last;
+	uint32_t ee_twd;
+	int ee_written;
 };
 
 static char g_log[RS_LOG_CAP];
@@ -326,6 +330,32 @@ static void rs_port_notify(avr_irq_t *irq, uint32_t value, void *param)
 
 uint8_t rs_ddr_ever(rs_sim *s, int port) { return s->ddr_ever[port]; }
 
+/*
+ * EECR written (a second writer beside simavr's EEPROM, which simavr dispatches to both):
+ * EERE or EEPE starts an access. simavr 1.6 completes a write at once; the chip takes
+ * 3.3 ms (ATmega328P datasheet, table 8-2) and an access that starts within that time waits
+ * for it (avr-libc polls EEPE). Count those accesses, with their first and last cycle.
+ */
+static void rs_eecr_write(avr_t *avr, avr_io_addr_t addr, uint8_t v, void *param)
+{
+	(void)addr;
+	rs_sim *s = (rs_sim *)param;
+	if (!(v & 3u))
+		return;
+	uint64_t c = avr->cycle;
+	if (s->ee_written && c - s->ee_write_cycle < s->ee_twd) {
+		if (!s->ee_wait_n++) s->ee_wait_first = c;
+		s->ee_wait_last = c;
+	}
+	if (v & 2u) { s->ee_written = 1; s->ee_write_cycle = c; }
+}
+
+/* out3: accesses that would have waited for a write, the first's cycle, the last's. */
+void rs_eeprom_waits(rs_sim *s, uint64_t *out3)
+{
+	out3[0] = s->ee_wait_n; out3[1] = s->ee_wait_first; out3[2] = s->ee_wait_last;
+}
+
 unsigned rs_take_resets(rs_sim *s, uint64_t *out, unsigned max)
 {
 	unsigned n = s->n_reset < max ? s->n_reset : max;
@@ -434,6 +464,8 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 		avr_irq_register_notify(avr_io_getirq(avr, AVR_IOCTL_IOPORT_GETIRQ('B' + p),
 				IOPORT_IRQ_REG_PORT), rs_port_notify, &s->port_ctx[p]);
 	}
+	s->ee_twd = (uint32_t)(freq_hz / 1000u * 33u / 10u);   /* 3.3 ms */
+	avr_register_io_write(avr, 0x3F, rs_eecr_write, s);   /* EECR */
 	s->reset_io.kind = "rs_reset";
 	s->reset_io.reset = rs_io_reset;
 	avr_register_io(avr, &s->reset_io);   /* after avr_init's reset: later resets only */

@@ -82,6 +82,7 @@ void rs_sched_end(rs_sim *s, uint64_t end);
 unsigned rs_take_samples(rs_sim *s, rs_sample_event *out, unsigned max);
 unsigned rs_take_resets(rs_sim *s, uint64_t *out, unsigned max);
 uint8_t rs_ddr_ever(rs_sim *s, int port);
+void rs_eeprom_waits(rs_sim *s, uint64_t *out3);
 int rs_eeprom(rs_sim *s, uint8_t *buf, uint16_t offset, uint32_t size, int write);
 """
 

@@ -513,6 +513,15 @@ class Mcu:
         self.uart_out.clear()
         return text
 
+    @property
+    def eeprom_waits(self) -> tuple[int, int, int]:
+        """EEPROM accesses the chip would have made wait for a write (started within its
+        3.3 ms; simavr 1.6 completes a write at once): ``(count, first cycle, last
+        cycle)``."""
+        out = self._ffi.new("uint64_t[3]")
+        self._lib.rs_eeprom_waits(self._sim, out)
+        return int(out[0]), int(out[1]), int(out[2])
+
     def eeprom(self, size: int = 256, offset: int = 0) -> bytes:
         """``size`` EEPROM bytes from ``offset`` (must end below address 1023: simavr 1.6's
         bounds check rejects the last byte)."""

@@ -205,12 +205,12 @@ def test_internal_reference_switched_mid_run_opens_on_the_next_reading(fw_cache,
     assert adc_warnings(brain.adc_log, 0, 1100) != []
 
 
-def test_eeprom_log_in_loop_holds_the_readings(fw_cache, board):
+def test_eeprom_log_in_loop_holds_the_readings_and_is_warned(fw_cache, board):
     """EEPROM.write of every reading (ring of 256 bytes), opening above 700: the EEPROM
     holds the last readings / 4 and the opening follows the first reading above. simavr
-    1.6 completes a write at once (the chip takes 3.3 ms and the next write waits), so the
-    loop's period here is not the chip's; this test asserts only what does not depend
-    on it."""
+    1.6 completes a write at once where the chip takes 3.3 ms and the next write waits, so
+    the loop's period here is not the chip's: a warning says so (and the test asserts
+    nothing that depends on that period)."""
     p = no_override(board)
     res, brain = simulate_cosim(p, elf=elf(fw_cache, "eeprom_loop"), record=False,
                                 stop_kinds=("release.clear",))
@@ -222,6 +222,24 @@ def test_eeprom_log_in_loop_holds_the_readings(fw_cache, board):
     assert [ee[i % 256] for i in range(n - 256, n)] == [c >> 2 for c in codes[-256:]]
     dt = brain.first_open_cmd_s - samples[k][0]
     assert 11.5 * ADC_CLOCK_S <= dt <= 11.5 * ADC_CLOCK_S + CODE_AFTER_RESULT_S + 200 * CYCLE_S
+    # Every write but the first came within 3.3 ms of the one before.
+    assert brain.mcu.eeprom_waits[0] == n - 1
+    [line] = brain.run_warnings()
+    assert line.startswith(f"the firmware accessed the EEPROM {n - 1} times within 3.3 ms")
+
+
+def test_the_projects_settings_saved_at_boot_are_not_warned(firmware, board):
+    """The project's sketch saves its settings record at boot (a fresh EEPROM): a dozen
+    back-to-back writes long before the contact, not told."""
+    from reflexsim.mcu.diagnose import eeprom_warnings
+
+    p = no_override(board)
+    _, brain = simulate_cosim(p, elf=firmware.elf, record=False, until="duration",
+                              stop_kinds=("brain.detect",))
+    n, _, last = brain.mcu.eeprom_waits
+    assert n > 0 and last / F_CPU < p.scenario.contact_s
+    assert eeprom_warnings(brain.mcu, 0.0) != []  # counted from the start, it would be
+    assert eeprom_warnings(brain.mcu, brain.contact_s) == []
 
 
 def test_portd_write_changes_both_bridge_pins_in_one_instruction(fw_cache, board):
