@@ -37,8 +37,8 @@ or unconnected ADC input, EEPROM accesses simavr does not make wait for a write)
 
 A mapped output the firmware turns back into an input (``pinMode(INPUT)`` or
 ``INPUT_PULLUP`` mid-run: its DDR bit cleared) no longer drives the board: from that cycle
-the board's input takes its undriven level, as after a reset (:meth:`FirmwareBrain.
-_input_level`); ``pinMode(OUTPUT)`` drives it again with its PORT bit.
+the board's input takes its undriven level, as after a reset (:attr:`FirmwareBrain.inputs`
+records when); ``pinMode(OUTPUT)`` drives it again with its PORT bit.
 
 :func:`replay_free_running` feeds the recorded stimulus (ADC millivolts per sample, Q-sense
 changes per cycle) back into a free-running MCU from C; it reproduces the co-simulation's
