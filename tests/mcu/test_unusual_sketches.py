@@ -280,3 +280,28 @@ def test_runaway_pc_is_one_line_exit_2(fw_cache, monkeypatch, capsys):
         assert err.count("\n") == 1 and "firmware crashed at t = " in err, err
         assert "program counter leaves the flash" in err and "function pointer" in err
 
+
+
+def test_null_pointer_call_restarts_the_sketch_without_a_reset(fw_cache, board):
+    """A call through a null pointer jumps to the reset vector: not a reset (no warning, the
+    IO registers keep their values, so the pins stay driven), but setup() runs again, and
+    from the first reading above 600 on after every reading: each restart prints and flushes
+    "boot" (6 bytes), then converts once (13 ADC clocks)."""
+    from itertools import pairwise
+
+    from .test_user_sketches import UART_BYTE_S
+
+    #: The C start-up and init() (about 0.1 ms, cosim's micros() lag), Serial.begin and
+    #: five pin calls: under 0.15 ms.
+    startup_s = 0.15e-3
+    p = no_override(board, duration_s=0.6)
+    _, brain = simulate_cosim(p, elf=elf(fw_cache, "null_restart"), record=False,
+                              until="duration")
+    boots = [t for t, line in brain.lines if line == "boot"]
+    assert len(boots) > 100
+    gaps = [b - a for a, b in pairwise(boots[1:])]
+    lo = 6 * UART_BYTE_S + 13 * ADC_CLOCK_S
+    assert lo <= min(gaps) and max(gaps) <= lo + startup_s, (min(gaps), max(gaps))
+    assert brain.resets_s == [] and brain.run_warnings() == []
+    # The pins were set once: every later setup() writes the levels they already have.
+    assert len([c for c in brain.pin_log if not c.external]) == 3
