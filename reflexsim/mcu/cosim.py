@@ -537,12 +537,15 @@ class FirmwareBrain:
 
     def pin_signals(self, t_end_s: float) -> dict[str, list[tuple[float, int]]]:
         """The MCU's pin changes up to ``t_end_s`` (s), where the board's run stopped (the
-        MCU may have run a little past it): ``{"mcu_cmd1": [(t_s, level), ...], ...}``."""
+        MCU may have run a little past it): ``{"mcu_cmd1": [(t_s, level), ...], ...}``. A
+        mapped pin the firmware made an input reads the level the board holds it at (its
+        undriven level), as a probe on the pin would."""
         names = dict(self.pin_map) | {self.q_pin: "q_sense"}
         sig: dict[str, list[tuple[float, int]]] = {f"mcu_{n}": [] for n in names.values()}
         for c in self.pin_log:
             if c.pin in names and c.cycle / self.f <= t_end_s:
-                sig[f"mcu_{names[c.pin]}"].append((c.cycle / self.f, c.level))
+                level = c.level if c.driven else int(self._undriven.get(names[c.pin], c.level))
+                sig[f"mcu_{names[c.pin]}"].append((c.cycle / self.f, level))
         return sig
 
     def forget_before(self, t_s: float) -> None:

@@ -108,6 +108,9 @@ def test_bridge_input_let_go_brakes_and_driving_again_opens(fw_cache, board):
         assert 10e-3 <= b - a <= 10e-3 + MICROS_STEP_S + PIN_CALL_S + TIMER0_ISR_S
     states = [e.data["state"] for e in res.events.of_kind("bridge.state") if e.t_s >= t_open]
     assert states[:3] == ["forward", "brake", "forward"]
+    # The VCD's MCU pin reads what a probe on D6 would: the board's level while undriven.
+    d6 = [(t, lv) for t, lv in brain.pin_signals(t2)["mcu_cmd2"] if t >= t_open]
+    assert d6 == [(t0, 0), (c_in / F_CPU, 1), (after[0] / F_CPU, 0)]
     assert res.events.first("release.clear").t_s > t2  # the brake held it: released later
 
 
