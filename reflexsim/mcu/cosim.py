@@ -33,7 +33,12 @@ A sketch that does something else is told, not mis-timed: a crash raises
 freezes the MCU (:attr:`FirmwareBrain.frozen`) and the board runs on; a race run stops the
 MCU after :data:`MAX_EDGES` output edges; :meth:`FirmwareBrain.run_warnings` lists what makes
 a run only partly meaningful (unwired outputs, Timer1/2 PWM, another baud rate, a saturated
-or unconnected ADC input).
+or unconnected ADC input, EEPROM accesses simavr does not make wait for a write).
+
+A mapped output the firmware turns back into an input (``pinMode(INPUT)`` or
+``INPUT_PULLUP`` mid-run: its DDR bit cleared) no longer drives the board: from that cycle
+the board's input takes its undriven level, as after a reset (:attr:`FirmwareBrain.inputs`
+records when); ``pinMode(OUTPUT)`` drives it again with its PORT bit.
 
 :func:`replay_free_running` feeds the recorded stimulus (ADC millivolts per sample, Q-sense
 changes per cycle) back into a free-running MCU from C; it reproduces the co-simulation's
@@ -56,6 +61,8 @@ from .diagnose import (
     UART_BAUD_TOLERANCE,
     adc_channel_warnings,
     adc_warnings,
+    eeprom_warnings,
+    input_warnings,
     pin_map_warnings,
     reset_warnings,
     timer_pwm_warnings,
@@ -160,7 +167,13 @@ class FirmwareBrain:
         #: Every ADC input raised, in sample order: ``(channel, mV on simavr's scale)``
         #: (replayed by :func:`replay_free_running`).
         self.adc_log: list[tuple[int, int]] = []
+        #: Thermistor samples of the whole run and how many read full scale (1023), each
+        #: against the ADC reference selected when it was taken.
+        self.adc_counts = [0, 0]
+        self._sched_vref = 0
         self.t_end_s = p.scenario.duration_s
+        #: The object's contact (s): EEPROM waits from then on are told (run_warnings).
+        self.contact_s = p.scenario.contact_s
         self._samples: list[tuple[int, int]] = []  # (sample cycle, channel) not yet raised
         self._cmd: dict[str, bool] = {}
         #: When the MCU first commanded the bridge open (``cmd1`` high, ``cmd2`` low), s,
@@ -173,6 +186,10 @@ class FirmwareBrain:
         #: When (s) the MCU reset after power-on (its watchdog, ...), in order.
         self.resets_s: list[float] = []
         self._undriven: dict[str, bool] = {}
+        #: Each time the firmware made a mapped pin an input (DDR bit clear while it runs:
+        #: ``pinMode(INPUT)``, or a PORT write on it while it is one), in order: ``(t_s,
+        #: MCU pin, pulled up)``; the board's input then takes its undriven level.
+        self.inputs: list[tuple[float, str, bool]] = []
         self.serve_in_c = serve_in_c
         #: Schedules built (:mod:`reflexsim.mcu.schedule`) and samples served from them.
         self.schedules_built = 0
@@ -230,6 +247,21 @@ class FirmwareBrain:
             self._setup_end, self._setup_done = None, False
         self.mcu.resets.clear()
 
+    def _input_level(self, c: PinChange) -> int:
+        """The board's level on a mapped pin the firmware made an input (``c.driven``
+        False): nothing drives the board's input, so it takes its undriven level
+        (:attr:`undriven`). With the pin's pull-up on (``INPUT_PULLUP``, ``c.level`` 1:
+        20-50 kΩ to VCC, ATmega328P datasheet 29.2) the level is the same where the board
+        pulls its input high (the paper's board: every input); where it pulls low, the two
+        make a divider the board's parameters do not describe, and the board's level is
+        kept (:meth:`input_warnings` tells). Recorded in :attr:`inputs`."""
+        self.inputs.append((c.cycle / self.f, c.pin, bool(c.level)))
+        return int(self._undriven[self.pin_map[c.pin]])
+
+    def input_warnings(self) -> list[str]:
+        """:func:`~reflexsim.mcu.diagnose.input_warnings` of this run."""
+        return input_warnings(self.inputs, self.pin_map, self._undriven)
+
     @property
     def undriven(self) -> dict[str, bool]:
         """The board's input levels while no MCU pin drives them (at power-on and after a
@@ -246,7 +278,8 @@ class FirmwareBrain:
 
     def adc_warnings(self) -> list[str]:
         """:func:`~reflexsim.mcu.diagnose.adc_warnings` of the samples raised so far."""
-        return adc_warnings(self.adc_log, self.adc_channel, self.mcu.vref_mv())
+        return adc_warnings(self.adc_log, self.adc_channel, self.mcu.vref_mv(),
+                            counts=(self.adc_counts[0], self.adc_counts[1]))
 
     def adc_channel_warnings(self) -> list[str]:
         """:func:`~reflexsim.mcu.diagnose.adc_channel_warnings` of the samples so far."""
@@ -259,10 +292,12 @@ class FirmwareBrain:
     def run_warnings(self) -> list[str]:
         """Everything that makes the run only partly meaningful: outputs never driven
         (:meth:`pin_map_warnings`), PWM simavr does not emulate, a UART at another baud
-        rate, a saturated ADC, an MCU reset during the run, an MCU stopped for good
-        (:attr:`frozen`, always last)."""
+        rate, a saturated ADC, an MCU reset during the run, a pull-up against a board's
+        pull-down, EEPROM accesses that would wait on the chip (from the contact on), an MCU
+        stopped for good (:attr:`frozen`, always last)."""
         out = self.pin_map_warnings() + self.timer_pwm_warnings() + self.uart_warnings() \
-            + self.adc_warnings() + self.adc_channel_warnings() + self.reset_warnings()
+            + self.adc_warnings() + self.adc_channel_warnings() + self.reset_warnings() \
+            + self.input_warnings() + eeprom_warnings(self.mcu, self.contact_s)
         if self.frozen is not None:
             out.append(self.frozen[1])
         return out
@@ -336,7 +371,10 @@ class FirmwareBrain:
                     self.first_open_temp_c = float(sim.value("temp")[0])
 
     def _raise_adc(self, t_s: float, temp_c: float, v: float) -> None:
-        mv = simavr_millivolts(v, self.mcu.vref_mv())
+        vref = self.mcu.vref_mv()
+        mv = simavr_millivolts(v, vref)
+        self.adc_counts[0] += 1
+        self.adc_counts[1] += mv >= vref
         self.mcu.set_adc_raw_mv(self.adc_channel, mv)
         self.adc_log.append((self.adc_channel, mv))
         self._temp_t.append(t_s)
@@ -373,7 +411,8 @@ class FirmwareBrain:
         c1 = max(c0 + 1, m.cycles(t1) + 1)
         self._sched_c1 = c1
         self._sched_refs = m.read_io(ADMUX_ADDR) >> 6
-        sched = adc_schedule(sim, c0, c1, self.f, m.vref_mv())
+        self._sched_vref = m.vref_mv()
+        sched = adc_schedule(sim, c0, c1, self.f, self._sched_vref)
         if sched is None:
             m.load_schedule([], [], [], self._sched_refs)
         else:
@@ -434,13 +473,14 @@ class FirmwareBrain:
             for c in m.pin_changes:
                 if c.pin in self.pin_map and not c.external:
                     kind = self.pin_map[c.pin]
+                    level = c.level if c.driven else self._input_level(c)
                     if self._setup_end is None:
                         self._setup_end = c.cycle + round(SETUP_WINDOW_S * self.f)
                     if not self._setup_done and c.cycle <= self._setup_end:
-                        self._setup_levels[kind] = c.level
+                        self._setup_levels[kind] = level
                     else:
                         self._flush_setup(sim)
-                        self._push(c.cycle, kind, c.level)
+                        self._push(c.cycle, kind, level)
                     self.edges += 1
             m.pin_changes.clear()
         if m.resets:
@@ -460,6 +500,8 @@ class FirmwareBrain:
             for smp in m.sample_log:
                 if smp.served and smp.channel == self.adc_channel:
                     self.adc_log.append((smp.channel, smp.mv))
+                    self.adc_counts[0] += 1
+                    self.adc_counts[1] += smp.mv >= self._sched_vref
                     t_s = smp.cycle / self.f
                     self._temp_t.append(t_s)
                     if scalar:  # the engine's one-time path: the same trajectory
@@ -478,8 +520,7 @@ class FirmwareBrain:
                         self._rescheduled += 1
             m.sample_log.clear()
         if m.adc_starts:
-            delay = m.adc_sample_delay_cycles
-            self._samples.extend((a.cycle + delay, a.channel) for a in m.adc_starts)
+            self._samples.extend((a.cycle + a.delay, a.channel) for a in m.adc_starts)
             m.adc_starts.clear()
         while self._samples and self._samples[0][0] <= m.cycle:
             cycle, channel = self._samples.pop(0)
@@ -496,12 +537,15 @@ class FirmwareBrain:
 
     def pin_signals(self, t_end_s: float) -> dict[str, list[tuple[float, int]]]:
         """The MCU's pin changes up to ``t_end_s`` (s), where the board's run stopped (the
-        MCU may have run a little past it): ``{"mcu_cmd1": [(t_s, level), ...], ...}``."""
+        MCU may have run a little past it): ``{"mcu_cmd1": [(t_s, level), ...], ...}``. A
+        mapped pin the firmware made an input reads the level the board holds it at (its
+        undriven level), as a probe on the pin would."""
         names = dict(self.pin_map) | {self.q_pin: "q_sense"}
         sig: dict[str, list[tuple[float, int]]] = {f"mcu_{n}": [] for n in names.values()}
         for c in self.pin_log:
             if c.pin in names and c.cycle / self.f <= t_end_s:
-                sig[f"mcu_{names[c.pin]}"].append((c.cycle / self.f, c.level))
+                level = c.level if c.driven else int(self._undriven.get(names[c.pin], c.level))
+                sig[f"mcu_{names[c.pin]}"].append((c.cycle / self.f, level))
         return sig
 
     def forget_before(self, t_s: float) -> None:

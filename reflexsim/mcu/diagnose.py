@@ -15,7 +15,8 @@ from ..params import NANO_DIGITAL_PINS
 from .simavr import Mcu
 
 __all__ = ["UART_BAUD_TOLERANCE", "timer_pwm_warnings", "uart_warnings", "reset_warnings",
-           "pin_map_warnings", "adc_warnings", "adc_channel_warnings"]
+           "pin_map_warnings", "adc_warnings", "adc_channel_warnings", "input_warnings",
+           "EEPROM_WRITE_S", "eeprom_warnings"]
 
 #: Relative baud-rate mismatch a UART link tolerates: the receiver samples each bit in its
 #: middle, so over a 10-bit frame the two clocks may drift apart by under half a bit (5 %).
@@ -24,6 +25,10 @@ UART_BAUD_TOLERANCE = 0.05
 #: Timer1/Timer2 PWM outputs: pin → (TCCRnA address, COM bit shift, timer), and the
 #: waveform modes (WGM) of each timer that are phase-correct (Arduino's analogWrite mode on
 #: them), whose pins simavr 1.6 does not move.
+#: An EEPROM write's duration on the ATmega328P (datasheet, table 8-2: 3.3 ms); an access
+#: that starts before it ends waits.
+EEPROM_WRITE_S = 3.3e-3
+
 _TIMER_PWM_PINS = {"D9": (0x80, 6, 1), "D10": (0x80, 4, 1), "D11": (0xB0, 6, 2),
                    "D3": (0xB0, 4, 2)}
 _PHASE_CORRECT_WGM = {1: {1, 2, 3, 8, 9, 10, 11}, 2: {1, 5}}
@@ -97,14 +102,22 @@ def pin_map_warnings(mcu: Mcu, pin_map: Mapping[str, str]) -> list[str]:
             "pin the sketch uses)" for pin, role in missing]
 
 
-def adc_warnings(adc_log: Sequence[tuple[int, int]], channel: int, vref_mv: int) -> list[str]:
+def adc_warnings(adc_log: Sequence[tuple[int, int]], channel: int, vref_mv: int,
+                 counts: tuple[int, int] | None = None) -> list[str]:
     """A line if every sample of the thermistor's ``channel`` in ``adc_log`` (``(channel,
     mV)`` per sample) read full scale (1023): the divider is above the reference
-    (``vref_mv``, mV) the firmware selected."""
+    (``vref_mv``, mV) the firmware selected. ``counts`` (samples, full-scale samples), if
+    given, decides instead: each sample judged against the reference selected when it was
+    taken (a sketch that switches analogReference mid-run)."""
     mine = [mv for ch, mv in adc_log if ch == channel]
-    if not mine or min(mine) < vref_mv:
+    if counts is not None:
+        if not counts[0] or counts[1] < counts[0]:
+            return []
+        mine = mine or [vref_mv]
+    elif not mine or min(mine) < vref_mv:
         return []
-    return [f"every ADC sample of A{channel} ({len(mine)}) read 1023, full scale: "
+    n = counts[0] if counts is not None else len(mine)
+    return [f"every ADC sample of A{channel} ({n}) read 1023, full scale: "
             f"the divider is above the {vref_mv / 1000:g} V reference the firmware selected "
             "(analogReference), so the reading says nothing about the temperature"]
 
@@ -118,3 +131,37 @@ def adc_channel_warnings(adc_log: Sequence[tuple[int, int]], channel: int) -> li
     names = ", ".join(f"A{ch}" for ch in others)
     return [f"the firmware read {names}, where nothing is connected (0 V); the thermistor "
             f"divider is on A{channel} (mcu.thermistor_adc)"]
+
+
+def input_warnings(inputs: Sequence[tuple[float, str, bool]], pin_map: Mapping[str, str],
+                   undriven: Mapping[str, bool]) -> list[str]:
+    """One line per mapped pin (``pin_map``: MCU pin → board input) the firmware made an input
+    with its pull-up on (``inputs``: ``(t_s, pin, pulled up)`` per change, in order) where
+    the board's undriven level (``undriven``) is low: the pull-up (20-50 kΩ) against the
+    board's pull-down is a divider whose level the board's parameters do not give; the run
+    kept the board's low level. Where the board pulls high (the paper's board), the pull-up
+    agrees and nothing is told."""
+    out = []
+    for pin, role in pin_map.items():
+        t = next((t for t, p, up in inputs if p == pin and up), None)
+        if t is None or undriven.get(role, True):
+            continue
+        out.append(f"the firmware made {pin} ({role}) an input with its pull-up on "
+                   f"(INPUT_PULLUP) at t = {t:.6f} s, where the board pulls {role} low: "
+                   "the 20-50 kOhm pull-up against the board's pull-down is a divider, its "
+                   f"level is not modelled and {role} was kept low")
+    return out
+
+
+def eeprom_warnings(mcu: Mcu, from_s: float) -> list[str]:
+    """A line if the firmware accessed the EEPROM within :data:`EEPROM_WRITE_S` of a write
+    at or after ``from_s`` (s: the object's contact; a settings record saved at boot is not
+    told): simavr 1.6 completes each write at once, so such code runs faster here than on
+    the chip, where the access waits."""
+    n, first, last = mcu.eeprom_waits
+    if not n or last / mcu.freq_hz < from_s:
+        return []
+    return [f"the firmware accessed the EEPROM {n} times within 3.3 ms of a write (t = "
+            f"{first / mcu.freq_hz:.6f} s to {last / mcu.freq_hz:.6f} s): simavr 1.6 "
+            "completes a write at once, the chip takes 3.3 ms and makes the next access "
+            "wait (datasheet table 8-2), so this code runs faster here than on a Nano"]
