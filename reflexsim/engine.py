@@ -22,7 +22,7 @@ from __future__ import annotations
 import heapq
 import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -320,6 +320,27 @@ class Simulator:
         if name in self._pwm:
             self.cancel(self._pwm.pop(name)[3])
         self._drive(name, bool(level))
+
+    def set_pins(self, levels: Mapping[str, bool]) -> None:
+        """Drive several pins at once (one instruction's write to a port): every level is
+        in place before any part reacts, so no part sees an in-between combination (e.g.
+        the bridge's inputs going 01 -> 10 pass no zero-length 11 brake)."""
+        unknown = [name for name in levels if name not in self._pins]
+        if unknown:  # before any pin changes
+            raise KeyError(f"unknown MCU pin {unknown[0]!r}; pins: {', '.join(self._pins)}")
+        changed = []
+        for name, level in levels.items():
+            if name in self._pwm:
+                self.cancel(self._pwm.pop(name)[3])
+            pname, port = self._pins[name]
+            part = self.board.by_name[pname]
+            if part.io.get(port) != bool(level):
+                part.io[port] = bool(level)
+                changed.append((part, port, bool(level)))
+        for part, port, level in changed:
+            handler = self._handlers[(part.name, port)]
+            if handler is not None:
+                handler(self._scopes[part.name], level)
 
     def _drive(self, name: str, level: bool) -> None:
         pname, port = self._pins[name]

@@ -170,3 +170,26 @@ def test_same_input_same_output_bit_for_bit(board):
 def test_event_stream_round_trips_through_json_lines(race):
     ev = race.reflex_run.events
     assert EventLog.from_jsonl(ev.to_jsonl()) == ev
+
+
+def test_set_pins_drives_several_pins_at_once(board):
+    """One write to a port changes the bridge's two inputs in the same instant: through
+    set_pins the bridge goes reverse -> forward with no zero-length brake between; pin by pin
+    it passes the brake (11) for no time."""
+    p = with_section(board, "hbridge", override_enabled=False)
+
+    def states_after_flip(flip) -> list[str]:
+        sim = Simulator(p)
+        sim.set_pins({"cmd1": False, "cmd2": True})  # reverse
+        sim.advance_to(1e-3)
+        n = len(sim.events.of_kind("bridge.state"))
+        flip(sim)
+        sim.advance_to(2e-3)
+        return [e.data["state"] for e in sim.events.of_kind("bridge.state")][n - 1:]
+
+    assert states_after_flip(lambda s: s.set_pins({"cmd1": True, "cmd2": False})) == \
+        ["reverse", "forward"]
+    assert states_after_flip(lambda s: (s.set_pin("cmd1", True), s.set_pin("cmd2", False))) \
+        == ["reverse", "brake", "forward"]
+    with pytest.raises(KeyError, match="unknown MCU pin 'cmd3'"):
+        Simulator(p).set_pins({"cmd1": True, "cmd3": False})

@@ -261,11 +261,10 @@ def test_portd_write_changes_both_bridge_pins_in_one_instruction(fw_cache, board
     assert c5[-1] == c6[-1]
     states = [(e.t_s, e.data["state"]) for e in res.events.of_kind("bridge.state")]
     t_bridge = t_open + p.hbridge.t_prop_s
-    assert states[0][1] == "reverse"
-    assert states[-1][1] == "forward"
+    # One instruction wrote both pins: the board takes them at once (Simulator.set_pins),
+    # so the bridge goes reverse -> forward with no zero-length brake between.
+    assert [st for _, st in states] == ["reverse", "forward"], states
     assert states[-1][0] == pytest.approx(t_bridge, abs=CYCLE_S)
-    # Any state between (the engine applies the two pins one after the other) lasts 0 s.
-    assert all(t == states[-1][0] for t, _ in states[1:])
     k, samples = first_sample_above(brain, p)
     dt = t_open - samples[k][0]
     assert 11.5 * ADC_CLOCK_S <= dt <= 11.5 * ADC_CLOCK_S + CODE_AFTER_RESULT_S
