@@ -63,6 +63,8 @@ __all__ = ["reflex_batch", "OUTPUTS", "NAN_REASONS", "GRID_POINTS_PER_DECADE",
            "GRID_T_MIN_S"]
 
 LN3 = math.log(3.0)
+#: The bridge delay's field per style (:func:`reflexsim.blocks.hbridge.propagation_delay_s`).
+_T_PROP = {"mosfet": "hbridge.t_prop_s", "l298": "hbridge.l298_t_prop_s"}
 LN9 = math.log(9.0)
 #: Window of the drain's numeric turn-on, in gate time constants (the engine's choice).
 DRAIN_WINDOW_TAUS = 10.0
@@ -364,7 +366,7 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     a_on, b_on = fet.drain_flow(np.asarray(v_oh, dtype=float), v, p_fet)
     tail = window + _first_order_cross(v_end, -b_on / a_on, -1.0 / a_on, v_fall)
     t_qbar = t_fet + np.where(np.isfinite(fall), fall, tail)
-    t_fwd = t_qbar + g("hbridge.t_prop_s")
+    t_fwd = t_qbar + g(_T_PROP[board.hbridge.style])
     if not board.hbridge.override_enabled:
         t_fwd = np.full(n, np.nan)
     # ---------------------------------------------------------------- motor
@@ -442,7 +444,8 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     a_off, b_off = fet.drain_flow(0.0, v, p_fet)  # the FET off: the pull-up alone
     t_off = _first_order_cross(v_oh, v_ol, tau_f, vth)
     t_up = _first_order_cross(0.0, -b_off / a_off, -1.0 / a_off, g("hbridge.v_in_rise_v"))
-    override_end = q_end + np.nan_to_num(t_off) + np.nan_to_num(t_up) + g("hbridge.t_prop_s")
+    override_end = (q_end + np.nan_to_num(t_off) + np.nan_to_num(t_up)
+                    + g(_T_PROP[board.hbridge.style]))
     short = np.isfinite(t_fwd) & (override_end < t_release_drive)
     t_release = np.where(short, np.nan, t_release_drive)
     late = ~(t_release <= g("scenario.duration_s"))

@@ -16,6 +16,15 @@ Bridge truth table (DRV8871 datasheet, Table "H-bridge control"): 10 forward, 01
   The constant part of the drop opposes the driven direction (the current flows that way
   whenever the bridge drives).
 
+Switching delay (:func:`propagation_delay_s`): the MOSFET bridge's ``t_prop_s``; the L298's
+``l298_t_prop_s``, from ST's switching characteristics (V_i switching, I_L = 2 A resistive):
+sources turn off T1 = 1.5 µs (fall T2 0.2 µs) and on T3 = 2.0 µs after the input, sinks off
+T5 = 0.7 µs and on T7 = 1.6 µs. A coast starts when the *later* of the conducting source and
+sink turns off, the source (T1): in between, the winding current circulates through the
+still-on source and one upper diode, whose ~2-3 V lose a few mA against the 30 V-plus clamp
+of the coast that follows. One delay serves both edges: the turn-on (T3) is 0.5 µs later
+than it (not modelled apart).
+
 Brake (both low sides on, each half the switch resistance ``r/2``): the winding current
 returns through both low sides, up through one of them. Beside that switch sits a free-wheel
 diode (cathode to the output): once the switch's drop ``|i| r/2`` reaches the diode's
@@ -35,7 +44,8 @@ from typing import Literal, NamedTuple
 from ..validation import check_fields, choice, flag, param
 
 __all__ = ["HBridgeParams", "BridgeState", "override_mux", "bridge_state", "drive_source",
-           "SUPPLY_RANGE_V", "Segment", "brake_diode_current_a", "drive_segments",
+           "SUPPLY_RANGE_V", "Segment", "propagation_delay_s", "brake_diode_current_a",
+           "drive_segments",
            "segment_at"]
 
 BridgeState = Literal["forward", "reverse", "coast", "brake"]
@@ -61,7 +71,11 @@ class HBridgeParams:
     v_in_fall_v: float = param(0.75, "V", 0.0, 5.0,
                                doc="input switching level, falling (DRV8871: V_IL ≥ 0.5 V)")
     t_prop_s: float = param(1e-6, "s", 0.0, 1e-3,
-                            doc="input-to-output propagation delay (DRV8871-class, ~1 µs)")
+                            doc="MOSFET bridge input-to-output propagation delay "
+                                "(DRV8871-class, ~1 µs)")
+    l298_t_prop_s: float = param(1.5e-6, "s", 0.0, 1e-3,
+                                 doc="L298 input-to-output delay: ST's T1 (V_i), the source "
+                                     "current turn-off delay, 1.5 µs typ at 2 A")
 
     def __post_init__(self) -> None:
         check_fields(self)
@@ -70,6 +84,12 @@ class HBridgeParams:
 
             raise ParameterError("v_in_fall_v", self.v_in_fall_v,
                                  f"must not exceed v_in_rise_v = {self.v_in_rise_v:g} V")
+
+
+def propagation_delay_s(p: HBridgeParams) -> float:
+    """Delay (s) from a bridge input's change to the outputs' (the style's own figure, see
+    the module notes)."""
+    return p.t_prop_s if p.style == "mosfet" else p.l298_t_prop_s
 
 
 def override_mux(cmd1: bool, cmd2: bool, q: bool, qbar: bool,
@@ -175,7 +195,7 @@ from ..hybrid import Part, Port  # noqa: E402  (the declaration follows the phys
 
 class OverrideBridge(Part):
     """The override gates and the bridge: the MCU's commands, forced by Q and Q̄ when the
-    override is connected, reach the bridge ``t_prop_s`` later.
+    override is connected, reach the bridge :func:`propagation_delay_s` later.
 
     Parameters
     ----------
@@ -198,6 +218,7 @@ class OverrideBridge(Part):
         super().__init__(name)
         self.p = p
         self.motor_v = motor_v
+        self._t_prop = propagation_delay_s(p)
         self.ports = (Port("cmd1", "level", "in", on_change=self._mux),
                       Port("cmd2", "level", "in", on_change=self._mux),
                       Port("q", "level", "in", on_change=self._q),
@@ -243,12 +264,12 @@ class OverrideBridge(Part):
             # Whose state it is: the MCU's own commands, or Q / Q-bar overriding them (a
             # brain holding 00 is driven forward by Q alone, before Q-bar falls).
             by = "mcu" if in1 == io["cmd1"] and in2 == io["cmd2"] else "reflex"
-            s.schedule(self.p.t_prop_s, lambda sc: self._apply(sc, state, by))
+            s.schedule(self._t_prop, lambda sc: self._apply(sc, state, by))
         if self.override_active and not io["qbar"] and not self.reflex_emitted:
             # Q and Q-bar now force forward whatever the MCU commands, also when the brain's
             # PWM already had the bridge forward (no bridge change marks it then).
             self.reflex_emitted = True
-            s.schedule(self.p.t_prop_s, self._override_applied)
+            s.schedule(self._t_prop, self._override_applied)
 
     def _apply(self, s, state: BridgeState, by: str) -> None:
         if state == self.bridge:

@@ -22,7 +22,8 @@ from .runner import SpiceError, run_cli
 from .template import NETLIST_DIR, format_number
 
 __all__ = ["ReferenceModel", "shipped_reference", "ne555_pulse", "lm393_delay", "fet_rds_on",
-           "fet_vgs_sweep", "SHIPPED", "hbridge_run", "HBRIDGE_SUBCKT"]
+           "fet_vgs_sweep", "SHIPPED", "hbridge_run", "HBRIDGE_SUBCKT",
+           "hbridge_output_switch_s"]
 
 Part = Literal["ne555", "lm393", "2n7000"]
 
@@ -248,3 +249,13 @@ VSENSE s out2 0
     drop = supply_v - float(tr["out1"][k] - tr["out2"][k])
     t_zero = crossing_time(tr.t_s, tr["i(vsense)"], 1e-3 * i_on, False, after_s=t_off)
     return i_on, drop, t_zero - (t_off + 0.5e-6), tr
+
+
+def hbridge_output_switch_s(tr: Trace, supply_v: float, r_load_ohm: float,
+                            l_load_h: float) -> float:
+    """Time (s) from :func:`hbridge_run`'s coast command (its input's 50 % point) to the
+    outputs' switching: the differential output voltage falling through ``-supply_v / 2``
+    (both the source and the sink off, the winding current in the diodes)."""
+    t_off = 1e-3 + 50 * l_load_h / r_load_ohm
+    d = tr["out1"] - tr["out2"]
+    return crossing_time(tr.t_s, d, -0.5 * supply_v, False, after_s=t_off) - (t_off + 0.5e-6)

@@ -395,9 +395,21 @@ def _hbridge(board: BoardParams):
         # would count it twice (an L298 into 9 ohm: the drop law's 3.9 % lower current alone
         # shortens the coast by 2.9 %, the coast law itself is 2.5 % short).
         v_cl = vs + 2.0 * hp.v_diode_v
-        t_coast_b = hp.t_prop_s + mp.l_h / mp.r_ohm * math.log(1.0 + mp.r_ohm * i_ref / v_cl)
-        checks.append(_rel("hbridge", f"{style}: coast command to zero current (s)", ref,
-                           t_coast_b, t_coast_ref, "hbridge.coast", TOL))
+        law = mp.l_h / mp.r_ohm * math.log(1.0 + mp.r_ohm * i_ref / v_cl)
+        if style == "l298":
+            # the discrete L298's Darlingtons have their own switching times (storage): the
+            # model's delay (ST's T1) is validated with the coast law, from the command
+            checks.append(_rel("hbridge", "l298: coast command to zero current (s)", ref,
+                               hbb.propagation_delay_s(hp) + law, t_coast_ref,
+                               "hbridge.coast", TOL))
+        else:
+            # the discrete MOSFET bridge's gate drivers are ideal logic (they switch where
+            # the input crosses 1 V, no DRV8871 propagation delay): its coast is timed from
+            # its outputs' switching, the model's from the end of its delay
+            t_sw = devices.hbridge_output_switch_s(tr, vs, mp.r_ohm, mp.l_h)
+            checks.append(_rel("hbridge", "mosfet: coast, outputs switched to zero current "
+                                          "(s)", ref, law, t_coast_ref - t_sw,
+                               "hbridge.coast", TOL))
         # the bridge's drop at about 1 A (the datasheets' test current): 30 V into 27.5 ohm
         i1, drop1, _, _ = devices.hbridge_run(style, vs, 27.5, mp.l_h)
         if style == "l298":

@@ -339,7 +339,7 @@ def _bridge_reference(board: BoardParams, t: np.ndarray, stim: dict) -> np.ndarr
     hp, mp, lp = board.hbridge, board.motor, board.supply
     vm, r_l, l_h = lp.motor_v, mp.r_ohm, mp.l_h
     duty, period = board.brain.drive_duty, 1.0 / board.brain.pwm_hz
-    tpd = hp.t_prop_s
+    tpd = hbb.propagation_delay_s(hp)
 
     def state_at(tt: float) -> hbb.BridgeState:
         tt -= tpd

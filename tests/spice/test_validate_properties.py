@@ -111,21 +111,35 @@ def test_l298_coast_at_a_low_ohm_load():
 
 
 #: Found while widening the draws (both inside the old 12-40 ohm range too, missed by its
-#: two examples; open, for the lead to route): (a) a short coast, 36 V into 18 ohm and
-#: 0.32 mH (a 12 us coast): the fixed switching-time differences weigh ~0.7 us each way (the
-#: discrete MOSFET bridge's ideal drivers switch ~0.8 us after the input, sooner than the
-#: model's 1 us propagation delay: +5.75 %; the discrete L298 sinks off ~0.6 us, sources
-#: off ~2.4 us after it: -5.12 %); (b) the L298 at 12 V into 35 ohm (0.34 A): the drop law
-#: fitted at 1 A gives 1.54 V where the Darlingtons drop ~2 V: +5.9 % current at 12 V, where
-#: the current row's 5 % (a 0.7 V drop error against 28 V) no longer covers 0.5 V.
+#: two examples): (a) a short coast, 36 V into 18 ohm and 0.32 mH (a 12 us coast), once
+#: +5.75 % (MOSFET) and -5.12 % (L298) with one 1 us delay for both styles: the discrete
+#: MOSFET bridge's gate drivers are ideal logic (no propagation delay), so its coast is now
+#: timed from its outputs' switching; the L298 model's delay is ST's T1 (1.5 us) against the
+#: discrete Darlingtons' own storage times. (b) the L298 at 12 V into 35 ohm (0.34 A): the
+#: drop law fitted at 1 A gives 1.54 V where the Darlingtons drop ~2 V: +5.9 % current at
+#: 12 V, still open (the drop law needs its low-current floor, see the xfail below).
+SHORT_COAST = {"supply.motor_v": 36.0, "motor.r_ohm": 18.0, "motor.l_h": 3.16e-4}
 KNOWN_OPEN = {
-    "short coast": {"supply.motor_v": 36.0, "motor.r_ohm": 18.0, "motor.l_h": 3.16e-4},
     "l298 current at 12 V": {"supply.motor_v": 12.0, "motor.r_ohm": 35.0, "motor.l_h": 1e-3},
 }
 
 
-@pytest.mark.xfail(strict=True, reason="known limits, open: short coasts (fixed switching "
-                   "times) and the L298 drop law at low current and low supply")
+def test_short_coast_both_styles():
+    """The short coast's rows pass with margin: the MOSFET's coast law from the outputs'
+    switching within 1 % (the diodes' V_F law against the model's fixed 0.8 V), the L298's
+    from the command within 2 % (its T1 delay against the discrete Darlingtons' storage)."""
+    board = BoardParams()
+    for name, x in SHORT_COAST.items():
+        board = with_value(board, name, x)
+    report = run_validation(board, parts=["hbridge"])
+    assert report.all_pass
+    rows = {c.metric: c for c in report.checks}
+    assert abs(rows["mosfet: coast, outputs switched to zero current (s)"].error) < 1.0
+    assert abs(rows["l298: coast command to zero current (s)"].error) < 2.0
+
+
+@pytest.mark.xfail(strict=True, reason="known limit, open: the L298 drop law at low current "
+                   "and low supply (no low-current floor)")
 @pytest.mark.parametrize("case", sorted(KNOWN_OPEN))
 def test_known_open_bridge_limits(case):
     board = BoardParams()
