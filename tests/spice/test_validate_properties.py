@@ -21,6 +21,14 @@ from reflexsim.spice.validate import REFERENCE_PARTS, run_validation
 I_DC_A = 2.0
 
 
+def board_with(values: dict) -> BoardParams:
+    """The default board with ``values`` (dotted field names) set."""
+    board = BoardParams()
+    for name, x in values.items():
+        board = with_value(board, name, x)
+    return board
+
+
 @st.composite
 def boards(draw):
     """A valid board: circuit values and part parameters drawn broadly."""
@@ -98,9 +106,7 @@ KNOWN_L298_COAST = {"hbridge.style": "l298", "supply.motor_v": 27.81695846645185
 
 
 def test_l298_coast_at_a_low_ohm_load():
-    board = BoardParams()
-    for name, x in KNOWN_L298_COAST.items():
-        board = with_value(board, name, x)
+    board = board_with(KNOWN_L298_COAST)
     report = run_validation(board, parts=["hbridge"])
     assert report.all_pass
     rows = {c.metric: c for c in report.checks}
@@ -128,9 +134,7 @@ def test_short_coast_both_styles():
     """The short coast's rows pass with margin: the MOSFET's coast law from the outputs'
     switching within 1 % (the diodes' V_F law against the model's fixed 0.8 V), the L298's
     from the command within 2 % (its T1 delay against the discrete Darlingtons' storage)."""
-    board = BoardParams()
-    for name, x in SHORT_COAST.items():
-        board = with_value(board, name, x)
+    board = board_with(SHORT_COAST)
     report = run_validation(board, parts=["hbridge"])
     assert report.all_pass
     rows = {c.metric: c for c in report.checks}
@@ -142,7 +146,5 @@ def test_short_coast_both_styles():
                    "and low supply (no low-current floor)")
 @pytest.mark.parametrize("case", sorted(KNOWN_OPEN))
 def test_known_open_bridge_limits(case):
-    board = BoardParams()
-    for name, x in KNOWN_OPEN[case].items():
-        board = with_value(board, name, x)
+    board = board_with(KNOWN_OPEN[case])
     assert run_validation(board, parts=["hbridge"]).all_pass
