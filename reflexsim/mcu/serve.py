@@ -46,7 +46,7 @@ from .simavr import pin_id
 
 __all__ = ["Scenario", "EmulatedNano", "PtyPort", "TcpPort", "serve", "CONTROL_HELP",
            "SLICE_S", "SCENARIO_FIELDS", "check_scenario_value", "scenario_board",
-           "READ_MAX_BYTES", "PIN_MAP_GRACE_S"]
+           "READ_MAX_BYTES", "PIN_MAP_GRACE_S", "HOT_RESTART_WARNING"]
 
 #: Simulated time (s) advanced between two looks at the serial port: 2 ms is about 23
 #: bytes at 115200 Bd, well inside the UART's 64-byte FIFO.
@@ -54,6 +54,13 @@ SLICE_S = 2e-3
 #: Bead temperatures this close below the comparator's trip level are not carried into a
 #: new session (the new board could not see the crossing); it starts at ambient instead.
 TRIP_GUARD_K = 0.05
+#: Told once when a session change found the bead that hot (a real bead would cool on from
+#: there, in air, and keep the comparator tripped until it falls below the release level).
+HOT_RESTART_WARNING = ("an object was placed or removed while the bead was at or above the "
+                       "comparator's trip: the new session starts the bead at ambient (the "
+                       "emulator cannot carry a tripped comparator into it); wait for the "
+                       "bead to cool below the trip before the next placement for faithful "
+                       "timing")
 #: Device time (s) after which an ``[mcu]`` output the firmware has not made an output is
 #: reported (setup() has long run by then; the project's sketch sets its pins in its
 #: first millisecond).
@@ -132,6 +139,9 @@ class EmulatedNano:
         #: Whether the events of ended sessions are kept (for :meth:`all_events`).
         self.keep_sessions = True
         self.board_events: list = []
+        #: Session changes (place, remove) that found the bead at or above the comparator's
+        #: trip and restarted it at ambient (a new board cannot start tripped).
+        self.restarted_hot = 0
         self.sim = self._new_session(None)
         self.brain.start(self.sim)
         self._out: list[bytes] = []
@@ -171,6 +181,8 @@ class EmulatedNano:
             temp = float(old.value("temp")[0])
             if temp < cast(ReflexBoard, sim.board).t_trip_c - TRIP_GUARD_K:
                 sim.reanchor("temp", np.array([temp]))
+            else:
+                self.restarted_hot += 1
             for pin, name in self.brain.pin_map.items():
                 sim.set_pin(name, self._pin_now(pin))
         self.sessions += 1
@@ -263,12 +275,15 @@ class EmulatedNano:
     def new_warnings(self) -> list[str]:
         """What makes the emulation only partly faithful, each line once: Timer1/Timer2 PWM
         on a bridge pin, a UART at another baud rate than ``[mcu] uart_baud``, an MCU that
-        stopped for good, and (after :data:`PIN_MAP_GRACE_S`) ``[mcu]`` outputs never made
-        outputs (:meth:`~reflexsim.mcu.cosim.FirmwareBrain.run_warnings`)."""
+        stopped for good, a placement or removal with the bead tripped
+        (:data:`HOT_RESTART_WARNING`), and (after :data:`PIN_MAP_GRACE_S`) ``[mcu]``
+        outputs never made outputs (:meth:`~reflexsim.mcu.cosim.FirmwareBrain.run_warnings`)."""
         b = self.brain
         lines = b.timer_pwm_warnings() + b.uart_warnings() + b.reset_warnings(count=False)
         if b.frozen is not None:
             lines.append(b.frozen[1])
+        if self.restarted_hot:
+            lines.append(HOT_RESTART_WARNING)
         if self.t_s >= PIN_MAP_GRACE_S:
             lines += b.pin_map_warnings()
         new = [w for w in lines if w not in self._warned]

@@ -37,3 +37,20 @@ def test_a_removed_object_leaves_the_bead_cooling_in_air(firmware):
     assert n.bead_temp_c() == pytest.approx(want, rel=TEMP_RTOL)
     kinds = [e.kind for e in n.all_events()]
     assert kinds.count("contact.start") == 1  # the placement's only
+
+
+def test_a_session_change_with_the_bead_tripped_is_told_once(firmware):
+    """A placement or removal while the bead is above the comparator's trip restarts it at
+    ambient (a new board cannot start tripped): the emulator says so, once."""
+    n = serve.EmulatedNano(BoardParams(), firmware.elf, serve.Scenario(60.0, AMBIENT_C, 0.0))
+    n.place()
+    n.advance(HELD_S)  # the reflex trips at 39.6 degC and releases: the bead cools in air
+    assert n.bead_temp_c() >= n.sim.board.t_trip_c - serve.TRIP_GUARD_K
+    assert serve.HOT_RESTART_WARNING not in n.new_warnings()
+    n.remove()
+    assert n.bead_temp_c() == AMBIENT_C
+    assert n.new_warnings().count(serve.HOT_RESTART_WARNING) == 1
+    n.place()
+    n.advance(n.t_s + HELD_S)
+    n.remove()
+    assert n.restarted_hot == 2 and serve.HOT_RESTART_WARNING not in n.new_warnings()
