@@ -360,31 +360,21 @@ class FirmwareBrain:
             if kind == "adc":
                 self._raise_adc(sim.t_s, float(sim.value("temp")[0]), sim.divider_v())
                 continue
-            if self._pending and self._pending[0][0] == cycle and self._pending[0][2] != "adc":
-                # one instruction changed several pins (a write to PORTx): all at once
-                levels = {kind: bool(value)}
-                while self._pending and self._pending[0][0] == cycle \
-                        and self._pending[0][2] != "adc":
-                    _, _, k, v = self._pending.pop(0)
-                    levels[k] = bool(v)
-                sim.set_pins(levels)
-                self._cmd.update(levels)
-                self._after_pins(sim, levels)
-                continue
-            sim.set_pin(kind, bool(value))
-            self._cmd[kind] = bool(value)
-            self._after_pins(sim, {kind: bool(value)})
-
-    def _after_pins(self, sim: Simulator, levels: dict[str, bool]) -> None:
-        """Bookkeeping after the board's pins changed (RESET low since, the first open)."""
-        for kind, value in levels.items():
-            if kind == "reset_n":
-                self.reset_low_since_s = None if value else (
+            # every pin change of this cycle at once (one instruction may write a PORTx)
+            levels = {kind: bool(value)}
+            while self._pending and self._pending[0][0] == cycle \
+                    and self._pending[0][2] != "adc":
+                _, _, k, v = self._pending.pop(0)
+                levels[k] = bool(v)
+            sim.set_pins(levels)
+            self._cmd.update(levels)
+            if "reset_n" in levels:
+                self.reset_low_since_s = None if levels["reset_n"] else (
                     sim.t_s if self.reset_low_since_s is None else self.reset_low_since_s)
-        if (self.first_open_cmd_s is None and self._cmd.get("cmd1") is True
-                and self._cmd.get("cmd2") is False):
-            self.first_open_cmd_s = sim.t_s
-            self.first_open_temp_c = float(sim.value("temp")[0])
+            if (self.first_open_cmd_s is None and self._cmd.get("cmd1") is True
+                    and self._cmd.get("cmd2") is False):
+                self.first_open_cmd_s = sim.t_s
+                self.first_open_temp_c = float(sim.value("temp")[0])
 
     def _raise_adc(self, t_s: float, temp_c: float, v: float) -> None:
         vref = self.mcu.vref_mv()

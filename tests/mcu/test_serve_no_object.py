@@ -8,36 +8,43 @@ from __future__ import annotations
 import math
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from reflexsim.blocks.thermal import bead_tau_s
 from reflexsim.mcu import serve
-from reflexsim.params import BoardParams
+from reflexsim.params import BoardParams, with_value
 
-#: Object below the comparator's trip (39.6 degC on defaults): the bead heats without a
-#: reflex, so its temperature is carried into the session after the removal.
-WARM_C, AMBIENT_C = 35.0, 25.0
+#: Ambient of the tripped-bead case (the other test draws its own).
+AMBIENT_C = 25.0
 HELD_S, AFTER_S = 1.0, 0.5
 #: The bead is one exact exponential per session (the engine's closed form): rounding only.
 TEMP_RTOL = 1e-9
 
 
-def test_a_removed_object_leaves_the_bead_cooling_in_air(firmware):
-    board = BoardParams()
-    n = serve.EmulatedNano(board, firmware.elf, serve.Scenario(WARM_C, AMBIENT_C, 0.0))
+@settings(max_examples=6, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(tau_air_s=st.floats(0.3, 60.0), ambient_c=st.floats(15.0, 30.0),
+       rise_k=st.floats(3.0, 8.0))
+def test_a_removed_object_leaves_the_bead_cooling_in_air(firmware, tau_air_s, ambient_c,
+                                                         rise_k):
+    """Over the air's time constant, the ambient and the object (below the trip): the bead
+    follows the air's exponential from the removal on."""
+    board = with_value(BoardParams(), "thermal.tau_air_s", tau_air_s)
+    warm_c = ambient_c + rise_k  # at most 38 degC: below the 39.6 degC trip
+    n = serve.EmulatedNano(board, firmware.elf, serve.Scenario(warm_c, ambient_c, 0.0))
     assert not [e for e in n.all_events() if e.kind == "contact.start"]  # idle: no object
     n.place()
     n.advance(HELD_S)
     t_r, temp_r = n.t_s, n.bead_temp_c()
-    assert AMBIENT_C + 1.0 < temp_r < WARM_C  # it warmed, below the trip
+    assert ambient_c + 0.5 * rise_k < temp_r < warm_c  # it warmed, below the trip
     n.remove()
     n.advance(t_r + AFTER_S)
     dt = n.t_s - t_r
-    tau_air = bead_tau_s(False, board.thermal)
-    want = AMBIENT_C + (temp_r - AMBIENT_C) * math.exp(-dt / tau_air)
+    want = ambient_c + (temp_r - ambient_c) * math.exp(-dt / bead_tau_s(False, board.thermal))
     assert n.bead_temp_c() == pytest.approx(want, rel=TEMP_RTOL)
     kinds = [e.kind for e in n.all_events()]
     assert kinds.count("contact.start") == 1  # the placement's only
-
 
 def test_a_session_change_with_the_bead_tripped_is_told_once(firmware):
     """A placement or removal while the bead is above the comparator's trip restarts it at
