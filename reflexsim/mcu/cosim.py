@@ -40,9 +40,8 @@ A mapped output the firmware turns back into an input (``pinMode(INPUT)`` or
 the board's input takes its undriven level, as after a reset (:attr:`FirmwareBrain.inputs`
 records when); ``pinMode(OUTPUT)`` drives it again with its PORT bit.
 
-:func:`replay_free_running` feeds the recorded stimulus (ADC millivolts per sample, Q-sense
-changes per cycle) back into a free-running MCU from C; it reproduces the co-simulation's
-MCU run exactly and is the fair reference of ``benchmarks/bench_cosim.py``.
+:func:`~reflexsim.mcu.replay.replay_free_running` feeds the recorded stimulus back into a
+free-running MCU from C: the fair reference of ``benchmarks/bench_cosim.py``.
 """
 
 from __future__ import annotations
@@ -57,17 +56,8 @@ from ..board import paper_board
 from ..engine import SimResult, Simulator, run
 from ..params import BoardParams, McuParams
 from .build import build_firmware
-from .diagnose import (
-    UART_BAUD_TOLERANCE,
-    adc_channel_warnings,
-    adc_warnings,
-    eeprom_warnings,
-    input_warnings,
-    pin_map_warnings,
-    reset_warnings,
-    timer_pwm_warnings,
-    uart_warnings,
-)
+from .diagnose import UART_BAUD_TOLERANCE, RunDiagnostics
+from .replay import recorded_stimulus, replay_free_running
 from .schedule import adc_schedule
 from .shim import STOP_PIN, STOP_SAMPLE
 from .simavr import ADMUX_ADDR, FirmwareHalted, Mcu, PinChange, simavr_millivolts
@@ -116,8 +106,9 @@ FIRMWARE_KINDS = {
 }
 
 
-class FirmwareBrain:
-    """Engine controller running the real sketch in simavr.
+class FirmwareBrain(RunDiagnostics):
+    """Engine controller running the real sketch in simavr (its warnings:
+    :class:`~reflexsim.mcu.diagnose.RunDiagnostics`).
 
     Parameters
     ----------
@@ -207,10 +198,6 @@ class FirmwareBrain:
         else:
             self.mcu.set_stops(pin=True, sample=True)
 
-    def pin_map_warnings(self) -> list[str]:
-        """:func:`~reflexsim.mcu.diagnose.pin_map_warnings` of this MCU and pin map."""
-        return pin_map_warnings(self.mcu, self.pin_map)
-
     def _flush_setup(self, sim: Simulator) -> None:
         """Hand the pin set-up's final levels to the board at the window's end
         (:data:`SETUP_WINDOW_S`), those that differ from what the board has."""
@@ -258,49 +245,11 @@ class FirmwareBrain:
         self.inputs.append((c.cycle / self.f, c.pin, bool(c.level)))
         return int(self._undriven[self.pin_map[c.pin]])
 
-    def input_warnings(self) -> list[str]:
-        """:func:`~reflexsim.mcu.diagnose.input_warnings` of this run."""
-        return input_warnings(self.inputs, self.pin_map, self._undriven)
-
     @property
     def undriven(self) -> dict[str, bool]:
         """The board's input levels while no MCU pin drives them (at power-on and after a
         reset): ``{"cmd1": True, "cmd2": True, "reset_n": True}`` on the paper's board."""
         return dict(self._undriven)
-
-    def timer_pwm_warnings(self) -> list[str]:
-        """:func:`~reflexsim.mcu.diagnose.timer_pwm_warnings` of this MCU and pin map."""
-        return timer_pwm_warnings(self.mcu, self.pin_map)
-
-    def uart_warnings(self) -> list[str]:
-        """:func:`~reflexsim.mcu.diagnose.uart_warnings` against ``[mcu] uart_baud``."""
-        return uart_warnings(self.mcu, self.uart_baud)
-
-    def adc_warnings(self) -> list[str]:
-        """:func:`~reflexsim.mcu.diagnose.adc_warnings` of the samples raised so far."""
-        return adc_warnings(self.adc_log, self.adc_channel, self.mcu.vref_mv(),
-                            counts=(self.adc_counts[0], self.adc_counts[1]))
-
-    def adc_channel_warnings(self) -> list[str]:
-        """:func:`~reflexsim.mcu.diagnose.adc_channel_warnings` of the samples so far."""
-        return adc_channel_warnings(self.adc_log, self.adc_channel)
-
-    def reset_warnings(self, count: bool = True) -> list[str]:
-        """:func:`~reflexsim.mcu.diagnose.reset_warnings` of this run."""
-        return reset_warnings(self.resets_s, self._undriven, count)
-
-    def run_warnings(self) -> list[str]:
-        """Everything that makes the run only partly meaningful: outputs never driven
-        (:meth:`pin_map_warnings`), PWM simavr does not emulate, a UART at another baud
-        rate, a saturated ADC, an MCU reset during the run, a pull-up against a board's
-        pull-down, EEPROM accesses that would wait on the chip (from the contact on), an MCU
-        stopped for good (:attr:`frozen`, always last)."""
-        out = self.pin_map_warnings() + self.timer_pwm_warnings() + self.uart_warnings() \
-            + self.adc_warnings() + self.adc_channel_warnings() + self.reset_warnings() \
-            + self.input_warnings() + eeprom_warnings(self.mcu, self.contact_s)
-        if self.frozen is not None:
-            out.append(self.frozen[1])
-        return out
 
     # ---------------------------------------------------------------- controller protocol
     def start(self, sim: Simulator) -> None:
@@ -603,27 +552,6 @@ class FirmwareBrain:
                 temp = float(sim.predict_temp_c([max(t_s, sim.t_s)])[0])
             data["temp_bead_c"] = temp
         sim.events.emit(t_s, "firmware", kind, **data)
-
-
-def recorded_stimulus(brain: FirmwareBrain) -> tuple[list[tuple[int, int]],
-                                                     list[tuple[int, str, int]]]:
-    """What the board fed the MCU during a co-simulation: the ADC millivolts in sample order
-    and the host-driven pin changes ``(cycle, pin, level)``, for :meth:`Mcu.replay`."""
-    pins = [(c.cycle, c.pin, c.level) for c in brain.pin_log if c.external]
-    return list(brain.adc_log), pins
-
-
-def replay_free_running(elf: str | Path, brain: FirmwareBrain, t_end_s: float,
-                        vcc_v: float = 5.0) -> Mcu:
-    """Run ``elf`` free (no host calls while running) with the stimulus ``brain`` saw, fed
-    from C: the reference for the co-simulation's speed. Returns the MCU, whose pin changes
-    and UART output match the co-simulation's when the replay is faithful."""
-    m = Mcu(elf, vcc_v=vcc_v)
-    m.watch(brain.pin_map, stop=False)
-    m.watch([brain.q_pin, brain.release_pin], stop=False)
-    m.replay(*recorded_stimulus(brain))
-    m.run_until(t_end_s)
-    return m
 
 
 def simulate_cosim(p: BoardParams, *, elf: str | Path | None = None, record: bool = True,

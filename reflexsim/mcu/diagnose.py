@@ -16,7 +16,7 @@ from .simavr import Mcu
 
 __all__ = ["UART_BAUD_TOLERANCE", "timer_pwm_warnings", "uart_warnings", "reset_warnings",
            "pin_map_warnings", "adc_warnings", "adc_channel_warnings", "input_warnings",
-           "EEPROM_WRITE_S", "eeprom_warnings"]
+           "EEPROM_WRITE_S", "eeprom_warnings", "RunDiagnostics"]
 
 #: Relative baud-rate mismatch a UART link tolerates: the receiver samples each bit in its
 #: middle, so over a 10-bit frame the two clocks may drift apart by under half a bit (5 %).
@@ -165,3 +165,66 @@ def eeprom_warnings(mcu: Mcu, from_s: float) -> list[str]:
             f"{first / mcu.freq_hz:.6f} s to {last / mcu.freq_hz:.6f} s): simavr 1.6 "
             "completes a write at once, the chip takes 3.3 ms and makes the next access "
             "wait (datasheet table 8-2), so this code runs faster here than on a Nano"]
+
+
+class RunDiagnostics:
+    """The warnings of one co-simulated run, as methods of its controller
+    (:class:`~reflexsim.mcu.cosim.FirmwareBrain` inherits them): each reads the run's MCU and
+    records through the attributes the controller keeps (``mcu``, ``pin_map``, ``uart_baud``,
+    ``adc_log``, ``adc_channel``, ``adc_counts``, ``resets_s``, ``inputs``, ``contact_s``,
+    ``frozen``) and calls the function of this module of the same name."""
+
+    mcu: Mcu
+    pin_map: dict[str, str]
+    uart_baud: int
+    adc_log: list[tuple[int, int]]
+    adc_channel: int
+    adc_counts: list[int]
+    resets_s: list[float]
+    inputs: list[tuple[float, str, bool]]
+    contact_s: float
+    frozen: tuple[float, str] | None
+    _undriven: dict[str, bool]
+
+    def pin_map_warnings(self) -> list[str]:
+        """:func:`~reflexsim.mcu.diagnose.pin_map_warnings` of this MCU and pin map."""
+        return pin_map_warnings(self.mcu, self.pin_map)
+
+    def input_warnings(self) -> list[str]:
+        """:func:`~reflexsim.mcu.diagnose.input_warnings` of this run."""
+        return input_warnings(self.inputs, self.pin_map, self._undriven)
+
+    def timer_pwm_warnings(self) -> list[str]:
+        """:func:`~reflexsim.mcu.diagnose.timer_pwm_warnings` of this MCU and pin map."""
+        return timer_pwm_warnings(self.mcu, self.pin_map)
+
+    def uart_warnings(self) -> list[str]:
+        """:func:`~reflexsim.mcu.diagnose.uart_warnings` against ``[mcu] uart_baud``."""
+        return uart_warnings(self.mcu, self.uart_baud)
+
+    def adc_warnings(self) -> list[str]:
+        """:func:`~reflexsim.mcu.diagnose.adc_warnings` of the samples raised so far."""
+        return adc_warnings(self.adc_log, self.adc_channel, self.mcu.vref_mv(),
+                            counts=(self.adc_counts[0], self.adc_counts[1]))
+
+    def adc_channel_warnings(self) -> list[str]:
+        """:func:`~reflexsim.mcu.diagnose.adc_channel_warnings` of the samples so far."""
+        return adc_channel_warnings(self.adc_log, self.adc_channel)
+
+    def reset_warnings(self, count: bool = True) -> list[str]:
+        """:func:`~reflexsim.mcu.diagnose.reset_warnings` of this run."""
+        return reset_warnings(self.resets_s, self._undriven, count)
+
+    def run_warnings(self) -> list[str]:
+        """Everything that makes the run only partly meaningful: outputs never driven
+        (:meth:`pin_map_warnings`), PWM simavr does not emulate, a UART at another baud
+        rate, a saturated ADC, an MCU reset during the run, a pull-up against a board's
+        pull-down, EEPROM accesses that would wait on the chip (from the contact on), an MCU
+        stopped for good (:attr:`frozen`, always last)."""
+        out = self.pin_map_warnings() + self.timer_pwm_warnings() + self.uart_warnings() \
+            + self.adc_warnings() + self.adc_channel_warnings() + self.reset_warnings() \
+            + self.input_warnings() + eeprom_warnings(self.mcu, self.contact_s)
+        if self.frozen is not None:
+            out.append(self.frozen[1])
+        return out
+
