@@ -3,18 +3,27 @@ a co-simulation fed it replayed from C (``benchmarks/bench_cosim.py``, ``tests/m
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import Protocol
 
-from .simavr import Mcu
+from .simavr import Mcu, PinChange
 
-if TYPE_CHECKING:
-    from .cosim import FirmwareBrain
-
-__all__ = ["recorded_stimulus", "replay_free_running"]
+__all__ = ["recorded_stimulus", "replay_free_running", "RecordedRun"]
 
 
-def recorded_stimulus(brain: FirmwareBrain) -> tuple[list[tuple[int, int]],
+class RecordedRun(Protocol):
+    """What a replay reads of a co-simulation's controller
+    (:class:`~reflexsim.mcu.cosim.FirmwareBrain`)."""
+
+    pin_log: Sequence[PinChange]
+    adc_log: Sequence[tuple[int, int]]
+    pin_map: Mapping[str, str]
+    q_pin: str
+    release_pin: str
+
+
+def recorded_stimulus(brain: RecordedRun) -> tuple[list[tuple[int, int]],
                                                      list[tuple[int, str, int]]]:
     """What the board fed the MCU during a co-simulation: the ADC millivolts in sample order
     and the host-driven pin changes ``(cycle, pin, level)``, for :meth:`Mcu.replay`."""
@@ -22,7 +31,7 @@ def recorded_stimulus(brain: FirmwareBrain) -> tuple[list[tuple[int, int]],
     return list(brain.adc_log), pins
 
 
-def replay_free_running(elf: str | Path, brain: FirmwareBrain, t_end_s: float,
+def replay_free_running(elf: str | Path, brain: RecordedRun, t_end_s: float,
                         vcc_v: float = 5.0) -> Mcu:
     """Run ``elf`` free (no host calls while running) with the stimulus ``brain`` saw, fed
     from C: the reference for the co-simulation's speed. Returns the MCU, whose pin changes
