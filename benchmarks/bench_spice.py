@@ -6,8 +6,9 @@ How the comparison is made (one run on this machine):
 - reference: ngspice runs ``netlists/reflex_board.cir`` once at tight settings
   (:data:`REFERENCE`); its release time (contact to the gap's clearance crossing) is the one
   every looser run must reproduce within :data:`ACCURACY` (1e-4 relative);
-- ngspice's loosest step: for each of a few settings (:data:`SETTINGS`: RELTOL, and TSTEP as a
-  fraction of the maximum step TMAX) the maximum steps :data:`MAX_STEPS_S` are tried coarse to
+- ngspice's loosest step: for each of a few settings (:data:`SETTINGS`: RELTOL, TSTEP as a
+  fraction of the maximum step TMAX, the integration method and the truncation-error factor
+  TRTOL) the maximum steps :data:`MAX_STEPS_S` are tried coarse to
   fine; the first that reaches the accuracy is that setting's loosest step. The setting whose
   loosest step has the shortest analysis time wins (ngspice at its own best);
 - reflex path, in-process: the behavioural reflex run up to its release (median of
@@ -58,9 +59,13 @@ SWEEP_POINTS = 200
 SEED = 20240601  # the (R, C) points are drawn log-uniformly with this seed
 ACCURACY = 1e-4  # release-time agreement the ngspice runs must reach against the reference
 MAX_STEPS_S = (5e-2, 2e-2, 1e-2, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4)  # coarse to fine
-#: (label, RELTOL, TSTEP / TMAX): the netlist's own (TSTEP = TMAX/10, ngspice's default
-#: RELTOL 1e-3), TSTEP = TMAX (ngspice may start with larger steps), and a tighter RELTOL.
-SETTINGS = (("netlist", 1e-3, 0.1), ("tstep=tmax", 1e-3, 1.0), ("reltol=1e-4", 1e-4, 0.1))
+#: (label, RELTOL, TSTEP / TMAX, further options): the netlist's own (TSTEP = TMAX/10,
+#: ngspice's default RELTOL 1e-3 and trapezoidal integration), TSTEP = TMAX (ngspice may start
+#: with larger steps), a tighter RELTOL, Gear integration, and a looser local truncation
+#: error (TRTOL 20 against the default 7: larger steps where the error estimate allows).
+SETTINGS = (("netlist", 1e-3, 0.1, ""), ("tstep=tmax", 1e-3, 1.0, ""),
+            ("reltol=1e-4", 1e-4, 0.1, ""), ("gear", 1e-3, 0.1, "method=gear"),
+            ("trtol=20", 1e-3, 0.1, "trtol=20"))
 #: The reference run: a 20 µs maximum step (a hundredth of the loosest steps that pass) and
 #: RELTOL 1e-6, a thousand times tighter than ngspice's default.
 REFERENCE = ("reference", 1e-6, 0.1, 2e-5)
@@ -90,11 +95,12 @@ def _brain_actions(board: BoardParams, res) -> tuple[dict, float]:
 
 
 def _netlist(board: BoardParams, over: dict, reltol: float, tstep_frac: float,
-             tmax: float) -> str:
-    """``reflex_board.cir`` with the given RELTOL, TSTEP = ``tstep_frac``·TMAX and TMAX."""
+             tmax: float, options: str = "") -> str:
+    """``reflex_board.cir`` with the given RELTOL, TSTEP = ``tstep_frac``·TMAX and TMAX (and
+    ``options``, further ``.options`` of this module's :data:`SETTINGS`)."""
     text = render("reflex_board", board, {**over, "tb_max_step": tmax})
-    tran = f".options reltol={reltol:.6g}\n.tran {tstep_frac * tmax:.6g} {over['tb_stop_s']:.9g}" \
-           f" 0 {tmax:.6g}"
+    tran = f".options reltol={reltol:.6g} {options}\n" \
+           f".tran {tstep_frac * tmax:.6g} {over['tb_stop_s']:.9g} 0 {tmax:.6g}"
     return _TRAN.sub(tran, text, count=1)
 
 
@@ -194,10 +200,11 @@ def _race(quick: bool) -> dict:
     rel_ref, a_ref, _ = _ngspice_release(board, _netlist(board, over, reltol, frac,
                                                          5e-5 if quick else tmax))
     tried, winners = [], []
-    for label, reltol, frac in (SETTINGS[:1] if quick else SETTINGS):
+    for label, reltol, frac, options in (SETTINGS[:1] if quick else SETTINGS):
         for step in (MAX_STEPS_S[4:6] if quick else MAX_STEPS_S):
-            text = _netlist(board, over, reltol, frac, step)
+            text = _netlist(board, over, reltol, frac, step, options)
             row = {"setting": label, "reltol": reltol, "tstep_over_tmax": frac,
+                   "options": options,
                    "max_step_s": step}
             try:
                 rel_s, analysis, wall = _ngspice_release(board, text)
@@ -225,6 +232,7 @@ def _race(quick: bool) -> dict:
         "race_ngspice_setting": chosen["setting"],
         "race_ngspice_reltol": chosen["reltol"],
         "race_ngspice_tstep_over_tmax": chosen["tstep_over_tmax"],
+        "race_ngspice_options": chosen["options"],
         "race_ngspice_max_step_s": chosen["max_step_s"],
         "race_ngspice_analysis_s": chosen["analysis_s"],
         "race_ngspice_wall_s": chosen["wall_s"],
