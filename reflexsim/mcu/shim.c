@@ -57,7 +57,8 @@ typedef struct rs_tx_byte { uint64_t cycle; uint32_t byte; } rs_tx_byte;
 typedef struct rs_sample_event { uint64_t cycle; uint32_t mv; uint8_t channel; uint8_t served; } rs_sample_event;
 
 typedef struct rs_sim rs_sim;
-typedef struct rs_pin_ctx { rs_sim *sim; uint8_t port; uint8_t pin; uint8_t stop; uint8_t watched; } rs_pin_ctx;
+typedef struct rs_pin_ctx { rs_sim *sim; uint8_t port; uint8_t pin; uint8_t stop; uint8_t watched;
+	avr_irq_t *irq; } rs_pin_ctx;
 
 struct rs_sim {
 	avr_t *avr;
@@ -110,6 +111,14 @@ struct rs_sim {
 	uint64_t ee_write_cycle, ee_wait_n, ee_wait_first, ee_wait_last;
 	uint32_t ee_twd;
 	int ee_written;
+	/* The cycle of each port's last PORT write, and the pin raises it caused on outputs
+	 * whose Timer0 compare output is connected, undone (see rs_pin_notify) */
+	uint64_t port_write_cycle[RS_NPORTS];
+	uint8_t port_written[RS_NPORTS];
+	uint8_t oc_pending[RS_NPORTS];  /* such pins to restore once the instruction is done */
+	int oc_any;
+	uint64_t oc_glitches;
+	int restoring;
 };
 
 static char g_log[RS_LOG_CAP];
@@ -153,12 +162,58 @@ static int rs_firmware_pin(rs_sim *s, int p, int i)
 	return s->pins[p][i].watched && !(s->host_driven[p] >> i & 1);
 }
 
+/* Whether Timer0's compare output drives pin i of port p (TCCR0A's COM0A bits for OC0A =
+ * PD6, COM0B for OC0B = PD5, datasheet 15.9.1); simavr 1.6 moves no other timer's pins. */
+static int rs_timer0_owns(rs_sim *s, int p, int i)
+{
+	uint8_t tccr0a = s->avr->data[0x44];
+	if (p != 2 || !(s->ddr[p] >> i & 1))
+		return 0;
+	if (i == 6) return (tccr0a >> 6 & 3) != 0;
+	if (i == 5) return (tccr0a >> 4 & 3) != 0;
+	return 0;
+}
+
+/* Raise the pins a PORT write moved off their timer's level back to it (see rs_pin_notify). */
+static void rs_oc_restore(rs_sim *s)
+{
+	s->oc_any = 0;
+	for (int p = 0; p < RS_NPORTS; p++) {
+		uint8_t m = s->oc_pending[p];
+		s->oc_pending[p] = 0;
+		for (int i = 0; m; i++, m >>= 1)
+			if (m & 1) {
+				s->restoring = 1;
+				avr_raise_irq(s->pins[p][i].irq,
+						(uint32_t)s->level[p][i] | AVR_IOPORT_OUTPUT);
+				s->restoring = 0;
+			}
+	}
+}
+
 static void rs_pin_notify(avr_irq_t *irq, uint32_t value, void *param)
 {
 	(void)irq;
 	rs_pin_ctx *c = (rs_pin_ctx *)param;
 	rs_sim *s = c->sim;
 	int lvl = (value & 0xff) ? 1 : 0;  /* the timer raises with AVR_IOPORT_OUTPUT set: mask */
+	if (s->restoring)
+		return;
+	/* simavr 1.6 raises every output pin of a port with its PORT bit whenever PORT is
+	 * written (a digitalWrite on another pin of the port), a pin its timer drives too; on
+	 * the chip the compare output overrides PORT (datasheet 15.5.3): the raise is not
+	 * recorded, and once the instruction is done (simavr stores an IRQ's value after its
+	 * hooks ran) the pin is raised back to the timer's level (rs_oc_restore), so simavr's
+	 * next timer edge on it is raised again rather than filtered as no change. */
+	if (!s->external && s->port_written[c->port] && s->port_write_cycle[c->port] == s->avr->cycle
+			&& rs_timer0_owns(s, c->port, c->pin) && s->level[c->port][c->pin] >= 0
+			&& lvl != s->level[c->port][c->pin]) {
+		s->oc_glitches++;
+		s->oc_pending[c->port] |= (uint8_t)(1u << c->pin);
+		s->oc_any = 1;
+		return;
+	}
+	s->oc_pending[c->port] &= (uint8_t)~(1u << c->pin);  /* the pin moved on its own */
 	if (!s->external && !(s->host_driven[c->port] >> c->pin & 1)
 			&& !(s->ddr[c->port] >> c->pin & 1)) {
 		/* An input of the firmware's: simavr raises its pull-up (or a timer's compare
@@ -325,6 +380,8 @@ static void rs_port_notify(avr_irq_t *irq, uint32_t value, void *param)
 	int p = pc->port;
 	uint8_t v = (uint8_t)value, changed = (uint8_t)(v ^ s->portv[p]);
 	s->portv[p] = v;
+	s->port_write_cycle[p] = s->avr->cycle;  /* simavr raises the output pins next */
+	s->port_written[p] = 1;
 	for (int i = 0; i < 8; i++)
 		if ((changed >> i & 1) && !(s->ddr[p] >> i & 1) && rs_firmware_pin(s, p, i)
 				&& (s->drove[p] >> i & 1))
@@ -512,6 +569,7 @@ int rs_watch_pin(rs_sim *s, int port, int pin, int stop)
 	if (!c->watched) {
 		avr_irq_t *irq = avr_io_getirq(s->avr, AVR_IOCTL_IOPORT_GETIRQ('B' + port), pin);
 		if (!irq) return -1;
+		c->irq = irq;
 		avr_irq_register_notify(irq, rs_pin_notify, c);
 		c->watched = 1;
 		/* An output pin starts unknown (-1): its first level, e.g. pinMode(OUTPUT) after
@@ -692,6 +750,7 @@ unsigned rs_run(rs_sim *s, uint64_t until)
 		rs_replay_step(s);
 		while (avr->cycle < until) {
 			int st = avr_run(avr);
+			if (s->oc_any) rs_oc_restore(s);
 			if (st == cpu_Done || st == cpu_Crashed) { s->reason |= RS_STOP_DONE; break; }
 			rs_replay_step(s);
 			if (s->reason) break;
@@ -701,6 +760,7 @@ unsigned rs_run(rs_sim *s, uint64_t until)
 	if (s->serve) {
 		while (avr->cycle < until) {
 			int st = avr_run(avr);
+			if (s->oc_any) rs_oc_restore(s);
 			if (st == cpu_Done || st == cpu_Crashed) { s->reason |= RS_STOP_DONE; break; }
 			if (s->sample_due) rs_serve_sample(s);
 			if (s->reason) break;
@@ -709,6 +769,7 @@ unsigned rs_run(rs_sim *s, uint64_t until)
 	}
 	while (avr->cycle < until) {
 		int st = avr_run(avr);
+		if (s->oc_any) rs_oc_restore(s);
 		if (st == cpu_Done || st == cpu_Crashed) { s->reason |= RS_STOP_DONE; break; }
 		if (s->reason) break;
 	}
@@ -776,6 +837,7 @@ unsigned rs_uart_set_limit(rs_sim *s, unsigned n)
 }
 
 uint64_t rs_uart_dropped(rs_sim *s) { return s->rx_dropped; }
+uint64_t rs_oc_glitches(rs_sim *s) { return s->oc_glitches; }
 unsigned rs_uart_pending(rs_sim *s) { return (s->rx_head + RS_RXQ_CAP - s->rx_tail) % RS_RXQ_CAP; }
 uint64_t rs_uart_fed(rs_sim *s) { return s->rx_fed; }
 uint64_t rs_uart_xoffs(rs_sim *s) { return s->xoff_count; }

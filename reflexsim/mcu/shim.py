@@ -71,6 +71,7 @@ unsigned rs_take_tx(rs_sim *s, rs_tx_byte *out, unsigned max);
 unsigned rs_uart_send(rs_sim *s, const uint8_t *buf, unsigned n);
 unsigned rs_uart_set_limit(rs_sim *s, unsigned n);
 uint64_t rs_uart_dropped(rs_sim *s);
+uint64_t rs_oc_glitches(rs_sim *s);
 unsigned rs_uart_pending(rs_sim *s);
 uint64_t rs_uart_fed(rs_sim *s);
 uint64_t rs_uart_xoffs(rs_sim *s);

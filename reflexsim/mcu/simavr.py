@@ -21,6 +21,11 @@ simavr 1.6 quirks, each corrected or accepted here and pinned by a test in ``tes
 - **UART timing** (accepted): a byte costs 11 bit-times (simavr counts a parity bit in 8N1),
   93.5 µs at Arduino's 115200 setting (UBRR 16, U2X: 117647 Bd) instead of 85 µs; the
   output callback fires when the firmware writes UDR (frame start).
+- **PORT writes on a PWM pin** (corrected): simavr raises every output pin of a port with
+  its PORT bit whenever PORT is written, so a ``digitalWrite`` on D7 set D6 (Timer0's OC0A,
+  mid-PWM) to its PORT bit until the timer's next edge. On the chip the connected compare
+  output overrides PORT (datasheet 15.5.3); the shim undoes such a raise at once
+  (:attr:`Mcu.timer_pin_writes_undone` counts them).
 - **Sleep**: the default sleep callback and the UART's poll-sleep call ``usleep``; both are
   disabled.
 - **Level-triggered INT0/INT1** (corrected): while ``ISC`` = 00 (the reset value, before a
@@ -496,6 +501,12 @@ class Mcu:
     def uart_dropped(self) -> int:
         """Host bytes dropped because the queue was full."""
         return int(self._lib.rs_uart_dropped(self._sim))
+
+    @property
+    def timer_pin_writes_undone(self) -> int:
+        """PORT writes simavr passed to a pin Timer0's compare output drives, undone (the
+        chip's compare output overrides PORT; see the module notes)."""
+        return int(self._lib.rs_oc_glitches(self._sim))
 
     @property
     def uart_pending(self) -> int:
