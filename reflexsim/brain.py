@@ -1,17 +1,25 @@
 """Behavioural model of the firmware brain (the timing of ``firmware/reflex_gripper``).
 
-The sketch runs a ``micros()``-scheduled loop: every ``sample_period_s`` it reads the Q-sense
-input, converts the divider on A0 (sample-and-hold ``sh_delay_s`` after the tick, result
-``conversion_s`` after it), averages the last ``averaging`` codes, and decides within
-``processing_s``:
+The sketch runs a ``micros()``-scheduled loop: from ``boot_s`` after reset (its setup() done),
+every ``sample_period_s`` it converts the divider on A0 (sample-and-hold ``sh_delay_s`` after
+the tick, result ``conversion_s`` after it), averages the last ``averaging`` codes, and
+decides within ``processing_s``:
 
 - not hot and the average reaches the hot code: log, then open at normal drive (``cmd1`` high,
-  PWM on ``cmd2`` so the bridge drives forward for ``drive_duty`` of each Timer0 period; slow
-  decay) for ``open_time_s``, then stop (coast);
+  PWM on ``cmd2`` so the bridge drives forward for ``drive_duty`` of each Timer0 period, whose
+  free-running count starts a period at ``pwm_origin_s`` + k/``pwm_hz``; slow decay) for
+  ``open_time_s``, then stop (coast);
 - hot and the average falls below the code of ``threshold_c − hysteresis_c``: not hot;
-- Q seen high: log the reflex and, ``reset_delay_s`` later, pull the 555 RESET low; release it
-  only once the reading is below the comparator's release temperature minus
-  ``reset_margin_c`` (a 555 re-fires while its trigger is held low).
+- at a tick, the reading below the comparator's release temperature minus ``reset_margin_c``
+  while it holds the 555 RESET low: release it, and the reflex is the board's again (a 555
+  re-fires while its trigger is held low, so not before).
+
+The Q-sense input is not sampled: a rising edge of Q interrupts the sketch (INT0,
+``attachInterrupt(..., RISING)``), which stamps it; the loop logs the reflex at once (its
+``EV reflex`` time is the edge's) and pulls the 555 RESET low ``reset_delay_s`` after the
+edge (the loop polls that deadline on every pass, a fraction of a millisecond apart), but not
+before it has logged the reflex (``reflex_log_s``). An edge
+while the reflex is still the brain's (from one edge until RESET is released) is ignored.
 
 Codes are those of a 10-bit ADC referenced to the logic rail, ``floor(1024 V / V_ref)``; the
 hot/clear/re-arm decisions use the sketch's own table arithmetic (see
@@ -30,6 +38,7 @@ from typing import Protocol
 
 import numpy as np
 
+from . import firmware_model as fwm
 from .blocks import comparator as cmp
 from .blocks import thermistor as ntc
 from .errors import SimulationError
@@ -154,7 +163,7 @@ def _firmware_constants(p: BoardParams) -> dict[str, int | float]:
     v, ib = p.supply.logic_v, p.comparator.bias_current_a
     t_rel = float(ntc.divider_temperature_c(cmp.release_threshold_v(v, p.comparator), v, ib,
                                             p.thermistor))
-    pwm_value = int(min(255, max(0, round(256 * (1.0 - b.drive_duty) - 1))))
+    pwm = fwm.pwm_value(b.drive_duty)
     return {
         "sum_hot_on": on,
         "sum_hot_off": off,
@@ -162,8 +171,8 @@ def _firmware_constants(p: BoardParams) -> dict[str, int | float]:
         "code_hot_on": -(-on // m),
         "code_hot_off": -(-off // m),
         "code_reset_release": -(-rearm // m),
-        "pwm_value": pwm_value,
-        "forward_fraction": 1.0 - (pwm_value + 1) / 256.0,
+        "pwm_value": pwm,
+        "forward_fraction": fwm.forward_fraction(pwm),
         "sample_period_us": int(round(b.sample_period_s * 1e6)),
         "open_time_ms": int(round(b.open_time_s * 1e3)),
         "reset_delay_ms": int(round(b.reset_delay_s * 1e3)),
@@ -200,9 +209,12 @@ class BehaviouralBrain:
         self.k = firmware_constants(p)
         self.window: deque[int] = deque(maxlen=self.b.averaging)
         self.hot = False
-        self.q_seen = False
+        #: The Q level last seen (an edge is a change of it), and whether the reflex is the
+        #: brain's (from a sensed edge until RESET is released again).
+        self.q_level = False
+        self.reflex_active = False
         self.reset_asserted = False
-        self.next_tick = 1
+        self.next_tick = 0  # tick k at boot_s + k sample_period_s
         self.pending: list[tuple[float, str, object]] = []  # (time, what, payload)
 
     # ---------------------------------------------------------------- Controller
@@ -211,9 +223,20 @@ class BehaviouralBrain:
         sim.set_pin("cmd1", True)
         sim.set_pin("cmd2", True)
         sim.set_pin("reset_n", True)
+        self.q_level = bool(sim.q_level())
+
+    def _watch_q(self, sim: BoardView) -> None:
+        """Q's rising edge (INT0): the brain is consulted after every board event, so a
+        change of Q found now happened now; the sketch acts on it at once."""
+        q = bool(sim.q_level())
+        if q != self.q_level:
+            self.q_level = q
+            if q and not self.reflex_active:
+                self.reflex_active = True
+                self.pending.append((sim.t_s, "reflex", sim.t_s))
 
     def _tick_time(self, k: int) -> float:
-        return k * self.b.sample_period_s
+        return self.b.boot_s + k * self.b.sample_period_s
 
     def next_action_s(self, sim: BoardView, t_limit_s: float) -> float:
         """Find the first loop tick up to ``t_limit_s`` that changes the brain's state.
@@ -227,17 +250,17 @@ class BehaviouralBrain:
         evaluations however long it is.
         """
         b = self.b
+        self._watch_q(sim)
         t_pend = min((t for t, _, _ in self.pending), default=math.inf)
         horizon = min(t_limit_s, t_pend)
         k0 = self.next_tick
         if self._tick_time(k0) + b.sh_delay_s > horizon:
             return t_pend
-        k1 = int(math.floor((horizon - b.sh_delay_s) / b.sample_period_s))
+        k1 = int(math.floor((horizon - b.sh_delay_s - b.boot_s) / b.sample_period_s))
         while self._tick_time(k1) + b.sh_delay_s > horizon:  # floor rounding
             k1 -= 1
         if k1 < k0:
             return t_pend
-        q = sim.q_level()
         m = b.averaging
         if not self.window:
             self._push(self._codes(sim, range(k0, k0 + 1))[0])
@@ -248,9 +271,7 @@ class BehaviouralBrain:
         scan_end = k1 if k1 - k0 < DIRECT_TICKS else min(k1, k0 + m - 2)
         code = None
         i: int | None
-        if q != self.q_seen:
-            i = k0
-        elif scan_end >= k0:
+        if scan_end >= k0:
             codes = self._codes(sim, range(k0, scan_end + 1))
             j = self._scan(codes)
             if j is not None:
@@ -275,7 +296,7 @@ class BehaviouralBrain:
         assert i is not None  # a code was found at tick i, by the scan or the search
         self.next_tick = i + 1
         t_act = self._tick_time(i) + b.conversion_s + b.processing_s
-        self.pending.append((t_act, "tick", (code, q)))
+        self.pending.append((t_act, "tick", code))
         return min(t_act, t_pend)
 
     def _scan(self, codes: list[int]) -> int | None:
@@ -294,7 +315,7 @@ class BehaviouralBrain:
         """ADC codes of ticks ``ks``, one closed-form evaluation each: the ticks of a
         stretch are few (one or two between PWM edges), where arrays cost more than they
         save."""
-        period, sh = self.b.sample_period_s, self.b.sh_delay_s
+        period, sh = self.b.sample_period_s, self.b.sh_delay_s + self.b.boot_s
         ref = self.p.supply.logic_v
         at = sim.divider_v_at
         try:
@@ -363,13 +384,14 @@ class BehaviouralBrain:
             getattr(self, f"_do_{what}")(sim, payload)
 
     # ---------------------------------------------------------------- actions
-    def _do_tick(self, sim: BoardView, payload) -> None:
-        code, q = payload
+    def _do_reflex(self, sim: BoardView, t_edge_s: float) -> None:
+        sim.emit("brain.reflex_sensed", source="brain")
+        b = self.b
+        self.pending.append((t_edge_s + max(b.reset_delay_s, b.reflex_log_s), "assert_reset",
+                             None))
+
+    def _do_tick(self, sim: BoardView, code: int) -> None:
         b, k = self.b, self.k
-        if q and not self.q_seen:
-            sim.emit("brain.reflex_sensed", source="brain")
-            self.pending.append((sim.t_s + b.reset_delay_s, "assert_reset", None))
-        self.q_seen = q
         self._push(code)
         total = sum(self.window)
         m = b.averaging
@@ -379,21 +401,45 @@ class BehaviouralBrain:
             sim.emit("brain.detect", source="brain", adc_avg=total / m, temp_bead_c=temp)
             sim.emit("brain.release_cmd", source="brain", duty=k["forward_fraction"])
             sim.set_pin("cmd1", True)
-            # Timer0 fast PWM, non-inverting: high for (v+1)/256 of each period from BOTTOM.
-            sim.set_pin_pwm("cmd2", 1.0 / b.pwm_hz, (k["pwm_value"] + 1) / 256.0)
+            self._start_pwm(sim)
             self.pending.append((sim.t_s + b.open_time_s, "stop", None))
         elif self.hot and total < k["sum_hot_off"]:
             self.hot = False
             sim.emit("brain.clear", source="brain", adc_avg=total / m)
         if self.reset_asserted and total < k["sum_rearm"]:
             self.reset_asserted = False
+            self.reflex_active = False
             sim.set_pin("reset_n", True)
+
+    def _start_pwm(self, sim: BoardView) -> None:
+        """``analogWrite`` on ``cmd2``: Timer0 fast PWM, non-inverting, high from each BOTTOM
+        (``pwm_origin_s`` + k/``pwm_hz``) for ``1 − forward_fraction`` of the period. The pin
+        keeps its level until the waveform's next edge (the compare match, or BOTTOM when the
+        count is past it), as simavr 1.6 connects the output (the ATmega328P datasheet has
+        the pin take the OC0A register at once: low after reset, up to a period earlier)."""
+        b = self.b
+        period = 1.0 / b.pwm_hz
+        high = 1.0 - float(self.k["forward_fraction"])
+        if high <= 0.0:  # analogWrite(pin, 0): the pin is written low, no PWM
+            sim.set_pin("cmd2", False)
+            return
+        if high >= 1.0:  # analogWrite(pin, 255): high
+            sim.set_pin("cmd2", True)
+            return
+        k = math.floor((sim.t_s - b.pwm_origin_s) / period)
+        phase = sim.t_s - b.pwm_origin_s - k * period
+        edge = b.pwm_origin_s + (k + (high if phase < high * period else 1.0)) * period
+        self.pending.append((max(edge, sim.t_s), "pwm", high))
+
+    def _do_pwm(self, sim: BoardView, high: float) -> None:
+        sim.set_pin_pwm("cmd2", 1.0 / self.b.pwm_hz, high, origin_s=self.b.pwm_origin_s)
 
     def _do_assert_reset(self, sim: BoardView, _payload) -> None:
         self.reset_asserted = True
         sim.set_pin("reset_n", False)
 
     def _do_stop(self, sim: BoardView, _payload) -> None:
+        self.pending = [x for x in self.pending if x[1] != "pwm"]  # not yet connected
         sim.emit("brain.stop_cmd", source="brain")
         sim.set_pin("cmd1", False)
         sim.set_pin("cmd2", False)

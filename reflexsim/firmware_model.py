@@ -55,8 +55,10 @@ def pwm_value(duty: float) -> int:
 
 
 def forward_fraction(value: int) -> float:
-    """Forward fraction (0..1) of each PWM period for ``analogWrite`` value ``value``."""
-    return 1.0 - (value + 1) / 256.0
+    """Forward fraction (0..1) of each PWM period for ``analogWrite`` value ``value``: IN2 high
+    for ``(v + 1)/256`` of it, except that the Arduino core's ``analogWrite(pin, 0)`` writes
+    the pin low instead of starting the PWM (always forward: 1)."""
+    return 1.0 if value == 0 else 1.0 - (value + 1) / 256.0
 
 
 def comparator_trip_temperature_c(board: BoardParams) -> float:

@@ -161,6 +161,18 @@ class BrainParams:
     reset_margin_c: float = param(1.0, "K", 0.0, 50.0,
                                   doc="release the 555 RESET only this far below the comparator's "
                                       "release temperature")
+    reflex_log_s: float = param(0.76e-3, "s", 0.0, 1.0,
+                                doc="the sketch logs a reflex (its EV reflex line, formatted "
+                                    "by the CPU) before it checks the RESET deadline: RESET "
+                                    "comes no sooner after Q's edge (0.76 ms in simavr)")
+    boot_s: float = param(11.748e-3, "s", 0.0, 10.0,
+                          doc="reset to the loop's first tick, which sets the phase of every "
+                              "later one: the sketch's setup(), mostly its start-up lines "
+                              "over the UART (11.75 ms in simavr at 115200 Bd)")
+    pwm_origin_s: float = param(2751 / 16e6, "s", 0.0, 1.0,
+                                doc="a start of a Timer0 period (BOTTOM), which sets the PWM's "
+                                    "phase: the Arduino core's init() starts the free-running "
+                                    "count 2751 cycles after reset")
 
     def __post_init__(self) -> None:
         check_fields(self)

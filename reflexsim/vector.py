@@ -27,8 +27,8 @@ numeric turn-on of a Monte Carlo that does not vary the inverter runs once per b
 The brain's own opening is not modelled: the MCU pins hold the grip (brake), as in
 ``simulate(board, brain=False)``, which this module is tested against. Its RESET of the 555 is
 (``brain=True``, the default): the comparator holds TRIG low while the hot object is held, so
-the 555 output stays set past its designed width ``ln 3 · R C`` until the firmware, on the first
-loop tick after it senses Q, waits ``brain.reset_delay_s`` and pulls RESET low (or until the
+the 555 output stays set past its designed width ``ln 3 · R C`` until the firmware, interrupted
+by Q's rising edge, waits ``brain.reset_delay_s`` and pulls RESET low (or until the
 bead has cooled below the comparator's release point, whichever comes later than the designed
 width). That real override length is what the design rules and the stress figures use.
 A variant without a release time gets NaN and a reason code in ``nan_reason``
@@ -421,13 +421,10 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     pulse = p555.r_timing_ohm * p555.c_timing_f * LN3 * t555.pulse_supply_factor(v555, p555)
     pulse_end = t_fire + pulse
     if brain:
-        # The first loop tick whose sample-and-hold comes after Q-sense rises sees Q; the
-        # RESET follows reset_delay_s after that tick's decision.
-        per, sh = g("brain.sample_period_s"), g("brain.sh_delay_s")
+        # Q-sense's rising edge interrupts the sketch (INT0), which pulls RESET low
+        # reset_delay_s after it, once it has logged the reflex (reflexsim.brain).
         t_qs = t_fire + _first_order_cross(v_ol, v_oh, tau_r, g("brain.input_rise_v"))
-        tick = (np.floor((t_qs - sh) / per) + 1.0) * per
-        t_reset = (tick + g("brain.conversion_s") + g("brain.processing_s")
-                   + g("brain.reset_delay_s"))
+        t_reset = t_qs + np.maximum(g("brain.reset_delay_s"), g("brain.reflex_log_s"))
     else:
         t_reset = np.full(n, np.inf)
     # TRIG stays low until the bead, in air after the release, cools below the comparator's

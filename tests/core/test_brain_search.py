@@ -101,12 +101,13 @@ def test_window_spanning_the_end_of_contact_is_not_bisected_blindly(monkeypatch)
     res = simulate(p, until="duration")
     tr = res.trace
     t_sensed = res.events.first("brain.reflex_sensed").t_s
-    ks = np.arange(int(t_sensed / b.sample_period_s) + 1, 1000)
-    v = np.interp(ks * b.sample_period_s + b.sh_delay_s, tr.t_s, tr["v_div"])
+    # the loop's tick k is at boot_s + k sample_period_s
+    ks = np.arange(int((t_sensed - b.boot_s) / b.sample_period_s) + 1, 1000)
+    v = np.interp(b.boot_s + ks * b.sample_period_s + b.sh_delay_s, tr.t_s, tr["v_div"])
     codes = brain.adc_code(v, p.supply.logic_v).astype(int)
     sums = codes[1:] + codes[:-1]
     first = int(ks[1:][np.argmax(sums >= brain.firmware_constants(p)["sum_hot_on"])])
-    expected = first * b.sample_period_s + b.conversion_s + b.processing_s
+    expected = b.boot_s + first * b.sample_period_s + b.conversion_s + b.processing_s
     for direct in (0, brain.DIRECT_TICKS):
         monkeypatch.setattr(brain, "DIRECT_TICKS", direct)
         got = simulate(p, record=False, until="duration").events.first("brain.detect")

@@ -105,7 +105,8 @@ def test_brain_detects_on_the_first_tick_whose_average_reaches_the_threshold(boa
     res = simulate(p, record=False)
     b, sc = p.brain, p.scenario
     k = firmware_constants(p)
-    ticks = np.arange(1, int(sc.duration_s / b.sample_period_s)) * b.sample_period_s
+    # the loop's ticks: boot_s after reset (its setup() done), then every sample period
+    ticks = b.boot_s + np.arange(int(sc.duration_s / b.sample_period_s)) * b.sample_period_s
     temps = np.where(ticks + b.sh_delay_s < sc.contact_s, sc.ambient_c,
                      sc.object_temp_c + (sc.ambient_c - sc.object_temp_c)
                      * np.exp(-(ticks + b.sh_delay_s - sc.contact_s) / p.thermal.tau_contact_s))
