@@ -11,10 +11,22 @@ Bridge truth table (DRV8871 datasheet, Table "H-bridge control"): 10 forward, 01
 
 - ``"mosfet"``: DRV8871-class, the motor sees the supply through the high- plus low-side
   on-resistance (565 mΩ typ total); supply 6.5–45 V;
-- ``"l298"``: bipolar L298-style, a saturation drop ``v_sat_v + r_sat_ohm · |i|`` (datasheet
-  total drop 1.8–3.2 V at 1 A; defaults 1.2 V + 1.0 Ω ⇒ 2.2 V at 1 A); supply up to 46 V.
-  The constant part of the drop opposes the driven direction (the current flows that way
-  whenever the bridge drives).
+- ``"l298"``: bipolar L298-style, a saturation drop ``max(v_floor_v, v_sat_v + r_sat_ohm ·
+  i)`` for the current ``i`` in the driven direction (:func:`l298_drop_v`; datasheet total
+  drop 1.8–3.2 V at 1 A; defaults 1.2 V + 1.0 Ω ⇒ 2.2 V at 1 A, never below 2.0 V); supply up
+  to 46 V. The drop opposes the driven direction (the current flows that way whenever the
+  bridge drives).
+
+The L298's low-current floor ``v_floor_v``: the affine law is fitted near the datasheet's
+1 A test current, but a Darlington cannot drop less than its junctions. The conducting source
+is an emitter-follower Darlington under a saturated pre-driver (``V_CE,sat(pre) + 2 V_BE``)
+and the sink a saturating Darlington (``V_CE,sat(driver) + V_BE``): three base-emitter
+junctions, ~0.6 V each at the tens of mA below the knee, plus two small saturated transistors
+(~0.1 V each), 2.0 V. Below the knee current :func:`l298_knee_current_a` (0.8 A at the
+defaults) the bridge is a constant drop (no series resistance), above it the affine law: a
+driven state is two affine pieces of the current, :func:`drive_segments`, joined
+continuously at the knee. ``v_floor_v ≤ v_sat_v`` puts the knee at or below zero current (the
+floor then never binds while the bridge drives current its way).
 
 Switching delay (:func:`propagation_delay_s`): the MOSFET bridge's ``t_prop_s``; the L298's
 ``l298_t_prop_s``, from ST's switching characteristics (V_i switching, I_L = 2 A resistive):
@@ -41,18 +53,25 @@ import math
 from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
+import numpy as np
+
 from ..validation import check_fields, choice, flag, param
 
 __all__ = ["HBridgeParams", "BridgeState", "override_mux", "bridge_state", "drive_source",
            "SUPPLY_RANGE_V", "Segment", "propagation_delay_s", "brake_diode_current_a",
-           "drive_segments",
-           "segment_at"]
+           "drive_segments", "segment_at", "l298_drop_v", "l298_knee_current_a",
+           "load_current_a", "L298_V_FLOOR_V"]
 
 BridgeState = Literal["forward", "reverse", "coast", "brake"]
 DriverStyle = Literal["mosfet", "l298"]
 
 #: Supply range (V) per driver style: DRV8871 6.5–45 V, L298 V_s up to 46 V (V_s ≥ V_IH + 2.5).
 SUPPLY_RANGE_V: dict[str, tuple[float, float]] = {"mosfet": (6.5, 45.0), "l298": (4.5, 46.0)}
+
+#: The L298's low-current drop floor (V): three base-emitter junctions of the conducting
+#: Darlingtons (2 × source, 1 × sink, ~0.6 V each below the knee) plus the saturated source
+#: pre-driver and sink driver (~0.1 V each); see the module notes.
+L298_V_FLOOR_V = 2.0  # 3 × 0.6 V + 2 × 0.1 V
 
 
 @dataclass(frozen=True, slots=True)
@@ -65,6 +84,9 @@ class HBridgeParams:
                             doc="MOSFET bridge HS+LS on-resistance (DRV8871: 565 mΩ typ)")
     v_sat_v: float = param(1.2, "V", 0.0, 5.0, doc="L298 constant part of the total drop")
     r_sat_ohm: float = param(1.0, "ohm", 0.0, 100.0, doc="L298 current-dependent part of the drop")
+    v_floor_v: float = param(L298_V_FLOOR_V, "V", 0.0, 5.0,
+                             doc="L298 low-current floor of the total drop (Darlington "
+                                 "junctions: 3 V_BE + 2 V_CE,sat)")
     v_diode_v: float = param(0.8, "V", 0.0, 2.0, doc="free-wheel diode forward drop (coast)")
     v_in_rise_v: float = param(1.25, "V", 0.0, 5.0,
                                doc="input switching level, rising (DRV8871: V_IH ≤ 1.5 V)")
@@ -110,7 +132,8 @@ def bridge_state(in1: bool, in2: bool) -> BridgeState:
 
 
 def drive_source(state: BridgeState, supply_v: float, p: HBridgeParams) -> tuple[float, float]:
-    """Thevenin source ``(V, R)`` (V, Ω) the bridge presents to the motor while it drives.
+    """Thevenin source ``(V, R)`` (V, Ω) the bridge presents to the motor while it drives:
+    the affine law (the L298's above its knee; its floor below, :func:`drive_segments`).
 
     Coast is not a source (the bridge is high-impedance): see the motor's clamp mode.
     """
@@ -145,11 +168,29 @@ def brake_diode_current_a(p: HBridgeParams) -> float:
     return 2.0 * p.v_diode_v / r
 
 
+def l298_drop_v(i_a, p: HBridgeParams):
+    """The L298's total drop (V) at the current ``i_a`` (A, in the driven direction; scalar
+    or array): ``max(v_floor_v, v_sat_v + r_sat_ohm · i)`` (module notes)."""
+    return np.maximum(p.v_floor_v, p.v_sat_v + p.r_sat_ohm * np.asarray(i_a, dtype=float))
+
+
+def l298_knee_current_a(p: HBridgeParams) -> float:
+    """Current (A, in the driven direction) where the L298's affine drop meets its floor,
+    ``(v_floor_v − v_sat_v) / r_sat_ohm``; ``-inf`` when the floor never binds (``v_floor_v ≤
+    v_sat_v`` with no resistance), ``inf`` when the drop is the floor at every current (``r_sat_ohm
+    = 0`` below the floor)."""
+    dv = p.v_floor_v - p.v_sat_v
+    if p.r_sat_ohm > 0.0:
+        return dv / p.r_sat_ohm
+    return math.inf if dv > 0.0 else -math.inf
+
+
 def drive_segments(state: BridgeState, supply_v: float, p: HBridgeParams,
                    ) -> tuple[Segment, ...]:
     """The bridge's source in ``state`` as affine pieces of the winding current, ordered by
-    current and covering all of it (a driven state is one piece, :func:`drive_source`; the
-    brake has three once its diode can conduct, see the module notes).
+    current and covering all of it (a driven MOSFET state is one piece, :func:`drive_source`;
+    a driven L298 state two, its floor below the knee and the affine law above; the brake
+    has three once its diode can conduct, see the module notes).
 
     Parameters
     ----------
@@ -165,7 +206,19 @@ def drive_segments(state: BridgeState, supply_v: float, p: HBridgeParams,
     """
     v, r = drive_source(state, supply_v, p)
     if state != "brake":
-        return (Segment(-math.inf, math.inf, v, r),)
+        if p.style == "mosfet":
+            return (Segment(-math.inf, math.inf, v, r),)
+        i_k = l298_knee_current_a(p)
+        sign = 1.0 if state == "forward" else -1.0
+        floor = Segment(-math.inf, math.inf, sign * (supply_v - p.v_floor_v), 0.0)
+        if i_k == math.inf:
+            return (floor,)
+        if i_k == -math.inf:
+            return (Segment(-math.inf, math.inf, v, r),)
+        # the floor below the knee in the driven direction, the affine law above it
+        if sign > 0:
+            return (floor._replace(i_hi=i_k), Segment(i_k, math.inf, v, r))
+        return (Segment(-math.inf, -i_k, v, r), floor._replace(i_lo=-i_k))
     i_d = brake_diode_current_a(p)
     if math.isinf(i_d):
         return (Segment(-math.inf, math.inf, v, r),)
@@ -175,6 +228,18 @@ def drive_segments(state: BridgeState, supply_v: float, p: HBridgeParams,
         return (Segment(-math.inf, math.inf, 0.0, 0.5 * r),)
     return (Segment(-math.inf, -i_d, vd, 0.5 * r), Segment(-i_d, i_d, v, r),
             Segment(i_d, math.inf, -vd, 0.5 * r))
+
+
+def load_current_a(segments: tuple[Segment, ...], r_load_ohm: float,
+                   v_back_v: float = 0.0) -> float:
+    """Steady current (A) the pieces drive into a load ``r_load_ohm`` (Ω, > 0) against the
+    voltage ``v_back_v`` (V): the piece whose own solution ``(v_src − v_back)/(r_series +
+    r_load)`` lies in its range (the source falls, the load line rises: exactly one does)."""
+    for lo, hi, v, r in segments:
+        i = (v - v_back_v) / (r + r_load_ohm)
+        if lo <= i <= hi:
+            return i
+    raise ValueError("no piece holds the load's current (pieces not contiguous?)")
 
 
 def segment_at(segments: tuple[Segment, ...], i_a: float) -> int:
