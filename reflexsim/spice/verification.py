@@ -380,7 +380,9 @@ def _hbridge(board: BoardParams):
     # the override lasts ten load time constants (the level is read at its end) and at
     # least the default's 2 ms, on either bridge style (the L298's is the slower load)
     mp = board.motor
-    tau = mp.l_h / (mp.r_ohm + min(board.hbridge.r_on_ohm, board.hbridge.r_sat_ohm))
+    r_min = min(seg.r_series for style in ("mosfet", "l298") for seg in hbb.drive_segments(
+        "forward", board.supply.motor_v, replace(board.hbridge, style=style)))
+    tau = mp.l_h / (mp.r_ohm + r_min)
     hold = max(2e-3, 10.0 * tau)
     q_off = 1e-3 + hold
     stim = dict(tb_q_on=1e-3, tb_q_off=q_off, tb_pwm_on=q_off + 1e-3,
@@ -392,8 +394,9 @@ def _hbridge(board: BoardParams):
         t = np.linspace(0.0, stim["tb_stop"], 200001)
         ib = _bridge_reference(b, t, stim)
         mp = b.motor
-        v_src, r_src = hbb.drive_source("forward", b.supply.motor_v, b.hbridge)
-        v_ovr = v_src * mp.r_ohm / (mp.r_ohm + r_src)
+        # the settled override current on the bridge's pieces (the L298's floor below its knee)
+        v_ovr = mp.r_ohm * hbb.load_current_a(
+            hbb.drive_segments("forward", b.supply.motor_v, b.hbridge), mp.r_ohm)
         m = (tr.t_s > stim["tb_q_off"] - 0.5e-3) & (tr.t_s < stim["tb_q_off"])
         s_ovr = float(np.mean(tr["vmot"][m]))
         checks.append(_rel("hbridge", f"override output voltage ({style})", v_ovr, s_ovr,
