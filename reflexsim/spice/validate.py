@@ -384,8 +384,8 @@ def _hbridge(board: BoardParams):
     ref = "netlists/device/hbridge_discrete.sub"
     for style in ("mosfet", "l298"):
         hp = replace(board.hbridge, style=style)
-        v_src, r_src = hbb.drive_source("forward", vs, hp)
-        i_b = v_src / (mp.r_ohm + r_src)
+        # the settled current on the bridge's pieces (the L298's floor below its knee)
+        i_b = hbb.load_current_a(hbb.drive_segments("forward", vs, hp), mp.r_ohm)
         i_ref, _, t_coast_ref, tr = devices.hbridge_run(style, vs, mp.r_ohm, mp.l_h)
         checks.append(_rel("hbridge", f"{style}: override current into the winding (A)", ref,
                            i_b, i_ref, "hbridge.current", TOL))
@@ -414,7 +414,7 @@ def _hbridge(board: BoardParams):
         i1, drop1, _, _ = devices.hbridge_run(style, vs, 27.5, mp.l_h)
         if style == "l298":
             value, unit, why = TOL["hbridge.drop_l298"]
-            drop_b = hp.v_sat_v + hp.r_sat_ohm * i1
+            drop_b = float(hbb.l298_drop_v(i1, hp))
             checks.append(ValidationCheck("hbridge", f"l298: total drop at {i1:.3g} A (V)", ref,
                                           drop_b, drop1, drop_b - drop1, value, unit, why))
         else:

@@ -6,8 +6,10 @@ reason."""
 
 from __future__ import annotations
 
+import math
+
 import pytest
-from hypothesis import HealthCheck, Phase, assume, given, settings
+from hypothesis import HealthCheck, Phase, assume, example, given, settings
 from hypothesis import strategies as st
 
 from reflexsim.params import BoardParams, ParameterError, check_runnable, with_value
@@ -122,12 +124,15 @@ def test_l298_coast_at_a_low_ohm_load():
 #: MOSFET bridge's gate drivers are ideal logic (no propagation delay), so its coast is now
 #: timed from its outputs' switching; the L298 model's delay is ST's T1 (1.5 us) against the
 #: discrete Darlingtons' own storage times. (b) the L298 at 12 V into 35 ohm (0.34 A): the
-#: drop law fitted at 1 A gives 1.54 V where the Darlingtons drop ~2 V: +5.9 % current at
-#: 12 V, still open (the drop law needs its low-current floor, see the xfail below).
+#: drop law fitted at 1 A gave 1.54 V where the Darlingtons drop ~2 V: +5.9 % current at
+#: 12 V, closed by the drop's low-current floor (``hbridge.v_floor_v``, see below).
 SHORT_COAST = {"supply.motor_v": 36.0, "motor.r_ohm": 18.0, "motor.l_h": 3.16e-4}
-KNOWN_OPEN = {
-    "l298 current at 12 V": {"supply.motor_v": 12.0, "motor.r_ohm": 35.0, "motor.l_h": 1e-3},
-}
+L298_LOW_CURRENT = {"hbridge.style": "l298", "supply.motor_v": 12.0, "motor.r_ohm": 35.0,
+                    "motor.l_h": 1e-3}
+#: The floor's error there (%): its 2.0 V against the discrete Darlingtons' 2.08 V at 0.28 A
+#: is 0.08 V of the 10 V across the winding, +0.85 %; 1.5 % bounds it (the affine law alone
+#: was +5.9 %).
+FLOOR_CURRENT_ERR_PCT = 1.5
 
 
 def test_short_coast_both_styles():
@@ -142,9 +147,45 @@ def test_short_coast_both_styles():
     assert abs(rows["l298: coast command to zero current (s)"].error) < 2.0
 
 
-@pytest.mark.xfail(strict=True, reason="known limit, open: the L298 drop law at low current "
-                   "and low supply (no low-current floor)")
-@pytest.mark.parametrize("case", sorted(KNOWN_OPEN))
-def test_known_open_bridge_limits(case):
-    board = board_with(KNOWN_OPEN[case])
-    assert run_validation(board, parts=["hbridge"]).all_pass
+def test_l298_low_current_floor():
+    """Was a strict xfail (the affine drop, +5.9 % current): with the floor the L298's current
+    at 12 V into 35 ohm is within FLOOR_CURRENT_ERR_PCT of the discrete bridge's, from the
+    floor piece (below the knee: the model's current is (V_s - V_floor) / R exactly)."""
+    from reflexsim.blocks import hbridge as hb
+
+    board = board_with(L298_LOW_CURRENT)
+    assert board.supply.motor_v / board.motor.r_ohm < hb.l298_knee_current_a(board.hbridge)
+    report = run_validation(board, parts=["hbridge"])
+    assert report.all_pass
+    row = {c.metric: c for c in report.checks}["l298: override current into the winding (A)"]
+    assert row.behavioural == (12.0 - board.hbridge.v_floor_v) / 35.0
+    assert 0.0 < row.error < FLOOR_CURRENT_ERR_PCT
+
+
+#: The L298's supply range the current row is held to here (V): from 12 V (below it the
+#: current row's 5 % no longer stands for a 0.7 V drop error, its justification: at 4.5 V
+#: into 200 ohm the discrete Darlingtons' 1.86 V at 13 mA is -5.5 %) to the L298's 46 V.
+L298_SUPPLY_V = (12.0, 46.0)
+#: Winding currents drawn (A): from 20 mA, far below the knee, to the L298's DC rating.
+L298_CURRENT_A = (0.02, I_DC_A)
+
+
+@settings(max_examples=4, deadline=None, derandomize=True,
+          phases=[Phase.explicit, Phase.generate],
+          suppress_health_check=[HealthCheck.too_slow])
+@given(vs=st.floats(*L298_SUPPLY_V), log_i=st.floats(math.log10(L298_CURRENT_A[0]),
+                                                      math.log10(L298_CURRENT_A[1])),
+       log_l=st.floats(-3.5, -2.5))
+@example(vs=12.0, log_i=math.log10(12.0 / 35.0), log_l=-3.0)   # the floor, 0.29 A
+@example(vs=36.0, log_i=math.log10(2.0), log_l=-3.0)           # the affine law, 1.9 A
+def test_l298_current_row_passes_at_low_and_high_current(vs, log_i, log_l):
+    """validate's L298 current and drop rows pass over the L298's supply and load range, on
+    the floor piece (below the knee) as on the affine one (above it)."""
+    board = board_with({"hbridge.style": "l298", "supply.motor_v": vs,
+                        "motor.r_ohm": vs / 10 ** log_i, "motor.l_h": 10 ** log_l})
+    rows = {c.metric: c for c in run_validation(board, parts=["hbridge"]).checks
+            if c.metric.startswith("l298:")}
+    current = rows["l298: override current into the winding (A)"]
+    drop = next(c for m, c in rows.items() if m.startswith("l298: total drop"))
+    assert status_of(current) == "pass", (current.behavioural, current.value_ref)
+    assert status_of(drop) == "pass", (drop.behavioural, drop.value_ref)
