@@ -51,13 +51,24 @@ from typing import Any
 import numpy as np
 
 from .blocks import fet_inverter as fet
+from .blocks import hbridge as hbb
 from .blocks import thermistor as ntc
 from .blocks import timer555 as t555
 from .blocks.fet_inverter import FetInverterParams
+from .blocks.hbridge import HBridgeParams
 from .blocks.thermistor import ThermistorParams
 from .blocks.timer555 import Timer555Params
 from .params import BoardParams, ParameterError, field_spec
-from .vector_motor import GRID_POINTS_PER_DECADE, GRID_T_MIN_S, MAX_ITER, Running
+from .vector_motor import (
+    GRID_POINTS_PER_DECADE,
+    GRID_T_MIN_S,
+    MAX_ITER,
+    PiecewiseMotion,
+    Running,
+    first_order_cross,
+    first_order_sq_integral,
+    sq_integral_gl,
+)
 
 __all__ = ["reflex_batch", "OUTPUTS", "NAN_REASONS", "GRID_POINTS_PER_DECADE",
            "GRID_T_MIN_S"]
@@ -71,12 +82,6 @@ DRAIN_WINDOW_TAUS = 10.0
 #: Largest drain-voltage change per RK4 step (V) and the cap on the number of steps.
 DRAIN_DV_STEP = 0.1
 MAX_DRAIN_STEPS = 20_000
-#: Composite Gauss–Legendre rule for the running-phase ∫i² dt where the modes are complex or
-#: nearly equal (else it is exact in closed form): nodes per sub-interval and geometric
-#: sub-intervals of [0, T] (the first one [0, 1e-7·T]).
-GL_NODES, GL_INTERVALS = 8, 22
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(GL_NODES)
-_GL_EDGES = np.concatenate(([0.0], np.geomspace(1e-7, 1.0, GL_INTERVALS)))
 
 #: Output columns of :func:`reflex_batch` and their units.
 OUTPUTS: dict[str, str] = {
@@ -148,12 +153,7 @@ def _part_view(get, section: str, params_cls, **fixed) -> Any:
     return SimpleNamespace(**vals, **fixed)  # duck-types the params dataclass
 
 
-def _first_order_cross(y0, y_inf, tau, level):
-    """Time for ``y = y∞ + (y₀ − y∞) e^{−t/τ}`` to reach ``level`` (NaN if never)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = (level - y_inf) / (y0 - y_inf)
-        t = -tau * np.log(r)
-    return np.where((r > 0) & (r <= 1) & np.isfinite(t), t, np.nan)
+_first_order_cross = first_order_cross  # the first-order crossing of reflexsim.vector_motor
 
 
 def _response_delay(vf, tau, q, t_prop):
@@ -266,11 +266,105 @@ def _drain_fall_rows(vdd, v_oh, vth, tau_g, p_fet, level, window):
     return t_cross, np.where(np.isnan(t_cross), v, np.nan)
 
 
-def _first_order_sq_integral(i_end, i0, tau, t):
-    """∫₀ᵗ (i_end + (i0 − i_end) e^{−s/τ})² ds, element-wise."""
-    c = i0 - i_end
-    return (i_end**2 * t - 2.0 * i_end * c * tau * np.expm1(-t / tau)
-            - 0.5 * c * c * tau * np.expm1(-2.0 * t / tau))
+_first_order_sq_integral = first_order_sq_integral
+
+
+def _motion(board: BoardParams, g, n: int) -> SimpleNamespace:
+    """The motor from the reflex's forward drive: break-away time ``t_break`` (s after the
+    drive), release and open-stop times ``t_release``, ``t_open`` (s after break-away),
+    ``runs`` (breaks away and runs forward) and ``stress(t_od)`` → ``(peak current while
+    running (A), peak over the overdrive (A), ∫i² dt over it (A²·s))``.
+
+    The bridge's source is one affine piece (MOSFET; an L298 whose knee no variant's current
+    can pass from zero, :func:`reflexsim.blocks.hbridge.l298_forward_pieces`): held, running
+    and stopped phases in closed form; else its two pieces, by
+    :class:`reflexsim.vector_motor.PiecewiseMotion`.
+    """
+    vs = g("supply.motor_v")
+    knee: Any = None
+    lower: Any = None
+    if board.hbridge.style == "mosfet":
+        v_src, r_s = vs, g("hbridge.r_on_ohm")
+    else:
+        knee, lower, (v_src, r_s) = hbb.l298_forward_pieces(vs, _part_view(
+            g, "hbridge", HBridgeParams))
+        if np.all(np.asarray(knee) == np.inf):  # the floor at every current
+            v_src, r_s, knee = lower[0], lower[1], None
+        elif np.all(np.asarray(knee) <= 0.0):  # the drive starts above the knee: one piece
+            knee = None
+    r_w, l_h, k = g("motor.r_ohm"), g("motor.l_h"), g("motor.k_v_s_per_rad")
+    ratio, rp = g("motor.gear_ratio"), g("gripper.pinion_radius_m")
+    slides = 2.0 * g("gripper.slide_friction_n") * rp / (ratio * g("motor.gear_efficiency"))
+    inertia = g("motor.j_kg_m2") + 2.0 * g("gripper.finger_mass_kg") * (rp / ratio) ** 2
+    coulomb = g("motor.tau_coulomb_n_m") + slides
+    static = g("motor.tau_static_n_m") + slides
+    gpr = 2.0 * rp / ratio
+    theta_rel = g("scenario.release_clearance_m") / gpr
+    theta_open = (g("gripper.gap_max_m") - g("scenario.object_width_m")) / gpr
+    i_b = static / k
+    b_visc = g("motor.b_n_m_s")
+    horizon = float(np.max(g("scenario.duration_s")))
+    if knee is not None:
+        pm = PiecewiseMotion(n, knee, lower, (v_src, r_s), r_w, l_h, k, inertia, b_visc,
+                             coulomb, i_b, theta_rel, theta_open, horizon)
+        return SimpleNamespace(t_break=pm.t_break, t_release=pm.t_release - pm.t_break,
+                               t_open=pm.t_open - pm.t_break, runs=pm.runs, stress=pm.stress)
+    r_tot = r_w + r_s
+    i_stall = v_src / r_tot
+    tau_e = l_h / r_tot
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dt1 = np.where(i_stall > i_b, -tau_e * np.log1p(-i_b / i_stall), np.nan)
+    # One row when no variant changes the motor (broadcast below), else one per variant.
+    nm = max(np.size(x) for x in (r_tot, l_h, k, inertia, b_visc, v_src, coulomb, i_b,
+                                    theta_rel, theta_open))
+    a = np.zeros((nm, 2, 2))
+    a[:, 0, 0] = -r_tot / l_h
+    a[:, 0, 1] = -k / l_h
+    a[:, 1, 0] = k / inertia
+    a[:, 1, 1] = -b_visc / inertia
+    b2 = np.stack(np.broadcast_arrays(v_src / l_h, -coulomb / inertia, np.zeros(nm)),
+                  axis=1)[:, :2]
+    run = Running(a, b2, np.stack(np.broadcast_arrays(i_b, np.zeros(nm)), axis=1))
+    runs = np.isfinite(dt1) & (run.x_inf[:, 1] > 0)
+    theta_rel, theta_open = (np.broadcast_to(x, (nm,)) for x in (theta_rel, theta_open))
+    grid = didt_grid = None
+    if run.fast:  # real, well separated modes: no grid, closed forms
+        t2_rel = np.where(runs, run.cross_theta_fast(theta_rel, horizon), np.nan)
+        t2_open = np.where(runs, run.cross_theta_fast(theta_open, horizon), np.nan)
+    else:
+        n_pts = int(GRID_POINTS_PER_DECADE * math.log10(horizon / GRID_T_MIN_S)) + 2
+        grid = np.geomspace(GRID_T_MIN_S, horizon, n_pts)
+        th_grid, didt_grid = run.on_grid(grid)
+        t2_rel = np.where(runs, run.cross_theta(theta_rel, grid, th_grid), np.nan)
+        t2_open = np.where(runs, run.cross_theta(theta_open, grid, th_grid), np.nan)
+
+    def stress(t_od):
+        """Held until break-away, running, then stalled at the open stop: closed forms
+        (phase 2 composite Gauss–Legendre where the modes are complex or nearly equal)."""
+        t_pk = run.peak_time_fast(horizon) if run.fast else run.peak_time(grid, didt_grid)
+        t_pk = np.where(np.isfinite(t_pk), t_pk, np.inf)
+        t_run_end = np.where(np.isfinite(t2_open), t2_open, np.inf)
+        i_pk_run = run.state(np.where(np.isfinite(np.minimum(t_pk, t_run_end)),
+                                      np.minimum(t_pk, t_run_end), 0.0))[0]
+        i_stop = run.state(np.where(np.isfinite(t2_open), t2_open, 0.0))[0]
+        t1 = np.clip(t_od, 0.0, dt1)
+        t2 = np.clip(t_od - dt1, 0.0, np.where(np.isfinite(t2_open), t2_open, np.inf))
+        t3 = np.maximum(t_od - dt1 - np.where(np.isfinite(t2_open), t2_open, np.inf), 0.0)
+        i_t2 = run.state(np.where(np.isfinite(t2), t2, 0.0))[0]
+        i3_end = i_stall + (i_stop - i_stall) * np.exp(-t3 / tau_e)
+        peak_od = np.where(t_od <= dt1, i_stall * -np.expm1(-t1 / tau_e),
+                           np.where(t2 <= t_pk, i_t2, i_pk_run))
+        peak_od = np.where(t3 > 0, np.maximum(peak_od, i3_end), peak_od)
+        # ∫i² dt: phase 1 and 3 closed form, phase 2 too for real, separated modes (else
+        # composite Gauss–Legendre).
+        e1 = _first_order_sq_integral(i_stall, 0.0, tau_e, t1)
+        t2f = np.broadcast_to(np.where(np.isfinite(t2), t2, 0.0), (n,))
+        e2 = run.sq_integral_fast(t2f) if run.fast else sq_integral_gl(run, t2f)
+        e3 = _first_order_sq_integral(i_stall, i_stop, tau_e, t3)
+        return i_pk_run, peak_od, e1 + e2 + e3
+
+    return SimpleNamespace(t_break=dt1, t_release=t2_rel, t_open=t2_open, runs=runs,
+                           stress=stress)
 
 
 def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | None = None,
@@ -370,52 +464,10 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     if not board.hbridge.override_enabled:
         t_fwd = np.full(n, np.nan)
     # ---------------------------------------------------------------- motor
-    vs = g("supply.motor_v")
-    if board.hbridge.style == "mosfet":
-        v_src, r_s = vs, g("hbridge.r_on_ohm")
-    else:
-        v_src, r_s = vs - g("hbridge.v_sat_v"), g("hbridge.r_sat_ohm")
-    r_w, l_h, k = g("motor.r_ohm"), g("motor.l_h"), g("motor.k_v_s_per_rad")
-    ratio, rp = g("motor.gear_ratio"), g("gripper.pinion_radius_m")
-    slides = 2.0 * g("gripper.slide_friction_n") * rp / (ratio * g("motor.gear_efficiency"))
-    inertia = g("motor.j_kg_m2") + 2.0 * g("gripper.finger_mass_kg") * (rp / ratio) ** 2
-    coulomb = g("motor.tau_coulomb_n_m") + slides
-    static = g("motor.tau_static_n_m") + slides
-    gpr = 2.0 * rp / ratio
-    theta_rel = g("scenario.release_clearance_m") / gpr
-    theta_open = (g("gripper.gap_max_m") - g("scenario.object_width_m")) / gpr
-    r_tot = r_w + r_s
-    i_stall = v_src / r_tot
-    tau_e = l_h / r_tot
-    i_b = static / k
-    with np.errstate(divide="ignore", invalid="ignore"):
-        dt1 = np.where(i_stall > i_b, -tau_e * np.log1p(-i_b / i_stall), np.nan)
-    b_visc = g("motor.b_n_m_s")
-    # One row when no variant changes the motor (broadcast below), else one per variant.
-    nm = max(np.size(x) for x in (r_tot, l_h, k, inertia, b_visc, v_src, coulomb, i_b,
-                                    theta_rel, theta_open))
-    a = np.zeros((nm, 2, 2))
-    a[:, 0, 0] = -r_tot / l_h
-    a[:, 0, 1] = -k / l_h
-    a[:, 1, 0] = k / inertia
-    a[:, 1, 1] = -b_visc / inertia
-    b2 = np.stack(np.broadcast_arrays(v_src / l_h, -coulomb / inertia, np.zeros(nm)),
-                  axis=1)[:, :2]
-    run = Running(a, b2, np.stack(np.broadcast_arrays(i_b, np.zeros(nm)), axis=1))
-    runs = np.isfinite(dt1) & (run.x_inf[:, 1] > 0)
-    horizon = float(np.max(g("scenario.duration_s")))
-    theta_rel, theta_open = (np.broadcast_to(x, (nm,)) for x in (theta_rel, theta_open))
-    if run.fast:  # real, well separated modes: no grid, closed forms
-        t2_rel = np.where(runs, run.cross_theta_fast(theta_rel, horizon), np.nan)
-        t2_open = np.where(runs, run.cross_theta_fast(theta_open, horizon), np.nan)
-    else:
-        n_pts = int(GRID_POINTS_PER_DECADE * math.log10(horizon / GRID_T_MIN_S)) + 2
-        grid = np.geomspace(GRID_T_MIN_S, horizon, n_pts)
-        th_grid, didt_grid = run.on_grid(grid)
-        t2_rel = np.where(runs, run.cross_theta(theta_rel, grid, th_grid), np.nan)
-        t2_open = np.where(runs, run.cross_theta(theta_open, grid, th_grid), np.nan)
-    t_release_drive = t_fwd + dt1 + t2_rel  # if the override lasts
-    t_stop = t_fwd + dt1 + t2_open
+    motion = _motion(board, g, n)
+    t_release_drive = t_fwd + motion.t_break + motion.t_release  # if the override lasts
+    t_stop = t_fwd + motion.t_break + motion.t_open
+    runs = motion.runs
     # ---------------------------------------------------------------- real override length
     p555 = _part_view(g, "timer555", Timer555Params)  # the 555's law: blocks.timer555
     pulse = p555.r_timing_ohm * p555.c_timing_f * LN3 * t555.pulse_supply_factor(v555, p555)
@@ -452,34 +504,8 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
     t_release = np.where(late, np.nan, t_release)
     # ---------------------------------------------------------------- stress over the overdrive
     t_od = override_end - t_fwd
-    t_pk = run.peak_time_fast(horizon) if run.fast else run.peak_time(grid, didt_grid)
-    t_pk = np.where(np.isfinite(t_pk), t_pk, np.inf)
-    t_run_end = np.where(np.isfinite(t2_open), t2_open, np.inf)
-    i_pk_run = run.state(np.where(np.isfinite(np.minimum(t_pk, t_run_end)),
-                                  np.minimum(t_pk, t_run_end), 0.0))[0]
-    i_stop = run.state(np.where(np.isfinite(t2_open), t2_open, 0.0))[0]
-    t1 = np.clip(t_od, 0.0, dt1)
-    t2 = np.clip(t_od - dt1, 0.0, np.where(np.isfinite(t2_open), t2_open, np.inf))
-    t3 = np.maximum(t_od - dt1 - np.where(np.isfinite(t2_open), t2_open, np.inf), 0.0)
-    i_t2 = run.state(np.where(np.isfinite(t2), t2, 0.0))[0]
-    i3_end = i_stall + (i_stop - i_stall) * np.exp(-t3 / tau_e)
-    peak_od = np.where(t_od <= dt1, i_stall * -np.expm1(-t1 / tau_e),
-                       np.where(t2 <= t_pk, i_t2, i_pk_run))
-    peak_od = np.where(t3 > 0, np.maximum(peak_od, i3_end), peak_od)
-    # ∫i² dt: phase 1 and 3 closed form, phase 2 too for real, separated modes (else
-    # composite Gauss–Legendre).
-    e1 = _first_order_sq_integral(i_stall, 0.0, tau_e, t1)
-    t2f = np.broadcast_to(np.where(np.isfinite(t2), t2, 0.0), (n,))
-    if run.fast:
-        e2 = run.sq_integral_fast(t2f)
-    else:
-        lo_e, hi_e = _GL_EDGES[:-1], _GL_EDGES[1:]
-        u = (0.5 * (hi_e - lo_e)[:, None] * (_GL_X[None, :] + 1.0) + lo_e[:, None]).ravel()
-        wu = (0.5 * (hi_e - lo_e)[:, None] * _GL_W[None, :]).ravel()
-        i_q = run.state(t2f[:, None] * u[None, :])[0]
-        e2 = t2f * (i_q**2 @ wu)
-    e3 = _first_order_sq_integral(i_stall, i_stop, tau_e, t3)
-    energy = r_w * (e1 + e2 + e3)
+    i_pk_run, peak_od, sq = motion.stress(t_od)
+    energy = g("motor.r_ohm") * sq
     rise = energy / g("motor.winding_heat_capacity_j_per_k")
     fired = np.isfinite(t_fwd) & runs
     nan = np.full(n, np.nan)

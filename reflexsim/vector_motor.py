@@ -22,7 +22,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["Running", "refine_first_zero", "GRID_POINTS_PER_DECADE", "GRID_T_MIN_S",
-           "MAX_ITER", "SEPARATION_MIN"]
+           "MAX_ITER", "SEPARATION_MIN", "PiecewiseMotion", "MAX_ARCS", "first_order_cross",
+           "first_order_sq_integral", "sq_integral_gl", "GL_NODES", "GL_INTERVALS"]
 
 #: Shared bracketing grid of the general crossings: points per decade. θ is monotone while
 #: the motor runs (ω > 0) and di/dt of the overdamped [i, ω] changes sign once, so the grid
@@ -36,6 +37,12 @@ MAX_ITER = 200
 #: ``1/(λ₁ − λ₂)``, so at 1e-3 at most three of the sixteen digits cancel.
 SEPARATION_MIN = 1e-3
 _EPS = np.finfo(float).eps
+#: Composite Gauss–Legendre rule for the running-phase ∫i² dt where the modes are complex or
+#: nearly equal (else it is exact in closed form): nodes per sub-interval and geometric
+#: sub-intervals of [0, T] (the first one [0, 1e-7·T]).
+GL_NODES, GL_INTERVALS = 8, 22
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(GL_NODES)
+_GL_EDGES = np.concatenate(([0.0], np.geomspace(1e-7, 1.0, GL_INTERVALS)))
 
 
 def _e2_d(l1, l2, dl, t):
@@ -204,6 +211,17 @@ class Running:
                 + 2.0 * al * be * ex(l1 + l2) + be * be * ex(2.0 * l2))
 
 
+def sq_integral_gl(run: Running, t):
+    """``∫₀ᵗ i² ds`` (A²·s) per variant of ``run`` by the composite Gauss–Legendre rule
+    (:data:`GL_NODES` nodes on each of :data:`GL_INTERVALS` geometric sub-intervals), for
+    modes where :meth:`Running.sq_integral_fast` does not apply."""
+    lo_e, hi_e = _GL_EDGES[:-1], _GL_EDGES[1:]
+    u = (0.5 * (hi_e - lo_e)[:, None] * (_GL_X[None, :] + 1.0) + lo_e[:, None]).ravel()
+    wu = (0.5 * (hi_e - lo_e)[:, None] * _GL_W[None, :]).ravel()
+    i_q = run.state(t[:, None] * u[None, :])[0]
+    return t * (i_q**2 @ wu)
+
+
 def refine_first_zero(f, fprime, above, grid):
     """First upward zero of ``f`` per variant from its sign on ``grid`` (``above``: f ≥ 0),
     refined to double precision by Newton steps (if ``fprime``) kept inside the bracket."""
@@ -227,3 +245,291 @@ def refine_first_zero(f, fprime, above, grid):
         if np.all(done):
             break
     return np.where(has, t, np.nan)
+
+
+def first_order_cross(y0, y_inf, tau, level):
+    """Time for ``y = y∞ + (y₀ − y∞) e^{−t/τ}`` to reach ``level`` (NaN if never)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = (level - y_inf) / (y0 - y_inf)
+        t = -tau * np.log(r)
+    return np.where((r > 0) & (r <= 1) & np.isfinite(t), t, np.nan)
+
+
+def first_order_sq_integral(i_end, i0, tau, t):
+    """∫₀ᵗ (i_end + (i0 − i_end) e^{−s/τ})² ds, element-wise."""
+    c = i0 - i_end
+    return (i_end**2 * t - 2.0 * i_end * c * tau * np.expm1(-t / tau)
+            - 0.5 * c * c * tau * np.expm1(-2.0 * t / tau))
+
+
+# ------------------------------------------------------------------ piecewise source (L298)
+#: Arcs a variant's reflex motion passes through at most (held, running or at the open stop,
+#: each on one piece of the bridge's source): held → running → stopped on either side of the
+#: knee is at most six; a variant still moving on after this many is unresolved (NaN).
+MAX_ARCS = 16
+HELD, RUNNING, STOPPED = 0, 1, 2
+
+
+def _monotone_root(f, df, lo, hi, t, todo):
+    """Root of ``f`` (increasing on each variant's bracket ``[lo, hi]``, ``f(lo) ≤ 0 <
+    f(hi)``; ``hi`` may be infinite) from the start ``t``, by Newton steps kept inside the
+    bracket (bisection, or doubling while the bracket is open), for the variants ``todo``
+    (the others keep ``t``)."""
+    done = ~todo
+    for _ in range(MAX_ITER):
+        if np.all(done):
+            break
+        v = f(t)
+        lo = np.where(v < 0, t, lo)
+        hi = np.where(v >= 0, t, hi)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            tn = t - v / df(t)
+        inside = (tn > lo) & (tn < hi)
+        tn = np.where(inside, tn, np.where(np.isfinite(hi), 0.5 * (lo + hi), 2.0 * t))
+        # a Newton step at rounding level keeps its iterate, a collapsed bracket its top
+        step = inside & (np.abs(tn - t) <= 4.0 * _EPS * t)
+        collapsed = np.isfinite(hi) & (hi - lo <= 2.0 * _EPS * hi)
+        t = np.where(done | (v == 0), t, np.where(collapsed & ~step, hi, tn))
+        done = done | step | collapsed | (v == 0)
+    return t
+
+
+class PiecewiseMotion:
+    """The reflex motion on a bridge source of two affine pieces of the current, joined at
+    the knee ``i_k`` (the L298's floor below it, its affine law above,
+    :func:`reflexsim.blocks.hbridge.drive_segments`), per variant and exactly: a crossing of
+    the knee is a mode change, found to double precision, after which the motion continues
+    from that state on the other piece (as the engine's ``motor.source_piece_*`` guards do).
+
+    Each variant passes through arcs of one mechanical mode on one piece: held (ω = 0, the
+    current first order until it reaches the break-away current ``i_b``), running (``[i,
+    ω]`` 2×2 affine, :class:`Running`, until θ reaches the open stop) and stopped at the open
+    stop (first order again). On a running arc of real, separated modes the current has at
+    most one extremum (:meth:`Running.peak_time_fast`), so its knee crossing is bracketed
+    exactly on the monotone part before or after it; otherwise the shared geometric grid
+    brackets it (as for θ). The speed is assumed to stay positive while running (a piece on
+    which the motor cannot keep running, ``ω∞ ≤ 0``, marks the variant ``stalled``).
+
+    Parameters
+    ----------
+    n : int
+        Variants.
+    knee : array_like
+        Knee current (A, per variant; ``≤ 0`` starts on the upper piece).
+    lower, upper : tuple of array_like
+        ``(v_src, r_series)`` (V, Ω) of the pieces below and above the knee.
+    r_w, l_h, k, inertia, b_visc, coulomb, i_b : array_like
+        Winding (Ω, H), motor constant (V·s/rad), shaft inertia (kg·m²), viscous friction
+        (N·m·s), Coulomb friction (N·m) and break-away current (A).
+    theta_rel, theta_open : array_like
+        Shaft angles (rad) of the release and of the open stop.
+    horizon : float
+        Latest time (s) a crossing is looked for.
+
+    Attributes
+    ----------
+    t_break, t_release, t_open : numpy.ndarray
+        Break-away, release and open-stop times (s after the drive; NaN if none).
+    runs : numpy.ndarray
+        The motor breaks away and keeps running (bool).
+    """
+
+    def __init__(self, n, knee, lower, upper, r_w, l_h, k, inertia, b_visc, coulomb, i_b,
+                 theta_rel, theta_open, horizon):
+        def bc(x):
+            return np.array(np.broadcast_to(np.asarray(x, dtype=float), (n,)))
+
+        self.n, self.horizon = n, float(horizon)
+        self.knee = bc(knee)
+        self.v = np.stack([bc(lower[0]), bc(upper[0])])
+        self.r = np.stack([bc(lower[1]), bc(upper[1])])
+        (self.r_w, self.l_h, self.k, self.inertia, self.b_visc, self.coulomb, self.i_b,
+         self.theta_rel, self.theta_open) = (bc(x) for x in (
+            r_w, l_h, k, inertia, b_visc, coulomb, i_b, theta_rel, theta_open))
+        n_pts = int(GRID_POINTS_PER_DECADE * np.log10(self.horizon / GRID_T_MIN_S)) + 2
+        self.grid = np.geomspace(GRID_T_MIN_S, self.horizon, n_pts)
+        self.t_break, self.t_release, self.t_open = (np.full(n, np.nan) for _ in range(3))
+        self.stalled = np.zeros(n, dtype=bool)
+        #: One entry per arc: (kind, variants, start (s), duration (s), its closed form).
+        self.arcs: list[tuple] = []
+        # the drive starts at rest, the current zero, on the piece holding zero
+        self.t0, self.i0, self.w0, self.th0 = (np.zeros(n) for _ in range(4))
+        self.mech = np.zeros(n, dtype=int)
+        self.piece = np.where(self.knee > 0.0, 0, 1)
+        active = np.ones(n, dtype=bool)
+        for _ in range(MAX_ARCS):
+            act = np.flatnonzero(active)
+            if act.size == 0:
+                break
+            fo = act[self.mech[act] != RUNNING]
+            rn = act[self.mech[act] == RUNNING]
+            if fo.size:
+                active[fo] = self._first_order_arcs(fo)
+            if rn.size:
+                active[rn] = self._running_arcs(rn)
+        unresolved = active
+        self.t_release[unresolved] = np.nan
+        self.t_open[unresolved] = np.nan
+        self.stalled |= unresolved
+        self.runs = np.isfinite(self.t_break) & ~self.stalled
+
+    def _source(self, idx):
+        p = self.piece[idx]
+        return self.v[p, idx], self.r[p, idx]
+
+    def _first_order_arcs(self, idx):
+        """Held or stopped (ω = 0): the current first order on its piece, to the knee (the
+        current heading there) or, held, to the break-away current. Returns which variants
+        go on."""
+        v, r = self._source(idx)
+        rt = self.r_w[idx] + r
+        i_inf, tau = v / rt, self.l_h[idx] / rt
+        i0, kn, low = self.i0[idx], self.knee[idx], self.piece[idx] == 0
+        heading = np.where(low, i_inf > kn, i_inf < kn)
+        t_knee = np.where(heading, first_order_cross(i0, i_inf, tau, kn), np.nan)
+        held = self.mech[idx] == HELD
+        ib = self.i_b[idx]
+        t_b = np.where(held & (i0 >= ib), 0.0,
+                       np.where(held & (i_inf > ib), first_order_cross(i0, i_inf, tau, ib),
+                                np.nan))
+        knee_first = np.isfinite(t_knee) & ~(t_b < t_knee)
+        brk = np.isfinite(t_b) & ~knee_first
+        dur = np.where(knee_first, t_knee, np.where(brk, t_b, np.inf))
+        self.arcs.append((HELD, idx, self.t0[idx].copy(), dur, (i0.copy(), i_inf, tau)))
+        t_end = self.t0[idx] + np.where(np.isfinite(dur), dur, 0.0)
+        self.t0[idx] = t_end
+        self.piece[idx] = np.where(knee_first, 1 - self.piece[idx], self.piece[idx])
+        self.i0[idx] = np.where(knee_first, kn, np.where(brk, ib, i0))
+        self.mech[idx] = np.where(brk, RUNNING, self.mech[idx])
+        self.t_break[idx] = np.where(brk, t_end, self.t_break[idx])
+        return knee_first | brk
+
+    def _running_arcs(self, idx):
+        """Running: ``[i, ω]`` on its piece until the knee or the open stop (the release
+        noted on the way). Returns which variants go on."""
+        m = idx.size
+        v, r = self._source(idx)
+        l_h, jt = self.l_h[idx], self.inertia[idx]
+        a = np.zeros((m, 2, 2))
+        a[:, 0, 0] = -(self.r_w[idx] + r) / l_h
+        a[:, 0, 1] = -self.k[idx] / l_h
+        a[:, 1, 0] = self.k[idx] / jt
+        a[:, 1, 1] = -self.b_visc[idx] / jt
+        b2 = np.stack([v / l_h, -self.coulomb[idx] / jt], axis=1)
+        run = Running(a, b2, np.stack([self.i0[idx], self.w0[idx]], axis=1))
+        forward = run.x_inf[:, 1] > 0
+        th0 = self.th0[idx]
+        lv_open = self.theta_open[idx] - th0
+        to_release = np.isnan(self.t_release[idx]) & (th0 < self.theta_rel[idx])
+        lv_rel = np.where(to_release, self.theta_rel[idx] - th0, 1.0)
+        kn, low = self.knee[idx], self.piece[idx] == 0
+        if run.fast:
+            t_open = run.cross_theta_fast(lv_open, self.horizon)
+            t_rel = run.cross_theta_fast(lv_rel, self.horizon)
+            t_knee = self._knee_fast(run, kn, np.where(low, 1.0, -1.0))
+            t_pk = run.peak_time_fast(self.horizon)
+        else:
+            th_grid, didt_grid = run.on_grid(self.grid)
+            t_open = run.cross_theta(lv_open, self.grid, th_grid)
+            t_rel = run.cross_theta(lv_rel, self.grid, th_grid)
+            s = np.where(low, 1.0, -1.0)
+            i_grid = run.state(np.broadcast_to(self.grid, (m, self.grid.size)))[0]
+            t_knee = refine_first_zero(lambda t: s * (run.state(t)[0] - kn),
+                                       lambda t: s * run.didt(t),
+                                       s[:, None] * (i_grid - kn[:, None]) >= 0, self.grid)
+            t_pk = run.peak_time(self.grid, didt_grid)
+        t_open = np.where(forward, t_open, np.nan)
+        t_knee = np.where(t_knee <= self.horizon, t_knee, np.nan)
+        stop_first = np.isfinite(t_open) & ~(t_knee < t_open)
+        knee_first = np.isfinite(t_knee) & ~stop_first
+        dur = np.where(stop_first, t_open, np.where(knee_first, t_knee, np.inf))
+        released = to_release & forward & (t_rel <= dur)
+        t0 = self.t0[idx].copy()
+        self.t_release[idx] = np.where(released, t0 + t_rel, self.t_release[idx])
+        self.arcs.append((RUNNING, idx, t0, dur, (run, t_pk)))
+        te = np.where(np.isfinite(dur), dur, 0.0)
+        i_e, w_e, th_e = run.state(te)
+        self.t0[idx] = t0 + te
+        self.t_open[idx] = np.where(stop_first, t0 + te, self.t_open[idx])
+        self.piece[idx] = np.where(knee_first, 1 - self.piece[idx], self.piece[idx])
+        self.i0[idx] = np.where(knee_first, kn, i_e)
+        self.w0[idx] = np.where(knee_first, w_e, 0.0)
+        self.th0[idx] = np.where(stop_first, self.theta_open[idx], th0 + th_e)
+        self.mech[idx] = np.where(stop_first, STOPPED, RUNNING)
+        self.stalled[idx] |= ~forward
+        return (stop_first | knee_first) & forward
+
+    @staticmethod
+    def _knee_fast(run, level, s):
+        """First time the running current crosses ``level`` (A) in the direction ``s``
+        (+1 up, -1 down) from the side it starts on, for real, separated modes: the current
+        ``x + α e^{λ₁t} + β e^{λ₂t}`` has at most one extremum ``t_e``, so the crossing is on
+        the monotone ``(0, t_e]`` or ``[t_e, ∞)``; NaN if none."""
+        x = run.x_inf[:, 0]
+        t_e = run.peak_time_fast(np.inf)
+        has_e = np.isfinite(t_e)
+        i_e = run.state(np.where(has_e, t_e, 0.0))[0]
+        f_end_a = s * (np.where(has_e, i_e, x) - level)
+        in_a = f_end_a > 0
+        in_b = ~in_a & has_e & (s * (x - level) > 0)
+        lo = np.where(in_b, t_e, 0.0)
+        hi = np.where(in_a & has_e, t_e, np.inf)
+        scale = 1.0 / np.abs(run.l1)
+        t_start = np.where(np.isfinite(hi), 0.5 * (lo + hi), lo + scale)
+        t = _monotone_root(lambda t: s * (run.state(t)[0] - level),
+                           lambda t: s * run.didt(t), lo, hi, t_start, in_a | in_b)
+        return np.where(in_a | in_b, t, np.nan)
+
+    # ------------------------------------------------------------------ stress
+    @staticmethod
+    def _current(kind, data, t):
+        """Current (A) of an arc at its local times ``t`` (s; ``inf``: its asymptote)."""
+        if kind != RUNNING:
+            i0, i_inf, tau = data
+            return i_inf + (i0 - i_inf) * np.exp(-t / tau)
+        run = data[0]
+        fin = np.isfinite(t)
+        return np.where(fin, run.state(np.where(fin, t, 0.0))[0], run.x_inf[:, 0])
+
+    def _peak(self, kind, data, t):
+        """Largest current (A) of an arc over its local ``[0, t]``: at an end, or at the
+        running current's extremum inside."""
+        pk = np.maximum(self._current(kind, data, np.zeros_like(t)),
+                        self._current(kind, data, t))
+        if kind == RUNNING:
+            t_pk = data[1]
+            inside = np.isfinite(t_pk) & (t_pk < t)
+            pk = np.where(inside, np.maximum(pk, self._current(kind, data,
+                                                              np.where(inside, t_pk, 0.0))),
+                          pk)
+        return pk
+
+    @staticmethod
+    def _sq_integral(kind, data, t):
+        """``∫₀ᵗ i² ds`` (A²·s) of an arc over its local ``[0, t]``."""
+        if kind != RUNNING:
+            i0, i_inf, tau = data
+            return first_order_sq_integral(i_inf, i0, tau, t)
+        run = data[0]
+        fin = np.isfinite(t)
+        tf = np.where(fin, t, 0.0)
+        e = run.sq_integral_fast(tf) if run.fast else sq_integral_gl(run, tf)
+        return np.where(fin, e, np.inf)
+
+    def stress(self, t_od):
+        """Peak current while running (A), peak current and ``∫i² dt`` (A²·s) over the
+        overdrive ``[0, t_od]`` (s after the drive, per variant)."""
+        t_od = np.broadcast_to(np.asarray(t_od, dtype=float), (self.n,))
+        pk_run = np.full(self.n, -np.inf)
+        pk_od = np.full(self.n, -np.inf)
+        sq = np.zeros(self.n)
+        for kind, idx, t0, dur, data in self.arcs:
+            inside = t_od[idx] > t0
+            e = np.where(inside, np.minimum(t_od[idx] - t0, dur), 0.0)
+            pk_od[idx] = np.where(inside | (t0 == 0.0),
+                                  np.maximum(pk_od[idx], self._peak(kind, data, e)),
+                                  pk_od[idx])
+            sq[idx] += np.where(inside, self._sq_integral(kind, data, e), 0.0)
+            if kind == RUNNING:
+                pk_run[idx] = np.maximum(pk_run[idx], self._peak(kind, data, dur))
+        return pk_run, pk_od, sq

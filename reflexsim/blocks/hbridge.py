@@ -60,7 +60,7 @@ from ..validation import check_fields, choice, flag, param
 __all__ = ["HBridgeParams", "BridgeState", "override_mux", "bridge_state", "drive_source",
            "SUPPLY_RANGE_V", "Segment", "propagation_delay_s", "brake_diode_current_a",
            "drive_segments", "segment_at", "l298_drop_v", "l298_knee_current_a",
-           "load_current_a", "L298_V_FLOOR_V"]
+           "load_current_a", "l298_forward_pieces", "L298_V_FLOOR_V"]
 
 BridgeState = Literal["forward", "reverse", "coast", "brake"]
 DriverStyle = Literal["mosfet", "l298"]
@@ -174,15 +174,27 @@ def l298_drop_v(i_a, p: HBridgeParams):
     return np.maximum(p.v_floor_v, p.v_sat_v + p.r_sat_ohm * np.asarray(i_a, dtype=float))
 
 
-def l298_knee_current_a(p: HBridgeParams) -> float:
+def l298_knee_current_a(p: HBridgeParams):
     """Current (A, in the driven direction) where the L298's affine drop meets its floor,
     ``(v_floor_v − v_sat_v) / r_sat_ohm``; ``-inf`` when the floor never binds (``v_floor_v ≤
-    v_sat_v`` with no resistance), ``inf`` when the drop is the floor at every current (``r_sat_ohm
-    = 0`` below the floor)."""
-    dv = p.v_floor_v - p.v_sat_v
-    if p.r_sat_ohm > 0.0:
-        return dv / p.r_sat_ohm
-    return math.inf if dv > 0.0 else -math.inf
+    v_sat_v`` with no resistance), ``inf`` when the drop is the floor at every current
+    (``r_sat_ohm = 0`` below the floor). Array-safe (fields may be per-variant arrays)."""
+    dv = np.asarray(p.v_floor_v - p.v_sat_v, dtype=float)
+    r = np.asarray(p.r_sat_ohm, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        k = np.where(r > 0.0, dv / np.where(r > 0.0, r, 1.0),
+                     np.where(dv > 0.0, np.inf, -np.inf))
+    return float(k) if k.ndim == 0 else k
+
+
+def l298_forward_pieces(supply_v, p: HBridgeParams):
+    """The driven-forward L298 source, array-safe: ``(i_k, (v_lo, r_lo), (v_hi, r_hi))``,
+    the knee current (A, :func:`l298_knee_current_a`), the floor below it (``V_s −
+    v_floor_v``, no series resistance) and the affine law above (``V_s − v_sat_v``,
+    ``r_sat_ohm``) (V, Ω); reverse is the same with the signs of current and voltage
+    turned."""
+    return (l298_knee_current_a(p), (supply_v - p.v_floor_v, 0.0 * p.r_sat_ohm),
+            (supply_v - p.v_sat_v, p.r_sat_ohm))
 
 
 def drive_segments(state: BridgeState, supply_v: float, p: HBridgeParams,
@@ -208,9 +220,9 @@ def drive_segments(state: BridgeState, supply_v: float, p: HBridgeParams,
     if state != "brake":
         if p.style == "mosfet":
             return (Segment(-math.inf, math.inf, v, r),)
-        i_k = l298_knee_current_a(p)
+        i_k, (v_lo, r_lo), _ = l298_forward_pieces(supply_v, p)
         sign = 1.0 if state == "forward" else -1.0
-        floor = Segment(-math.inf, math.inf, sign * (supply_v - p.v_floor_v), 0.0)
+        floor = Segment(-math.inf, math.inf, sign * v_lo, r_lo)
         if i_k == math.inf:
             return (floor,)
         if i_k == -math.inf:
