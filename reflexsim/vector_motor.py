@@ -335,7 +335,7 @@ class PiecewiseMotion:
     """
 
     def __init__(self, n, knee, lower, upper, r_w, l_h, k, inertia, b_visc, coulomb, i_b,
-                 theta_rel, theta_open, horizon):
+                 theta_rel, theta_open, horizon) -> None:
         def bc(x):
             return np.array(np.broadcast_to(np.asarray(x, dtype=float), (n,)))
 
