@@ -37,7 +37,11 @@ the override ends before the fingers clear, or the release comes after
 ``scenario.duration_s``.
 
 The reflex drives the bridge forward from rest, so no brake (nor its free-wheel diode, see
-:func:`reflexsim.blocks.hbridge.drive_segments`) comes before the release.
+:func:`reflexsim.blocks.hbridge.drive_segments`) comes before the release. The L298's forward
+source is two affine pieces, its low-current floor below the knee and its affine drop above:
+where a variant's current can pass the knee, the motion is followed arc by arc and a knee
+crossing is a mode change (:class:`reflexsim.vector_motor.PiecewiseMotion`); a source of one
+piece (the MOSFET bridge) keeps the closed forms above.
 """
 
 from __future__ import annotations

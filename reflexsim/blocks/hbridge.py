@@ -284,8 +284,10 @@ class OverrideBridge(Part):
     Ports: ``cmd1``, ``cmd2`` (level in: the MCU's commands); ``q``, ``qbar`` (level in: the
     reflex); ``temp`` (continuous in: the bead, reported with ``reflex.fired``, the pain
     label); ``drive`` (value out: ``(state, v_src, r_series, v_clamp, segments)``, the bridge
-    state, its Thevenin source near zero current, the diode clamp voltage when coasting, and
-    the source as affine pieces of the current, :func:`drive_segments`; ``None`` in coast).
+    state, its Thevenin source (:func:`drive_source`: the affine law), the diode clamp
+    voltage when coasting, and the source as affine pieces of the current,
+    :func:`drive_segments`, which the motor follows (the brake's diode, the L298's floor);
+    ``None`` in coast).
     """
 
     signals = (("cmd1", "1"), ("cmd2", "1"), ("in1", "1"), ("in2", "1"))
