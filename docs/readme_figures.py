@@ -68,7 +68,13 @@ def _cosim() -> dict[str, Any]:
     model = run_race(BoardParams(), record=False).to_dict()["brain"]
     fw = d["brain"]
     d["derived"] = {"model_vs_firmware_ms": 1e3 * max(abs(model["trip_s"] - fw["trip_s"]),
-                                                      abs(model["drive_s"] - fw["drive_s"]))}
+                                                      abs(model["drive_s"] - fw["drive_s"])),
+                    "drive_diff_us": 1e6 * (model["drive_s"] - fw["drive_s"]),
+                    "release_diff_us": 1e6 * (model["release_s"] - fw["release_s"]),
+                    # the firmware's EV detect is stamped by micros(), which trails reset by
+                    # Timer0's start (brain.pwm_origin_s)
+                    "detect_diff_us": 1e6 * (model["trip_s"] - fw["trip_s"]
+                                             - BoardParams().brain.pwm_origin_s)}
     return d
 
 
