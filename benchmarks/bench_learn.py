@@ -228,6 +228,22 @@ ABLATION: dict[str, dict] = {
     "rings_3": {"rings": 3},
     "rings_2_near_quantiles": {"rings": 2, "near_quantiles": True},
     "rings_1": {"rings": 1},
+    "latency_4": {"latency_levels": 4},
+    "latency_8": {"latency_levels": 8},
+    "frame": {"frame": True},
+    "frame_rings_0": {"frame": True, "rings": 0},
+    "frame_rings_1": {"frame": True, "rings": 1},
+    "frame_rings_0_latency_4": {"frame": True, "rings": 0, "latency_levels": 4},
+    "frame_rings_1_latency_4": {"frame": True, "rings": 1, "latency_levels": 4},
+    "frame_only": {"frame": True, "rings": 0, "box": False},
+    "frame_only_latency_4": {"frame": True, "rings": 0, "box": False, "latency_levels": 4},
+    "frame_only_wd_1e-4": {"frame": True, "rings": 0, "box": False, "weight_decay": 1e-4},
+    "frame_only_wd_0": {"frame": True, "rings": 0, "box": False, "weight_decay": 0.0},
+    "frame_only_wd_1e-2": {"frame": True, "rings": 0, "box": False, "weight_decay": 1e-2},
+    "frame_only_dose_4": {"frame": True, "rings": 0, "box": False, "latency_levels": 4,
+                          "latency_model": "dose"},
+    "frame_only_dose_8": {"frame": True, "rings": 0, "box": False, "latency_levels": 8,
+                          "latency_model": "dose"},
 }
 
 

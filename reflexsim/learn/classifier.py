@@ -99,7 +99,7 @@ import numpy as np
 
 from ..errors import UnreadableFileError
 from ..files import read_regular_file
-from ..validation import ParameterError, check_fields, flag, param
+from ..validation import ParameterError, check_fields, choice, flag, param
 from .detect import Box, detect_markers, enlarge
 from .features import BOX_SCALE, PYRAMID_STEPS, candidate_features, feature_names
 
@@ -141,6 +141,9 @@ class TrainingImage:
     hot: tuple[Box, ...]
     cold: tuple[Box, ...]
     split: str  # "train" or "val"
+    #: Per hot box (same order; may be empty: then every hot box counts as 1): when its
+    #: grasp's reflex fired after the contact began, as a fraction of the grasp's duration.
+    hot_latency: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -204,7 +207,7 @@ class ThinParams:
                                       "taken around its grasp point moved by up to this many "
                                       "marker sides in x and y (uniform), so training crops "
                                       "also straddle their context")
-    rings: int = param(PYRAMID_STEPS, "annuli", 1, PYRAMID_STEPS, integer=True,
+    rings: int = param(PYRAMID_STEPS, "annuli", 0, PYRAMID_STEPS, integer=True,
                        doc="annuli of the scale pyramid the model uses, nearest first (all "
                            "by default): fewer keep it to what the object stands in")
     near_quantiles: bool = flag(False, doc="add the quartiles of the nearest annulus' colour "
@@ -214,8 +217,29 @@ class ThinParams:
                                          "the box and the two nearest annuli, so that 'on a "
                                          "plate' and 'red' need not add linearly")
 
+    box: bool = flag(True, doc="use the 1.4× box's colour (the paper's context box, mostly "
+                               "the block itself); False keeps the model to its surroundings")
+    frame: bool = flag(False, doc="add the median colour of the square frame just outside "
+                                  "the 1.4× box (:mod:`.features`): the surface the object "
+                                  "stands on, at the object's own scale")
+    latency_levels: int = param(0, "levels", 0, 32, integer=True,
+                                doc="0 (off): one label per grasp (hurt or not). J > 0: each "
+                                    "grasp also labels the J - 1 shorter grasps of j/J of its "
+                                    "duration (hurt iff the reflex fired by then), with one "
+                                    "bias per level and shared weights (a cumulative-logit "
+                                    "model); P(hot) is the full duration's")
+    latency_model: str = choice("free", ("free", "dose"),
+                                doc="the levels' biases: one free bias each, or 'dose': "
+                                    "linear in the inverse of the level's duration (a "
+                                    "grasp hurts once contact time times the excess "
+                                    "heat reaches a dose, so the hotness a grasp of "
+                                    "fraction f needs grows as 1/f), two parameters in all")
+
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.rings == 0 and not self.box and not self.frame:
+            raise ParameterError("rings", self.rings, "leaves no feature: keep the box "
+                                 "(box = true) or add the frame (frame = true)")
         if self.interactions and 3 * (1 + self.rings) < INTERACTION_COLUMNS:
             raise ParameterError("rings", self.rings, "must be at least 2 annuli with "
                                  "interactions (their products are of the box and two annuli)")
@@ -263,13 +287,16 @@ class ThinDetector:
     def __post_init__(self) -> None:
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x7A1]))
         h, s = self.params.hidden, self.params.init_scale
-        names = feature_names(self.params.near_median, self.params.near_quantiles)
+        names = self._feature_names()
         dropped = {f"ring{k + 1}" for k in range(self.params.rings, PYRAMID_STEPS)}
+        if not self.params.box:
+            dropped.add("box")
         self._cols = np.array([i for i, n in enumerate(names)
                                if n.split("_")[0] not in dropped], dtype=np.intp)
         n_raw = self._cols.size
         self._mu, self._sd = np.zeros(n_raw), np.ones(n_raw)
-        n_in = n_raw + (len(_PAIRS[0]) if self.params.interactions else 0)
+        n_in = n_raw + (len(_PAIRS[0]) if self.params.interactions else 0) \
+            + self._n_level_cols()
         if h == 0:  # logistic regression: a linear "hidden layer" of one unit, fixed identity out
             self._w = _Weights(rng.normal(0.0, s, (n_in, 1)), np.zeros(1),
                                np.ones(1), np.zeros(1))
@@ -319,11 +346,12 @@ class ThinDetector:
         if not self._trained and train:
             # Feature scales from the first training's data (then fixed, so later trainings
             # continue from weights that mean the same thing).
-            xt = np.concatenate([c.x for c in train])
+            xt = np.concatenate([c.x for c in train])[:, :self._cols.size]
             if xt.shape[0] > 1:
                 self._mu = xt.mean(axis=0)
                 self._sd = np.maximum(xt.std(axis=0), SD_FLOOR)
-        xv = np.concatenate([c.x for c in val]) if val else np.zeros((0, self._cols.size))
+        n_x = self._cols.size + self._n_level_cols()
+        xv = np.concatenate([c.x for c in val]) if val else np.zeros((0, n_x))
         yv = np.concatenate([c.y for c in val]) if val else np.zeros(0)
         p = self.params
         w = self._w.copy()
@@ -402,10 +430,10 @@ class ThinDetector:
         except KeyError as exc:
             raise ParameterError("model", str(path), f"not a reflexsim model ({exc})") from None
         params = meta.get("params") if isinstance(meta, dict) else None
-        near, quart = (bool(params.get(k, False)) if isinstance(params, dict) else False
-                       for k in ("near_median", "near_quantiles"))
+        near, quart, frame = (bool(params.get(k, False)) if isinstance(params, dict)
+                              else False for k in ("near_median", "near_quantiles", "frame"))
         if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT \
-                or meta.get("features") != feature_names(near, quart):
+                or meta.get("features") != feature_names(near, quart, frame):
             raise ParameterError("model", str(path), "made for other features; retrain it "
                                  "with `reflexsim learn --save`")
         try:
@@ -425,7 +453,8 @@ class ThinDetector:
         if not boxes:
             return np.zeros(0)
         x = candidate_features(image, boxes, near_median=self.params.near_median,
-                               near_quantiles=self.params.near_quantiles)[:, self._cols]
+                               near_quantiles=self.params.near_quantiles,
+                               frame=self.params.frame)[:, self._cols]
         return self.predict_features(x)
 
     def predict_features(self, x: np.ndarray) -> np.ndarray:
@@ -434,15 +463,23 @@ class ThinDetector:
 
     def _feature_names(self) -> list[str]:
         """Names of the features the model was made for (all, whichever it uses)."""
-        return feature_names(self.params.near_median, self.params.near_quantiles)
+        return feature_names(self.params.near_median, self.params.near_quantiles,
+                             self.params.frame)
 
     def _inputs(self, x: np.ndarray) -> np.ndarray:
-        """Standardised features, with their :data:`INTERACTION_COLUMNS` products if asked."""
-        z = (x - self._mu) / self._sd
-        if not self.params.interactions:
-            return z
-        i, j = _PAIRS
-        return np.concatenate([z, z[:, i] * z[:, j]], axis=1)
+        """Standardised features, with their :data:`INTERACTION_COLUMNS` products if asked,
+        then the level indicators of ``latency_levels`` (zero, the full grasp, if ``x`` has
+        only the features)."""
+        n_raw = self._cols.size
+        z = (x[:, :n_raw] - self._mu) / self._sd
+        if self.params.interactions:
+            i, j = _PAIRS
+            z = np.concatenate([z, z[:, i] * z[:, j]], axis=1)
+        n_lev = self._n_level_cols()
+        if n_lev:
+            lev = x[:, n_raw:] if x.shape[1] > n_raw else np.zeros((x.shape[0], n_lev))
+            z = np.concatenate([z, lev], axis=1)
+        return z
 
     def _logits(self, w: _Weights, x: np.ndarray):
         a = self._inputs(x) @ w.w1 + w.b1
@@ -466,6 +503,9 @@ class ThinDetector:
         if self.params.hidden != 0:
             da *= 1.0 - hdn ** 2
         gw1 = x.T @ da + decay * w.w1
+        n_lev = self._n_level_cols()
+        if n_lev:  # the level biases are biases: not decayed
+            gw1[-n_lev:] -= decay * w.w1[-n_lev:]
         gb1 = da.sum(axis=0)
         return loss, [gw1, gb1, gw2, gb2]
 
@@ -477,12 +517,46 @@ class ThinDetector:
         if self.params.context_jitter > 0.0 and t.split == "train" and boxes:
             boxes = self._jitter(boxes)
         x = candidate_features(t.image, boxes, near_median=self.params.near_median,
-                               near_quantiles=self.params.near_quantiles)[
+                               near_quantiles=self.params.near_quantiles,
+                               frame=self.params.frame)[
             :, self._cols] if boxes else np.zeros((0, self._cols.size))
         y = np.concatenate([np.ones(len(t.hot)), np.zeros(len(t.cold))])
+        if self.params.latency_levels > 1:
+            x, y = self._levels(t, x, y)
         c = _Cached(t, x, y)
         self._cache[id(t)] = c
         return c
+
+    def _n_level_cols(self) -> int:
+        """Input columns of the latency levels: J - 1 indicators ("free"), one ("dose")."""
+        j = self.params.latency_levels
+        if j <= 1:
+            return 0
+        return 1 if self.params.latency_model == "dose" else j - 1
+
+    def _levels(self, t: TrainingImage, x: np.ndarray, y: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """Rows of ``x`` (M, F) repeated per level j = 1..J of ``latency_levels`` with J - 1
+        indicator columns (level J, the full grasp, has none set); the label of level j is
+        whether the grasp would have hurt within j/J of its duration: a hot box whose reflex
+        fired at fraction ``f`` of the grasp is hot at the levels ``j/J >= f``; a cold one is
+        cold at every level (a shorter grasp of a painless object is painless too)."""
+        n_lev = self.params.latency_levels
+        lat = np.ones(y.size)
+        n_hot = len(t.hot)
+        if len(t.hot_latency) == n_hot:
+            lat[:n_hot] = np.asarray(t.hot_latency, dtype=float)
+        xs, ys = [], []
+        for j in range(1, n_lev + 1):
+            if self.params.latency_model == "dose":
+                ind = np.full((x.shape[0], 1), 1.0 - n_lev / j)
+            else:
+                ind = np.zeros((x.shape[0], n_lev - 1))
+                if j < n_lev:
+                    ind[:, j - 1] = 1.0
+            xs.append(np.concatenate([x, ind], axis=1))
+            ys.append(np.where(y > 0, (lat <= j / n_lev + 1e-9).astype(float), 0.0))
+        return np.concatenate(xs), np.concatenate(ys)
 
     def _jitter(self, boxes: list[Box]) -> list[Box]:
         """``boxes`` each moved by up to ``context_jitter`` marker sides in x and y (uniform),

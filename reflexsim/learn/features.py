@@ -49,7 +49,8 @@ import numpy as np
 from .detect import Box, enlarge
 
 __all__ = ["BOX_SCALE", "PYRAMID_STEPS", "RING_RADII", "N_REGIONS", "N_FEATURES", "RING_STRIDE",
-           "NEAR_QUANTILES", "candidate_features", "scene_colour", "feature_names"]
+           "NEAR_QUANTILES", "FRAME_SCALE", "candidate_features", "scene_colour",
+           "feature_names"]
 
 #: The paper's enlargement of the green marker box (Sec. IV-A).
 BOX_SCALE = 1.4
@@ -66,12 +67,16 @@ N_FEATURES = 3 * N_REGIONS
 RING_STRIDE = 2
 #: Quantiles of the nearest annulus' opponent colour added by ``near_quantiles``: the quartiles.
 NEAR_QUANTILES = (0.25, 0.75)
+#: Outer edge of the ``frame`` region over the 1.4× box's: one √2 step of the pyramid.
+FRAME_SCALE = math.sqrt(2.0)
 
 
-def feature_names(near_median: bool = False, near_quantiles: bool = False) -> list[str]:
+def feature_names(near_median: bool = False, near_quantiles: bool = False,
+                  frame: bool = False) -> list[str]:
     """Names of the :func:`candidate_features` columns (``box_lum``, ``ring1_rg``, ...);
     with ``near_median`` the nearest annulus' are ``ring1_lum_median``, ...); with
-    ``near_quantiles`` six more follow (``ring1_lum_q25``, ..., ``ring1_yb_q75``)."""
+    ``near_quantiles`` six more follow (``ring1_lum_q25``, ..., ``ring1_yb_q75``); with
+    ``frame`` three more (``frame_lum_median``, ``frame_rg_median``, ``frame_yb_median``)."""
     regions = ["box"] + [f"ring{k + 1}" for k in range(PYRAMID_STEPS)]
     channels = ("lum", "rg", "yb")
     names = [f"{r}_{c}" for r in regions for c in channels]
@@ -79,6 +84,8 @@ def feature_names(near_median: bool = False, near_quantiles: bool = False) -> li
         names[3:6] = [f"{n}_median" for n in names[3:6]]
     if near_quantiles:
         names += [f"ring1_{c}_q{round(100 * q)}" for q in NEAR_QUANTILES for c in channels]
+    if frame:
+        names += [f"frame_{c}_median" for c in channels]
     return names
 
 
@@ -110,9 +117,10 @@ def _edges(lo: float, hi: float) -> tuple[int, int]:
 
 def candidate_features(image: np.ndarray, boxes: Sequence[Box],
                        background: np.ndarray | None = None, *,
-                       near_median: bool = False, near_quantiles: bool = False) -> np.ndarray:
-    """Features (M, :data:`N_FEATURES`, 6 more with ``near_quantiles``) float64 of M
-    candidates in one (H, W, 3) uint8 image.
+                       near_median: bool = False, near_quantiles: bool = False,
+                       frame: bool = False) -> np.ndarray:
+    """Features (M, :data:`N_FEATURES`, 6 more with ``near_quantiles``, 3 more with
+    ``frame``) float64 of M candidates in one (H, W, 3) uint8 image.
 
     Parameters
     ----------
@@ -128,6 +136,9 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
     near_quantiles : bool
         Append the :data:`NEAR_QUANTILES` of the nearest annulus' opponent colour (see the
         module docstring).
+    frame : bool
+        Append the median opponent colour of the square frame between the 1.4× box and the
+        box :data:`FRAME_SCALE` times larger (see the module docstring).
     """
     img = np.asarray(image)[..., :3]
     h, w = img.shape[:2]
@@ -135,6 +146,7 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
     out = np.zeros((len(boxes), N_REGIONS, 3))
     near = np.zeros((len(boxes), 3))  # the nearest annulus' median (opponent), when asked
     quart = np.zeros((len(boxes), len(NEAR_QUANTILES), 3))  # and its quantiles, when asked
+    framed = np.zeros((len(boxes), 3))  # the frame's median (opponent), when asked
     for i, box in enumerate(boxes):
         big = enlarge(box, BOX_SCALE)
         x0, x1 = _edges(big.x0, big.x1)
@@ -142,6 +154,8 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
         crop = img[max(y0, 0):max(min(y1, h), 0), max(x0, 0):max(min(x1, w), 0)]
         if crop.size:
             out[i, 0] = crop.reshape(-1, 3).mean(axis=0) / 255.0 - bg
+        if frame:
+            framed[i] = _frame_median(img, big, bg)
         side = 0.5 * (box.width + box.height)
         half, ring = _ring_index(max(int(round(4.0 * side)), 4))
         cx, cy = int(round(box.cx)), int(round(box.cy))
@@ -170,7 +184,29 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
     flat = feats.reshape(len(boxes), N_FEATURES)
     if near_quantiles:
         flat = np.concatenate([flat, quart.reshape(len(boxes), -1)], axis=1)
+    if frame:
+        flat = np.concatenate([flat, framed], axis=1)
     return flat
+
+
+def _frame_median(img: np.ndarray, big: Box, bg: np.ndarray) -> np.ndarray:
+    """Median opponent colour (3,) minus the picture's of the pixels between ``big`` (the
+    1.4× box) and the box :data:`FRAME_SCALE` times larger, inside the picture (0 if none)."""
+    h, w = img.shape[:2]
+    outer = enlarge(big, FRAME_SCALE)
+    x0, x1 = _edges(outer.x0, outer.x1)
+    y0, y1 = _edges(outer.y0, outer.y1)
+    x0c, x1c, y0c, y1c = max(x0, 0), min(x1, w), max(y0, 0), min(y1, h)
+    if x0c >= x1c or y0c >= y1c:
+        return np.zeros(3)
+    ix0, ix1 = _edges(big.x0, big.x1)
+    iy0, iy1 = _edges(big.y0, big.y1)
+    keep = np.ones((y1c - y0c, x1c - x0c), dtype=bool)
+    keep[max(iy0 - y0c, 0):max(iy1 - y0c, 0), max(ix0 - x0c, 0):max(ix1 - x0c, 0)] = False
+    pix = img[y0c:y1c, x0c:x1c][keep].astype(float)
+    if not pix.size:
+        return np.zeros(3)
+    return np.median(pix @ _OPPONENT.T, axis=0) / 255.0 - _OPPONENT @ bg
 
 
 #: RGB to opponent channels (luminance, red–green, yellow–blue).

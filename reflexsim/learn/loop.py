@@ -268,9 +268,16 @@ class Learner:
             self.q = QTable(self.q.pick_hot, self.params.r_cold)
 
     def learn(self, image: np.ndarray, perception: Perception,
-              labels: dict[int, bool]) -> FitReport | None:
-        """Lines 27–33: augment, grow the data set and train if any pick hurt."""
+              labels: dict[int, bool],
+              latencies: dict[int, float] | None = None) -> FitReport | None:
+        """Lines 27–33: augment, grow the data set and train if any pick hurt.
+
+        ``latencies``: per painful pick, when the reflex fired after the contact began, as a
+        fraction of the grasp's duration (what the gripper felt besides "it hurt"); kept with
+        the hot labels (:attr:`~.classifier.TrainingImage.hot_latency`).
+        """
         hot = [perception.markers[i].box for i, pain in labels.items() if pain]
+        hot_lat = [float((latencies or {}).get(i, 1.0)) for i, pain in labels.items() if pain]
         if not hot and not (self.params.keep == "picked" and labels):
             return None
         if self.params.negatives == "picked":
@@ -297,7 +304,8 @@ class Learner:
             self.dataset.append(TrainingImage(
                 img, tuple(b for b, ok in zip(mapped[:len(hot)], inside, strict=False) if ok),
                 tuple(b for b, ok in zip(mapped[len(hot):], inside[len(hot):], strict=True)
-                      if ok), split))
+                      if ok), split,
+                tuple(t for t, ok in zip(hot_lat, inside, strict=False) if ok)))
         if not hot:  # kept for its painless picks; training waits for pain (l. 27)
             return None
         report = self.detector.fit(self.dataset, seed=self.n)
@@ -320,6 +328,16 @@ class Robot:
         objs = [scene.object_at(m.grasp_x, m.grasp_y) for m in markers]
         temps = [o.temp_c if o is not None else scene.spec.ambient_c for o in objs]
         return self.pain.pain(temps)
+
+    def latencies(self, scene: Scene, markers: Sequence[MarkerDetection]) -> list[float | None]:
+        """When each grasp's reflex fired after the contact began, as a fraction of the
+        grasp's duration (``None`` without pain): the same memoised simulations as
+        :meth:`pick_all`, what the gripper feels of a painful grasp besides its label."""
+        objs = [scene.object_at(m.grasp_x, m.grasp_y) for m in markers]
+        temps = [o.temp_c if o is not None else scene.spec.ambient_c for o in objs]
+        start = self.pain.board.scenario.contact_s
+        return [None if r.fired_s is None else (r.fired_s - start) / self.pain.grasp_s
+                for r in self.pain.picks(temps)]
 
     def would_hurt(self, scene: Scene, markers: Sequence[MarkerDetection]) -> list[bool]:
         """The ground truth for evaluation: whether a grasp of each marker's object would hurt.
@@ -424,9 +442,11 @@ def run_learning(seed: int, params: LoopParams | None = None, *,
         picked = [i for i in range(len(a)) if a[i] == 1]
         outcomes = robot.pick_all(scene, [seen.markers[i] for i in picked])
         labels = dict(zip(picked, outcomes, strict=True))
+        felt = robot.latencies(scene, [seen.markers[i] for i in picked])
+        lat = {i: t for i, t in zip(picked, felt, strict=True) if t is not None}
         for i in picked:
             learner.feel(labels[i])
-        report = learner.learn(scene.image, seen, labels)
+        report = learner.learn(scene.image, seen, labels, lat)
         if report is not None:
             snapshots.append((learner.n, detector.state()))
             if example is None:
