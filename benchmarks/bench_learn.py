@@ -242,6 +242,7 @@ ABLATION: dict[str, dict] = {
     "frame_only_wd_1e-2": {"frame": True, "rings": 0, "box": False, "weight_decay": 1e-2},
     "frame_only_dose_4": {"frame": True, "rings": 0, "box": False, "latency_levels": 4,
                           "latency_model": "dose"},
+    "frame_only_restd": {"frame": True, "rings": 0, "box": False, "restandardise": True},
     "frame_only_dose_8": {"frame": True, "rings": 0, "box": False, "latency_levels": 8,
                           "latency_model": "dose"},
 }

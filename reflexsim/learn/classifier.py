@@ -222,6 +222,9 @@ class ThinParams:
     frame: bool = flag(False, doc="add the median colour of the square frame just outside "
                                   "the 1.4× box (:mod:`.features`): the surface the object "
                                   "stands on, at the object's own scale")
+    restandardise: bool = flag(False, doc="standardise the features with every training's "
+                                          "data (the weights mapped so that the model's "
+                                          "function is unchanged), not only the first's")
     latency_levels: int = param(0, "levels", 0, 32, integer=True,
                                 doc="0 (off): one label per grasp (hurt or not). J > 0: each "
                                     "grasp also labels the J - 1 shorter grasps of j/J of its "
@@ -240,6 +243,9 @@ class ThinParams:
         if self.rings == 0 and not self.box and not self.frame:
             raise ParameterError("rings", self.rings, "leaves no feature: keep the box "
                                  "(box = true) or add the frame (frame = true)")
+        if self.interactions and self.restandardise:
+            raise ParameterError("restandardise", self.restandardise, "cannot be combined "
+                                 "with interactions (their products do not map linearly)")
         if self.interactions and 3 * (1 + self.rings) < INTERACTION_COLUMNS:
             raise ParameterError("rings", self.rings, "must be at least 2 annuli with "
                                  "interactions (their products are of the box and two annuli)")
@@ -343,13 +349,16 @@ class ThinDetector:
         live = {id(t) for t in dataset}
         self._cache = {k: v for k, v in self._cache.items() if k in live}
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(seed), 0xF17]))
-        if not self._trained and train:
+        if train and (not self._trained or self.params.restandardise):
             # Feature scales from the first training's data (then fixed, so later trainings
-            # continue from weights that mean the same thing).
+            # continue from weights that mean the same thing); with ``restandardise`` from
+            # every training's, the weights mapped so that the model's function is unchanged.
             xt = np.concatenate([c.x for c in train])[:, :self._cols.size]
             if xt.shape[0] > 1:
-                self._mu = xt.mean(axis=0)
-                self._sd = np.maximum(xt.std(axis=0), SD_FLOOR)
+                mu, sd = xt.mean(axis=0), np.maximum(xt.std(axis=0), SD_FLOOR)
+                if self._trained:
+                    self._rescale(mu, sd)
+                self._mu, self._sd = mu, sd
         n_x = self._cols.size + self._n_level_cols()
         xv = np.concatenate([c.x for c in val]) if val else np.zeros((0, n_x))
         yv = np.concatenate([c.y for c in val]) if val else np.zeros(0)
@@ -526,6 +535,15 @@ class ThinDetector:
         c = _Cached(t, x, y)
         self._cache[id(t)] = c
         return c
+
+    def _rescale(self, mu: np.ndarray, sd: np.ndarray) -> None:
+        """Map the first layer onto the standardisation ``(mu, sd)`` keeping the function:
+        ``z' w' + b' = z w + b`` for every input (the level columns are not standardised)."""
+        n = self._cols.size
+        old = (mu - self._mu) / self._sd
+        self._w.b1 = self._w.b1 + old @ self._w.w1[:n]
+        self._w.w1 = self._w.w1.copy()
+        self._w.w1[:n] *= (sd / self._sd)[:, None]
 
     def _n_level_cols(self) -> int:
         """Input columns of the latency levels: J - 1 indicators ("free"), one ("dose")."""

@@ -33,6 +33,17 @@ a scene contains (no plate sizes, colours or light positions):
   are; which quartile matters, and with what sign, is the classifier's to learn. Six more
   columns (:func:`feature_names`).
 
+- **The frame: what the object stands on, at its own scale** (``frame=True``). The median
+  opponent colour of the surface just outside the 1.4× box (which holds the object itself):
+  :data:`FRAME_ANGLES` directions from the grasp point, equally weighted, each sampled at
+  :data:`FRAME_STEPS` times the distance to the box's edge in that direction (all within
+  one √2 step of the pyramid, :data:`FRAME_SCALE`). The median over directions is the colour
+  of the majority of the object's immediate surroundings: across a straight edge, the
+  colour on the grasp point's side, whatever the edge's orientation (a square annulus would
+  over-weight its corners on a diagonal edge). The inductive bias is the one stated above,
+  taken at its nearest scale: an object is as hot as the surface under it, and the surface
+  under it is hidden by the object, so it is read just outside it, robustly.
+
 Speed: a candidate's annuli are one ``bincount`` each channel over its window, sampled every
 :data:`RING_STRIDE` pixels (the annuli cover hundreds of pixels, so their means change by far
 less than the camera noise); the picture's median is taken on the same lattice.
@@ -49,7 +60,8 @@ import numpy as np
 from .detect import Box, enlarge
 
 __all__ = ["BOX_SCALE", "PYRAMID_STEPS", "RING_RADII", "N_REGIONS", "N_FEATURES", "RING_STRIDE",
-           "NEAR_QUANTILES", "FRAME_SCALE", "candidate_features", "scene_colour",
+           "NEAR_QUANTILES", "FRAME_SCALE", "FRAME_ANGLES", "FRAME_STEPS",
+           "candidate_features", "scene_colour",
            "feature_names"]
 
 #: The paper's enlargement of the green marker box (Sec. IV-A).
@@ -67,7 +79,7 @@ N_FEATURES = 3 * N_REGIONS
 RING_STRIDE = 2
 #: Quantiles of the nearest annulus' opponent colour added by ``near_quantiles``: the quartiles.
 NEAR_QUANTILES = (0.25, 0.75)
-#: Outer edge of the ``frame`` region over the 1.4× box's: one √2 step of the pyramid.
+#: Farthest reach of the ``frame`` samples over the 1.4× box's edge: one √2 pyramid step.
 FRAME_SCALE = math.sqrt(2.0)
 
 
@@ -137,8 +149,8 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
         Append the :data:`NEAR_QUANTILES` of the nearest annulus' opponent colour (see the
         module docstring).
     frame : bool
-        Append the median opponent colour of the square frame between the 1.4× box and the
-        box :data:`FRAME_SCALE` times larger (see the module docstring).
+        Append the median opponent colour of the frame just outside the 1.4× box (see the
+        module docstring).
     """
     img = np.asarray(image)[..., :3]
     h, w = img.shape[:2]
@@ -190,23 +202,31 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
 
 
 def _frame_median(img: np.ndarray, big: Box, bg: np.ndarray) -> np.ndarray:
-    """Median opponent colour (3,) minus the picture's of the pixels between ``big`` (the
-    1.4× box) and the box :data:`FRAME_SCALE` times larger, inside the picture (0 if none)."""
+    """Median opponent colour (3,) minus the picture's, over the frame just outside ``big``
+    (the 1.4× box): :data:`FRAME_ANGLES` directions from the grasp point, in each the pixels
+    at :data:`FRAME_STEPS` beyond the box's edge in that direction (0 if all are outside the
+    picture). Equal weight per direction, so a straight edge through the frame leaves the
+    majority on the grasp point's side whatever its orientation."""
     h, w = img.shape[:2]
-    outer = enlarge(big, FRAME_SCALE)
-    x0, x1 = _edges(outer.x0, outer.x1)
-    y0, y1 = _edges(outer.y0, outer.y1)
-    x0c, x1c, y0c, y1c = max(x0, 0), min(x1, w), max(y0, 0), min(y1, h)
-    if x0c >= x1c or y0c >= y1c:
+    cos, sin = _FRAME_DIRS
+    half_w, half_h = 0.5 * big.width, 0.5 * big.height
+    edge = 1.0 / np.maximum(np.abs(cos) / half_w, np.abs(sin) / half_h)  # box edge per angle
+    r = edge[None, :] * np.asarray(FRAME_STEPS)[:, None]
+    px = np.rint(big.cx + r * cos).astype(np.intp).ravel()
+    py = np.rint(big.cy + r * sin).astype(np.intp).ravel()
+    ok = (px >= 0) & (px < w) & (py >= 0) & (py < h)
+    if not ok.any():
         return np.zeros(3)
-    ix0, ix1 = _edges(big.x0, big.x1)
-    iy0, iy1 = _edges(big.y0, big.y1)
-    keep = np.ones((y1c - y0c, x1c - x0c), dtype=bool)
-    keep[max(iy0 - y0c, 0):max(iy1 - y0c, 0), max(ix0 - x0c, 0):max(ix1 - x0c, 0)] = False
-    pix = img[y0c:y1c, x0c:x1c][keep].astype(float)
-    if not pix.size:
-        return np.zeros(3)
+    pix = img[py[ok], px[ok]].astype(float)
     return np.median(pix @ _OPPONENT.T, axis=0) / 255.0 - _OPPONENT @ bg
+
+
+#: Directions of the frame's samples, and their distances from the grasp point as multiples
+#: of the distance to the 1.4× box's edge in that direction (between 1 and FRAME_SCALE).
+FRAME_ANGLES = 72
+FRAME_STEPS = (1.05, 1.2, 1.35)
+_FRAME_DIRS = (np.cos(2 * np.pi * (np.arange(FRAME_ANGLES) + 0.5) / FRAME_ANGLES),
+               np.sin(2 * np.pi * (np.arange(FRAME_ANGLES) + 0.5) / FRAME_ANGLES))
 
 
 #: RGB to opponent channels (luminance, red–green, yellow–blue).

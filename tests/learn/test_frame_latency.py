@@ -26,34 +26,39 @@ from .conftest import SENSOR, assert_gradient_matches_differences, labelled
 FRAME = slice(N_FEATURES, N_FEATURES + 3)
 OPP = np.array([[1 / 3, 1 / 3, 1 / 3], [1.0, -1.0, 0.0], [0.5, 0.5, -1.0]])
 #: A straight edge this many pixels (or more) from the grasp point leaves the frame's far side
-#: a clear minority: the frame is symmetric about the grasp point, so the near side holds at
-#: least two more columns of it (its top and bottom strips are ~0.3 marker sides high).
+#: a clear minority: the frame's samples are symmetric about the grasp point (opposite
+#: directions, equal distances), so the near side holds each far sample's mirror image and
+#: the samples between the edge and its mirror line (several directions at 2 px).
 EDGE_MIN_PX = 2
 
 
-def _edge_image(width, height, edge_x, inside, outside):
+def _edge_image(width, height, cx, cy, angle, dist, inside, outside):
+    """``inside`` colour where ``(x - cx, y - cy)`` projects on the direction ``angle`` to
+    less than ``dist`` px, ``outside`` elsewhere: a straight edge ``dist`` px from (cx, cy)."""
+    yy, xx = np.mgrid[0:height, 0:width]
+    n = (xx - cx) * np.cos(angle) + (yy - cy) * np.sin(angle)
     img = np.empty((height, width, 3), dtype=np.uint8)
     img[:] = outside
-    img[:, :edge_x] = inside
+    img[n < dist] = inside
     return img
 
 
-@settings(max_examples=30, deadline=None)
-@given(side=st.integers(12, 20), frac=st.floats(0.0, 1.0), sign=st.sampled_from([-1, 1]),
+@settings(max_examples=40, deadline=None)
+@given(side=st.integers(12, 20), frac=st.floats(0.0, 1.0), angle=st.floats(0.0, 2 * np.pi),
        inside=st.tuples(*[st.integers(0, 255)] * 3), outside=st.tuples(*[st.integers(0, 255)] * 3))
-def test_frame_median_is_the_colour_on_the_grasp_points_side(side, frac, sign, inside, outside):
-    """In a noiseless picture cut by a straight edge anywhere through the frame (from
-    EDGE_MIN_PX of the grasp point to the frame's outer edge), the frame's median is exactly
-    the colour on the grasp point's side; the other columns are unchanged."""
-    cx, cy = 120, 60
-    reach = 0.5 * BOX_SCALE * FRAME_SCALE * side
-    edge_x = cx + sign * int(round(EDGE_MIN_PX + frac * (reach - EDGE_MIN_PX)))
-    img = _edge_image(400, 120, edge_x, inside, outside)
+def test_frame_median_is_the_colour_on_the_grasp_points_side(side, frac, angle, inside,
+                                                             outside):
+    """In a noiseless picture cut by a straight edge of any orientation anywhere from
+    EDGE_MIN_PX of the grasp point to the frame's reach, the frame's median is exactly the
+    colour on the grasp point's side; the other columns are unchanged."""
+    cx, cy = 120.0, 60.0
+    reach = 0.5 * BOX_SCALE * FRAME_SCALE * side * np.sqrt(2.0)
+    dist = EDGE_MIN_PX + frac * (reach - EDGE_MIN_PX)
+    img = _edge_image(400, 120, cx, cy, angle, dist, inside, outside)
     box = Box(cx - side / 2, cy - side / 2, cx + side / 2, cy + side / 2)
     x = candidate_features(img, [box], frame=True)[0]
     bg = np.median(img[::2, ::2].reshape(-1, 3), axis=0) / 255.0
-    under = np.asarray(inside if sign > 0 else outside) / 255.0
-    np.testing.assert_allclose(x[FRAME], OPP @ (under - bg), atol=1e-12)
+    np.testing.assert_allclose(x[FRAME], OPP @ (np.asarray(inside) / 255.0 - bg), atol=1e-12)
     np.testing.assert_array_equal(x[:N_FEATURES], candidate_features(img, [box])[0])
 
 
@@ -175,3 +180,24 @@ def test_the_loop_stores_the_latencies_with_the_hot_labels(monkeypatch):
     for t in seen:
         assert len(t.hot_latency) == len(t.hot)
         assert all(0.0 < f <= 1.0 for f in t.hot_latency)
+
+
+def test_restandardising_keeps_the_function():
+    """Mapping the weights onto new feature scales leaves every probability as it was (to
+    rounding), and a second training with ``restandardise`` takes the new data's scales."""
+    data = [labelled(generate_scene(k), "train" if k < 3 else "val") for k in range(4)]
+    det = ThinDetector(ThinParams(frame=True, restandardise=True, epochs=20), seed=2)
+    det.fit(data, seed=0)
+    img = generate_scene(61).image
+    boxes = [m.box for m in detect_markers(img)]
+    before = det.probabilities(img, boxes)
+    rng = np.random.default_rng(0)
+    mu = det._mu + rng.normal(0.0, 0.1, det._mu.size)
+    sd = det._sd * rng.uniform(0.5, 2.0, det._sd.size)
+    det._rescale(mu, sd)
+    det._mu, det._sd = mu, sd
+    np.testing.assert_allclose(det.probabilities(img, boxes), before, rtol=1e-9, atol=1e-12)
+    more = data + [labelled(generate_scene(k), "train") for k in range(10, 14)]
+    det.fit(more, seed=1)
+    xt = np.concatenate([det._features(t).x for t in more if t.split == "train"])
+    np.testing.assert_allclose(det._mu, xt.mean(axis=0), rtol=1e-12, atol=1e-15)
