@@ -42,6 +42,82 @@ each against the default in the same run: how the features and the training were
 ``python benchmarks/bench_learn.py --diagnose [VARIANT ...]`` prints the replay per seed of
 seeds 0-9 (every wrong object with its distance from the boundary, P(hot), whether it stood
 on a plate and whether that plate was switched on).
+
+NEW_ABLATION_PLACEHOLDER
+
+Earlier measurements, of the scale-pyramid detector (the 1.4× box and four annuli of mean
+colours, the default until the frame replaced it), kept for the record (``--ablation`` with
+these variants reproduces them, the frame's keys set to the old defaults,
+:data:`PYRAMID`):
+
+Settings for a block pasted across a plate's rim (the heatmap's weak band, see
+:func:`~.evaluate.rim_profile`), both off by default. A linear model over *mean* colours adds
+"the surroundings are a plate" and "they are red"; at a rim both are diluted by the enamel, so
+the belief falls several pixels inside the rim. ``near_median`` describes the nearest annulus
+by its median colour (:mod:`.features`); ``context_jitter`` moves each training candidate's
+regions by up to that many marker sides (uniform in x and y, seeded, training images only;
+the label stays the board's), so training crops also straddle their context. Measured on
+seeds 0-9 (30 configurations, default board; ``python benchmarks/bench_learn.py --ablation``;
+seeds reaching 14/15 in the latter half, heatmap IoU >= 0.7 with off < on, mean raw belief
+well inside / within 12 px inside / within 12 px outside the rims of plates that hurt, seeds
+with the learned boundary within 1 K):
+
+==========================  ======  =======  ==================  ========
+setting                     latter  heatmap  belief in/rim/out   1 K
+==========================  ======  =======  ==================  ========
+default                     6/10    1/10     0.97 / 0.48 / 0.20  1/10
+near_median                 4/10    3/10     1.00 / 0.42 / 0.13  2/10
+context_jitter = 0.5        3/10    0/10     1.00 / 0.67 / 0.36  4/10
+weight_decay = 1e-2         5/10    0/10     0.98 / 0.52 / 0.19  3/10
+weight_decay = 1e-1         2/10    2/10     0.93 / 0.53 / 0.25  4/10
+pos_weight = 2              2/10    0/10     0.98 / 0.46 / 0.22  4/10
+==========================  ======  =======  ==================  ========
+
+The median sharpens the step (less belief outside the rim, more heatmaps pass) but moves it
+no nearer the rim: on a curved rim most of an annulus around a point just inside lies
+outside the plate. The jitter raises the rim band's belief but as much the band outside it:
+it teaches that a straddling crop is ambiguous either way, which blurs the step rather than
+moving it. Stronger weight decay softens the weights without moving the step and costs
+perfect latter halves (a cold object needs P below the 0.25 report threshold); weighing hot
+labels twice moves the learned boundary below the board's on 9 of 10 seeds, so cold objects
+just below it are believed hot. None meets
+a goal or beats the default on the latter half, where the goals are counted, so the
+defaults stay. The differences between settings are of the size of the seed-to-seed
+spread: indications, not proofs.
+
+Three more directions, all off by default, measured the same way (same columns; the
+default's row above is the same run's):
+
+==============================  ======  =======  ==================  ========
+setting                         latter  heatmap  belief in/rim/out   1 K
+==============================  ======  =======  ==================  ========
+near_quantiles                  5/10    0/10     0.91 / 0.33 / 0.25  5/10
+interactions                    4/10    0/10     0.86 / 0.44 / 0.20  2/10
+interactions, near_quantiles    5/10    0/10     0.83 / 0.37 / 0.19  2/10
+hidden = 8                      1/10    1/10     0.94 / 0.51 / 0.29  4/10
+hidden = 8, near_quantiles      4/10    0/10     0.93 / 0.58 / 0.34  3/10
+rings = 1                       5/10    0/10     0.96 / 0.70 / 0.36  5/10
+rings = 2                       3/10    1/10     0.96 / 0.69 / 0.40  4/10
+rings = 3                       4/10    0/10     0.97 / 0.72 / 0.40  5/10
+rings = 2, near_quantiles       6/10    0/10     0.93 / 0.72 / 0.58  3/10
+==============================  ======  =======  ==================  ========
+
+- ``near_quantiles`` (the quartiles of the nearest annulus beside its mean: the surround
+  split into what part of it is like, :mod:`.features`) puts the learned boundary within
+  1 K on five seeds, but the rim band's belief falls: a quartile on the plate's side is
+  also on the plate's side just *outside* the rim.
+- A nonlinear model, so that "on a plate" and "red" need not add: ``interactions``
+  (logistic regression also over the 45 pairwise products of the box's and the two nearest
+  annuli's standardised features) or a one-hidden-layer network (``hidden``, tanh). Both
+  fit the few labelled scenes of a run more closely and generalise worse: fewer perfect
+  latter halves, and the 8-unit network agrees with the board on as few as 75 % of
+  held-out grasps on one seed.
+- Fewer annuli (``rings``: the model uses only the nearest, what the object stands in)
+  raise the rim band's belief from 0.48 to about 0.7, but as much the band just outside
+  it: the step moves no nearer the rim, it widens.
+
+None reaches a goal or beats the default's 6/10 perfect latter halves (``rings = 2,
+near_quantiles`` ties it, with one heatmap fewer), so the defaults stay.
 """
 
 from __future__ import annotations
@@ -242,6 +318,13 @@ ABLATION: dict[str, dict] = {
     "frame_only_wd_1e-2": {"frame": True, "rings": 0, "box": False, "weight_decay": 1e-2},
     "frame_only_dose_4": {"frame": True, "rings": 0, "box": False, "latency_levels": 4,
                           "latency_model": "dose"},
+    "frame_only_dose_4_wd_0": {"frame": True, "rings": 0, "box": False, "latency_levels": 4,
+                               "latency_model": "dose", "weight_decay": 0.0},
+    "frame_only_dose_4_wd_1e-4": {"frame": True, "rings": 0, "box": False, "latency_levels": 4,
+                                  "latency_model": "dose", "weight_decay": 1e-4},
+    "frame_only_dose_4_wd_0_restd": {"frame": True, "rings": 0, "box": False,
+                                     "latency_levels": 4, "latency_model": "dose",
+                                     "weight_decay": 0.0, "restandardise": True},
     "frame_only_restd": {"frame": True, "rings": 0, "box": False, "restandardise": True},
     "frame_only_dose_8": {"frame": True, "rings": 0, "box": False, "latency_levels": 8,
                           "latency_model": "dose"},

@@ -16,73 +16,18 @@ Like YOLO it reports only detections at or above a confidence threshold, and not
 before its first training, so the learning loop's ``p = 0`` rule applies unchanged.
 
 Settings for a block pasted across a plate's rim (the heatmap's weak band, see
-:func:`~.evaluate.rim_profile`), both off by default. A linear model over *mean* colours adds
-"the surroundings are a plate" and "they are red"; at a rim both are diluted by the enamel, so
-the belief falls several pixels inside the rim. ``near_median`` describes the nearest annulus
-by its median colour (:mod:`.features`); ``context_jitter`` moves each training candidate's
-regions by up to that many marker sides (uniform in x and y, seeded, training images only;
-the label stays the board's), so training crops also straddle their context. Measured on
-seeds 0-9 (30 configurations, default board; ``python benchmarks/bench_learn.py --ablation``;
-seeds reaching 14/15 in the latter half, heatmap IoU >= 0.7 with off < on, mean raw belief
-well inside / within 12 px inside / within 12 px outside the rims of plates that hurt, seeds
-with the learned boundary within 1 K):
-
-==========================  ======  =======  ==================  ========
-setting                     latter  heatmap  belief in/rim/out   1 K
-==========================  ======  =======  ==================  ========
-default                     6/10    1/10     0.97 / 0.48 / 0.20  1/10
-near_median                 4/10    3/10     1.00 / 0.42 / 0.13  2/10
-context_jitter = 0.5        3/10    0/10     1.00 / 0.67 / 0.36  4/10
-weight_decay = 1e-2         5/10    0/10     0.98 / 0.52 / 0.19  3/10
-weight_decay = 1e-1         2/10    2/10     0.93 / 0.53 / 0.25  4/10
-pos_weight = 2              2/10    0/10     0.98 / 0.46 / 0.22  4/10
-==========================  ======  =======  ==================  ========
-
-The median sharpens the step (less belief outside the rim, more heatmaps pass) but moves it
-no nearer the rim: on a curved rim most of an annulus around a point just inside lies
-outside the plate. The jitter raises the rim band's belief but as much the band outside it:
-it teaches that a straddling crop is ambiguous either way, which blurs the step rather than
-moving it. Stronger weight decay softens the weights without moving the step and costs
-perfect latter halves (a cold object needs P below the 0.25 report threshold); weighing hot
-labels twice moves the learned boundary below the board's on 9 of 10 seeds, so cold objects
-just below it are believed hot. None meets
-a goal or beats the default on the latter half, where the goals are counted, so the
-defaults stay. The differences between settings are of the size of the seed-to-seed
-spread: indications, not proofs.
-
-Three more directions, all off by default, measured the same way (same columns; the
-default's row above is the same run's):
-
-==============================  ======  =======  ==================  ========
-setting                         latter  heatmap  belief in/rim/out   1 K
-==============================  ======  =======  ==================  ========
-near_quantiles                  5/10    0/10     0.91 / 0.33 / 0.25  5/10
-interactions                    4/10    0/10     0.86 / 0.44 / 0.20  2/10
-interactions, near_quantiles    5/10    0/10     0.83 / 0.37 / 0.19  2/10
-hidden = 8                      1/10    1/10     0.94 / 0.51 / 0.29  4/10
-hidden = 8, near_quantiles      4/10    0/10     0.93 / 0.58 / 0.34  3/10
-rings = 1                       5/10    0/10     0.96 / 0.70 / 0.36  5/10
-rings = 2                       3/10    1/10     0.96 / 0.69 / 0.40  4/10
-rings = 3                       4/10    0/10     0.97 / 0.72 / 0.40  5/10
-rings = 2, near_quantiles       6/10    0/10     0.93 / 0.72 / 0.58  3/10
-==============================  ======  =======  ==================  ========
-
-- ``near_quantiles`` (the quartiles of the nearest annulus beside its mean: the surround
-  split into what part of it is like, :mod:`.features`) puts the learned boundary within
-  1 K on five seeds, but the rim band's belief falls: a quartile on the plate's side is
-  also on the plate's side just *outside* the rim.
-- A nonlinear model, so that "on a plate" and "red" need not add: ``interactions``
-  (logistic regression also over the 45 pairwise products of the box's and the two nearest
-  annuli's standardised features) or a one-hidden-layer network (``hidden``, tanh). Both
-  fit the few labelled scenes of a run more closely and generalise worse: fewer perfect
-  latter halves, and the 8-unit network agrees with the board on as few as 75 % of
-  held-out grasps on one seed.
-- Fewer annuli (``rings``: the model uses only the nearest, what the object stands in)
-  raise the rim band's belief from 0.48 to about 0.7, but as much the band just outside
-  it: the step moves no nearer the rim, it widens.
-
-None reaches a goal or beats the default's 6/10 perfect latter halves (``rings = 2,
-near_quantiles`` ties it, with one heatmap fewer), so the defaults stay.
+:func:`~.evaluate.rim_profile`) and for the learned boundary (:mod:`.features` describes the
+regions): ``near_median``, ``near_quantiles``, ``context_jitter``, ``rings``,
+``interactions``, ``hidden``, ``weight_decay``, ``pos_weight``, ``box`` and ``frame`` change
+what the model sees or how it is fitted; ``latency_levels`` (with ``latency_model``) lets
+each painful grasp say *how soon* it hurt, as the reflex's time after the contact began
+(:attr:`TrainingImage.hot_latency`, a fraction of the grasp): every grasp also labels the
+grasps of j/J of its duration (hurt iff the reflex had fired by then), one cumulative-logit
+model with shared weights; with ``latency_model = "dose"`` the levels' biases are linear in
+the inverse of the level's duration (a grasp hurts once contact time times excess heat
+reaches a dose), two parameters in all, so the many hot grasps far above the boundary help
+place the full grasp's threshold. The measured effect of every setting on seeds 0-9 (and
+why the defaults are what they are) is in ``benchmarks/bench_learn.py``.
 """
 
 from __future__ import annotations
@@ -105,7 +50,7 @@ from .features import BOX_SCALE, PYRAMID_STEPS, candidate_features, feature_name
 
 __all__ = ["HotDetection", "TrainingImage", "FitReport", "HotDetector", "ThinParams",
            "ThinDetector", "CONF_THRESHOLD", "MODEL_FORMAT", "MODEL_MAX_BYTES",
-           "INTERACTION_COLUMNS"]
+           "INTERACTION_COLUMNS", "LEGACY_PARAMS"]
 
 #: Detections below this confidence are not reported (YOLOv5 ``detect.py`` default conf-thres).
 CONF_THRESHOLD = 0.25
@@ -116,6 +61,10 @@ MODEL_MAX_BYTES = 16 << 20
 #: Least feature standard deviation used to standardise (a feature constant over the first
 #: training's data keeps its raw scale).
 SD_FLOOR = 1e-3
+#: Settings a model file written before they existed was made with (read when missing).
+LEGACY_PARAMS: dict[str, Any] = {"box": True, "frame": False, "restandardise": False,
+                                 "latency_levels": 0, "latency_model": "free", "rings": 4,
+                                 "weight_decay": 1e-3}
 #: Features whose pairwise products ``interactions`` adds: the first nine, the 1.4× box's and
 #: the two nearest annuli' (what the object stands in), 45 products with the squares.
 INTERACTION_COLUMNS = 9
@@ -141,8 +90,8 @@ class TrainingImage:
     hot: tuple[Box, ...]
     cold: tuple[Box, ...]
     split: str  # "train" or "val"
-    #: Per hot box (same order; may be empty: then every hot box counts as 1): when its
-    #: grasp's reflex fired after the contact began, as a fraction of the grasp's duration.
+    #: Per hot box (same order; may be empty: not known): when its grasp's reflex fired
+    #: after the contact began, as a fraction of the grasp's duration.
     hot_latency: tuple[float, ...] = ()
 
 
@@ -192,7 +141,10 @@ class ThinParams:
     learning_rate: float = param(0.1, "1", 0.0, 1.0, lo_open=True,
                                  doc="Adam step size: 0.1 lets the first training (10 images, "
                                      "one batch per epoch, 100 steps) reach confident weights")
-    weight_decay: float = param(1e-3, "1", 0.0, 1.0, doc="L2 penalty on the weights")
+    weight_decay: float = param(0.0, "1", 0.0, 1.0,
+                                doc="L2 penalty on the weights (0 by default: with the frame's "
+                                    "few features a sharp step between the labels serves the "
+                                    "loop's two thresholds, 0.25 and 1/3, best; 1e-3 before)")
     init_scale: float = param(0.1, "1", 0.0, 10.0, doc="standard deviation of the initial weights")
     pos_weight: float = param(1.0, "1", 0.0, 100.0, lo_open=True,
                               doc="weight of a hot label in the loss (as YOLOv5's cls_pw and "
@@ -207,9 +159,10 @@ class ThinParams:
                                       "taken around its grasp point moved by up to this many "
                                       "marker sides in x and y (uniform), so training crops "
                                       "also straddle their context")
-    rings: int = param(PYRAMID_STEPS, "annuli", 0, PYRAMID_STEPS, integer=True,
-                       doc="annuli of the scale pyramid the model uses, nearest first (all "
-                           "by default): fewer keep it to what the object stands in")
+    rings: int = param(0, "annuli", 0, PYRAMID_STEPS, integer=True,
+                       doc="annuli of the scale pyramid the model uses, nearest first (none "
+                           "by default: the frame says what the object stands on; 4, all of "
+                           "them, was the default before the frame)")
     near_quantiles: bool = flag(False, doc="add the quartiles of the nearest annulus' colour "
                                            "to its mean (:mod:`.features`)")
     interactions: bool = flag(False, doc="logistic regression (or the MLP) also over the "
@@ -217,21 +170,26 @@ class ThinParams:
                                          "the box and the two nearest annuli, so that 'on a "
                                          "plate' and 'red' need not add linearly")
 
-    box: bool = flag(True, doc="use the 1.4× box's colour (the paper's context box, mostly "
-                               "the block itself); False keeps the model to its surroundings")
-    frame: bool = flag(False, doc="add the median colour of the square frame just outside "
-                                  "the 1.4× box (:mod:`.features`): the surface the object "
-                                  "stands on, at the object's own scale")
-    restandardise: bool = flag(False, doc="standardise the features with every training's "
-                                          "data (the weights mapped so that the model's "
-                                          "function is unchanged), not only the first's")
-    latency_levels: int = param(0, "levels", 0, 32, integer=True,
-                                doc="0 (off): one label per grasp (hurt or not). J > 0: each "
+    box: bool = flag(False, doc="use the 1.4× box's colour (the paper's context box, mostly "
+                                "the block itself, so its colour varies little and its "
+                                "standardised weight amplifies noise and glare); off by "
+                                "default, on before the frame")
+    frame: bool = flag(True, doc="use the median colour of the frame just outside the 1.4× "
+                                 "box (:mod:`.features`): the surface the object stands on, "
+                                 "at the object's own scale (the default)")
+    restandardise: bool = flag(True, doc="standardise the features with every training's "
+                                         "data (the weights mapped so that the model's "
+                                         "function is unchanged), not only the first's (on "
+                                         "by default: a first training of one labelled "
+                                         "object would fix scales of camera noise)")
+    latency_levels: int = param(4, "levels", 0, 32, integer=True,
+                                doc="0 (off): one label per grasp (hurt or not). J > 1 (4 by "
+                                    "default): each "
                                     "grasp also labels the J - 1 shorter grasps of j/J of its "
                                     "duration (hurt iff the reflex fired by then), with one "
                                     "bias per level and shared weights (a cumulative-logit "
                                     "model); P(hot) is the full duration's")
-    latency_model: str = choice("free", ("free", "dose"),
+    latency_model: str = choice("dose", ("free", "dose"),
                                 doc="the levels' biases: one free bias each, or 'dose': "
                                     "linear in the inverse of the level's duration (a "
                                     "grasp hurts once contact time times the excess "
@@ -446,7 +404,8 @@ class ThinDetector:
             raise ParameterError("model", str(path), "made for other features; retrain it "
                                  "with `reflexsim learn --save`")
         try:
-            det = cls(ThinParams(**meta["params"]), seed=int(meta["seed"]))
+            det = cls(ThinParams(**{**LEGACY_PARAMS, **meta["params"]}),
+                      seed=int(meta["seed"]))
             det.load_state((bool(meta["trained"]), arrays))
         except ParameterError as exc:
             raise ParameterError("model", str(path), f"holds bad settings ({exc})") from None
@@ -558,12 +517,16 @@ class ThinDetector:
         indicator columns (level J, the full grasp, has none set); the label of level j is
         whether the grasp would have hurt within j/J of its duration: a hot box whose reflex
         fired at fraction ``f`` of the grasp is hot at the levels ``j/J >= f``; a cold one is
-        cold at every level (a shorter grasp of a painless object is painless too)."""
+        cold at every level (a shorter grasp of a painless object is painless too). An image
+        without latencies (``hot_latency`` empty while it has hot boxes) has only the full
+        grasp's rows."""
         n_lev = self.params.latency_levels
-        lat = np.ones(y.size)
         n_hot = len(t.hot)
-        if len(t.hot_latency) == n_hot:
-            lat[:n_hot] = np.asarray(t.hot_latency, dtype=float)
+        if len(t.hot_latency) != n_hot:  # when the reflex fired is not known: the full grasp
+            return np.concatenate([x, np.zeros((x.shape[0], self._n_level_cols()))],
+                                  axis=1), y
+        lat = np.ones(y.size)
+        lat[:n_hot] = np.asarray(t.hot_latency, dtype=float)
         xs, ys = [], []
         for j in range(1, n_lev + 1):
             if self.params.latency_model == "dose":

@@ -201,3 +201,38 @@ def test_restandardising_keeps_the_function():
     det.fit(more, seed=1)
     xt = np.concatenate([det._features(t).x for t in more if t.split == "train"])
     np.testing.assert_allclose(det._mu, xt.mean(axis=0), rtol=1e-12, atol=1e-15)
+
+
+def test_a_model_file_from_before_the_new_settings_still_loads(tmp_path):
+    """A file whose settings lack the frame, box, restandardise and latency keys (written
+    before they existed) loads with the settings it was made with (LEGACY_PARAMS)."""
+    import json
+
+    from reflexsim.learn.classifier import LEGACY_PARAMS
+
+    data = [labelled(generate_scene(k), "train" if k < 3 else "val") for k in range(4)]
+    det = ThinDetector(ThinParams(**LEGACY_PARAMS, rings=4, epochs=10), seed=3)
+    det.fit(data, seed=0)
+    path = det.save(tmp_path / "new.npz")
+    with np.load(path) as z:
+        meta = json.loads(str(z["meta"]))
+        arrays = {k: z[k] for k in z.files if k != "meta"}
+    for k in LEGACY_PARAMS:
+        del meta["params"][k]
+    old = tmp_path / "old.npz"
+    with old.open("wb") as fh:
+        np.savez(fh, meta=np.array(json.dumps(meta)), **arrays)
+    back = ThinDetector.load(old)
+    img = generate_scene(52).image
+    boxes = [m.box for m in detect_markers(img)]
+    assert np.array_equal(back.probabilities(img, boxes), det.probabilities(img, boxes))
+
+
+def test_an_image_without_latencies_has_only_the_full_grasp():
+    t = labelled(generate_scene(3), "train")
+    assert t.hot and not t.hot_latency
+    det = ThinDetector(ThinParams(latency_levels=4), seed=0)
+    c = det._features(t)
+    assert c.x.shape[0] == len(t.hot) + len(t.cold)
+    assert (c.x[:, det._cols.size:] == 0.0).all()
+    assert c.y.tolist() == [1.0] * len(t.hot) + [0.0] * len(t.cold)
