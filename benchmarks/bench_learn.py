@@ -37,13 +37,48 @@
 
 ``python benchmarks/bench_learn.py --ablation [VARIANT ...]`` (not part of ``run.py``: about
 3 min a variant) prints the same learning figures on seeds 0-9 for other detector settings
-(:data:`ABLATION`: the nearest annulus' median, context jitter, weight decay, class balance),
-each against the default in the same run: how the features and the training were chosen.
+(:data:`ABLATION`: the scale pyramid and its options, the frame, the latency levels, weight
+decay, restandardisation): how the features and the training were chosen.
 ``python benchmarks/bench_learn.py --diagnose [VARIANT ...]`` prints the replay per seed of
 seeds 0-9 (every wrong object with its distance from the boundary, P(hot), whether it stood
 on a plate and whether that plate was switched on).
 
-NEW_ABLATION_PLACEHOLDER
+The detector's defaults (the frame only, latency levels with dose biases, no weight decay,
+restandardised: :class:`~reflexsim.learn.classifier.ThinParams`) were chosen on seeds 0-9
+with ``--ablation`` (30 configurations, default board; seeds reaching 14/15 in the latter
+half, heatmap IoU >= 0.7 with off < on, mean raw belief well inside / within 12 px inside /
+within 12 px outside the rims of plates that hurt, seeds with the learned boundary within
+1 K of the board's):
+
+====================================================  ======  =======  ==================  ====
+setting                                               latter  heatmap  belief in/rim/out   1 K
+====================================================  ======  =======  ==================  ====
+``pyramid`` (the defaults before: box and 4 annuli)   6/10    1/10     0.97 / 0.48 / 0.20  1/10
+``frame_only`` (weight decay 1e-3)                    6/10    4/10     0.99 / 0.60 / 0.11  3/10
+``frame_only_dose_4``                                 7/10    4/10     0.99 / 0.65 / 0.12  6/10
+``frame_only_dose_4_wd_1e-4``                         8/10    3/10     1.00 / 0.69 / 0.14  6/10
+``frame_only_dose_4_wd_0``                            8/10    2/10     1.00 / 0.72 / 0.15  5/10
+``default`` (``frame_only_dose_4_wd_0_restd``)        9/10    2/10     1.00 / 0.72 / 0.17  6/10
+====================================================  ======  =======  ==================  ====
+
+An earlier version of the frame (the square annulus between the 1.4× box and the box √2
+larger, which over-weights its corners on a diagonal rim) measured, with weight decay 1e-3
+unless said: box and frame (``rings = 0``) 6/10, 3/10, 0.99 / 0.55 / 0.13, 6/10; box, the
+nearest annulus and frame 6/10, 2/10, 0.99 / 0.55 / 0.14, 4/10; the frame only 5/10, 4/10,
+0.99 / 0.59 / 0.12, 6/10; with 4 free latency levels 5/10, 4/10; without weight decay 7/10,
+2/10; with 4 and 8 dose levels 7/10, 3/10 and 6/10, 4/10 (1 K: 7/10 both).
+
+What the measurements say: the frame (what the object stands on, read just outside it)
+removes the gross failures of the pyramid (cold plates believed hot because their
+surroundings look like a plate's, red power lights read as glow two annuli away) and brings
+the heatmap from 1 to 4 seeds; the latency levels with dose biases bring the learned
+boundary within 1 K on more seeds; dropping the weight decay and restandardising make the
+step between cold and hot sharp, which the latter half needs (a cold object is assessed
+right only with P below the 0.25 report threshold, a hot one with P at or above 1/3: a
+soft step loses the objects a kelvin or two from the boundary), at the price of heatmap
+seeds (a sharp step in colour also cuts the rim band more sharply). The default is the
+setting that meets the latter-half goal on seeds 0-9; no setting met the heatmap goal.
+The differences between neighbouring rows are of the size of the seed-to-seed spread.
 
 Earlier measurements, of the scale-pyramid detector (the 1.4× box and four annuli of mean
 colours, the default until the frame replaced it), kept for the record (``--ablation`` with
@@ -131,7 +166,7 @@ from pathlib import Path
 
 import numpy as np
 
-from reflexsim.learn.classifier import ThinDetector, ThinParams
+from reflexsim.learn.classifier import LEGACY_PARAMS, ThinDetector, ThinParams
 from reflexsim.learn.evaluate import (
     IdealDetector,
     agreement,
@@ -285,49 +320,42 @@ def run(quick: bool) -> dict:
     return out
 
 
+#: The scale-pyramid detector's settings (the defaults before the frame).
+PYRAMID: dict = dict(LEGACY_PARAMS)
+#: The frame-only detector with the other settings as they were before it.
+FRAME_ONLY: dict = {**PYRAMID, "rings": 0, "box": False, "frame": True}
+_DOSE_4 = {"latency_levels": 4, "latency_model": "dose"}
 #: Detector settings compared on seeds 0-9 by ``--ablation`` (name: ThinParams keywords).
 ABLATION: dict[str, dict] = {
     "default": {},
-    "near_median": {"near_median": True},
-    "context_jitter_0.5": {"context_jitter": 0.5},
-    "near_median_jitter_0.5": {"near_median": True, "context_jitter": 0.5},
-    "weight_decay_1e-2": {"weight_decay": 1e-2},
-    "weight_decay_1e-1": {"weight_decay": 1e-1},
-    "weight_decay_1e-4": {"weight_decay": 1e-4},
-    "pos_weight_2": {"pos_weight": 2.0},
-    "hidden_8": {"hidden": 8},
-    "near_quantiles": {"near_quantiles": True},
-    "interactions": {"interactions": True},
-    "interactions_near_quantiles": {"interactions": True, "near_quantiles": True},
-    "hidden_8_near_quantiles": {"hidden": 8, "near_quantiles": True},
-    "rings_2": {"rings": 2},
-    "rings_3": {"rings": 3},
-    "rings_2_near_quantiles": {"rings": 2, "near_quantiles": True},
-    "rings_1": {"rings": 1},
-    "latency_4": {"latency_levels": 4},
-    "latency_8": {"latency_levels": 8},
-    "frame": {"frame": True},
-    "frame_rings_0": {"frame": True, "rings": 0},
-    "frame_rings_1": {"frame": True, "rings": 1},
-    "frame_rings_0_latency_4": {"frame": True, "rings": 0, "latency_levels": 4},
-    "frame_rings_1_latency_4": {"frame": True, "rings": 1, "latency_levels": 4},
-    "frame_only": {"frame": True, "rings": 0, "box": False},
-    "frame_only_latency_4": {"frame": True, "rings": 0, "box": False, "latency_levels": 4},
-    "frame_only_wd_1e-4": {"frame": True, "rings": 0, "box": False, "weight_decay": 1e-4},
-    "frame_only_wd_0": {"frame": True, "rings": 0, "box": False, "weight_decay": 0.0},
-    "frame_only_wd_1e-2": {"frame": True, "rings": 0, "box": False, "weight_decay": 1e-2},
-    "frame_only_dose_4": {"frame": True, "rings": 0, "box": False, "latency_levels": 4,
-                          "latency_model": "dose"},
-    "frame_only_dose_4_wd_0": {"frame": True, "rings": 0, "box": False, "latency_levels": 4,
-                               "latency_model": "dose", "weight_decay": 0.0},
-    "frame_only_dose_4_wd_1e-4": {"frame": True, "rings": 0, "box": False, "latency_levels": 4,
-                                  "latency_model": "dose", "weight_decay": 1e-4},
-    "frame_only_dose_4_wd_0_restd": {"frame": True, "rings": 0, "box": False,
-                                     "latency_levels": 4, "latency_model": "dose",
-                                     "weight_decay": 0.0, "restandardise": True},
-    "frame_only_restd": {"frame": True, "rings": 0, "box": False, "restandardise": True},
-    "frame_only_dose_8": {"frame": True, "rings": 0, "box": False, "latency_levels": 8,
-                          "latency_model": "dose"},
+    "pyramid": PYRAMID,
+    "near_median": {**PYRAMID, "near_median": True},
+    "context_jitter_0.5": {**PYRAMID, "context_jitter": 0.5},
+    "near_median_jitter_0.5": {**PYRAMID, "near_median": True, "context_jitter": 0.5},
+    "weight_decay_1e-2": {**PYRAMID, "weight_decay": 1e-2},
+    "weight_decay_1e-1": {**PYRAMID, "weight_decay": 1e-1},
+    "weight_decay_1e-4": {**PYRAMID, "weight_decay": 1e-4},
+    "pos_weight_2": {**PYRAMID, "pos_weight": 2.0},
+    "hidden_8": {**PYRAMID, "hidden": 8},
+    "near_quantiles": {**PYRAMID, "near_quantiles": True},
+    "interactions": {**PYRAMID, "interactions": True},
+    "interactions_near_quantiles": {**PYRAMID, "interactions": True, "near_quantiles": True},
+    "hidden_8_near_quantiles": {**PYRAMID, "hidden": 8, "near_quantiles": True},
+    "rings_2": {**PYRAMID, "rings": 2},
+    "rings_3": {**PYRAMID, "rings": 3},
+    "rings_2_near_quantiles": {**PYRAMID, "rings": 2, "near_quantiles": True},
+    "rings_1": {**PYRAMID, "rings": 1},
+    "box_frame": {**FRAME_ONLY, "box": True},
+    "box_ring1_frame": {**FRAME_ONLY, "box": True, "rings": 1},
+    "frame_only": FRAME_ONLY,
+    "frame_only_levels_4": {**FRAME_ONLY, "latency_levels": 4},
+    "frame_only_wd_0": {**FRAME_ONLY, "weight_decay": 0.0},
+    "frame_only_dose_4": {**FRAME_ONLY, **_DOSE_4},
+    "frame_only_dose_8": {**FRAME_ONLY, **_DOSE_4, "latency_levels": 8},
+    "frame_only_dose_4_wd_1e-4": {**FRAME_ONLY, **_DOSE_4, "weight_decay": 1e-4},
+    "frame_only_dose_4_wd_0": {**FRAME_ONLY, **_DOSE_4, "weight_decay": 0.0},
+    "frame_only_dose_4_wd_0_restd": {**FRAME_ONLY, **_DOSE_4, "weight_decay": 0.0,
+                                     "restandardise": True},
 }
 
 

@@ -11,7 +11,8 @@ pain
     :mod:`reflexsim.vector`); the reflex firing within the contact is the label.
 features, classifier
     The thin numpy hot-object detector behind the :class:`~.classifier.HotDetector` protocol
-    (a scale pyramid of colour contrasts; ``.npz`` model files).
+    (the colour of what an object stands on, or a scale pyramid of colour contrasts; latency
+    levels from when the reflex fired; ``.npz`` model files).
 augment
     Table I data augmentation.
 loop
@@ -25,7 +26,8 @@ evaluate
 seeds
     Many learning runs on any ``concurrent.futures`` executor (Dask included).
 
-The learner (:class:`~.loop.Learner`) only ever sees images, detections and pain labels; the
+The learner (:class:`~.loop.Learner`) only ever sees images, detections and pain labels (with
+when the reflex fired, for a grasp that hurt); the
 ground truth of a scene is read by the pick executor (to know what the gripper touches and how
 hot it is) and by the evaluation metrics, never by the learner.
 """

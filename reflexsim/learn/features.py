@@ -1,8 +1,11 @@
-"""Features of a candidate object for the thin detector: colour contrast over a scale pyramid.
+"""Features of a candidate object for the thin detector: colour contrasts around it.
 
 The inductive bias is general and stated once: *what an object stands in tells whether it is
 hot, at some scale proportional to the object's own apparent size*. Nothing here knows what
-a scene contains (no plate sizes, colours or light positions):
+a scene contains (no plate sizes, colours or light positions). The detector's default model
+(:class:`~.classifier.ThinParams`) uses only the nearest scale, the **frame** below (what the
+object stands on); the scale pyramid of the box and annuli is the earlier default, kept
+selectable (``rings``, ``box``), and both are measured in ``benchmarks/bench_learn.py``:
 
 - **Scales.** Regions are the paper's context box (the marker box enlarged 1.4×, Sec. IV-A)
   and annuli around the grasp point whose radii form a geometric series from the 1.4× box's
@@ -16,7 +19,7 @@ a scene contains (no plate sizes, colours or light positions):
   independent of the camera's colour balance and of what the background happens to be.
   Graded cues stay graded (a mean responds linearly to a colour that grows with
   temperature), so a linear classifier can put its boundary anywhere. The classifier
-  standardises them with scales learned from its first training's data.
+  standardises them with scales learned from its training data.
 - **What the object stands on** (``near_median=True``, off by default). A mean mixes: a block
   whose centre is just inside a plate's rim has a nearest annulus that is part plate, part
   enamel, and its mean looks like a cooler plate or like the enamel. The *median* colour of
@@ -24,7 +27,7 @@ a scene contains (no plate sizes, colours or light positions):
   the object's surroundings, which for a rim that is nearly straight at that scale is the
   surface under the grasp point: a robust statistic, as a median filter keeps an edge sharp.
   Measured on seeds 0-9 (``python benchmarks/bench_learn.py --ablation``) it did not help
-  enough to be the default; the figures are in :mod:`reflexsim.learn.classifier`.
+  enough to be the default; the figures are in ``benchmarks/bench_learn.py``.
 - **How the surround is split** (``near_quantiles=True``, off by default). Beside the mean,
   the lower and upper quartiles (:data:`NEAR_QUANTILES`) of each opponent channel over the
   nearest annulus: a robust description of *what part of* the object's surround is like.

@@ -7,7 +7,9 @@ reward (1) and the optimal actions (2), and draws the applied actions epsilon-gr
 ``epsilon = exp(-gamma n)`` (4), ``n`` the number of trainings so far. Every pick is executed by
 the :class:`Robot`, which simulates the grasp on the reflex board (:mod:`.pain`: one batch of
 the vector engine per configuration, the picked objects' true temperatures, a contact of
-limited duration) and hands back only the pain label; a painful pick sets
+limited duration) and hands back only the pain label, and for a painful grasp when the
+reflex fired (a fraction of the grasp: what the gripper feels besides "it hurt", kept with
+the hot label for the detector's latency levels); a painful pick sets
 ``q_pick,hot = r_pick,hot`` and a painless one ``q_pick,cold = r_pick,cold``. If a pick
 hurt, the image with its labels is augmented 14 times (Table I), split 10:4 into training
 and validation images, appended to the expanding data set, and the detector is trained on all
@@ -317,7 +319,8 @@ class Robot:
     """Executes picks in a scene: the grasp holds whatever block its point lands on.
 
     The robot reads the scene's ground truth the way the physical gripper "reads" the world: to
-    know which object it holds and how hot that object is. It returns only the pain label.
+    know which object it holds and how hot that object is. It returns only the pain label
+    and, for a grasp that hurt, when the reflex fired (:meth:`latencies`).
     """
 
     def __init__(self, pain: PainSensor) -> None:

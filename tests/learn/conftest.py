@@ -4,13 +4,16 @@ from __future__ import annotations
 
 import pytest
 
-from reflexsim.learn.classifier import ThinDetector, ThinParams, TrainingImage
+from reflexsim.learn.classifier import LEGACY_PARAMS, ThinDetector, ThinParams, TrainingImage
 from reflexsim.learn.detect import detect_markers
 from reflexsim.learn.pain import PainSensor
 from reflexsim.learn.scenes import generate_scene
 
 #: The default board's pain sensor (grasp of the default duration).
 SENSOR = PainSensor()
+#: The scale-pyramid detector's settings (the defaults before the frame): for the tests of
+#: the pyramid's options.
+PYRAMID = dict(LEGACY_PARAMS)
 
 
 def labelled(scene, split, sensor=SENSOR):

@@ -19,7 +19,7 @@ from reflexsim.learn.features import (
 from reflexsim.learn.heatmap import first_cutout
 from reflexsim.learn.scenes import SceneSpec, generate_scene, rerender
 
-from .conftest import assert_gradient_matches_differences
+from .conftest import PYRAMID, assert_gradient_matches_differences
 
 RG = [feature_names().index(f"ring{k}_rg") for k in range(1, 3)]
 
@@ -95,7 +95,7 @@ def test_cutout_carries_no_background():
 
 
 def test_pos_weight_gradient_matches_finite_differences():
-    det = ThinDetector(ThinParams(pos_weight=3.0, weight_decay=0.0), seed=2)
+    det = ThinDetector(ThinParams(**{**PYRAMID, "pos_weight": 3.0, "weight_decay": 0.0}), seed=2)
     rng = np.random.default_rng(0)
     x = rng.random((12, N_FEATURES))
     y = (rng.random(12) < 0.3).astype(float)

@@ -92,7 +92,7 @@ def test_frame_names_and_model_round_trip(tmp_path):
 
 def test_a_model_without_features_is_refused():
     with pytest.raises(ParameterError, match="frame"):
-        ThinParams(rings=0, box=False)
+        ThinParams(rings=0, box=False, frame=False)
 
 
 # -- latency levels --------------------------------------------------------------------------
@@ -110,7 +110,7 @@ def test_levels_label_shorter_grasps_by_the_reflex_time(levels):
     fraction f is hot at the levels j/J >= f (always at the full grasp), a cold box never."""
     t, lat = _image_with_latencies()
     assert t.hot and t.cold
-    det = ThinDetector(ThinParams(latency_levels=levels), seed=0)
+    det = ThinDetector(ThinParams(latency_levels=levels, latency_model="free"), seed=0)
     c = det._features(t)
     m = len(t.hot) + len(t.cold)
     n_raw = det._cols.size
@@ -127,18 +127,42 @@ def test_levels_label_shorter_grasps_by_the_reflex_time(levels):
         np.testing.assert_array_equal(c.x[rows, :n_raw], c.x[(levels - 1) * m:, :n_raw])
 
 
-def test_levels_predict_the_full_grasp_and_the_gradient_is_exact():
-    """P(hot) is the full grasp's level (no indicator set); the analytic gradient of the
-    level model matches finite differences, the level weights included."""
+@pytest.mark.parametrize("model", ["free", "dose"])
+def test_levels_predict_the_full_grasp_and_the_gradient_is_exact(model):
+    """P(hot) is the full grasp's level (its level columns are 0); the analytic gradient of
+    the level model matches finite differences, the level weights included."""
     t, _ = _image_with_latencies()
-    det = ThinDetector(ThinParams(latency_levels=3, weight_decay=0.0), seed=1)
+    det = ThinDetector(ThinParams(latency_levels=3, latency_model=model, weight_decay=1e-2),
+                       seed=1)
     det.fit([t, _image_with_latencies("val")[0]], seed=0)
     c = det._features(t)
     m = len(t.hot) + len(t.cold)
     full = c.x[2 * m:, :det._cols.size]
     np.testing.assert_allclose(det.predict_features(full),
                                det.predict_features(c.x[2 * m:]), rtol=0, atol=0)
-    assert_gradient_matches_differences(det, det._w, c.x, c.y, range(det._w.w1.shape[0]))
+    zero = ThinDetector(ThinParams(latency_levels=3, latency_model=model, weight_decay=0.0),
+                        seed=1)  # the L2 term is in the gradient only: compare without it
+    zero._mu, zero._sd = det._mu, det._sd
+    assert_gradient_matches_differences(zero, det._w, c.x, c.y, range(det._w.w1.shape[0]))
+    # the L2 term: decay times the weights, but not on the level columns (they are biases)
+    g_dec = det._loss_grad(det._w, c.x, c.y)[1][0]
+    g_zero = zero._loss_grad(det._w, c.x, c.y)[1][0]
+    n_lev = det._n_level_cols()
+    want = 1e-2 * det._w.w1
+    want[-n_lev:] = 0.0
+    np.testing.assert_allclose(g_dec - g_zero, want, rtol=1e-9, atol=1e-15)
+
+
+def test_dose_levels_have_one_column_linear_in_the_inverse_duration():
+    """With ``latency_model="dose"`` level j of J has the one column 1 - J/j (0 at the full
+    grasp), so the level's bias is b + c (1 - J/j): two parameters for all levels."""
+    t, _ = _image_with_latencies()
+    det = ThinDetector(ThinParams(latency_levels=4, latency_model="dose"), seed=0)
+    c = det._features(t)
+    m = len(t.hot) + len(t.cold)
+    assert c.x.shape == (4 * m, det._cols.size + 1)
+    for j in range(1, 5):
+        assert (c.x[(j - 1) * m:j * m, -1] == 1.0 - 4.0 / j).all()
 
 
 def test_robot_feels_when_the_reflex_fired():
@@ -199,7 +223,8 @@ def test_restandardising_keeps_the_function():
     np.testing.assert_allclose(det.probabilities(img, boxes), before, rtol=1e-9, atol=1e-12)
     more = data + [labelled(generate_scene(k), "train") for k in range(10, 14)]
     det.fit(more, seed=1)
-    xt = np.concatenate([det._features(t).x for t in more if t.split == "train"])
+    xt = np.concatenate([det._features(t).x for t in more if t.split == "train"])[
+        :, :det._cols.size]
     np.testing.assert_allclose(det._mu, xt.mean(axis=0), rtol=1e-12, atol=1e-15)
 
 
@@ -211,13 +236,13 @@ def test_a_model_file_from_before_the_new_settings_still_loads(tmp_path):
     from reflexsim.learn.classifier import LEGACY_PARAMS
 
     data = [labelled(generate_scene(k), "train" if k < 3 else "val") for k in range(4)]
-    det = ThinDetector(ThinParams(**LEGACY_PARAMS, rings=4, epochs=10), seed=3)
+    det = ThinDetector(ThinParams(**{**LEGACY_PARAMS, "epochs": 10}), seed=3)
     det.fit(data, seed=0)
     path = det.save(tmp_path / "new.npz")
     with np.load(path) as z:
         meta = json.loads(str(z["meta"]))
         arrays = {k: z[k] for k in z.files if k != "meta"}
-    for k in LEGACY_PARAMS:
+    for k in ("box", "frame", "restandardise", "latency_levels", "latency_model"):
         del meta["params"][k]
     old = tmp_path / "old.npz"
     with old.open("wb") as fh:

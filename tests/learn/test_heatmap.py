@@ -18,10 +18,13 @@ from reflexsim.learn.scenes import generate_scene
 
 from .conftest import SENSOR
 
-#: IoU floor on one unseen-object scene for the detector trained on 48 labelled scenes
-#: (measured 0.43 on scene 77, 0.46-0.56 on 78-80): the 15x15 grid's 21 px cells blur the
-#: plates' rims, and a block pasted near a rim sees the enamel beyond it.
-MIN_IOU = 0.4
+#: Floor of the median IoU over four unseen-object scenes for the detector trained on 48
+#: labelled scenes (measured 0.34, 0.82, 0.66, 0.75 on scenes 77-80, median 0.70; the
+#: scale-pyramid detector before the frame: 0.43, 0.57, 0.46, 0.49): the 15x15 grid's 21 px
+#: cells blur the plates' rims, and scene 77 has a plate 0.9 K below the board's boundary, so
+#: one scene alone says little.
+MIN_MEDIAN_IOU = 0.6
+HEATMAP_SCENES = (77, 78, 79, 80)
 
 
 def test_cutout_and_paste_make_a_detectable_block():
@@ -47,14 +50,17 @@ def test_cutout_near_border_is_refused():
 
 def test_heatmap_finds_the_plates_that_hurt(trained_detector):
     cut = first_cutout(generate_scene(0).image)
-    scene = generate_scene(77, UNSEEN_SPEC)
-    heat = thought_experiment(trained_detector, scene.image, cut)
-    assert heat.grid.shape == (15, 15) and heat.pixels.shape == (240, 320)
-    assert np.all((heat.grid >= 0) & (heat.grid <= 1))
-    score = score_heatmap(heat, scene, SENSOR)
-    assert score == score_heatmap(heat, scene, [SENSOR(p.temp_c) for p in scene.plates])
-    assert score["off_mean"] < score["on_mean"]
-    assert score["iou"] >= MIN_IOU
+    ious = []
+    for k in HEATMAP_SCENES:
+        scene = generate_scene(k, UNSEEN_SPEC)
+        heat = thought_experiment(trained_detector, scene.image, cut)
+        assert heat.grid.shape == (15, 15) and heat.pixels.shape == (240, 320)
+        assert np.all((heat.grid >= 0) & (heat.grid <= 1))
+        score = score_heatmap(heat, scene, SENSOR)
+        assert score == score_heatmap(heat, scene, [SENSOR(p.temp_c) for p in scene.plates])
+        assert score["off_mean"] < score["on_mean"]
+        ious.append(score["iou"])
+    assert np.median(ious) >= MIN_MEDIAN_IOU
 
 
 class _Constant:

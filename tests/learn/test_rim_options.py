@@ -13,7 +13,7 @@ from reflexsim.learn.features import RING_RADII, candidate_features, feature_nam
 from reflexsim.learn.scenes import generate_scene
 from reflexsim.validation import ParameterError
 
-from .conftest import labelled
+from .conftest import PYRAMID, labelled
 
 NEAR = slice(3, 6)  # the nearest annulus' luminance, red-green and yellow-blue columns
 #: Lattice pixels (stride 2) of the nearest annulus a straight edge this far (px) from the
@@ -65,7 +65,7 @@ def test_near_median_names_and_default_unchanged():
 
 def test_near_median_model_file_round_trip(tmp_path):
     data = [labelled(generate_scene(k), "train" if k < 3 else "val") for k in range(4)]
-    det = ThinDetector(ThinParams(near_median=True, epochs=20), seed=4)
+    det = ThinDetector(ThinParams(**{**PYRAMID, "near_median": True, "epochs": 20}), seed=4)
     det.fit(data, seed=0)
     back = ThinDetector.load(det.save(tmp_path / "m.npz"))
     img = generate_scene(52).image

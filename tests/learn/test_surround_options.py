@@ -18,7 +18,7 @@ from reflexsim.learn.features import (
 )
 from reflexsim.learn.scenes import generate_scene
 
-from .conftest import assert_gradient_matches_differences, labelled
+from .conftest import PYRAMID, assert_gradient_matches_differences, labelled
 
 #: A straight edge at most this far from the grasp point (in inner radii of the nearest
 #: annulus) leaves at least about 40 % of the annulus on either side, well above the 25 % a
@@ -65,8 +65,8 @@ def test_quartile_names_and_shape():
 
 @pytest.mark.parametrize("hidden", [0, 4])
 def test_interaction_gradient_matches_finite_differences(hidden):
-    det = ThinDetector(ThinParams(interactions=True, near_quantiles=True, hidden=hidden,
-                                  weight_decay=0.0), seed=2)
+    det = ThinDetector(ThinParams(**{**PYRAMID, "interactions": True, "near_quantiles": True,
+                                     "hidden": hidden, "weight_decay": 0.0}), seed=2)
     n = len(feature_names(near_quantiles=True))
     rng = np.random.default_rng(1)
     x = rng.random((12, n))
@@ -84,7 +84,8 @@ def test_interaction_gradient_matches_finite_differences(hidden):
 
 def test_options_round_trip_through_a_model_file(tmp_path):
     data = [labelled(generate_scene(k), "train" if k < 3 else "val") for k in range(4)]
-    det = ThinDetector(ThinParams(near_quantiles=True, interactions=True, epochs=20), seed=4)
+    det = ThinDetector(ThinParams(**{**PYRAMID, "near_quantiles": True, "interactions": True,
+                                     "epochs": 20}), seed=4)
     det.fit(data, seed=0)
     back = ThinDetector.load(det.save(tmp_path / "m.npz"))
     img = generate_scene(52).image
@@ -92,14 +93,14 @@ def test_options_round_trip_through_a_model_file(tmp_path):
     assert back.params == det.params
     assert np.array_equal(back.probabilities(img, boxes), det.probabilities(img, boxes))
     # a default detector's file is not read as one with the options
-    plain = ThinDetector(ThinParams(epochs=5), seed=4)
+    plain = ThinDetector(ThinParams(**{**PYRAMID, "epochs": 5}), seed=4)
     plain.fit(data, seed=0)
     assert not ThinDetector.load(plain.save(tmp_path / "p.npz")).params.near_quantiles
 
 
 @pytest.mark.parametrize("rings", [1, 2, 3, 4])
 def test_rings_keep_the_box_and_the_nearest_annuli(rings):
-    det = ThinDetector(ThinParams(rings=rings, near_quantiles=True), seed=0)
+    det = ThinDetector(ThinParams(**{**PYRAMID, "rings": rings, "near_quantiles": True}), seed=0)
     names = feature_names(near_quantiles=True)
     kept = [names[i] for i in det._cols]
     assert kept[:3 * (1 + rings)] == names[:3 * (1 + rings)]
@@ -113,15 +114,15 @@ def test_rings_change_the_prediction_and_bad_rings_name_the_parameter(tmp_path):
     data = [labelled(generate_scene(k), "train" if k < 3 else "val") for k in range(4)]
     img = generate_scene(52).image
     boxes = [m.box for m in detect_markers(img)]
-    det = ThinDetector(ThinParams(rings=2, epochs=20), seed=4)
+    det = ThinDetector(ThinParams(**{**PYRAMID, "rings": 2, "epochs": 20}), seed=4)
     det.fit(data, seed=0)
     back = ThinDetector.load(det.save(tmp_path / "r.npz"))
     assert np.array_equal(back.probabilities(img, boxes), det.probabilities(img, boxes))
-    full = ThinDetector(ThinParams(epochs=20), seed=4)
+    full = ThinDetector(ThinParams(**{**PYRAMID, "epochs": 20}), seed=4)
     full.fit(data, seed=0)
     assert not np.allclose(full.probabilities(img, boxes), det.probabilities(img, boxes))
-    for bad in (0, 5):
+    for bad in (-1, 5):  # (0 is the frame-only default)
         with pytest.raises(ParameterError, match="rings"):
             ThinParams(rings=bad)
     with pytest.raises(ParameterError, match="rings.*interactions"):
-        ThinParams(rings=1, interactions=True)
+        ThinParams(**{**PYRAMID, "rings": 1, "interactions": True})
