@@ -396,19 +396,23 @@ class ThinDetector:
                                  "archive of arrays)") from None
         except KeyError as exc:
             raise ParameterError("model", str(path), f"not a reflexsim model ({exc})") from None
-        params = meta.get("params") if isinstance(meta, dict) else None
-        near, quart, frame = (bool(params.get(k, False)) if isinstance(params, dict)
-                              else False for k in ("near_median", "near_quantiles", "frame"))
-        if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT \
-                or meta.get("features") != feature_names(near, quart, frame):
+        if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
             raise ParameterError("model", str(path), "made for other features; retrain it "
                                  "with `reflexsim learn --save`")
         try:
-            det = cls(ThinParams(**{**LEGACY_PARAMS, **meta["params"]}),
-                      seed=int(meta["seed"]))
-            det.load_state((bool(meta["trained"]), arrays))
+            params = ThinParams(**{**LEGACY_PARAMS, **meta["params"]})
         except ParameterError as exc:
             raise ParameterError("model", str(path), f"holds bad settings ({exc})") from None
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ParameterError("model", str(path), f"a damaged reflexsim model ({exc!r})"
+                                 ) from None
+        if meta.get("features") != feature_names(params.near_median, params.near_quantiles,
+                                                 params.frame):
+            raise ParameterError("model", str(path), "made for other features; retrain it "
+                                 "with `reflexsim learn --save`")
+        try:
+            det = cls(params, seed=int(meta["seed"]))
+            det.load_state((bool(meta["trained"]), arrays))
         except (KeyError, TypeError, ValueError) as exc:
             raise ParameterError("model", str(path), f"a damaged reflexsim model ({exc!r})"
                                  ) from None
