@@ -42,6 +42,10 @@ decay, restandardisation): how the features and the training were chosen.
 ``python benchmarks/bench_learn.py --diagnose [VARIANT ...]`` prints the replay per seed of
 seeds 0-9 (every wrong object with its distance from the boundary, P(hot), whether it stood
 on a plate and whether that plate was switched on).
+``python benchmarks/bench_learn.py --heatmap-diagnose`` counts, over the test scenes of
+seeds 0-9, the grid points where the default detector's heatmap and the ideal one disagree,
+each tagged by what is near it (a rim, a switched-on power light, an object, a plate near the
+boundary): where the heatmap goal is lost.
 
 The detector's defaults (the frame only, latency levels with dose biases, no weight decay,
 restandardised: :class:`~reflexsim.learn.classifier.ThinParams`) were chosen on seeds 0-9
@@ -479,6 +483,58 @@ def _q_before(run, k: int, params):
     return QTable(params.r_hot if hot else None, params.r_cold if cold else None)
 
 
+#: Distances (px) of :func:`heatmap_disagreements`' causes: a grid point this close to a plate's
+#: rim, to a switched-on power light's centre, or with an object within this box half-size.
+RIM_NEAR_PX, LIGHT_NEAR_PX, OBJECT_NEAR_PX = 4.0, 25.0, 20
+
+
+def heatmap_disagreements(seeds=range(10)) -> dict:
+    """Where the default detector's heatmap and the ideal one disagree (raw beliefs, the
+    learned one at the heatmap threshold, at every valid grid point of each seed's test
+    scene), each disagreement tagged by what is near it: a rim, a switched-on power light,
+    an object, a plate within :data:`NEAR_BOUNDARY_K` of the board's boundary."""
+    from collections import Counter
+
+    from reflexsim.learn.heatmap import HEAT_THRESHOLD, occupied_mask
+
+    sensor = PainSensor()
+    edge = sensor.boundary_c()
+    tally: Counter = Counter()
+    valid = 0
+    per_seed = []
+    for seed in seeds:
+        _, det = train(seed, CONFIGS, sensor=sensor, progress=False)
+        scene, heat, score, _ = evaluate_heatmap(det, seed, sensor)
+        _, ideal, iscore, _ = evaluate_heatmap(IdealDetector(scene, sensor), seed, sensor)
+        occ = occupied_mask(scene)
+        n_wrong = 0
+        for j, y in enumerate(heat.centres_y):
+            for i, x in enumerate(heat.centres_x):
+                if heat.valid is None or not heat.valid[j, i]:
+                    continue
+                valid += 1
+                hot = bool(heat.raw[j, i] >= HEAT_THRESHOLD)
+                if hot == bool(ideal.raw[j, i] >= 0.5):
+                    continue
+                n_wrong += 1
+                depth = [p.radius_px - float(np.hypot(x - p.cx, y - p.cy)) for p in scene.plates]
+                k = int(np.argmin(np.abs(depth)))
+                yy, xx, r = int(round(y)), int(round(x)), OBJECT_NEAR_PX
+                tags = [t for t, near in (
+                    ("rim", abs(depth[k]) < RIM_NEAR_PX),
+                    ("on_light", any(p.on and np.hypot(x - p.light_x, y - p.light_y)
+                                     < LIGHT_NEAR_PX for p in scene.plates)),
+                    ("object", bool(occ[max(0, yy - r):yy + r, max(0, xx - r):xx + r].any())),
+                    ("plate_near_boundary", any(abs(p.temp_c - edge) < NEAR_BOUNDARY_K
+                                                for p in scene.plates))) if near]
+                kind = "false_hot" if hot else "missed_hot"
+                tally[f"{kind}:{'+'.join(tags) or 'none'}"] += 1
+        per_seed.append({"seed": seed, "iou": round(score["iou"], 3),
+                         "ideal_iou": round(iscore["iou"], 3), "disagreements": n_wrong})
+    return {"valid_points": valid, "disagreements": sum(tally.values()),
+            "by_cause": dict(tally.most_common()), "per_seed": per_seed}
+
+
 def ablation(names, seeds=range(10)) -> dict:
     """The learning figures of :func:`_seed_block` on ``seeds`` per :data:`ABLATION` entry."""
     sensor = PainSensor()
@@ -496,12 +552,16 @@ if __name__ == "__main__":
     ap.add_argument("--ablation", action="store_true", help="compare detector settings")
     ap.add_argument("--diagnose", action="store_true",
                     help="replay the latter half's failures (seeds 0-9, per variant)")
+    ap.add_argument("--heatmap-diagnose", action="store_true",
+                    help="where the learned heatmap and the ideal one disagree (seeds 0-9)")
     ap.add_argument("variants", nargs="*", help=f"of {', '.join(ABLATION)} (default: all)")
     args = ap.parse_args()
     bad = [v for v in args.variants if v not in ABLATION]
     if bad:
         ap.error(f"unknown variant {bad[0]!r}: one of {', '.join(ABLATION)}")
-    if args.diagnose:
+    if args.heatmap_diagnose:
+        print(json.dumps(heatmap_disagreements(), indent=1))
+    elif args.diagnose:
         print(json.dumps({v: diagnose(range(10), ThinParams(**ABLATION[v]))
                           for v in args.variants or ["default"]}, indent=1))
     elif args.ablation:
