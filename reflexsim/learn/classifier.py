@@ -6,8 +6,9 @@ set starting from the current weights and keeps the epoch with the best validati
 ``state``/``load_state`` snapshot and restore the weights.
 
 :class:`ThinDetector` implements it with numpy: candidates are the green markers
-(:mod:`.detect`), each described by the colour contrast of its 1.4× box and of a scale pyramid
-of annuli around it with the picture (:mod:`.features`); logistic regression (or a small MLP,
+(:mod:`.detect`), each described by the colour contrast with the picture of what it stands on
+(the frame just outside its 1.4× box, by default) or of its 1.4× box and a scale pyramid of
+annuli around it (:mod:`.features`); logistic regression (or a small MLP,
 ``hidden > 0``) gives P(hot). A trained detector is saved to and loaded from ``.npz``
 (:meth:`ThinDetector.save`, :meth:`ThinDetector.load`). The loss can weigh hot labels
 ``pos_weight`` times (YOLOv5's ``cls_pw``/``obj_pw``), for label sets where unpicked hot

@@ -32,8 +32,10 @@ Choices where the paper is silent (each is tested):
   the learned boundary come only from exploration. Until both Q entries are known there is
   no threshold and every object weighs the same. The default stays ``"uniform"``, chosen on
   seeds 0–9 (``python benchmarks/run.py --json learn``, keys ``seeds_latter_half_ge_14_*``
-  and their ``*_uncertainty`` twins): there "uncertainty" brought the learned boundary within
-  1 K on more seeds (5 against 1 of 10) but reached 14 of 15 on fewer (4 against 6).
+  and their ``*_uncertainty`` twins): with the scale-pyramid detector "uncertainty" brought
+  the learned boundary within 1 K on more seeds (5 against 1 of 10) but reached 14 of 15 on
+  fewer (4 against 6); with the frame detector both reach 14 of 15 on 9 of 10, so the
+  paper's uniform exploration stays.
 - **Labels besides l_hot.** The thin detector classifies candidates, so it needs negatives.
   By default (``negatives="picked"``) they are the objects picked without pain: labels the
   board gave. ``negatives="all"`` makes every detected object not in l_hot a negative of its
