@@ -37,11 +37,126 @@
 
 ``python benchmarks/bench_learn.py --ablation [VARIANT ...]`` (not part of ``run.py``: about
 3 min a variant) prints the same learning figures on seeds 0-9 for other detector settings
-(:data:`ABLATION`: the nearest annulus' median, context jitter, weight decay, class balance),
-each against the default in the same run: how the features and the training were chosen.
+(:data:`ABLATION`: the scale pyramid and its options, the frame, the latency levels, weight
+decay, restandardisation): how the features and the training were chosen.
 ``python benchmarks/bench_learn.py --diagnose [VARIANT ...]`` prints the replay per seed of
 seeds 0-9 (every wrong object with its distance from the boundary, P(hot), whether it stood
 on a plate and whether that plate was switched on).
+``python benchmarks/bench_learn.py --heatmap-diagnose`` counts, over the test scenes of
+seeds 0-9, the grid points where the default detector's heatmap and the ideal one disagree,
+each tagged by what is near it (a rim, a switched-on power light, an object, a plate near the
+boundary): where the heatmap goal is lost.
+
+The detector's defaults (the frame only, latency levels with dose biases, no weight decay,
+restandardised: :class:`~reflexsim.learn.classifier.ThinParams`) were chosen on seeds 0-9
+with ``--ablation`` (30 configurations, default board; seeds reaching 14/15 in the latter
+half, heatmap IoU >= 0.7 with off < on, mean raw belief well inside / within 12 px inside /
+within 12 px outside the rims of plates that hurt, seeds with the learned boundary within
+1 K of the board's):
+
+====================================================  ======  =======  ==================  ====
+setting                                               latter  heatmap  belief in/rim/out   1 K
+====================================================  ======  =======  ==================  ====
+``pyramid`` (the defaults before: box and 4 annuli)   6/10    1/10     0.97 / 0.48 / 0.20  1/10
+``frame_only`` (weight decay 1e-3)                    6/10    4/10     0.99 / 0.60 / 0.11  3/10
+``frame_only_dose_4``                                 7/10    4/10     0.99 / 0.65 / 0.12  6/10
+``frame_only_dose_4_wd_1e-4``                         8/10    3/10     1.00 / 0.69 / 0.14  6/10
+``frame_only_dose_4_wd_0``                            8/10    2/10     1.00 / 0.72 / 0.15  5/10
+``default`` (``frame_only_dose_4_wd_0_restd``)        9/10    2/10     1.00 / 0.72 / 0.17  6/10
+====================================================  ======  =======  ==================  ====
+
+An earlier version of the frame (the square annulus between the 1.4× box and the box √2
+larger, which over-weights its corners on a diagonal rim) measured, with weight decay 1e-3
+unless said: box and frame (``rings = 0``) 6/10, 3/10, 0.99 / 0.55 / 0.13, 6/10; box, the
+nearest annulus and frame 6/10, 2/10, 0.99 / 0.55 / 0.14, 4/10; the frame only 5/10, 4/10,
+0.99 / 0.59 / 0.12, 6/10; with 4 free latency levels 5/10, 4/10; without weight decay 7/10,
+2/10; with 4 and 8 dose levels 7/10, 3/10 and 6/10, 4/10 (1 K: 7/10 both).
+
+What the measurements say: the frame (what the object stands on, read just outside it)
+removes the gross failures of the pyramid (cold plates believed hot because their
+surroundings look like a plate's, red power lights read as glow two annuli away) and brings
+the heatmap from 1 to 4 seeds; the latency levels with dose biases bring the learned
+boundary within 1 K on more seeds; dropping the weight decay and restandardising make the
+step between cold and hot sharp, which the latter half needs (a cold object is assessed
+right only with P below the 0.25 report threshold, a hot one with P at or above 1/3: a
+soft step loses the objects a kelvin or two from the boundary), at the price of heatmap
+seeds (a sharp step in colour also cuts the rim band more sharply). The default is the
+setting that meets the latter-half goal on seeds 0-9; no setting met the heatmap goal.
+The differences between neighbouring rows are of the size of the seed-to-seed spread.
+
+Earlier measurements, of the scale-pyramid detector (the 1.4× box and four annuli of mean
+colours, the default until the frame replaced it), kept for the record (``--ablation`` with
+these variants reproduces them, the frame's keys set to the old defaults,
+:data:`PYRAMID`):
+
+Settings for a block pasted across a plate's rim (the heatmap's weak band, see
+:func:`~.evaluate.rim_profile`), both off by default. A linear model over *mean* colours adds
+"the surroundings are a plate" and "they are red"; at a rim both are diluted by the enamel, so
+the belief falls several pixels inside the rim. ``near_median`` describes the nearest annulus
+by its median colour (:mod:`.features`); ``context_jitter`` moves each training candidate's
+regions by up to that many marker sides (uniform in x and y, seeded, training images only;
+the label stays the board's), so training crops also straddle their context. Measured on
+seeds 0-9 (30 configurations, default board; ``python benchmarks/bench_learn.py --ablation``;
+seeds reaching 14/15 in the latter half, heatmap IoU >= 0.7 with off < on, mean raw belief
+well inside / within 12 px inside / within 12 px outside the rims of plates that hurt, seeds
+with the learned boundary within 1 K):
+
+==========================  ======  =======  ==================  ========
+setting                     latter  heatmap  belief in/rim/out   1 K
+==========================  ======  =======  ==================  ========
+default                     6/10    1/10     0.97 / 0.48 / 0.20  1/10
+near_median                 4/10    3/10     1.00 / 0.42 / 0.13  2/10
+context_jitter = 0.5        3/10    0/10     1.00 / 0.67 / 0.36  4/10
+weight_decay = 1e-2         5/10    0/10     0.98 / 0.52 / 0.19  3/10
+weight_decay = 1e-1         2/10    2/10     0.93 / 0.53 / 0.25  4/10
+pos_weight = 2              2/10    0/10     0.98 / 0.46 / 0.22  4/10
+==========================  ======  =======  ==================  ========
+
+The median sharpens the step (less belief outside the rim, more heatmaps pass) but moves it
+no nearer the rim: on a curved rim most of an annulus around a point just inside lies
+outside the plate. The jitter raises the rim band's belief but as much the band outside it:
+it teaches that a straddling crop is ambiguous either way, which blurs the step rather than
+moving it. Stronger weight decay softens the weights without moving the step and costs
+perfect latter halves (a cold object needs P below the 0.25 report threshold); weighing hot
+labels twice moves the learned boundary below the board's on 9 of 10 seeds, so cold objects
+just below it are believed hot. None meets
+a goal or beats the default on the latter half, where the goals are counted, so the
+defaults stay. The differences between settings are of the size of the seed-to-seed
+spread: indications, not proofs.
+
+Three more directions, all off by default, measured the same way (same columns; the
+default's row above is the same run's):
+
+==============================  ======  =======  ==================  ========
+setting                         latter  heatmap  belief in/rim/out   1 K
+==============================  ======  =======  ==================  ========
+near_quantiles                  5/10    0/10     0.91 / 0.33 / 0.25  5/10
+interactions                    4/10    0/10     0.86 / 0.44 / 0.20  2/10
+interactions, near_quantiles    5/10    0/10     0.83 / 0.37 / 0.19  2/10
+hidden = 8                      1/10    1/10     0.94 / 0.51 / 0.29  4/10
+hidden = 8, near_quantiles      4/10    0/10     0.93 / 0.58 / 0.34  3/10
+rings = 1                       5/10    0/10     0.96 / 0.70 / 0.36  5/10
+rings = 2                       3/10    1/10     0.96 / 0.69 / 0.40  4/10
+rings = 3                       4/10    0/10     0.97 / 0.72 / 0.40  5/10
+rings = 2, near_quantiles       6/10    0/10     0.93 / 0.72 / 0.58  3/10
+==============================  ======  =======  ==================  ========
+
+- ``near_quantiles`` (the quartiles of the nearest annulus beside its mean: the surround
+  split into what part of it is like, :mod:`.features`) puts the learned boundary within
+  1 K on five seeds, but the rim band's belief falls: a quartile on the plate's side is
+  also on the plate's side just *outside* the rim.
+- A nonlinear model, so that "on a plate" and "red" need not add: ``interactions``
+  (logistic regression also over the 45 pairwise products of the box's and the two nearest
+  annuli's standardised features) or a one-hidden-layer network (``hidden``, tanh). Both
+  fit the few labelled scenes of a run more closely and generalise worse: fewer perfect
+  latter halves, and the 8-unit network agrees with the board on as few as 75 % of
+  held-out grasps on one seed.
+- Fewer annuli (``rings``: the model uses only the nearest, what the object stands in)
+  raise the rim band's belief from 0.48 to about 0.7, but as much the band just outside
+  it: the step moves no nearer the rim, it widens.
+
+None reaches a goal or beats the default's 6/10 perfect latter halves (``rings = 2,
+near_quantiles`` ties it, with one heatmap fewer), so the defaults stay.
 """
 
 from __future__ import annotations
@@ -55,7 +170,7 @@ from pathlib import Path
 
 import numpy as np
 
-from reflexsim.learn.classifier import ThinDetector, ThinParams
+from reflexsim.learn.classifier import LEGACY_PARAMS, ThinDetector, ThinParams
 from reflexsim.learn.evaluate import (
     IdealDetector,
     agreement,
@@ -209,25 +324,42 @@ def run(quick: bool) -> dict:
     return out
 
 
+#: The scale-pyramid detector's settings (the defaults before the frame).
+PYRAMID: dict = dict(LEGACY_PARAMS)
+#: The frame-only detector with the other settings as they were before it.
+FRAME_ONLY: dict = {**PYRAMID, "rings": 0, "box": False, "frame": True}
+_DOSE_4 = {"latency_levels": 4, "latency_model": "dose"}
 #: Detector settings compared on seeds 0-9 by ``--ablation`` (name: ThinParams keywords).
 ABLATION: dict[str, dict] = {
     "default": {},
-    "near_median": {"near_median": True},
-    "context_jitter_0.5": {"context_jitter": 0.5},
-    "near_median_jitter_0.5": {"near_median": True, "context_jitter": 0.5},
-    "weight_decay_1e-2": {"weight_decay": 1e-2},
-    "weight_decay_1e-1": {"weight_decay": 1e-1},
-    "weight_decay_1e-4": {"weight_decay": 1e-4},
-    "pos_weight_2": {"pos_weight": 2.0},
-    "hidden_8": {"hidden": 8},
-    "near_quantiles": {"near_quantiles": True},
-    "interactions": {"interactions": True},
-    "interactions_near_quantiles": {"interactions": True, "near_quantiles": True},
-    "hidden_8_near_quantiles": {"hidden": 8, "near_quantiles": True},
-    "rings_2": {"rings": 2},
-    "rings_3": {"rings": 3},
-    "rings_2_near_quantiles": {"rings": 2, "near_quantiles": True},
-    "rings_1": {"rings": 1},
+    "pyramid": PYRAMID,
+    "near_median": {**PYRAMID, "near_median": True},
+    "context_jitter_0.5": {**PYRAMID, "context_jitter": 0.5},
+    "near_median_jitter_0.5": {**PYRAMID, "near_median": True, "context_jitter": 0.5},
+    "weight_decay_1e-2": {**PYRAMID, "weight_decay": 1e-2},
+    "weight_decay_1e-1": {**PYRAMID, "weight_decay": 1e-1},
+    "weight_decay_1e-4": {**PYRAMID, "weight_decay": 1e-4},
+    "pos_weight_2": {**PYRAMID, "pos_weight": 2.0},
+    "hidden_8": {**PYRAMID, "hidden": 8},
+    "near_quantiles": {**PYRAMID, "near_quantiles": True},
+    "interactions": {**PYRAMID, "interactions": True},
+    "interactions_near_quantiles": {**PYRAMID, "interactions": True, "near_quantiles": True},
+    "hidden_8_near_quantiles": {**PYRAMID, "hidden": 8, "near_quantiles": True},
+    "rings_2": {**PYRAMID, "rings": 2},
+    "rings_3": {**PYRAMID, "rings": 3},
+    "rings_2_near_quantiles": {**PYRAMID, "rings": 2, "near_quantiles": True},
+    "rings_1": {**PYRAMID, "rings": 1},
+    "box_frame": {**FRAME_ONLY, "box": True},
+    "box_ring1_frame": {**FRAME_ONLY, "box": True, "rings": 1},
+    "frame_only": FRAME_ONLY,
+    "frame_only_levels_4": {**FRAME_ONLY, "latency_levels": 4},
+    "frame_only_wd_0": {**FRAME_ONLY, "weight_decay": 0.0},
+    "frame_only_dose_4": {**FRAME_ONLY, **_DOSE_4},
+    "frame_only_dose_8": {**FRAME_ONLY, **_DOSE_4, "latency_levels": 8},
+    "frame_only_dose_4_wd_1e-4": {**FRAME_ONLY, **_DOSE_4, "weight_decay": 1e-4},
+    "frame_only_dose_4_wd_0": {**FRAME_ONLY, **_DOSE_4, "weight_decay": 0.0},
+    "frame_only_dose_4_wd_0_restd": {**FRAME_ONLY, **_DOSE_4, "weight_decay": 0.0,
+                                     "restandardise": True},
 }
 
 
@@ -351,6 +483,58 @@ def _q_before(run, k: int, params):
     return QTable(params.r_hot if hot else None, params.r_cold if cold else None)
 
 
+#: Distances (px) of :func:`heatmap_disagreements`' causes: a grid point this close to a plate's
+#: rim, to a switched-on power light's centre, or with an object within this box half-size.
+RIM_NEAR_PX, LIGHT_NEAR_PX, OBJECT_NEAR_PX = 4.0, 25.0, 20
+
+
+def heatmap_disagreements(seeds=range(10)) -> dict:
+    """Where the default detector's heatmap and the ideal one disagree (raw beliefs, the
+    learned one at the heatmap threshold, at every valid grid point of each seed's test
+    scene), each disagreement tagged by what is near it: a rim, a switched-on power light,
+    an object, a plate within :data:`NEAR_BOUNDARY_K` of the board's boundary."""
+    from collections import Counter
+
+    from reflexsim.learn.heatmap import HEAT_THRESHOLD, occupied_mask
+
+    sensor = PainSensor()
+    edge = sensor.boundary_c()
+    tally: Counter = Counter()
+    valid = 0
+    per_seed = []
+    for seed in seeds:
+        _, det = train(seed, CONFIGS, sensor=sensor, progress=False)
+        scene, heat, score, _ = evaluate_heatmap(det, seed, sensor)
+        _, ideal, iscore, _ = evaluate_heatmap(IdealDetector(scene, sensor), seed, sensor)
+        occ = occupied_mask(scene)
+        n_wrong = 0
+        for j, y in enumerate(heat.centres_y):
+            for i, x in enumerate(heat.centres_x):
+                if heat.valid is None or not heat.valid[j, i]:
+                    continue
+                valid += 1
+                hot = bool(heat.raw[j, i] >= HEAT_THRESHOLD)
+                if hot == bool(ideal.raw[j, i] >= 0.5):
+                    continue
+                n_wrong += 1
+                depth = [p.radius_px - float(np.hypot(x - p.cx, y - p.cy)) for p in scene.plates]
+                k = int(np.argmin(np.abs(depth)))
+                yy, xx, r = int(round(y)), int(round(x)), OBJECT_NEAR_PX
+                tags = [t for t, near in (
+                    ("rim", abs(depth[k]) < RIM_NEAR_PX),
+                    ("on_light", any(p.on and np.hypot(x - p.light_x, y - p.light_y)
+                                     < LIGHT_NEAR_PX for p in scene.plates)),
+                    ("object", bool(occ[max(0, yy - r):yy + r, max(0, xx - r):xx + r].any())),
+                    ("plate_near_boundary", any(abs(p.temp_c - edge) < NEAR_BOUNDARY_K
+                                                for p in scene.plates))) if near]
+                kind = "false_hot" if hot else "missed_hot"
+                tally[f"{kind}:{'+'.join(tags) or 'none'}"] += 1
+        per_seed.append({"seed": seed, "iou": round(score["iou"], 3),
+                         "ideal_iou": round(iscore["iou"], 3), "disagreements": n_wrong})
+    return {"valid_points": valid, "disagreements": sum(tally.values()),
+            "by_cause": dict(tally.most_common()), "per_seed": per_seed}
+
+
 def ablation(names, seeds=range(10)) -> dict:
     """The learning figures of :func:`_seed_block` on ``seeds`` per :data:`ABLATION` entry."""
     sensor = PainSensor()
@@ -368,12 +552,16 @@ if __name__ == "__main__":
     ap.add_argument("--ablation", action="store_true", help="compare detector settings")
     ap.add_argument("--diagnose", action="store_true",
                     help="replay the latter half's failures (seeds 0-9, per variant)")
+    ap.add_argument("--heatmap-diagnose", action="store_true",
+                    help="where the learned heatmap and the ideal one disagree (seeds 0-9)")
     ap.add_argument("variants", nargs="*", help=f"of {', '.join(ABLATION)} (default: all)")
     args = ap.parse_args()
     bad = [v for v in args.variants if v not in ABLATION]
     if bad:
         ap.error(f"unknown variant {bad[0]!r}: one of {', '.join(ABLATION)}")
-    if args.diagnose:
+    if args.heatmap_diagnose:
+        print(json.dumps(heatmap_disagreements(), indent=1))
+    elif args.diagnose:
         print(json.dumps({v: diagnose(range(10), ThinParams(**ABLATION[v]))
                           for v in args.variants or ["default"]}, indent=1))
     elif args.ablation:

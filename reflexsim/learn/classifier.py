@@ -6,8 +6,9 @@ set starting from the current weights and keeps the epoch with the best validati
 ``state``/``load_state`` snapshot and restore the weights.
 
 :class:`ThinDetector` implements it with numpy: candidates are the green markers
-(:mod:`.detect`), each described by the colour contrast of its 1.4× box and of a scale pyramid
-of annuli around it with the picture (:mod:`.features`); logistic regression (or a small MLP,
+(:mod:`.detect`), each described by the colour contrast with the picture of what it stands on
+(the frame just outside its 1.4× box, by default) or of its 1.4× box and a scale pyramid of
+annuli around it (:mod:`.features`); logistic regression (or a small MLP,
 ``hidden > 0``) gives P(hot). A trained detector is saved to and loaded from ``.npz``
 (:meth:`ThinDetector.save`, :meth:`ThinDetector.load`). The loss can weigh hot labels
 ``pos_weight`` times (YOLOv5's ``cls_pw``/``obj_pw``), for label sets where unpicked hot
@@ -16,73 +17,18 @@ Like YOLO it reports only detections at or above a confidence threshold, and not
 before its first training, so the learning loop's ``p = 0`` rule applies unchanged.
 
 Settings for a block pasted across a plate's rim (the heatmap's weak band, see
-:func:`~.evaluate.rim_profile`), both off by default. A linear model over *mean* colours adds
-"the surroundings are a plate" and "they are red"; at a rim both are diluted by the enamel, so
-the belief falls several pixels inside the rim. ``near_median`` describes the nearest annulus
-by its median colour (:mod:`.features`); ``context_jitter`` moves each training candidate's
-regions by up to that many marker sides (uniform in x and y, seeded, training images only;
-the label stays the board's), so training crops also straddle their context. Measured on
-seeds 0-9 (30 configurations, default board; ``python benchmarks/bench_learn.py --ablation``;
-seeds reaching 14/15 in the latter half, heatmap IoU >= 0.7 with off < on, mean raw belief
-well inside / within 12 px inside / within 12 px outside the rims of plates that hurt, seeds
-with the learned boundary within 1 K):
-
-==========================  ======  =======  ==================  ========
-setting                     latter  heatmap  belief in/rim/out   1 K
-==========================  ======  =======  ==================  ========
-default                     6/10    1/10     0.97 / 0.48 / 0.20  1/10
-near_median                 4/10    3/10     1.00 / 0.42 / 0.13  2/10
-context_jitter = 0.5        3/10    0/10     1.00 / 0.67 / 0.36  4/10
-weight_decay = 1e-2         5/10    0/10     0.98 / 0.52 / 0.19  3/10
-weight_decay = 1e-1         2/10    2/10     0.93 / 0.53 / 0.25  4/10
-pos_weight = 2              2/10    0/10     0.98 / 0.46 / 0.22  4/10
-==========================  ======  =======  ==================  ========
-
-The median sharpens the step (less belief outside the rim, more heatmaps pass) but moves it
-no nearer the rim: on a curved rim most of an annulus around a point just inside lies
-outside the plate. The jitter raises the rim band's belief but as much the band outside it:
-it teaches that a straddling crop is ambiguous either way, which blurs the step rather than
-moving it. Stronger weight decay softens the weights without moving the step and costs
-perfect latter halves (a cold object needs P below the 0.25 report threshold); weighing hot
-labels twice moves the learned boundary below the board's on 9 of 10 seeds, so cold objects
-just below it are believed hot. None meets
-a goal or beats the default on the latter half, where the goals are counted, so the
-defaults stay. The differences between settings are of the size of the seed-to-seed
-spread: indications, not proofs.
-
-Three more directions, all off by default, measured the same way (same columns; the
-default's row above is the same run's):
-
-==============================  ======  =======  ==================  ========
-setting                         latter  heatmap  belief in/rim/out   1 K
-==============================  ======  =======  ==================  ========
-near_quantiles                  5/10    0/10     0.91 / 0.33 / 0.25  5/10
-interactions                    4/10    0/10     0.86 / 0.44 / 0.20  2/10
-interactions, near_quantiles    5/10    0/10     0.83 / 0.37 / 0.19  2/10
-hidden = 8                      1/10    1/10     0.94 / 0.51 / 0.29  4/10
-hidden = 8, near_quantiles      4/10    0/10     0.93 / 0.58 / 0.34  3/10
-rings = 1                       5/10    0/10     0.96 / 0.70 / 0.36  5/10
-rings = 2                       3/10    1/10     0.96 / 0.69 / 0.40  4/10
-rings = 3                       4/10    0/10     0.97 / 0.72 / 0.40  5/10
-rings = 2, near_quantiles       6/10    0/10     0.93 / 0.72 / 0.58  3/10
-==============================  ======  =======  ==================  ========
-
-- ``near_quantiles`` (the quartiles of the nearest annulus beside its mean: the surround
-  split into what part of it is like, :mod:`.features`) puts the learned boundary within
-  1 K on five seeds, but the rim band's belief falls: a quartile on the plate's side is
-  also on the plate's side just *outside* the rim.
-- A nonlinear model, so that "on a plate" and "red" need not add: ``interactions``
-  (logistic regression also over the 45 pairwise products of the box's and the two nearest
-  annuli's standardised features) or a one-hidden-layer network (``hidden``, tanh). Both
-  fit the few labelled scenes of a run more closely and generalise worse: fewer perfect
-  latter halves, and the 8-unit network agrees with the board on as few as 75 % of
-  held-out grasps on one seed.
-- Fewer annuli (``rings``: the model uses only the nearest, what the object stands in)
-  raise the rim band's belief from 0.48 to about 0.7, but as much the band just outside
-  it: the step moves no nearer the rim, it widens.
-
-None reaches a goal or beats the default's 6/10 perfect latter halves (``rings = 2,
-near_quantiles`` ties it, with one heatmap fewer), so the defaults stay.
+:func:`~.evaluate.rim_profile`) and for the learned boundary (:mod:`.features` describes the
+regions): ``near_median``, ``near_quantiles``, ``context_jitter``, ``rings``,
+``interactions``, ``hidden``, ``weight_decay``, ``pos_weight``, ``box`` and ``frame`` change
+what the model sees or how it is fitted; ``latency_levels`` (with ``latency_model``) lets
+each painful grasp say *how soon* it hurt, as the reflex's time after the contact began
+(:attr:`TrainingImage.hot_latency`, a fraction of the grasp): every grasp also labels the
+grasps of j/J of its duration (hurt iff the reflex had fired by then), one cumulative-logit
+model with shared weights; with ``latency_model = "dose"`` the levels' biases are linear in
+the inverse of the level's duration (a grasp hurts once contact time times excess heat
+reaches a dose), two parameters in all, so the many hot grasps far above the boundary help
+place the full grasp's threshold. The measured effect of every setting on seeds 0-9 (and
+why the defaults are what they are) is in ``benchmarks/bench_learn.py``.
 """
 
 from __future__ import annotations
@@ -99,13 +45,13 @@ import numpy as np
 
 from ..errors import UnreadableFileError
 from ..files import read_regular_file
-from ..validation import ParameterError, check_fields, flag, param
+from ..validation import ParameterError, check_fields, choice, flag, param
 from .detect import Box, detect_markers, enlarge
 from .features import BOX_SCALE, PYRAMID_STEPS, candidate_features, feature_names
 
 __all__ = ["HotDetection", "TrainingImage", "FitReport", "HotDetector", "ThinParams",
            "ThinDetector", "CONF_THRESHOLD", "MODEL_FORMAT", "MODEL_MAX_BYTES",
-           "INTERACTION_COLUMNS"]
+           "INTERACTION_COLUMNS", "LEGACY_PARAMS"]
 
 #: Detections below this confidence are not reported (YOLOv5 ``detect.py`` default conf-thres).
 CONF_THRESHOLD = 0.25
@@ -116,6 +62,10 @@ MODEL_MAX_BYTES = 16 << 20
 #: Least feature standard deviation used to standardise (a feature constant over the first
 #: training's data keeps its raw scale).
 SD_FLOOR = 1e-3
+#: Settings a model file written before they existed was made with (read when missing).
+LEGACY_PARAMS: dict[str, Any] = {"box": True, "frame": False, "restandardise": False,
+                                 "latency_levels": 0, "latency_model": "free", "rings": 4,
+                                 "weight_decay": 1e-3}
 #: Features whose pairwise products ``interactions`` adds: the first nine, the 1.4× box's and
 #: the two nearest annuli' (what the object stands in), 45 products with the squares.
 INTERACTION_COLUMNS = 9
@@ -141,6 +91,9 @@ class TrainingImage:
     hot: tuple[Box, ...]
     cold: tuple[Box, ...]
     split: str  # "train" or "val"
+    #: Per hot box (same order; may be empty: not known): when its grasp's reflex fired
+    #: after the contact began, as a fraction of the grasp's duration.
+    hot_latency: tuple[float, ...] = ()
 
 
 @dataclass(frozen=True, slots=True)
@@ -189,7 +142,10 @@ class ThinParams:
     learning_rate: float = param(0.1, "1", 0.0, 1.0, lo_open=True,
                                  doc="Adam step size: 0.1 lets the first training (10 images, "
                                      "one batch per epoch, 100 steps) reach confident weights")
-    weight_decay: float = param(1e-3, "1", 0.0, 1.0, doc="L2 penalty on the weights")
+    weight_decay: float = param(0.0, "1", 0.0, 1.0,
+                                doc="L2 penalty on the weights (0 by default: with the frame's "
+                                    "few features a sharp step between the labels serves the "
+                                    "loop's two thresholds, 0.25 and 1/3, best; 1e-3 before)")
     init_scale: float = param(0.1, "1", 0.0, 10.0, doc="standard deviation of the initial weights")
     pos_weight: float = param(1.0, "1", 0.0, 100.0, lo_open=True,
                               doc="weight of a hot label in the loss (as YOLOv5's cls_pw and "
@@ -204,9 +160,10 @@ class ThinParams:
                                       "taken around its grasp point moved by up to this many "
                                       "marker sides in x and y (uniform), so training crops "
                                       "also straddle their context")
-    rings: int = param(PYRAMID_STEPS, "annuli", 1, PYRAMID_STEPS, integer=True,
-                       doc="annuli of the scale pyramid the model uses, nearest first (all "
-                           "by default): fewer keep it to what the object stands in")
+    rings: int = param(0, "annuli", 0, PYRAMID_STEPS, integer=True,
+                       doc="annuli of the scale pyramid the model uses, nearest first (none "
+                           "by default: the frame says what the object stands on; 4, all of "
+                           "them, was the default before the frame)")
     near_quantiles: bool = flag(False, doc="add the quartiles of the nearest annulus' colour "
                                            "to its mean (:mod:`.features`)")
     interactions: bool = flag(False, doc="logistic regression (or the MLP) also over the "
@@ -214,8 +171,40 @@ class ThinParams:
                                          "the box and the two nearest annuli, so that 'on a "
                                          "plate' and 'red' need not add linearly")
 
+    box: bool = flag(False, doc="use the 1.4× box's colour (the paper's context box, mostly "
+                                "the block itself, so its colour varies little and its "
+                                "standardised weight amplifies noise and glare); off by "
+                                "default, on before the frame")
+    frame: bool = flag(True, doc="use the median colour of the frame just outside the 1.4× "
+                                 "box (:mod:`.features`): the surface the object stands on, "
+                                 "at the object's own scale (the default)")
+    restandardise: bool = flag(True, doc="standardise the features with every training's "
+                                         "data (the weights mapped so that the model's "
+                                         "function is unchanged), not only the first's (on "
+                                         "by default: a first training of one labelled "
+                                         "object would fix scales of camera noise)")
+    latency_levels: int = param(4, "levels", 0, 32, integer=True,
+                                doc="0 (off): one label per grasp (hurt or not). J > 1 (4 by "
+                                    "default): each "
+                                    "grasp also labels the J - 1 shorter grasps of j/J of its "
+                                    "duration (hurt iff the reflex fired by then), with one "
+                                    "bias per level and shared weights (a cumulative-logit "
+                                    "model); P(hot) is the full duration's")
+    latency_model: str = choice("dose", ("free", "dose"),
+                                doc="the levels' biases: one free bias each, or 'dose': "
+                                    "linear in the inverse of the level's duration (a "
+                                    "grasp hurts once contact time times the excess "
+                                    "heat reaches a dose, so the hotness a grasp of "
+                                    "fraction f needs grows as 1/f), two parameters in all")
+
     def __post_init__(self) -> None:
         check_fields(self)
+        if self.rings == 0 and not self.box and not self.frame:
+            raise ParameterError("rings", self.rings, "leaves no feature: keep the box "
+                                 "(box = true) or add the frame (frame = true)")
+        if self.interactions and self.restandardise:
+            raise ParameterError("restandardise", self.restandardise, "cannot be combined "
+                                 "with interactions (their products do not map linearly)")
         if self.interactions and 3 * (1 + self.rings) < INTERACTION_COLUMNS:
             raise ParameterError("rings", self.rings, "must be at least 2 annuli with "
                                  "interactions (their products are of the box and two annuli)")
@@ -263,13 +252,16 @@ class ThinDetector:
     def __post_init__(self) -> None:
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, 0x7A1]))
         h, s = self.params.hidden, self.params.init_scale
-        names = feature_names(self.params.near_median, self.params.near_quantiles)
+        names = self._feature_names()
         dropped = {f"ring{k + 1}" for k in range(self.params.rings, PYRAMID_STEPS)}
+        if not self.params.box:
+            dropped.add("box")
         self._cols = np.array([i for i, n in enumerate(names)
                                if n.split("_")[0] not in dropped], dtype=np.intp)
         n_raw = self._cols.size
         self._mu, self._sd = np.zeros(n_raw), np.ones(n_raw)
-        n_in = n_raw + (len(_PAIRS[0]) if self.params.interactions else 0)
+        n_in = n_raw + (len(_PAIRS[0]) if self.params.interactions else 0) \
+            + self._n_level_cols()
         if h == 0:  # logistic regression: a linear "hidden layer" of one unit, fixed identity out
             self._w = _Weights(rng.normal(0.0, s, (n_in, 1)), np.zeros(1),
                                np.ones(1), np.zeros(1))
@@ -316,14 +308,18 @@ class ThinDetector:
         live = {id(t) for t in dataset}
         self._cache = {k: v for k, v in self._cache.items() if k in live}
         rng = np.random.default_rng(np.random.SeedSequence([self.seed, int(seed), 0xF17]))
-        if not self._trained and train:
+        if train and (not self._trained or self.params.restandardise):
             # Feature scales from the first training's data (then fixed, so later trainings
-            # continue from weights that mean the same thing).
-            xt = np.concatenate([c.x for c in train])
+            # continue from weights that mean the same thing); with ``restandardise`` from
+            # every training's, the weights mapped so that the model's function is unchanged.
+            xt = np.concatenate([c.x for c in train])[:, :self._cols.size]
             if xt.shape[0] > 1:
-                self._mu = xt.mean(axis=0)
-                self._sd = np.maximum(xt.std(axis=0), SD_FLOOR)
-        xv = np.concatenate([c.x for c in val]) if val else np.zeros((0, self._cols.size))
+                mu, sd = xt.mean(axis=0), np.maximum(xt.std(axis=0), SD_FLOOR)
+                if self._trained:
+                    self._rescale(mu, sd)
+                self._mu, self._sd = mu, sd
+        n_x = self._cols.size + self._n_level_cols()
+        xv = np.concatenate([c.x for c in val]) if val else np.zeros((0, n_x))
         yv = np.concatenate([c.y for c in val]) if val else np.zeros(0)
         p = self.params
         w = self._w.copy()
@@ -401,18 +397,23 @@ class ThinDetector:
                                  "archive of arrays)") from None
         except KeyError as exc:
             raise ParameterError("model", str(path), f"not a reflexsim model ({exc})") from None
-        params = meta.get("params") if isinstance(meta, dict) else None
-        near, quart = (bool(params.get(k, False)) if isinstance(params, dict) else False
-                       for k in ("near_median", "near_quantiles"))
-        if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT \
-                or meta.get("features") != feature_names(near, quart):
+        if not isinstance(meta, dict) or meta.get("format") != MODEL_FORMAT:
             raise ParameterError("model", str(path), "made for other features; retrain it "
                                  "with `reflexsim learn --save`")
         try:
-            det = cls(ThinParams(**meta["params"]), seed=int(meta["seed"]))
-            det.load_state((bool(meta["trained"]), arrays))
+            params = ThinParams(**{**LEGACY_PARAMS, **meta["params"]})
         except ParameterError as exc:
             raise ParameterError("model", str(path), f"holds bad settings ({exc})") from None
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ParameterError("model", str(path), f"a damaged reflexsim model ({exc!r})"
+                                 ) from None
+        if meta.get("features") != feature_names(params.near_median, params.near_quantiles,
+                                                 params.frame):
+            raise ParameterError("model", str(path), "made for other features; retrain it "
+                                 "with `reflexsim learn --save`")
+        try:
+            det = cls(params, seed=int(meta["seed"]))
+            det.load_state((bool(meta["trained"]), arrays))
         except (KeyError, TypeError, ValueError) as exc:
             raise ParameterError("model", str(path), f"a damaged reflexsim model ({exc!r})"
                                  ) from None
@@ -425,7 +426,8 @@ class ThinDetector:
         if not boxes:
             return np.zeros(0)
         x = candidate_features(image, boxes, near_median=self.params.near_median,
-                               near_quantiles=self.params.near_quantiles)[:, self._cols]
+                               near_quantiles=self.params.near_quantiles,
+                               frame=self.params.frame)[:, self._cols]
         return self.predict_features(x)
 
     def predict_features(self, x: np.ndarray) -> np.ndarray:
@@ -434,15 +436,23 @@ class ThinDetector:
 
     def _feature_names(self) -> list[str]:
         """Names of the features the model was made for (all, whichever it uses)."""
-        return feature_names(self.params.near_median, self.params.near_quantiles)
+        return feature_names(self.params.near_median, self.params.near_quantiles,
+                             self.params.frame)
 
     def _inputs(self, x: np.ndarray) -> np.ndarray:
-        """Standardised features, with their :data:`INTERACTION_COLUMNS` products if asked."""
-        z = (x - self._mu) / self._sd
-        if not self.params.interactions:
-            return z
-        i, j = _PAIRS
-        return np.concatenate([z, z[:, i] * z[:, j]], axis=1)
+        """Standardised features, with their :data:`INTERACTION_COLUMNS` products if asked,
+        then the level indicators of ``latency_levels`` (zero, the full grasp, if ``x`` has
+        only the features)."""
+        n_raw = self._cols.size
+        z = (x[:, :n_raw] - self._mu) / self._sd
+        if self.params.interactions:
+            i, j = _PAIRS
+            z = np.concatenate([z, z[:, i] * z[:, j]], axis=1)
+        n_lev = self._n_level_cols()
+        if n_lev:
+            lev = x[:, n_raw:] if x.shape[1] > n_raw else np.zeros((x.shape[0], n_lev))
+            z = np.concatenate([z, lev], axis=1)
+        return z
 
     def _logits(self, w: _Weights, x: np.ndarray):
         a = self._inputs(x) @ w.w1 + w.b1
@@ -466,6 +476,9 @@ class ThinDetector:
         if self.params.hidden != 0:
             da *= 1.0 - hdn ** 2
         gw1 = x.T @ da + decay * w.w1
+        n_lev = self._n_level_cols()
+        if n_lev:  # the level biases are biases: not decayed
+            gw1[-n_lev:] -= decay * w.w1[-n_lev:]
         gb1 = da.sum(axis=0)
         return loss, [gw1, gb1, gw2, gb2]
 
@@ -477,12 +490,59 @@ class ThinDetector:
         if self.params.context_jitter > 0.0 and t.split == "train" and boxes:
             boxes = self._jitter(boxes)
         x = candidate_features(t.image, boxes, near_median=self.params.near_median,
-                               near_quantiles=self.params.near_quantiles)[
+                               near_quantiles=self.params.near_quantiles,
+                               frame=self.params.frame)[
             :, self._cols] if boxes else np.zeros((0, self._cols.size))
         y = np.concatenate([np.ones(len(t.hot)), np.zeros(len(t.cold))])
+        if self.params.latency_levels > 1:
+            x, y = self._levels(t, x, y)
         c = _Cached(t, x, y)
         self._cache[id(t)] = c
         return c
+
+    def _rescale(self, mu: np.ndarray, sd: np.ndarray) -> None:
+        """Map the first layer onto the standardisation ``(mu, sd)`` keeping the function:
+        ``z' w' + b' = z w + b`` for every input (the level columns are not standardised)."""
+        n = self._cols.size
+        old = (mu - self._mu) / self._sd
+        self._w.b1 = self._w.b1 + old @ self._w.w1[:n]
+        self._w.w1 = self._w.w1.copy()
+        self._w.w1[:n] *= (sd / self._sd)[:, None]
+
+    def _n_level_cols(self) -> int:
+        """Input columns of the latency levels: J - 1 indicators ("free"), one ("dose")."""
+        j = self.params.latency_levels
+        if j <= 1:
+            return 0
+        return 1 if self.params.latency_model == "dose" else j - 1
+
+    def _levels(self, t: TrainingImage, x: np.ndarray, y: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+        """Rows of ``x`` (M, F) repeated per level j = 1..J of ``latency_levels`` with J - 1
+        indicator columns (level J, the full grasp, has none set); the label of level j is
+        whether the grasp would have hurt within j/J of its duration: a hot box whose reflex
+        fired at fraction ``f`` of the grasp is hot at the levels ``j/J >= f``; a cold one is
+        cold at every level (a shorter grasp of a painless object is painless too). An image
+        without latencies (``hot_latency`` empty while it has hot boxes) has only the full
+        grasp's rows."""
+        n_lev = self.params.latency_levels
+        n_hot = len(t.hot)
+        if len(t.hot_latency) != n_hot:  # when the reflex fired is not known: the full grasp
+            return np.concatenate([x, np.zeros((x.shape[0], self._n_level_cols()))],
+                                  axis=1), y
+        lat = np.ones(y.size)
+        lat[:n_hot] = np.asarray(t.hot_latency, dtype=float)
+        xs, ys = [], []
+        for j in range(1, n_lev + 1):
+            if self.params.latency_model == "dose":
+                ind = np.full((x.shape[0], 1), 1.0 - n_lev / j)
+            else:
+                ind = np.zeros((x.shape[0], n_lev - 1))
+                if j < n_lev:
+                    ind[:, j - 1] = 1.0
+            xs.append(np.concatenate([x, ind], axis=1))
+            ys.append(np.where(y > 0, (lat <= j / n_lev + 1e-9).astype(float), 0.0))
+        return np.concatenate(xs), np.concatenate(ys)
 
     def _jitter(self, boxes: list[Box]) -> list[Box]:
         """``boxes`` each moved by up to ``context_jitter`` marker sides in x and y (uniform),

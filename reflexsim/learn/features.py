@@ -1,8 +1,11 @@
-"""Features of a candidate object for the thin detector: colour contrast over a scale pyramid.
+"""Features of a candidate object for the thin detector: colour contrasts around it.
 
 The inductive bias is general and stated once: *what an object stands in tells whether it is
 hot, at some scale proportional to the object's own apparent size*. Nothing here knows what
-a scene contains (no plate sizes, colours or light positions):
+a scene contains (no plate sizes, colours or light positions). The detector's default model
+(:class:`~.classifier.ThinParams`) uses only the nearest scale, the **frame** below (what the
+object stands on); the scale pyramid of the box and annuli is the earlier default, kept
+selectable (``rings``, ``box``), and both are measured in ``benchmarks/bench_learn.py``:
 
 - **Scales.** Regions are the paper's context box (the marker box enlarged 1.4×, Sec. IV-A)
   and annuli around the grasp point whose radii form a geometric series from the 1.4× box's
@@ -16,7 +19,7 @@ a scene contains (no plate sizes, colours or light positions):
   independent of the camera's colour balance and of what the background happens to be.
   Graded cues stay graded (a mean responds linearly to a colour that grows with
   temperature), so a linear classifier can put its boundary anywhere. The classifier
-  standardises them with scales learned from its first training's data.
+  standardises them with scales learned from its training data.
 - **What the object stands on** (``near_median=True``, off by default). A mean mixes: a block
   whose centre is just inside a plate's rim has a nearest annulus that is part plate, part
   enamel, and its mean looks like a cooler plate or like the enamel. The *median* colour of
@@ -24,7 +27,7 @@ a scene contains (no plate sizes, colours or light positions):
   the object's surroundings, which for a rim that is nearly straight at that scale is the
   surface under the grasp point: a robust statistic, as a median filter keeps an edge sharp.
   Measured on seeds 0-9 (``python benchmarks/bench_learn.py --ablation``) it did not help
-  enough to be the default; the figures are in :mod:`reflexsim.learn.classifier`.
+  enough to be the default; the figures are in ``benchmarks/bench_learn.py``.
 - **How the surround is split** (``near_quantiles=True``, off by default). Beside the mean,
   the lower and upper quartiles (:data:`NEAR_QUANTILES`) of each opponent channel over the
   nearest annulus: a robust description of *what part of* the object's surround is like.
@@ -32,6 +35,17 @@ a scene contains (no plate sizes, colours or light positions):
   on the plate's side still has the plate's own colour, whatever the plate and the enamel
   are; which quartile matters, and with what sign, is the classifier's to learn. Six more
   columns (:func:`feature_names`).
+
+- **The frame: what the object stands on, at its own scale** (``frame=True``). The median
+  opponent colour of the surface just outside the 1.4× box (which holds the object itself):
+  :data:`FRAME_ANGLES` directions from the grasp point, equally weighted, each sampled at
+  :data:`FRAME_STEPS` times the distance to the box's edge in that direction (all within
+  one √2 step of the pyramid, :data:`FRAME_SCALE`). The median over directions is the colour
+  of the majority of the object's immediate surroundings: across a straight edge, the
+  colour on the grasp point's side, whatever the edge's orientation (a square annulus would
+  over-weight its corners on a diagonal edge). The inductive bias is the one stated above,
+  taken at its nearest scale: an object is as hot as the surface under it, and the surface
+  under it is hidden by the object, so it is read just outside it, robustly.
 
 Speed: a candidate's annuli are one ``bincount`` each channel over its window, sampled every
 :data:`RING_STRIDE` pixels (the annuli cover hundreds of pixels, so their means change by far
@@ -49,7 +63,9 @@ import numpy as np
 from .detect import Box, enlarge
 
 __all__ = ["BOX_SCALE", "PYRAMID_STEPS", "RING_RADII", "N_REGIONS", "N_FEATURES", "RING_STRIDE",
-           "NEAR_QUANTILES", "candidate_features", "scene_colour", "feature_names"]
+           "NEAR_QUANTILES", "FRAME_SCALE", "FRAME_ANGLES", "FRAME_STEPS",
+           "candidate_features", "scene_colour",
+           "feature_names"]
 
 #: The paper's enlargement of the green marker box (Sec. IV-A).
 BOX_SCALE = 1.4
@@ -66,12 +82,16 @@ N_FEATURES = 3 * N_REGIONS
 RING_STRIDE = 2
 #: Quantiles of the nearest annulus' opponent colour added by ``near_quantiles``: the quartiles.
 NEAR_QUANTILES = (0.25, 0.75)
+#: Farthest reach of the ``frame`` samples over the 1.4× box's edge: one √2 pyramid step.
+FRAME_SCALE = math.sqrt(2.0)
 
 
-def feature_names(near_median: bool = False, near_quantiles: bool = False) -> list[str]:
+def feature_names(near_median: bool = False, near_quantiles: bool = False,
+                  frame: bool = False) -> list[str]:
     """Names of the :func:`candidate_features` columns (``box_lum``, ``ring1_rg``, ...);
     with ``near_median`` the nearest annulus' are ``ring1_lum_median``, ...); with
-    ``near_quantiles`` six more follow (``ring1_lum_q25``, ..., ``ring1_yb_q75``)."""
+    ``near_quantiles`` six more follow (``ring1_lum_q25``, ..., ``ring1_yb_q75``); with
+    ``frame`` three more (``frame_lum_median``, ``frame_rg_median``, ``frame_yb_median``)."""
     regions = ["box"] + [f"ring{k + 1}" for k in range(PYRAMID_STEPS)]
     channels = ("lum", "rg", "yb")
     names = [f"{r}_{c}" for r in regions for c in channels]
@@ -79,6 +99,8 @@ def feature_names(near_median: bool = False, near_quantiles: bool = False) -> li
         names[3:6] = [f"{n}_median" for n in names[3:6]]
     if near_quantiles:
         names += [f"ring1_{c}_q{round(100 * q)}" for q in NEAR_QUANTILES for c in channels]
+    if frame:
+        names += [f"frame_{c}_median" for c in channels]
     return names
 
 
@@ -110,9 +132,10 @@ def _edges(lo: float, hi: float) -> tuple[int, int]:
 
 def candidate_features(image: np.ndarray, boxes: Sequence[Box],
                        background: np.ndarray | None = None, *,
-                       near_median: bool = False, near_quantiles: bool = False) -> np.ndarray:
-    """Features (M, :data:`N_FEATURES`, 6 more with ``near_quantiles``) float64 of M
-    candidates in one (H, W, 3) uint8 image.
+                       near_median: bool = False, near_quantiles: bool = False,
+                       frame: bool = False) -> np.ndarray:
+    """Features (M, :data:`N_FEATURES`, 6 more with ``near_quantiles``, 3 more with
+    ``frame``) float64 of M candidates in one (H, W, 3) uint8 image.
 
     Parameters
     ----------
@@ -128,6 +151,9 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
     near_quantiles : bool
         Append the :data:`NEAR_QUANTILES` of the nearest annulus' opponent colour (see the
         module docstring).
+    frame : bool
+        Append the median opponent colour of the frame just outside the 1.4× box (see the
+        module docstring).
     """
     img = np.asarray(image)[..., :3]
     h, w = img.shape[:2]
@@ -135,6 +161,7 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
     out = np.zeros((len(boxes), N_REGIONS, 3))
     near = np.zeros((len(boxes), 3))  # the nearest annulus' median (opponent), when asked
     quart = np.zeros((len(boxes), len(NEAR_QUANTILES), 3))  # and its quantiles, when asked
+    framed = np.zeros((len(boxes), 3))  # the frame's median (opponent), when asked
     for i, box in enumerate(boxes):
         big = enlarge(box, BOX_SCALE)
         x0, x1 = _edges(big.x0, big.x1)
@@ -142,6 +169,8 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
         crop = img[max(y0, 0):max(min(y1, h), 0), max(x0, 0):max(min(x1, w), 0)]
         if crop.size:
             out[i, 0] = crop.reshape(-1, 3).mean(axis=0) / 255.0 - bg
+        if frame:
+            framed[i] = _frame_median(img, big, bg)
         side = 0.5 * (box.width + box.height)
         half, ring = _ring_index(max(int(round(4.0 * side)), 4))
         cx, cy = int(round(box.cx)), int(round(box.cy))
@@ -170,7 +199,37 @@ def candidate_features(image: np.ndarray, boxes: Sequence[Box],
     flat = feats.reshape(len(boxes), N_FEATURES)
     if near_quantiles:
         flat = np.concatenate([flat, quart.reshape(len(boxes), -1)], axis=1)
+    if frame:
+        flat = np.concatenate([flat, framed], axis=1)
     return flat
+
+
+def _frame_median(img: np.ndarray, big: Box, bg: np.ndarray) -> np.ndarray:
+    """Median opponent colour (3,) minus the picture's, over the frame just outside ``big``
+    (the 1.4× box): :data:`FRAME_ANGLES` directions from the grasp point, in each the pixels
+    at :data:`FRAME_STEPS` beyond the box's edge in that direction (0 if all are outside the
+    picture). Equal weight per direction, so a straight edge through the frame leaves the
+    majority on the grasp point's side whatever its orientation."""
+    h, w = img.shape[:2]
+    cos, sin = _FRAME_DIRS
+    half_w, half_h = 0.5 * big.width, 0.5 * big.height
+    edge = 1.0 / np.maximum(np.abs(cos) / half_w, np.abs(sin) / half_h)  # box edge per angle
+    r = edge[None, :] * np.asarray(FRAME_STEPS)[:, None]
+    px = np.rint(big.cx + r * cos).astype(np.intp).ravel()
+    py = np.rint(big.cy + r * sin).astype(np.intp).ravel()
+    ok = (px >= 0) & (px < w) & (py >= 0) & (py < h)
+    if not ok.any():
+        return np.zeros(3)
+    pix = img[py[ok], px[ok]].astype(float)
+    return np.median(pix @ _OPPONENT.T, axis=0) / 255.0 - _OPPONENT @ bg
+
+
+#: Directions of the frame's samples, and their distances from the grasp point as multiples
+#: of the distance to the 1.4× box's edge in that direction (between 1 and FRAME_SCALE).
+FRAME_ANGLES = 72
+FRAME_STEPS = (1.05, 1.2, 1.35)
+_FRAME_DIRS = (np.cos(2 * np.pi * (np.arange(FRAME_ANGLES) + 0.5) / FRAME_ANGLES),
+               np.sin(2 * np.pi * (np.arange(FRAME_ANGLES) + 0.5) / FRAME_ANGLES))
 
 
 #: RGB to opponent channels (luminance, red–green, yellow–blue).

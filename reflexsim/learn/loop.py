@@ -7,7 +7,9 @@ reward (1) and the optimal actions (2), and draws the applied actions epsilon-gr
 ``epsilon = exp(-gamma n)`` (4), ``n`` the number of trainings so far. Every pick is executed by
 the :class:`Robot`, which simulates the grasp on the reflex board (:mod:`.pain`: one batch of
 the vector engine per configuration, the picked objects' true temperatures, a contact of
-limited duration) and hands back only the pain label; a painful pick sets
+limited duration) and hands back only the pain label, and for a painful grasp when the
+reflex fired (a fraction of the grasp: what the gripper feels besides "it hurt", kept with
+the hot label for the detector's latency levels); a painful pick sets
 ``q_pick,hot = r_pick,hot`` and a painless one ``q_pick,cold = r_pick,cold``. If a pick
 hurt, the image with its labels is augmented 14 times (Table I), split 10:4 into training
 and validation images, appended to the expanding data set, and the detector is trained on all
@@ -30,8 +32,10 @@ Choices where the paper is silent (each is tested):
   the learned boundary come only from exploration. Until both Q entries are known there is
   no threshold and every object weighs the same. The default stays ``"uniform"``, chosen on
   seeds 0–9 (``python benchmarks/run.py --json learn``, keys ``seeds_latter_half_ge_14_*``
-  and their ``*_uncertainty`` twins): there "uncertainty" brought the learned boundary within
-  1 K on more seeds (5 against 1 of 10) but reached 14 of 15 on fewer (4 against 6).
+  and their ``*_uncertainty`` twins): with the scale-pyramid detector "uncertainty" brought
+  the learned boundary within 1 K on more seeds (5 against 1 of 10) but reached 14 of 15 on
+  fewer (4 against 6); with the frame detector both reach 14 of 15 on 9 of 10, so the
+  paper's uniform exploration stays.
 - **Labels besides l_hot.** The thin detector classifies candidates, so it needs negatives.
   By default (``negatives="picked"``) they are the objects picked without pain: labels the
   board gave. ``negatives="all"`` makes every detected object not in l_hot a negative of its
@@ -268,9 +272,16 @@ class Learner:
             self.q = QTable(self.q.pick_hot, self.params.r_cold)
 
     def learn(self, image: np.ndarray, perception: Perception,
-              labels: dict[int, bool]) -> FitReport | None:
-        """Lines 27–33: augment, grow the data set and train if any pick hurt."""
+              labels: dict[int, bool],
+              latencies: dict[int, float] | None = None) -> FitReport | None:
+        """Lines 27–33: augment, grow the data set and train if any pick hurt.
+
+        ``latencies``: per painful pick, when the reflex fired after the contact began, as a
+        fraction of the grasp's duration (what the gripper felt besides "it hurt"); kept with
+        the hot labels (:attr:`~.classifier.TrainingImage.hot_latency`).
+        """
         hot = [perception.markers[i].box for i, pain in labels.items() if pain]
+        hot_lat = [float((latencies or {}).get(i, 1.0)) for i, pain in labels.items() if pain]
         if not hot and not (self.params.keep == "picked" and labels):
             return None
         if self.params.negatives == "picked":
@@ -297,7 +308,8 @@ class Learner:
             self.dataset.append(TrainingImage(
                 img, tuple(b for b, ok in zip(mapped[:len(hot)], inside, strict=False) if ok),
                 tuple(b for b, ok in zip(mapped[len(hot):], inside[len(hot):], strict=True)
-                      if ok), split))
+                      if ok), split,
+                tuple(t for t, ok in zip(hot_lat, inside, strict=False) if ok)))
         if not hot:  # kept for its painless picks; training waits for pain (l. 27)
             return None
         report = self.detector.fit(self.dataset, seed=self.n)
@@ -309,7 +321,8 @@ class Robot:
     """Executes picks in a scene: the grasp holds whatever block its point lands on.
 
     The robot reads the scene's ground truth the way the physical gripper "reads" the world: to
-    know which object it holds and how hot that object is. It returns only the pain label.
+    know which object it holds and how hot that object is. It returns only the pain label
+    and, for a grasp that hurt, when the reflex fired (:meth:`latencies`).
     """
 
     def __init__(self, pain: PainSensor) -> None:
@@ -320,6 +333,16 @@ class Robot:
         objs = [scene.object_at(m.grasp_x, m.grasp_y) for m in markers]
         temps = [o.temp_c if o is not None else scene.spec.ambient_c for o in objs]
         return self.pain.pain(temps)
+
+    def latencies(self, scene: Scene, markers: Sequence[MarkerDetection]) -> list[float | None]:
+        """When each grasp's reflex fired after the contact began, as a fraction of the
+        grasp's duration (``None`` without pain): the same memoised simulations as
+        :meth:`pick_all`, what the gripper feels of a painful grasp besides its label."""
+        objs = [scene.object_at(m.grasp_x, m.grasp_y) for m in markers]
+        temps = [o.temp_c if o is not None else scene.spec.ambient_c for o in objs]
+        start = self.pain.board.scenario.contact_s
+        return [None if r.fired_s is None else (r.fired_s - start) / self.pain.grasp_s
+                for r in self.pain.picks(temps)]
 
     def would_hurt(self, scene: Scene, markers: Sequence[MarkerDetection]) -> list[bool]:
         """The ground truth for evaluation: whether a grasp of each marker's object would hurt.
@@ -424,9 +447,11 @@ def run_learning(seed: int, params: LoopParams | None = None, *,
         picked = [i for i in range(len(a)) if a[i] == 1]
         outcomes = robot.pick_all(scene, [seen.markers[i] for i in picked])
         labels = dict(zip(picked, outcomes, strict=True))
+        felt = robot.latencies(scene, [seen.markers[i] for i in picked])
+        lat = {i: t for i, t in zip(picked, felt, strict=True) if t is not None}
         for i in picked:
             learner.feel(labels[i])
-        report = learner.learn(scene.image, seen, labels)
+        report = learner.learn(scene.image, seen, labels, lat)
         if report is not None:
             snapshots.append((learner.n, detector.state()))
             if example is None:
