@@ -580,18 +580,20 @@ void loop() {
     next_sample_us += RG_SAMPLE_PERIOD_US;
     sample();
   }
-  if (q_edge && !reflex_active) {
-    noInterrupts();
-    uint32_t t = q_edge_us;
-    q_edge = false;
-    interrupts();
+  // Take the edge flag and its stamp in one critical section: read twice (once to test it,
+  // once to clear it), an edge landing between the two reads was cleared as a re-fire and
+  // the reflex was never logged nor handed back.
+  noInterrupts();
+  bool edge = q_edge;
+  uint32_t t = q_edge_us;
+  q_edge = false;
+  interrupts();
+  if (edge && !reflex_active) {  // (an edge while we still own the reset: a re-fire)
     reflex_active = true;
     reflex_us = t;
     event_start(t, F("reflex"));
     event_kv(F("temp_cx100"), temp_cx100);  // what the brain had averaged when Q rose
     out.end_line();
-  } else if (q_edge) {
-    q_edge = false;  // a re-fire while we still own the reset: already handled
   }
   now = micros();
   bool rel = digitalRead(PIN_RELEASE_SENSE);

@@ -384,6 +384,21 @@ def _hbridge(board: BoardParams):
     ref = "netlists/device/hbridge_discrete.sub"
     for style in ("mosfet", "l298"):
         hp = replace(board.hbridge, style=style)
+        lo, hi = hbb.SUPPLY_RANGE_V[style]
+        if not lo <= vs <= hi:
+            # the other style's driver cannot run on this supply: its rows do not apply
+            why_na = (f"the motor supply {vs:g} V is outside the {style} bridge's "
+                      f"{lo:g}-{hi:g} V")
+            coast = ("l298: coast command to zero current (s)" if style == "l298" else
+                     "mosfet: coast, outputs switched to zero current (s)")
+            for metric, key in ((f"{style}: override current into the winding (A)",
+                                 "hbridge.current"), (coast, "hbridge.coast"),
+                                (f"{style}: total drop at 1 A (V)",
+                                 f"hbridge.drop_{style}")):
+                value, unit, why = TOL[key]
+                checks.append(ValidationCheck("hbridge", metric, ref, math.nan, math.nan,
+                                              math.nan, value, unit, why, na_reason=why_na))
+            continue
         # the settled current on the bridge's pieces (the L298's floor below its knee)
         i_b = hbb.load_current_a(hbb.drive_segments("forward", vs, hp), mp.r_ohm)
         i_ref, _, t_coast_ref, tr = devices.hbridge_run(style, vs, mp.r_ohm, mp.l_h)

@@ -41,13 +41,14 @@ LOOP_POLL_MAX_S = 3e-4
 LOG_SPREAD_S = 2e-5
 #: The runs that time the RESET end here (s): past the latest trip and reset the draws allow.
 RESET_RUN_S = 2.0
-#: On the defaults the two tick grids sample the same readings: the drive starts on the same
-#: Timer0 edge (cycle-exact, to float rounding of the period grid). simavr stamps the later
-#: PWM edges within a few cycles of Timer0's grid (its pin stamps are taken at instruction
+#: On the defaults the two tick grids sample the same readings and the drive starts on the
+#: same Timer0 edge: the model's ``pwm_origin_s`` is Timer0's start in the project's sketch,
+#: which moves by a cycle or two with the length of the C start-up code of a build. simavr
+#: stamps the later PWM edges within a few cycles of Timer0's grid (at instruction
 #: boundaries, up to 5 cycles late), and the release integrates the drive over some fifty of
-#: them: 0.3 µs measured, bound by 16 cycles (1 µs).
-DEFAULT_DRIVE_ATOL_S = 1e-9
-DEFAULT_RELEASE_ATOL_S = 16 * CYCLE_S
+#: them: under 1 µs measured, bound by 32 cycles (2 µs).
+DEFAULT_DRIVE_ATOL_S = 4 * CYCLE_S
+DEFAULT_RELEASE_ATOL_S = 32 * CYCLE_S
 
 
 def _figures(race: dict) -> dict[str, float | None]:

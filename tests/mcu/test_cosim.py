@@ -145,6 +145,10 @@ def test_behavioural_brain_is_calibrated_against_the_firmware(race):
 RELEASE_POLL_MAX_S = 3e-4
 #: micros() counts in 4 µs steps (Timer0 at 16 MHz / 64); two stamps are compared.
 MICROS_RESOLUTION_S = 8e-6
+#: The Q-sense stamp the offset is taken from comes from the INT0 handler: the interrupt's
+#: response (4 cycles), the core's ISR prologue and the call through its handler pointer
+#: (under 80 cycles, 5 µs) after the edge.
+INT0_STAMP_S = 80 / 16e6
 
 
 def test_firmware_reports_the_release_sensor(fw_cache, monkeypatch):
@@ -160,5 +164,5 @@ def test_firmware_reports_the_release_sensor(fw_cache, monkeypatch):
     # The sketch's micros() starts in init(), after the C start-up: its clock trails the
     # board's by a constant, seen on the Q-sense edge it stamps in its interrupt.
     offset = res.events.first("brain.reflex_sensed").t_s - res.events.first("override.on").t_s
-    assert -MICROS_RESOLUTION_S <= sensed.t_s - clear.t_s - offset \
+    assert -MICROS_RESOLUTION_S - INT0_STAMP_S <= sensed.t_s - clear.t_s - offset \
         <= RELEASE_POLL_MAX_S + MICROS_RESOLUTION_S

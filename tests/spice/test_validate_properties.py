@@ -189,3 +189,14 @@ def test_l298_current_row_passes_at_low_and_high_current(vs, log_i, log_l):
     drop = next(c for m, c in rows.items() if m.startswith("l298: total drop"))
     assert status_of(current) == "pass", (current.behavioural, current.value_ref)
     assert status_of(drop) == "pass", (drop.behavioural, drop.value_ref)
+
+
+def test_a_style_outside_its_supply_range_does_not_apply():
+    """An L298 board at 4.5 V: the DRV8871-style MOSFET bridge needs 6.5-45 V, so its rows
+    say why they do not apply instead of failing (they ran it at 4.5 V before)."""
+    board = board_with({"hbridge.style": "l298", "supply.motor_v": 4.5, "motor.r_ohm": 100.0})
+    rows = [c for c in run_validation(board, parts=["hbridge"]).checks
+            if c.metric.startswith("mosfet:")]
+    assert len(rows) == 3
+    for c in rows:
+        assert status_of(c) == "n/a" and "6.5-45 V" in (c.na_reason or ""), c
