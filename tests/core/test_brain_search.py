@@ -9,8 +9,10 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from reflexsim import brain
-from reflexsim.params import BoardParams, ParameterError, with_value
+from reflexsim.params import BoardParams, with_value
 from reflexsim.simulation import simulate
+
+from ..boards import board_or_reject
 
 
 def _events(p: BoardParams) -> list[tuple[float, str]]:
@@ -31,12 +33,7 @@ def boards(draw):
         "scenario.duration_s": draw(st.floats(2.0, 3.0)),
         "hbridge.override_enabled": draw(st.booleans()),
     }
-    p = BoardParams()
-    try:
-        for k, v in values.items():
-            p = with_value(p, k, v)
-    except ParameterError:
-        assume(False)
+    p = board_or_reject(values)
     return p
 
 

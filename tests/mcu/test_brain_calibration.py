@@ -9,15 +9,16 @@ firmware (:func:`reflexsim.race.run_race_cosim`).
 from __future__ import annotations
 
 import pytest
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from reflexsim.errors import ParameterError
 from reflexsim.mcu.build import build_firmware
 from reflexsim.mcu.cosim import simulate_cosim
 from reflexsim.params import BoardParams, with_value
 from reflexsim.race import run_race, run_race_cosim
 from reflexsim.simulation import simulate
+
+from ..boards import board_or_reject
 
 #: simavr's 16 MHz clock (s per cycle).
 CYCLE_S = 1 / 16e6
@@ -90,12 +91,7 @@ def test_tuned_brains_agree(fw_cache, monkeypatch, threshold_c, hysteresis_c, av
         hysteresis_c, 2), "brain.averaging": averaging, "brain.sample_period_s": sample_period_s,
         "brain.drive_duty": drive_duty, "brain.reset_delay_s": reset_delay_s,
         "scenario.object_temp_c": object_c, "scenario.ambient_c": ambient_c}
-    p = BoardParams()
-    try:
-        for k, v in values.items():
-            p = with_value(p, k, v)
-    except ParameterError:
-        assume(False)
+    p = board_or_reject(values)
     elf = build_firmware(p, cache=fw_cache).elf
     model, fw = _figures(run_race(p, record=False).to_dict()), _figures(
         run_race_cosim(p, elf=elf))

@@ -14,6 +14,8 @@ from reflexsim.race import run_race
 from reflexsim.simulation import simulate
 from reflexsim.vector import NAN_REASONS, reflex_batch
 
+from ..boards import drive_train
+
 #: Agreement of event times (relative). Both sides solve the same closed forms to double
 #: precision (the engine with Brent's method at xtol 1e-15 s, this module with Newton steps to
 #: a few ulp); the only numeric integration, the ~30 ns drain turn-on, is LSODA at rtol 1e-9
@@ -97,14 +99,10 @@ def test_overdrive_current_and_heating_against_ode(board):
     """Peak current and ∫i²R over the overdrive against an independent stiff ODE solve of
     the motor (held until break-away, running, then stalled at the open stop)."""
     out = reflex_batch(board)
-    m, g = board.motor, board.gripper
+    m = board.motor
     r = m.r_ohm + board.hbridge.r_on_ohm
     v = board.supply.motor_v
-    slides = 2 * g.slide_friction_n * g.pinion_radius_m / (m.gear_ratio * m.gear_efficiency)
-    j = m.j_kg_m2 + 2 * g.finger_mass_kg * (g.pinion_radius_m / m.gear_ratio) ** 2
-    ts, tc = m.tau_static_n_m + slides, m.tau_coulomb_n_m + slides
-    theta_open = (g.gap_max_m - board.scenario.object_width_m) / (2 * g.pinion_radius_m
-                                                                 / m.gear_ratio)
+    _, j, ts, tc, theta_open = drive_train(board)
     state = {"moving": False, "stopped": False}
 
     def rhs(t, x):

@@ -16,6 +16,8 @@ from reflexsim.params import BoardParams, with_value
 from reflexsim.simulation import simulate
 from reflexsim.vector import reflex_batch
 
+from ..boards import drive_train
+
 #: As in test_vector.py: both sides solve the same closed forms to double precision (here
 #: also the knee crossings: Brent's method at 1e-15 s in the engine, safeguarded Newton steps
 #: to a few ulp here); 1e-12 leaves three orders of magnitude for the chain's rounding.
@@ -113,13 +115,9 @@ def test_overdrive_stress_against_an_ode_of_the_drop_law(motor_v):
     held until break-away, running, stalled at the open stop."""
     b = with_value(L298, "supply.motor_v", motor_v)
     out = reflex_batch(b)
-    m, g, hp = b.motor, b.gripper, b.hbridge
+    m, hp = b.motor, b.hbridge
     v = b.supply.motor_v
-    slides = 2 * g.slide_friction_n * g.pinion_radius_m / (m.gear_ratio * m.gear_efficiency)
-    j = m.j_kg_m2 + 2 * g.finger_mass_kg * (g.pinion_radius_m / m.gear_ratio) ** 2
-    ts, tc = m.tau_static_n_m + slides, m.tau_coulomb_n_m + slides
-    theta_open = (g.gap_max_m - b.scenario.object_width_m) / (2 * g.pinion_radius_m
-                                                             / m.gear_ratio)
+    _, j, ts, tc, theta_open = drive_train(b)
     state = {"moving": False, "stopped": False}
 
     def rhs(t, x):
