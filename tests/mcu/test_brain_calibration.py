@@ -85,7 +85,13 @@ def test_tuned_brains_agree(fw_cache, monkeypatch, threshold_c, hysteresis_c, av
                             sample_period_s, drive_duty, reset_delay_s, object_c, ambient_c):
     """Every race figure of both paths within a sample period plus a PWM period of the
     firmware's, and the reflex's RESET (the Q edge's interrupt, then ``reset_delay_s``)
-    within the sketch's loop poll of the firmware's."""
+    within the sketch's loop poll of the firmware's.
+
+    Where the sketch hands the 555 back while the bead is still past the comparator's trip
+    (a short reset delay and a long average: the sketch re-arms on its lagging average), the
+    555 re-fires every few samples until the release. Both brains must show that; the
+    reflex's release then depends on the sketch's UART lines, which block its loop and which
+    the model does not time (:data:`REFIRE_NOTE`), and is not compared."""
     monkeypatch.setenv("REFLEXSIM_CACHE", str(fw_cache))
     values = {"brain.threshold_c": round(threshold_c, 2), "brain.hysteresis_c": round(
         hysteresis_c, 2), "brain.averaging": averaging, "brain.sample_period_s": sample_period_s,
@@ -93,15 +99,6 @@ def test_tuned_brains_agree(fw_cache, monkeypatch, threshold_c, hysteresis_c, av
         "scenario.object_temp_c": object_c, "scenario.ambient_c": ambient_c}
     p = board_or_reject(values)
     elf = build_firmware(p, cache=fw_cache).elf
-    model, fw = _figures(run_race(p, record=False).to_dict()), _figures(
-        run_race_cosim(p, elf=elf))
-    bound = tick_and_pwm_s(p)
-    for key, m in model.items():
-        f = fw[key]
-        assert (m is None) == (f is None), (key, m, f)
-        if m is not None and f is not None:
-            lag = MICROS_LAG_S if key == "brain.trip_s" else 0.0  # an EV stamp
-            assert abs(m - f - lag) <= bound, (key, m, f, bound)
     # the RESET of the reflex run: edge + reset_delay_s in both (the object is hot enough to
     # trip the comparator within a second of contact; the delay is at most 0.3 s)
     short = with_value(p, "scenario.duration_s", RESET_RUN_S)
@@ -112,3 +109,34 @@ def test_tuned_brains_agree(fw_cache, monkeypatch, threshold_c, hysteresis_c, av
     if reset_m is not None and reset_f is not None:
         assert -LOG_SPREAD_S <= reset_f.t_s - reset_m.t_s <= LOOP_POLL_MAX_S, (
             reset_m, reset_f)
+    refires = _refires(res_m)
+    if refires:
+        full_f, _ = simulate_cosim(short, elf=elf, record=False,
+                                   stop_kinds=("release.clear",))
+        assert _refires(full_f), (refires, "the firmware's 555 did not re-fire")
+    model, fw = _figures(run_race(p, record=False).to_dict()), _figures(
+        run_race_cosim(p, elf=elf))
+    bound = tick_and_pwm_s(p)
+    for key, m in model.items():
+        f = fw[key]
+        assert (m is None) == (f is None), (key, m, f)
+        if m is None or f is None or (refires and key == "reflex.release_s"):
+            continue
+        lag = MICROS_LAG_S if key == "brain.trip_s" else 0.0  # an EV stamp
+        assert abs(m - f - lag) <= bound, (key, m, f, bound)
+
+
+#: The sketch re-arms the 555 once its *average* reading is below the comparator's release
+#: temperature minus a margin. Holding a heating object after a RESET that cut the reflex
+#: short, that average lags the bead (16 samples of 5 ms: 40 ms at some 70 K/s) and the 555
+#: is handed back while its trigger is still held: it re-fires, each time logged and reset
+#: over the UART (blocking lines the model does not time). Left as the sketch's design.
+REFIRE_NOTE = "re-arm on a lagging average"
+
+
+def _refires(res) -> list[float]:
+    """Times (s) the 555 fired again when its RESET was released, before the release."""
+    end = res.events.first("release.clear")
+    t_end = end.t_s if end is not None else float("inf")
+    return [e.t_s for e in res.events if e.kind == "monostable.fire"
+            and e.data.get("cause") == "reset_release" and e.t_s < t_end]
