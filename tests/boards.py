@@ -33,3 +33,16 @@ def drive_train(board: BoardParams) -> tuple[float, float, float, float, float]:
     theta_open = (g.gap_max_m - board.scenario.object_width_m) / (2 * g.pinion_radius_m
                                                                  / m.gear_ratio)
     return slides, j, ts, tc, theta_open
+
+
+def drive_events(motor, tau_static_n_m: float, theta_open_rad: float):
+    """The terminal events of those ODE references: the motor's break-away (its torque
+    reaches the static friction) and the fingers at the open stop."""
+    def breakaway(t, x):
+        return motor.k_v_s_per_rad * x[0] - tau_static_n_m
+    breakaway.terminal = True  # type: ignore[attr-defined]
+
+    def stop(t, x):
+        return x[2] - theta_open_rad
+    stop.terminal = True  # type: ignore[attr-defined]
+    return breakaway, stop

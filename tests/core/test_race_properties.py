@@ -16,8 +16,10 @@ from hypothesis import strategies as st
 
 from reflexsim.board import ReflexBoard
 from reflexsim.brain import firmware_trip_temp_c
-from reflexsim.params import BoardParams, ParameterError, with_value
+from reflexsim.params import BoardParams, with_value
 from reflexsim.race import run_race
+
+from ..boards import board_or_reject
 
 #: Slack on time comparisons (s): event times come from root-finding on closed forms to
 #: about 1e-12 s; 1 ns is far below any physical delay of the board (the bridge's 1 µs).
@@ -49,13 +51,7 @@ def boards(draw, *, object_temp=None):
     }
     values["scenario.object_temp_c"] = (draw(st.floats(41.0, 150.0)) if object_temp is None
                                         else object_temp(values))
-    board = with_value(BoardParams(), "hbridge.style", style)
-    try:
-        for name, v in values.items():
-            board = with_value(board, name, v)
-    except ParameterError:
-        assume(False)
-    return board
+    return board_or_reject(values, with_value(BoardParams(), "hbridge.style", style))
 
 
 def _thresholds_c(board: BoardParams) -> tuple[float, float]:

@@ -14,7 +14,7 @@ from reflexsim.race import run_race
 from reflexsim.simulation import simulate
 from reflexsim.vector import NAN_REASONS, reflex_batch
 
-from ..boards import drive_train
+from ..boards import drive_events, drive_train
 
 #: Agreement of event times (relative). Both sides solve the same closed forms to double
 #: precision (the engine with Brent's method at xtol 1e-15 s, this module with Newton steps to
@@ -114,13 +114,7 @@ def test_overdrive_current_and_heating_against_ode(board):
             dw = 0.0
         return [di, dw, w, m.r_ohm * i * i]
 
-    def breakaway(t, x):
-        return m.k_v_s_per_rad * x[0] - ts
-    breakaway.terminal = True
-
-    def stop(t, x):
-        return x[2] - theta_open
-    stop.terminal = True
+    breakaway, stop = drive_events(m, ts, theta_open)
 
     t_od = out["overdrive_s"][0]
     kw = dict(method="Radau", rtol=1e-11, atol=[1e-13, 1e-9, 1e-11, 1e-13],

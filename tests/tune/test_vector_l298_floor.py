@@ -16,7 +16,7 @@ from reflexsim.params import BoardParams, with_value
 from reflexsim.simulation import simulate
 from reflexsim.vector import reflex_batch
 
-from ..boards import drive_train
+from ..boards import drive_events, drive_train
 
 #: As in test_vector.py: both sides solve the same closed forms to double precision (here
 #: also the knee crossings: Brent's method at 1e-15 s in the engine, safeguarded Newton steps
@@ -128,13 +128,7 @@ def test_overdrive_stress_against_an_ode_of_the_drop_law(motor_v):
         dw = (m.k_v_s_per_rad * i - m.b_n_m_s * w - tc) / j if moving else 0.0
         return [di, dw, w, m.r_ohm * i * i]
 
-    def breakaway(t, x):
-        return m.k_v_s_per_rad * x[0] - ts
-    breakaway.terminal = True
-
-    def stop(t, x):
-        return x[2] - theta_open
-    stop.terminal = True
+    breakaway, stop = drive_events(m, ts, theta_open)
 
     def knee(t, x):  # a step boundary at the law's kink, so no step straddles it
         return x[0] - hb.l298_knee_current_a(hp)
