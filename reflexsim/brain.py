@@ -387,8 +387,9 @@ class BehaviouralBrain:
     def _do_reflex(self, sim: BoardView, t_edge_s: float) -> None:
         sim.emit("brain.reflex_sensed", source="brain")
         b = self.b
-        self.pending.append((t_edge_s + max(b.reset_delay_s, b.reflex_log_s), "assert_reset",
-                             None))
+        self.pending.append((t_edge_s + float(fwm.reset_after_edge_s(b.reset_delay_s,
+                                                                     b.reflex_log_s)),
+                             "assert_reset", None))
 
     def _do_tick(self, sim: BoardView, code: int) -> None:
         b, k = self.b, self.k
@@ -420,11 +421,8 @@ class BehaviouralBrain:
         b = self.b
         period = 1.0 / b.pwm_hz
         high = 1.0 - float(self.k["forward_fraction"])
-        if high <= 0.0:  # analogWrite(pin, 0): the pin is written low, no PWM
-            sim.set_pin("cmd2", False)
-            return
-        if high >= 1.0:  # analogWrite(pin, 255): high
-            sim.set_pin("cmd2", True)
+        if not 0.0 < high < 1.0:  # analogWrite(pin, 0 or 255) writes the pin: no waveform
+            self._do_pwm(sim, high)
             return
         k = math.floor((sim.t_s - b.pwm_origin_s) / period)
         phase = sim.t_s - b.pwm_origin_s - k * period

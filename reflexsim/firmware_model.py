@@ -25,6 +25,7 @@ from .params import BoardParams
 __all__ = [
     "TABLE_SHIFT_CODES",
     "TABLE_STEP",
+    "reset_after_edge_s",
     "TABLE_LEN",
     "TEMP_MIN_C",
     "TEMP_MAX_C",
@@ -59,6 +60,13 @@ def forward_fraction(value: int) -> float:
     for ``(v + 1)/256`` of it, except that the Arduino core's ``analogWrite(pin, 0)`` writes
     the pin low instead of starting the PWM (always forward: 1)."""
     return 1.0 if value == 0 else 1.0 - (value + 1) / 256.0
+
+
+def reset_after_edge_s(reset_delay_s, reflex_log_s):
+    """Time (s) from Q's rising edge to the sketch pulling the 555 RESET low: its INT0
+    handler stamps the edge, its loop logs the reflex (``reflex_log_s``) and then polls the
+    ``reset_delay_s`` deadline, so RESET comes at the later of the two (floats or arrays)."""
+    return np.maximum(reset_delay_s, reflex_log_s)
 
 
 def comparator_trip_temperature_c(board: BoardParams) -> float:

@@ -54,6 +54,7 @@ from typing import Any
 
 import numpy as np
 
+from . import firmware_model as fwm
 from .blocks import fet_inverter as fet
 from .blocks import hbridge as hbb
 from .blocks import thermistor as ntc
@@ -480,7 +481,8 @@ def reflex_batch(board: BoardParams | None = None, overrides: dict[str, Any] | N
         # Q-sense's rising edge interrupts the sketch (INT0), which pulls RESET low
         # reset_delay_s after it, once it has logged the reflex (reflexsim.brain).
         t_qs = t_fire + _first_order_cross(v_ol, v_oh, tau_r, g("brain.input_rise_v"))
-        t_reset = t_qs + np.maximum(g("brain.reset_delay_s"), g("brain.reflex_log_s"))
+        t_reset = t_qs + fwm.reset_after_edge_s(g("brain.reset_delay_s"),
+                                                 g("brain.reflex_log_s"))
     else:
         t_reset = np.full(n, np.inf)
     # TRIG stays low until the bead, in air after the release, cools below the comparator's

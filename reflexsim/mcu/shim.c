@@ -111,10 +111,9 @@ struct rs_sim {
 	uint64_t ee_write_cycle, ee_wait_n, ee_wait_first, ee_wait_last;
 	uint32_t ee_twd;
 	int ee_written;
-	/* The cycle of each port's last PORT write, and the pin raises it caused on outputs
-	 * whose Timer0 compare output is connected, undone (see rs_pin_notify) */
+	/* The cycle of each port's last PORT write (UINT64_MAX: none yet), and the pin raises it
+	 * caused on outputs whose Timer0 compare output is connected, undone (rs_pin_notify) */
 	uint64_t port_write_cycle[RS_NPORTS];
-	uint8_t port_written[RS_NPORTS];
 	uint8_t oc_pending[RS_NPORTS];  /* such pins to restore once the instruction is done */
 	int oc_any;
 	uint64_t oc_glitches;
@@ -205,7 +204,7 @@ static void rs_pin_notify(avr_irq_t *irq, uint32_t value, void *param)
 	 * recorded, and once the instruction is done (simavr stores an IRQ's value after its
 	 * hooks ran) the pin is raised back to the timer's level (rs_oc_restore), so simavr's
 	 * next timer edge on it is raised again rather than filtered as no change. */
-	if (!s->external && s->port_written[c->port] && s->port_write_cycle[c->port] == s->avr->cycle
+	if (!s->external && s->port_write_cycle[c->port] == s->avr->cycle
 			&& rs_timer0_owns(s, c->port, c->pin) && s->level[c->port][c->pin] >= 0
 			&& lvl != s->level[c->port][c->pin]) {
 		s->oc_glitches++;
@@ -381,7 +380,6 @@ static void rs_port_notify(avr_irq_t *irq, uint32_t value, void *param)
 	uint8_t v = (uint8_t)value, changed = (uint8_t)(v ^ s->portv[p]);
 	s->portv[p] = v;
 	s->port_write_cycle[p] = s->avr->cycle;  /* simavr raises the output pins next */
-	s->port_written[p] = 1;
 	for (int i = 0; i < 8; i++)
 		if ((changed >> i & 1) && !(s->ddr[p] >> i & 1) && rs_firmware_pin(s, p, i)
 				&& (s->drove[p] >> i & 1))
@@ -505,6 +503,7 @@ rs_sim *rs_new(const char *elf_path, const char *mcu, uint32_t freq_hz,
 	s->rx_limit = RS_RXQ_DEFAULT;
 	s->sample_delay = 0;       /* follow the prescaler: 192 cycles at Arduino's 128 */
 	memset(s->level, -1, sizeof(s->level));
+	memset(s->port_write_cycle, 0xff, sizeof(s->port_write_cycle));  /* no write yet */
 	memset(s->driven, -1, sizeof(s->driven));
 	for (int p = 0; p < RS_NPORTS; p++)
 		for (int i = 0; i < 8; i++) {
